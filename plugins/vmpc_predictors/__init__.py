@@ -1,0 +1,8 @@
+"""Built-in vmpc predictors."""
+
+from vmpc.hookspecs import ComponentSpec, hookimpl
+
+
+@hookimpl
+def vmpc_components():
+    return []

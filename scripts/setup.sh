@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Create (or reuse) ./.venv and install vmpc with everything it needs, from nothing but Python and apt.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+VENV=${VENV:-.venv}
+PYTHON=${PYTHON:-python3}
+
+# Offscreen rendering (MUJOCO_GL=egl) needs Mesa's EGL and GL drivers.
+missing=()
+for pkg in libegl1 libegl-mesa0 libgl1-mesa-dri libgles2; do
+    dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+    echo "installing offscreen-rendering packages: ${missing[*]}"
+    SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+    $SUDO apt-get update -qq && $SUDO apt-get install -y -qq "${missing[@]}"
+fi
+
+[ -x "$VENV/bin/python" ] || "$PYTHON" -m venv "$VENV"
+PIP="$VENV/bin/python -m pip"
+# Without a GPU, take the CPU build of torch: plain `pip install torch` pulls ~3 GB of CUDA wheels.
+if ! "$VENV/bin/python" -c "import torch" 2>/dev/null; then
+    if command -v nvidia-smi >/dev/null 2>&1 && nvidia-smi >/dev/null 2>&1; then
+        $PIP install -q "torch>=2.4"
+    else
+        $PIP install -q "torch==2.13.0+cpu" || $PIP install -q "torch==2.13.0"
+    fi
+fi
+$PIP install -q -e ".[dev]" -e plugins/vmpc-example
+echo "vmpc installed in $VENV"

@@ -1,0 +1,108 @@
+"""Recipe validation: two stages, one-line errors naming file and key, exit status 2, nothing executed."""
+
+import pytest
+
+from vmpc.errors import RecipeError
+from vmpc.recipe import load_recipe
+
+GOOD = """\
+vmpc: 1
+seed: 3
+cost: {type: expected-distance}
+sampler: {type: hybrid-lift, lift_values: 4}
+optimizer: {type: cem, iterations: 3, samples: 200, elites: 10}
+"""
+
+# (recipe text, expected message after "<file>: ")
+BAD = [
+    ("vmpc: 2\n", "vmpc: unknown schema version 2"),
+    ("seed: 1\n", "vmpc: missing schema version"),
+    ("vmpc: 1\noptimzer: {type: cem}\n", "optimzer: unknown section (did you mean 'optimizer'?)"),
+    ("vmpc: 1\noptimizer: {type: cme}\n", "optimizer.type: unknown optimizer 'cme' (did you mean 'cem'?)"),
+    ("vmpc: 1\noptimizer: {iterations: 3}\n", "optimizer.type: missing"),
+    ("vmpc: 1\noptimizer: {type: cem, elite: 5}\n", "optimizer.elite: unknown key (did you mean 'elites'?)"),
+    ("vmpc: 1\noptimizer: {type: cem, samples: 100, elites: 300}\n",
+     "optimizer.elites: must be <= samples (got 300)"),
+    ("vmpc: 1\noptimizer: {type: cem, iterations: three}\n", "optimizer.iterations: input should be a valid integer"),
+    ("vmpc: 1\noptimizer: {type: cem, samples: -4}\n", "optimizer.samples: input should be greater than"),
+    ("vmpc: 1\nsampler: {type: hybrid-lift, lift_values: 0}\n", "sampler.lift_values: input should be greater"),
+    ("vmpc: 1\nseed: [1]\n", "seed: must be int (got [1])"),
+    ("vmpc: 1\ncost: expected-distance\n", "cost: must be a mapping with a `type:`"),
+    ("vmpc: 1\ncost: {type: expected-distance\n", "malformed YAML"),
+    ("vmpc: 1\ncost: !!python/object:os.system {}\n", "YAML tags are not allowed"),
+    ("- just\n- a list\n", "a recipe must be a mapping of sections (got list)"),
+    ("vmpc: 1\npredictor: {type: sna, checkpoint: checkpoints/no-such.pt}\n",
+     "predictor.checkpoint: file not found: checkpoints/no-such.pt"),
+]
+
+
+@pytest.mark.parametrize("text,message", BAD, ids=[m.split(":")[0] + f"-{i}" for i, (_, m) in enumerate(BAD)])
+def test_bad_recipe_message(tmp_path, text, message):
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    with pytest.raises(RecipeError) as info:
+        load_recipe(path)
+    msg = str(info.value)
+    assert "\n" not in msg
+    assert msg.startswith(f"{path}: "), msg
+    assert message in msg, msg
+
+
+def test_bad_recipe_via_cli_exit_2_one_line_nothing_written(tmp_path, vmpc_cli):
+    path = tmp_path / "x.yaml"
+    path.write_text("vmpc: 1\noptimizer: {type: cem, samples: 100, elites: 300}\n")
+    before = sorted(p.name for p in tmp_path.iterdir())
+    for command in (["validate", path], ["run", path, "--out", tmp_path / "run"]):
+        res = vmpc_cli(*command)
+        assert res.returncode == 2, res.stderr
+        lines = res.stderr.strip().splitlines()
+        assert lines == [f"vmpc: error: {path}: optimizer.elites: must be <= samples (got 300)"]
+        assert "Traceback" not in res.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_missing_recipe_file(tmp_path, vmpc_cli):
+    res = vmpc_cli("validate", tmp_path / "nope.yaml")
+    assert res.returncode == 2
+    assert res.stderr.strip() == f"vmpc: error: {tmp_path / 'nope.yaml'}: file not found"
+
+
+def test_good_recipe_validates_and_fills_defaults(tmp_path):
+    path = tmp_path / "good.yaml"
+    path.write_text(GOOD)
+    recipe = load_recipe(path)
+    assert recipe.seed == 3
+    assert recipe.config("optimizer").samples == 200
+    assert recipe.data["optimizer"]["type"] == "cem"
+    assert recipe.data["sampler"]["lift_values"] == 4
+    opt = recipe.build("optimizer")
+    assert opt.config.elites == 10
+
+
+def test_set_overrides_are_typed_and_validated(tmp_path):
+    path = tmp_path / "good.yaml"
+    path.write_text(GOOD)
+    recipe = load_recipe(path, ["optimizer.samples=50", "optimizer.elites=5", "seed=9"])
+    assert recipe.config("optimizer").samples == 50 and recipe.seed == 9
+    with pytest.raises(RecipeError, match=r"good.yaml: optimizer.elites: must be <= samples \(got 80\)"):
+        load_recipe(path, ["optimizer.elites=80", "optimizer.samples=60"])
+    with pytest.raises(RecipeError, match="expected key.path=value"):
+        load_recipe(path, ["optimizer.samples"])
+    with pytest.raises(RecipeError, match="optimizer.sample: unknown key"):
+        load_recipe(path, ["optimizer.sample=3"])
+
+
+def test_relative_paths_resolve_against_recipe_folder_then_repo_root(tmp_path, root):
+    (tmp_path / "weights.pt").write_bytes(b"x")
+    path = tmp_path / "r.yaml"
+    path.write_text("vmpc: 1\npredictor: {type: sna, checkpoint: weights.pt}\n")
+    assert load_recipe(path).data["predictor"]["checkpoint"] == str(tmp_path / "weights.pt")
+    path.write_text("vmpc: 1\npredictor: {type: sna, checkpoint: pyproject.toml}\n")
+    assert load_recipe(path).data["predictor"]["checkpoint"] == str(root / "pyproject.toml")
+
+
+def test_every_shipped_recipe_validates(root):
+    recipes = sorted((root / "recipes").rglob("*.yaml"))
+    assert len(recipes) >= 5
+    for path in recipes:
+        load_recipe(path)

@@ -1,0 +1,121 @@
+"""Plugin discovery through real entry points: built-ins, duplicates, broken plugins, disabling, laziness."""
+
+import json
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from vmpc import registry
+from vmpc.errors import PluginError
+from vmpc.interfaces import KINDS
+
+BUILTINS = {
+    "predictor": {"dna", "cdna", "sna", "sna-general", "sna-transformed"},
+    "cost": {"neg-log-prob", "expected-distance"},
+    "sampler": {"continuous", "hybrid-lift"},
+    "optimizer": {"cem", "mppi"},
+    "env": {"sawyer-push"},
+}
+
+
+def make_dist(site, dist, module, body):
+    """Install a tiny distribution into `site`: a dist-info with a `vmpc` entry point, and its module."""
+    info = site / f"{dist.replace('-', '_')}-0.3.dist-info"
+    info.mkdir(parents=True)
+    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {dist}\nVersion: 0.3\n")
+    (info / "entry_points.txt").write_text(f"[vmpc]\nmain = {module}\n")
+    (site / f"{module}.py").write_text(textwrap.dedent(body))
+
+
+DUPLICATE = """
+    from vmpc.hookspecs import ComponentSpec, hookimpl
+    @hookimpl
+    def vmpc_components():
+        return [ComponentSpec("cost", "expected-distance", "vmpc_costs.expected_distance:ExpectedDistance", "dup")]
+"""
+BROKEN = "raise ImportError('libfoo.so: cannot open shared object file')\n"
+
+
+def test_builtins_are_registered_through_entry_points():
+    reg = registry.registry(refresh=True)
+    assert not reg.failed, reg.failed
+    for kind, expected in BUILTINS.items():
+        assert expected <= set(registry.names(kind)), (kind, registry.names(kind))
+        for name in expected:
+            assert reg.get(kind, name).dist == "vmpc"
+
+
+def test_unknown_name_suggests_the_closest():
+    with pytest.raises(PluginError, match=r"unknown optimizer 'cme' \(did you mean 'cem'\?\)"):
+        registry.registry().get("optimizer", "cme")
+
+
+def test_create_validates_params():
+    opt = registry.create("optimizer", "cem", {"samples": 50, "elites": 5})
+    assert opt.config.samples == 50 and opt.config.elites == 5
+    from vmpc.errors import ConfigError
+    with pytest.raises(ConfigError, match="elites: must be <= samples"):
+        registry.create("optimizer", "cem", {"samples": 5, "elites": 10})
+
+
+def test_every_component_appears_in_vmpc_list_and_docs(vmpc_cli, root):
+    out = vmpc_cli("list")
+    assert out.returncode == 0, out.stderr
+    docs = "\n".join(p.read_text() for p in (root / "docs").rglob("*.md"))
+    reg = registry.registry(refresh=True)
+    assert reg.entries
+    for (kind, name), entry in reg.entries.items():
+        line = next((ln for ln in out.stdout.splitlines() if ln.split()[:1] == [name]), None)
+        assert line is not None, f"{kind} {name} missing from `vmpc list`"
+        assert entry.dist in line and entry.description in line
+        assert f"`{name}`" in docs, f"{kind} {name} is not documented in docs/"
+
+
+def test_duplicate_names_both_distributions(tmp_path, vmpc_cli):
+    make_dist(tmp_path, "vmpc-dup-costs", "vmpc_dup_costs", DUPLICATE)
+    out = vmpc_cli("list", env={"PYTHONPATH": str(tmp_path)})
+    assert out.returncode == 2
+    assert "expected-distance" in out.stdout and "vmpc-dup-costs" in out.stdout and " vmpc " in out.stdout
+    # and creating anything refuses while the conflict stands, naming both
+    code = ("from vmpc import registry\n"
+            "try:\n registry.create('cost', 'expected-distance', {})\n"
+            "except Exception as e: print(type(e).__name__, e)")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env={"PYTHONPATH": str(tmp_path), "PATH": ""})
+    assert "PluginError" in res.stdout and "vmpc-dup-costs" in res.stdout and "vmpc and" in res.stdout
+
+
+def test_broken_plugin_is_listed_and_others_work(tmp_path, vmpc_cli):
+    make_dist(tmp_path, "vmpc-broken", "vmpc_broken", BROKEN)
+    out = vmpc_cli("list", env={"PYTHONPATH": str(tmp_path)})
+    assert out.returncode == 0, out.stderr
+    assert "failed to load" in out.stdout
+    assert "vmpc-broken" in out.stdout and "libfoo.so" in out.stdout
+    assert "cem" in out.stdout and "expected-distance" in out.stdout
+
+
+def test_disable_plugins_skips_distributions(tmp_path, vmpc_cli):
+    make_dist(tmp_path, "vmpc-broken", "vmpc_broken", BROKEN)
+    make_dist(tmp_path, "vmpc-dup-costs", "vmpc_dup_costs", DUPLICATE)
+    out = vmpc_cli("list", env={"PYTHONPATH": str(tmp_path),
+                                "VMPC_DISABLE_PLUGINS": "vmpc-broken, vmpc-dup-costs"})
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "vmpc-broken" not in out.stdout and "vmpc-dup-costs" not in out.stdout
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["list"], ["validate", "recipes/sna_expdist.yaml"]])
+def test_light_commands_import_neither_robosuite_nor_mujoco(argv, root):
+    code = ("import sys, json\nfrom vmpc.cli import main\n"
+            "try:\n    rc = main(%r)\nexcept SystemExit as e:\n    rc = e.code\n"
+            "heavy = sorted(m for m in sys.modules if m.split('.')[0] in ('robosuite', 'mujoco'))\n"
+            "print('RESULT', json.dumps({'rc': rc, 'heavy': heavy}))" % argv)
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=root)
+    result = json.loads(res.stdout.split("RESULT", 1)[1])
+    assert result["rc"] in (0, None), res.stdout + res.stderr
+    assert result["heavy"] == []
+
+
+def test_kinds_are_the_design_kinds():
+    assert KINDS == ("predictor", "cost", "sampler", "optimizer", "env")

@@ -1,0 +1,134 @@
+"""The `vmpc` console script.
+
+Every subcommand imports its implementation on demand, so `vmpc --help`, `vmpc list` and `vmpc validate` stay
+light (neither robosuite nor mujoco is imported by them). User errors (VmpcError) print one line and exit 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from vmpc.errors import VmpcError
+
+EXIT_USER_ERROR = 2
+
+
+def _recipe_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("recipe", help="YAML recipe, e.g. recipes/sna_expdist.yaml")
+    p.add_argument("--out", default=None, help="output folder (default: the recipe's own, or runs/<name>-<time>/)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY.PATH=VALUE",
+                   help="override a recipe value (repeatable), validated like the file")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from vmpc import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="vmpc", description="Visual model-predictive control with action-conditioned video prediction.",
+        epilog="Example: vmpc run recipes/sna_expdist.yaml")
+    parser.add_argument("--version", action="version", version=f"vmpc {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    p = sub.add_parser("list", help="list installed components by kind, and plugins that failed to load")
+    p.add_argument("--kind", default=None, help="only this kind (predictor, cost, sampler, optimizer, env)")
+    p.set_defaults(func="vmpc.cli:cmd_list")
+
+    p = sub.add_parser("validate", help="validate a recipe without running anything")
+    _recipe_args(p)
+    p.set_defaults(func="vmpc.cli:cmd_validate")
+
+    p = sub.add_parser("collect", help="collect random pushing episodes into HDF5 shards (resumable)")
+    _recipe_args(p)
+    p.add_argument("--episodes", type=int, default=None, help="number of episodes (default: the recipe's)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: the recipe's)")
+    p.set_defaults(func="vmpc.collect:main_collect", needs_recipe=True)
+
+    p = sub.add_parser("data", help="dataset tools")
+    data_sub = p.add_subparsers(dest="data_command", metavar="DATA_COMMAND")
+    q = data_sub.add_parser("check", help="verify a dataset folder and print its statistics")
+    q.add_argument("dir", help="dataset folder (with manifest.json)")
+    q.set_defaults(func="vmpc.data:main_data_check")
+
+    p = sub.add_parser("train", help="train a video predictor (also under torchrun)")
+    _recipe_args(p)
+    p.add_argument("--data", default=None, help="dataset folder (default: the recipe's train.data)")
+    p.add_argument("--iterations", type=int, default=None, help="total training iterations")
+    p.add_argument("--resume", action="store_true", help="continue from the last checkpoint in --out")
+    p.set_defaults(func="vmpc.train:main_train", needs_recipe=True)
+
+    p = sub.add_parser("run", help="run visual MPC on one task and write a run folder with a report")
+    _recipe_args(p)
+    p.set_defaults(func="vmpc.mpc:main_run", needs_recipe=True)
+
+    p = sub.add_parser("bench", help="run a benchmark suite for several methods (resumable)")
+    _recipe_args(p)
+    p.add_argument("--episodes", type=int, default=None, help="limit the number of tasks per method")
+    p.add_argument("--workers", type=int, default=None, help="parallel worker processes")
+    p.set_defaults(func="vmpc.bench:main_bench", needs_recipe=True)
+
+    p = sub.add_parser("report", help="(re)build the HTML report of a run folder")
+    p.add_argument("run_dir", help="a folder written by `vmpc run`")
+    p.set_defaults(func="vmpc.report:main_report")
+    return parser
+
+
+def _resolve(target: str):
+    module_name, _, attr = target.partition(":")
+    return getattr(importlib.import_module(module_name), attr)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return EXIT_USER_ERROR if args.command else 0
+    try:
+        func = _resolve(args.func)
+        if getattr(args, "needs_recipe", False):
+            from vmpc.recipe import load_recipe
+
+            return int(func(load_recipe(args.recipe, args.overrides), args) or 0)
+        return int(func(args) or 0)
+    except VmpcError as exc:
+        print(f"vmpc: error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}", file=sys.stderr)
+        return EXIT_USER_ERROR
+    except KeyboardInterrupt:
+        print("vmpc: interrupted", file=sys.stderr)
+        return 130
+
+
+def cmd_list(args) -> int:
+    from vmpc.interfaces import KINDS
+    from vmpc.registry import registry
+
+    reg = registry()
+    kinds = [args.kind] if args.kind else list(KINDS)
+    for kind in kinds:
+        entries = sorted((e for (k, _), e in reg.entries.items() if k == kind), key=lambda e: e.name)
+        print(f"{kind}s:" if entries else f"{kind}s: (none)")
+        width = max((len(e.name) for e in entries), default=0)
+        for e in entries:
+            print(f"  {e.name:<{width}}  {e.dist} {e.version}  {e.description}")
+    for msg in reg.duplicates:
+        print(f"error: {msg}")
+    if reg.failed:
+        print("failed to load:")
+        for dist, ep, err in reg.failed:
+            print(f"  {dist} ({ep}): {err}")
+    return EXIT_USER_ERROR if reg.duplicates else 0
+
+
+def cmd_validate(args) -> int:
+    from vmpc.recipe import load_recipe
+
+    recipe = load_recipe(args.recipe, args.overrides)
+    sections = [s for s in recipe.data if isinstance(recipe.data[s], dict)]
+    print(f"{recipe.path}: ok ({', '.join(sections)})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,135 @@
+"""The component interfaces every plugin implements (see DESIGN.md, "Interfaces").
+
+Tensor conventions: batch first; images float32 in [0, 1] as (B, T, 3, H, W) with row 0 at the top;
+pixel coordinates (row, col); pixel distributions (B, T, P, H, W), each (H, W) map summing to 1.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import ClassVar, NamedTuple
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict
+
+try:  # torch is a hard dependency, but keep `vmpc list` importable while it is being installed
+    import torch
+    from torch import Tensor, nn
+except ImportError:  # pragma: no cover
+    torch = None
+    Tensor = "Tensor"  # type: ignore[misc,assignment]
+    nn = None
+
+
+class ComponentConfig(BaseModel):
+    """Base for every component's `Config`: unknown keys are errors."""
+
+    model_config = ConfigDict(extra="forbid")
+
+
+class Prediction(NamedTuple):
+    images: Tensor  # (B, T, 3, H, W) predicted frames t+1..t+T
+    pixel_dists: Tensor  # (B, T, P, H, W) propagated designated-pixel distributions
+
+
+_Module = nn.Module if nn is not None else object
+
+
+class VideoPredictor(_Module):  # kind "predictor"
+    """Action-conditioned video predictor that also moves designated-pixel distributions."""
+
+    name: ClassVar[str] = ""
+    Config: ClassVar[type[ComponentConfig]] = ComponentConfig
+    context_frames: int = 2
+
+    def forward(self, images, states, actions, pixel_dists=None, *, ground_truth=None,
+                sampling_prob=0.0) -> Prediction:
+        # images (B, C0, 3, H, W) context; states (B, C0, S); actions (B, C0+T-1, A);
+        # pixel_dists (B, P, H, W) at the last context frame; ground_truth (B, C0+T-1, 3, H, W) for
+        # scheduled sampling with probability `sampling_prob` of feeding the true frame.
+        raise NotImplementedError
+
+
+class PlanningCost:  # kind "cost"
+    name: ClassVar[str] = ""
+    Config: ClassVar[type[ComponentConfig]] = ComponentConfig
+
+    def __call__(self, pixel_dists, goals, weights=None) -> Tensor:  # (B,)
+        # pixel_dists (B, T, P, H, W); goals (P, 2) float (row, col); weights (P,), default ones.
+        raise NotImplementedError
+
+
+class ActionSampler:  # kind "sampler"
+    name: ClassVar[str] = ""
+    Config: ClassVar[type[ComponentConfig]] = ComponentConfig
+    dim: int = 0  # real-valued dimensions per distinct step
+
+    def initial(self, horizon) -> tuple[Tensor, Tensor]:  # mean (T*dim,), cov (T*dim, T*dim)
+        raise NotImplementedError
+
+    def sample(self, mean, cov, n, generator) -> Tensor:  # (n, T, dim) real-valued
+        raise NotImplementedError
+
+    def to_actions(self, raw) -> Tensor:  # (n, T, A) executable (rounded, clipped)
+        raise NotImplementedError
+
+
+Objective = Callable[["Tensor"], "Tensor"]  # (n, T, A) actions -> (n,) costs
+
+
+class Optimizer:  # kind "optimizer"
+    name: ClassVar[str] = ""
+    Config: ClassVar[type[ComponentConfig]] = ComponentConfig
+
+    def optimize(self, objective: Objective, sampler: ActionSampler, horizon: int,
+                 generator) -> Tensor:  # best action sequence (T, A)
+        raise NotImplementedError
+
+
+class Observation(NamedTuple):  # numpy
+    image: np.ndarray  # (H, W, 3) uint8, row 0 = top of the picture
+    state: np.ndarray  # (S,) end-effector position
+    objects: dict  # object name -> (3,) world position
+
+
+class Task(NamedTuple):  # one benchmark configuration
+    name: str
+    seed: int  # the seed fixes the scene layout
+    designated: np.ndarray  # (P, 2) start pixels (row, col)
+    goals: np.ndarray  # (P, 2) goal pixels; a stationary pixel's goal is its start
+    objects: list  # the object each designated pixel sits on (for true final positions)
+
+    @property
+    def stationary(self) -> np.ndarray:  # (P,) bool
+        return np.all(np.asarray(self.designated) == np.asarray(self.goals), axis=-1)
+
+
+class Env:  # kind "env"; wraps robosuite
+    name: ClassVar[str] = ""
+    Config: ClassVar[type[ComponentConfig]] = ComponentConfig
+
+    def reset(self, seed=None, task=None) -> Observation:
+        raise NotImplementedError
+
+    def step(self, action) -> Observation:  # action (A,): dx, dy in metres, lift steps (integer)
+        raise NotImplementedError
+
+    def project(self, world_xyz) -> np.ndarray:  # (2,) (row, col) in image pixels
+        raise NotImplementedError
+
+    def tasks(self, suite) -> list[Task]:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        pass
+
+
+KINDS = ("predictor", "cost", "sampler", "optimizer", "env")
+
+
+def path_field(default=None, kind: str = "input", **kwargs):
+    """A config field holding a file or folder path. The recipe loader resolves a relative path against the
+    recipe's folder, then the repository root; `kind="input"` paths must exist (checked at validation)."""
+    from pydantic import Field
+
+    return Field(default, json_schema_extra={"vmpc_path": kind}, **kwargs)

@@ -1,0 +1,247 @@
+"""YAML recipes → validated configuration, in two stages.
+
+Stage one checks the top level (schema version, known sections, a `type` for every component section) and finds
+each component in the registry; stage two lets the component's own pydantic `Config` validate its options, so an
+unknown option is reported in the component's own terms. Every error is one line naming the file and key path:
+
+    recipes/x.yaml: optimizer.elites: must be <= samples (got 300)
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import importlib
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from vmpc.errors import ConfigError, PluginError, RecipeError
+
+SCHEMA_VERSION = 1
+COMPONENT_SECTIONS = {"env": "env", "predictor": "predictor", "cost": "cost", "sampler": "sampler",
+                      "optimizer": "optimizer"}
+# Core sections are validated by models that live with the code that uses them (imported on demand).
+CORE_SECTIONS = {
+    "mpc": "vmpc.mpc:MpcConfig",
+    "task": "vmpc.mpc:TaskConfig",
+    "collect": "vmpc.collect:CollectConfig",
+    "train": "vmpc.train:TrainConfig",
+    "bench": "vmpc.bench:BenchConfig",
+}
+SCALARS = {"vmpc": int, "name": str, "seed": int, "device": str, "description": str}
+TOP_LEVEL = [*SCALARS, *COMPONENT_SECTIONS, *CORE_SECTIONS]
+
+
+def repo_root() -> Path:
+    """The checkout this package runs from (for an installed wheel: the current directory)."""
+    here = Path(__file__).resolve().parents[1]
+    return here if (here / "pyproject.toml").exists() else Path.cwd()
+
+
+@dataclass
+class Recipe:
+    path: Path
+    data: dict  # validated top level, component params validated and paths resolved
+    configs: dict = field(default_factory=dict)  # section -> validated pydantic model
+
+    @property
+    def seed(self) -> int:
+        return int(self.data.get("seed", 0))
+
+    @property
+    def name(self) -> str:
+        return str(self.data.get("name") or self.path.stem)
+
+    def config(self, section: str):
+        """The validated Config of a component or core section (core sections get their defaults if absent)."""
+        if section not in self.configs:
+            if section in CORE_SECTIONS:
+                self.configs[section] = _validate_core(self.path, section, {})
+            else:
+                raise RecipeError(f"{self.path}: {section}: section missing")
+        return self.configs[section]
+
+    def build(self, section: str):
+        """Instantiate the component of a section through the registry."""
+        from vmpc import registry
+
+        if section not in COMPONENT_SECTIONS:
+            raise ValueError(f"{section} is not a component section")
+        if section not in self.data:
+            raise RecipeError(f"{self.path}: {section}: section missing (it needs at least a `type:`)")
+        return registry.create(COMPONENT_SECTIONS[section], self.data[section]["type"], self.config(section))
+
+    def run_dir(self, out: str | Path | None = None, name: str | None = None) -> Path:
+        """Create the run folder (default runs/<name>-<time>/) and write the resolved recipe into it."""
+        if out is None:
+            stamp = time.strftime("%Y%m%d-%H%M%S")
+            out = Path("runs") / f"{name or self.name}-{stamp}"
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        with open(out / "recipe.yaml", "w") as f:
+            yaml.safe_dump(self.data, f, sort_keys=False)
+        return out
+
+
+def load_recipe(path: str | Path, overrides: list[str] | None = None) -> Recipe:
+    """Read, override, and validate a recipe. Raises RecipeError with a one-line message."""
+    path = Path(path)
+    data = read_yaml(path)
+    for item in overrides or []:
+        apply_override(path, data, item)
+    return validate(path, data)
+
+
+def read_yaml(path: Path) -> dict:
+    if not path.exists():
+        raise RecipeError(f"{path}: file not found")
+    if path.is_dir():
+        raise RecipeError(f"{path}: is a folder, not a recipe file")
+    try:
+        text = path.read_text()
+        data = yaml.safe_load(text)
+    except yaml.constructor.ConstructorError as exc:
+        raise RecipeError(f"{path}: line {_line(exc)}: YAML tags are not allowed ({exc.problem})") from None
+    except yaml.YAMLError as exc:
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise RecipeError(f"{path}: line {_line(exc)}: malformed YAML: {problem}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise RecipeError(f"{path}: cannot read: {exc}") from None
+    if not isinstance(data, dict):
+        raise RecipeError(f"{path}: a recipe must be a mapping of sections (got {type(data).__name__})")
+    return data
+
+
+def _line(exc) -> str:
+    mark = getattr(exc, "problem_mark", None)
+    return str(mark.line + 1) if mark is not None else "?"
+
+
+def apply_override(path: Path, data: dict, item: str) -> None:
+    """`--set optimizer.samples=100`: the value is parsed as YAML (safe), so numbers and lists keep their type."""
+    key, sep, raw = item.partition("=")
+    if not sep or not key.strip():
+        raise RecipeError(f"{path}: --set {item}: expected key.path=value")
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else None
+    except yaml.YAMLError:
+        raise RecipeError(f"{path}: --set {item}: value is not valid YAML") from None
+    parts = key.strip().split(".")
+    node = data
+    for i, part in enumerate(parts[:-1]):
+        child = node.get(part)
+        if child is None:
+            child = node[part] = {}
+        if not isinstance(child, dict):
+            raise RecipeError(f"{path}: --set {item}: {'.'.join(parts[:i + 1])} is not a section")
+        node = child
+    node[parts[-1]] = value
+
+
+def validate(path: Path, data: dict) -> Recipe:
+    from vmpc import registry
+
+    data = copy.deepcopy(data)
+    version = data.get("vmpc")
+    if version is None:
+        raise RecipeError(f"{path}: vmpc: missing schema version (add `vmpc: {SCHEMA_VERSION}` at the top)")
+    if version != SCHEMA_VERSION or isinstance(version, bool):
+        raise RecipeError(f"{path}: vmpc: unknown schema version {version!r} (this vmpc reads {SCHEMA_VERSION})")
+    for key in data:
+        if key not in TOP_LEVEL:
+            raise RecipeError(f"{path}: {key}: unknown section{_did_you_mean(key, TOP_LEVEL)}")
+    for key, typ in SCALARS.items():
+        if key in data and (not isinstance(data[key], typ) or isinstance(data[key], bool)):
+            raise RecipeError(f"{path}: {key}: must be {typ.__name__} (got {data[key]!r})")
+
+    recipe = Recipe(path=path, data=data)
+    for section, kind in COMPONENT_SECTIONS.items():
+        if section not in data:
+            continue
+        params = data[section]
+        if not isinstance(params, dict):
+            raise RecipeError(f"{path}: {section}: must be a mapping with a `type:` (got {params!r})")
+        if "type" not in params:
+            raise RecipeError(f"{path}: {section}.type: missing (available: {', '.join(registry.names(kind))})")
+        params = dict(params)
+        name = params.pop("type")
+        try:
+            entry = registry.registry().get(kind, str(name))
+            cls = entry.load()
+        except PluginError as exc:
+            raise RecipeError(f"{path}: {section}.type: {exc}") from None
+        resolve_paths(path, section, cls.Config, params)
+        recipe.configs[section] = _validated(path, section, cls.Config, params)
+        data[section] = {"type": name, **recipe.configs[section].model_dump(mode="json")}
+    for section in CORE_SECTIONS:
+        if section in data:
+            params = data[section]
+            if not isinstance(params, dict):
+                raise RecipeError(f"{path}: {section}: must be a mapping (got {params!r})")
+            recipe.configs[section] = _validate_core(path, section, params)
+            data[section] = recipe.configs[section].model_dump(mode="json")
+    return recipe
+
+
+def _validate_core(path: Path, section: str, params: dict):
+    module_name, _, attr = CORE_SECTIONS[section].partition(":")
+    try:
+        config_cls = getattr(importlib.import_module(module_name), attr)
+    except (ImportError, AttributeError) as exc:
+        raise RecipeError(f"{path}: {section}: this installation cannot read it ({exc})") from None
+    params = dict(params)
+    resolve_paths(path, section, config_cls, params)
+    return _validated(path, section, config_cls, params)
+
+
+def _validated(path: Path, section: str, config_cls, params: dict):
+    from vmpc.registry import validate_config
+
+    try:
+        return validate_config(config_cls, params)
+    except ConfigError as exc:
+        key = f"{section}.{exc.key}" if exc.key else section
+        raise RecipeError(f"{path}: {key}: {exc.message}") from None
+
+
+def resolve_paths(path: Path, section: str, config_cls, params: dict) -> None:
+    """Resolve the Config's path fields: relative to the recipe's folder first, then the repository root."""
+    for key, info in config_cls.model_fields.items():
+        extra = info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
+        kind = extra.get("vmpc_path")
+        value = params.get(key)
+        if not kind or not isinstance(value, str) or not value:
+            continue
+        params[key] = str(resolve_path(path, value, f"{section}.{key}", must_exist=(kind == "input")))
+
+
+def resolve_path(recipe_path: Path, value: str, key: str, must_exist: bool) -> Path:
+    p = Path(value).expanduser()
+    if p.is_absolute():
+        candidates = [p]
+    else:
+        candidates = [recipe_path.parent.resolve() / p, repo_root() / p]
+    for c in candidates:
+        if c.exists():
+            return c
+    if must_exist:
+        raise RecipeError(f"{recipe_path}: {key}: file not found: {value} "
+                          f"(looked in {', '.join(str(c.parent) for c in candidates)})")
+    # an output that does not exist yet: relative to the repository root (where `runs/`, `data/` live)
+    return candidates[-1]
+
+
+def _did_you_mean(word: str, choices) -> str:
+    close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1)
+    return f" (did you mean '{close[0]}'?)" if close else f"; valid: {', '.join(choices)}"
+
+
+def section_params(recipe: Recipe, section: str) -> dict[str, Any]:
+    """A component section's params without `type` (for building a component in another process)."""
+    params = dict(recipe.data[section])
+    params.pop("type", None)
+    return params

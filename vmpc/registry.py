@@ -1,0 +1,180 @@
+"""Plugin discovery and lookup by (kind, name).
+
+Every component, built-in or third-party, arrives through the `vmpc` entry-point group: each entry point
+names a module with a `vmpc_components` hook implementation. Component classes may be given lazily as
+"module:Class" strings, so listing and validating import neither torch-heavy models nor robosuite.
+"""
+
+from __future__ import annotations
+
+import difflib
+import importlib
+import importlib.metadata as md
+import os
+from dataclasses import dataclass, field
+from typing import Any
+
+import pluggy
+
+from vmpc import hookspecs
+from vmpc.errors import ConfigError, PluginError
+from vmpc.interfaces import KINDS
+
+GROUP = "vmpc"
+
+
+@dataclass
+class Entry:
+    kind: str
+    name: str
+    target: Any
+    description: str
+    dist: str
+    version: str
+    _cls: Any = None
+
+    def load(self):
+        """Import (once) and return the component class."""
+        if self._cls is None:
+            target = self.target
+            if isinstance(target, str):
+                module_name, _, attr = target.partition(":")
+                try:
+                    target = getattr(importlib.import_module(module_name), attr)
+                except Exception as exc:  # a broken plugin is the user's to fix, not a crash
+                    raise PluginError(
+                        f"{self.kind} '{self.name}' from {self.dist}: cannot import {self.target}: "
+                        f"{type(exc).__name__}: {exc}") from exc
+            self._cls = target
+        return self._cls
+
+
+@dataclass
+class Registry:
+    entries: dict = field(default_factory=dict)  # (kind, name) -> Entry
+    failed: list = field(default_factory=list)  # (distribution, entry point, error message)
+    duplicates: list = field(default_factory=list)  # messages
+
+    def get(self, kind: str, name: str) -> Entry:
+        if self.duplicates:
+            raise PluginError(self.duplicates[0])
+        if kind not in KINDS:
+            raise PluginError(f"unknown component kind '{kind}' (kinds: {', '.join(KINDS)})")
+        try:
+            return self.entries[(kind, name)]
+        except KeyError:
+            raise PluginError(unknown_name_message(kind, name, self.names(kind))) from None
+
+    def names(self, kind: str) -> list[str]:
+        return sorted(n for (k, n) in self.entries if k == kind)
+
+
+def unknown_name_message(kind: str, name: str, choices: list[str]) -> str:
+    msg = f"unknown {kind} '{name}'"
+    close = difflib.get_close_matches(str(name), choices, n=1)
+    if close:
+        msg += f" (did you mean '{close[0]}'?)"
+    return msg + (f"; available: {', '.join(choices)}" if choices else "; none installed")
+
+
+def _disabled() -> set[str]:
+    return {d.strip().lower() for d in os.environ.get("VMPC_DISABLE_PLUGINS", "").split(",") if d.strip()}
+
+
+def discover() -> Registry:
+    """Load every entry point of the `vmpc` group (skipping disabled distributions) into a fresh registry."""
+    reg = Registry()
+    pm = pluggy.PluginManager(GROUP)
+    pm.add_hookspecs(hookspecs)
+    disabled = _disabled()
+    seen_eps = set()
+    for ep in sorted(md.entry_points(group=GROUP), key=lambda e: (e.dist.name if e.dist else "", e.name)):
+        dist = ep.dist.name if ep.dist else "?"
+        version = ep.dist.version if ep.dist else "?"
+        if dist.lower() in disabled or (dist, ep.name) in seen_eps:
+            continue
+        seen_eps.add((dist, ep.name))
+        try:
+            module = ep.load()
+            pm.register(module, name=f"{dist}:{ep.name}")
+            specs = module.vmpc_components()
+            for spec in specs:
+                spec = hookspecs.ComponentSpec(*spec)
+                if spec.kind not in KINDS:
+                    raise PluginError(f"component '{spec.name}' has unknown kind '{spec.kind}'")
+                _add(reg, Entry(spec.kind, spec.name, spec.target, spec.description, dist, version))
+        except Exception as exc:  # one broken plugin must not take the others down
+            reg.failed.append((dist, ep.name, f"{type(exc).__name__}: {exc}"))
+    return reg
+
+
+def _add(reg: Registry, entry: Entry) -> None:
+    key = (entry.kind, entry.name)
+    other = reg.entries.get(key)
+    if other is not None and other.dist != entry.dist:
+        reg.duplicates.append(
+            f"{entry.kind} '{entry.name}' is provided by two distributions: {other.dist} and {entry.dist} "
+            f"(uninstall one, or set VMPC_DISABLE_PLUGINS={entry.dist})")
+    reg.entries[key] = entry
+
+
+_REGISTRY: Registry | None = None
+
+
+def registry(refresh: bool = False) -> Registry:
+    global _REGISTRY
+    if _REGISTRY is None or refresh:
+        _REGISTRY = discover()
+    return _REGISTRY
+
+
+def get_class(kind: str, name: str):
+    return registry().get(kind, name).load()
+
+
+def names(kind: str) -> list[str]:
+    """The registered component names of one kind."""
+    return registry().names(kind)
+
+
+def validate_params(kind: str, name: str, params: dict | None):
+    """Stage two of validation: the component's own pydantic Config. Raises ConfigError with the key path."""
+    cls = get_class(kind, name)
+    return validate_config(cls.Config, params or {})
+
+
+def create(kind: str, name: str, params: dict | None = None):
+    """Build a component from validated params: `create("optimizer", "cem", {"samples": 100})`."""
+    cls = get_class(kind, name)
+    config = params if isinstance(params, cls.Config) else validate_config(cls.Config, params or {})
+    return cls(config)
+
+
+def validate_config(config_cls, params: dict):
+    import pydantic
+
+    if not isinstance(params, dict):
+        raise ConfigError("", f"must be a mapping of options (got {type(params).__name__})")
+    try:
+        return config_cls.model_validate(params)
+    except pydantic.ValidationError as exc:
+        err = exc.errors()[0]
+        raise ConfigError(".".join(str(p) for p in err["loc"]), _pydantic_message(err, config_cls)) from None
+
+
+def _pydantic_message(err: dict, config_cls) -> str:
+    kind = err.get("type", "")
+    loc = err.get("loc", ())
+    if kind == "extra_forbidden":
+        fields = list(config_cls.model_fields) if len(loc) == 1 else []
+        close = difflib.get_close_matches(str(loc[-1]), fields, n=1)
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        return f"unknown key{hint}; valid keys: {', '.join(fields)}" if fields else "unknown key"
+    msg = err.get("msg", "invalid value")
+    for prefix in ("Value error, ", "Assertion failed, "):
+        if msg.startswith(prefix):
+            msg = msg[len(prefix):]
+    msg = msg[:1].lower() + msg[1:]
+    if kind != "value_error" and "input" in err and not isinstance(err["input"], dict):
+        msg += f" (got {err['input']!r})"
+    return msg

@@ -1,0 +1,139 @@
+"""Fixed-length training windows cut from the episodes of an HDF5 trajectory dataset.
+
+The paper trains on 15-step windows randomly shifted within 30-step trajectories. Which windows a batch holds
+is a pure function of (seed, iteration, rank), so a resumed run draws exactly the batches the uninterrupted
+run would have drawn, with no sampler state to save.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import h5py
+import numpy as np
+import torch
+
+from vmpc.errors import DataError
+
+
+def episode_group(key: str) -> str:
+    """The HDF5 group path of an episode: keys may be given bare ('demo_3') or as paths ('data/demo_3')."""
+    key = key.strip("/")
+    return key if key.startswith("data/") else f"data/{key}"
+
+
+def episode_lengths(episodes: list[tuple[str, str]]) -> np.ndarray:
+    """(E,) frame count of each (shard_path, key) episode, read from HDF5 metadata only (no pixels)."""
+    lengths = np.zeros(len(episodes), dtype=np.int64)
+    by_shard: dict[str, list[int]] = {}
+    for index, (shard, _) in enumerate(episodes):
+        by_shard.setdefault(str(shard), []).append(index)
+    for shard, indices in by_shard.items():
+        with h5py.File(shard, "r") as f:
+            for index in indices:
+                lengths[index] = f[episode_group(episodes[index][1])]["obs/image"].shape[0]
+    return lengths
+
+
+def split_episodes(keys: list[str], val_fraction: float) -> tuple[list[int], list[int]]:
+    """Deterministic train/validation split by episode: the order of sha1(key) decides, so the split does not
+    depend on the training seed or on the order the shards were listed in."""
+    n_val = 0 if val_fraction <= 0 else max(1, round(val_fraction * len(keys)))
+    if n_val >= len(keys):
+        raise DataError(f"dataset has {len(keys)} episode(s): too few for val_fraction {val_fraction} "
+                        "(need at least one training episode)")
+    order = sorted(range(len(keys)), key=lambda i: hashlib.sha1(keys[i].encode()).hexdigest())
+    val = sorted(order[:n_val])
+    train = sorted(order[n_val:])
+    return train, val
+
+
+def sample_windows(lengths: np.ndarray, episode_ids: list[int], count: int, window: int,
+                   generator: torch.Generator) -> list[tuple[int, int]]:
+    """`count` random (episode, start) pairs: episodes uniformly from `episode_ids`, starts uniformly over
+    every offset at which a `window`-frame slice fits."""
+    picks = torch.randint(len(episode_ids), (count,), generator=generator).tolist()
+    windows = []
+    for pick in picks:
+        episode = episode_ids[pick]
+        offsets = int(lengths[episode]) - window + 1
+        start = int(torch.randint(offsets, (1,), generator=generator))
+        windows.append((episode, start))
+    return windows
+
+
+def batch_generator(seed: int, iteration: int, rank: int) -> torch.Generator:
+    """The generator that draws the windows of one (iteration, rank) batch."""
+    # Mix the three numbers into one 63-bit seed; distinct (seed, iteration, rank) give distinct streams.
+    digest = hashlib.blake2b(f"{seed}:{iteration}:{rank}".encode(), digest_size=8).digest()
+    return torch.Generator().manual_seed(int.from_bytes(digest, "little") >> 1)
+
+
+class WindowBatches(torch.utils.data.Sampler):
+    """Yields, for iterations start..stop-1, the list of (episode, start) windows of this rank's batch."""
+
+    def __init__(self, lengths, episode_ids, batch_size: int, window: int, seed: int, start: int, stop: int,
+                 rank: int = 0):
+        self.lengths, self.episode_ids = lengths, episode_ids
+        self.batch_size, self.window, self.seed, self.rank = batch_size, window, seed, rank
+        self.start, self.stop = start, stop
+
+    def __len__(self):
+        return max(0, self.stop - self.start)
+
+    def __iter__(self):
+        for iteration in range(self.start, self.stop):
+            gen = batch_generator(self.seed, iteration, self.rank)
+            yield sample_windows(self.lengths, self.episode_ids, self.batch_size, self.window, gen)
+
+
+class EpisodeWindows(torch.utils.data.Dataset):
+    """Map-style dataset indexed by (episode, start): reads just that window's slices from its shard.
+
+    h5py handles are opened on first use inside each process (DataLoader workers fork after construction,
+    and an HDF5 handle must not cross a fork)."""
+
+    def __init__(self, episodes: list[tuple[str, str]], window: int):
+        self.episodes = [(str(shard), episode_group(key)) for shard, key in episodes]
+        self.window = window
+        self._files: dict[str, h5py.File] = {}
+        self._pid = None
+
+    def _file(self, shard: str) -> h5py.File:
+        import os
+
+        if self._pid != os.getpid():  # first use in this process: drop handles inherited through fork
+            self._files, self._pid = {}, os.getpid()
+        if shard not in self._files:
+            self._files[shard] = h5py.File(shard, "r")
+        return self._files[shard]
+
+    def __getitem__(self, item: tuple[int, int]) -> dict:
+        episode, start = item
+        shard, group = self.episodes[episode]
+        g = self._file(shard)[group]
+        stop = start + self.window
+        return {
+            "image": torch.from_numpy(np.ascontiguousarray(g["obs/image"][start:stop])),  # (L, H, W, 3) uint8
+            "state": torch.from_numpy(np.asarray(g["obs/state"][start:stop], dtype=np.float32)),  # (L, S)
+            "actions": torch.from_numpy(np.asarray(g["actions"][start:stop], dtype=np.float32)),  # (L, A)
+        }
+
+    def __len__(self):  # the windows are drawn by WindowBatches; length is only informative
+        return len(self.episodes)
+
+    def __getstate__(self):  # spawn-started workers pickle the dataset: never pickle open handles
+        state = dict(self.__dict__)
+        state["_files"], state["_pid"] = {}, None
+        return state
+
+
+def to_model_batch(batch: dict, device) -> dict:
+    """Collated uint8 windows -> float tensors on `device`: image (B, L, H, W, 3) -> (B, L, 3, H, W) in [0, 1]."""
+    image = batch["image"].to(device, non_blocking=True).permute(0, 1, 4, 2, 3).float().div_(255.0)
+    return {"image": image, "state": batch["state"].to(device), "actions": batch["actions"].to(device)}
+
+
+def dataset_name(path: Path) -> str:
+    return Path(path).name
