@@ -8,7 +8,6 @@ run would have drawn, with no sampler state to save.
 from __future__ import annotations
 
 import hashlib
-from pathlib import Path
 
 import h5py
 import numpy as np
@@ -49,25 +48,35 @@ def split_episodes(keys: list[str], val_fraction: float) -> tuple[list[int], lis
     return train, val
 
 
+def random_start(lengths: np.ndarray, episode: int, window: int, generator: torch.Generator) -> int:
+    """A uniformly random first frame among every offset at which a `window`-frame slice fits."""
+    return int(torch.randint(int(lengths[episode]) - window + 1, (1,), generator=generator))
+
+
 def sample_windows(lengths: np.ndarray, episode_ids: list[int], count: int, window: int,
                    generator: torch.Generator) -> list[tuple[int, int]]:
-    """`count` random (episode, start) pairs: episodes uniformly from `episode_ids`, starts uniformly over
-    every offset at which a `window`-frame slice fits."""
+    """`count` random (episode, start) pairs: episodes uniformly from `episode_ids`, random starts."""
     picks = torch.randint(len(episode_ids), (count,), generator=generator).tolist()
-    windows = []
-    for pick in picks:
-        episode = episode_ids[pick]
-        offsets = int(lengths[episode]) - window + 1
-        start = int(torch.randint(offsets, (1,), generator=generator))
-        windows.append((episode, start))
-    return windows
+    return [(episode_ids[p], random_start(lengths, episode_ids[p], window, generator)) for p in picks]
+
+
+def fixed_windows(lengths: np.ndarray, episode_ids: list[int], count: int, window: int) -> list[tuple[int, int]]:
+    """`count` windows round-robin over `episode_ids` with starts from a generator of their own: the same
+    validation windows for every run, whatever its seed."""
+    generator = torch.Generator().manual_seed(0)
+    return [(episode_ids[i % len(episode_ids)],
+             random_start(lengths, episode_ids[i % len(episode_ids)], window, generator)) for i in range(count)]
+
+
+def mixed_seed(*parts) -> int:
+    """One 63-bit seed from several numbers; distinct tuples give unrelated seeds."""
+    digest = hashlib.blake2b(":".join(map(str, parts)).encode(), digest_size=8).digest()
+    return int.from_bytes(digest, "little") >> 1
 
 
 def batch_generator(seed: int, iteration: int, rank: int) -> torch.Generator:
     """The generator that draws the windows of one (iteration, rank) batch."""
-    # Mix the three numbers into one 63-bit seed; distinct (seed, iteration, rank) give distinct streams.
-    digest = hashlib.blake2b(f"{seed}:{iteration}:{rank}".encode(), digest_size=8).digest()
-    return torch.Generator().manual_seed(int.from_bytes(digest, "little") >> 1)
+    return torch.Generator().manual_seed(mixed_seed("batch", seed, iteration, rank))
 
 
 class WindowBatches(torch.utils.data.Sampler):
@@ -89,51 +98,33 @@ class WindowBatches(torch.utils.data.Sampler):
 
 
 class EpisodeWindows(torch.utils.data.Dataset):
-    """Map-style dataset indexed by (episode, start): reads just that window's slices from its shard.
+    """Map-style dataset indexed by (episode, start) over a vmpc.data.Dataset.
 
-    h5py handles are opened on first use inside each process (DataLoader workers fork after construction,
-    and an HDF5 handle must not cross a fork)."""
+    Episodes are stored as one compressed chunk each, so reading the whole episode and slicing costs the
+    same as reading the slice. The Dataset opens its h5py handles lazily per process, so DataLoader workers
+    (forked or spawned after this is built) never share one."""
 
-    def __init__(self, episodes: list[tuple[str, str]], window: int):
-        self.episodes = [(str(shard), episode_group(key)) for shard, key in episodes]
+    def __init__(self, dataset, window: int):
+        self.dataset = dataset
         self.window = window
-        self._files: dict[str, h5py.File] = {}
-        self._pid = None
-
-    def _file(self, shard: str) -> h5py.File:
-        import os
-
-        if self._pid != os.getpid():  # first use in this process: drop handles inherited through fork
-            self._files, self._pid = {}, os.getpid()
-        if shard not in self._files:
-            self._files[shard] = h5py.File(shard, "r")
-        return self._files[shard]
 
     def __getitem__(self, item: tuple[int, int]) -> dict:
         episode, start = item
-        shard, group = self.episodes[episode]
-        g = self._file(shard)[group]
+        ep = self.dataset.read_episode(episode)
         stop = start + self.window
-        return {
-            "image": torch.from_numpy(np.ascontiguousarray(g["obs/image"][start:stop])),  # (L, H, W, 3) uint8
-            "state": torch.from_numpy(np.asarray(g["obs/state"][start:stop], dtype=np.float32)),  # (L, S)
-            "actions": torch.from_numpy(np.asarray(g["actions"][start:stop], dtype=np.float32)),  # (L, A)
-        }
+        return {"image": torch.from_numpy(np.ascontiguousarray(ep["image"][start:stop])),  # (L, H, W, 3) uint8
+                "state": torch.from_numpy(np.ascontiguousarray(ep["state"][start:stop])),  # (L, S)
+                "actions": torch.from_numpy(np.ascontiguousarray(ep["actions"][start:stop]))}  # (L, A)
 
-    def __len__(self):  # the windows are drawn by WindowBatches; length is only informative
-        return len(self.episodes)
+    def __len__(self):  # windows are drawn by WindowBatches; this is only informative
+        return len(self.dataset)
 
-    def __getstate__(self):  # spawn-started workers pickle the dataset: never pickle open handles
-        state = dict(self.__dict__)
-        state["_files"], state["_pid"] = {}, None
-        return state
+    def collate(self, pairs: list[tuple[int, int]]) -> dict:
+        """The batch of the given (episode, start) windows, read in this process."""
+        return torch.utils.data.default_collate([self[p] for p in pairs])
 
 
 def to_model_batch(batch: dict, device) -> dict:
     """Collated uint8 windows -> float tensors on `device`: image (B, L, H, W, 3) -> (B, L, 3, H, W) in [0, 1]."""
     image = batch["image"].to(device, non_blocking=True).permute(0, 1, 4, 2, 3).float().div_(255.0)
     return {"image": image, "state": batch["state"].to(device), "actions": batch["actions"].to(device)}
-
-
-def dataset_name(path: Path) -> str:
-    return Path(path).name

@@ -1,0 +1,122 @@
+"""Throughput of the sawyer-push env against raw robosuite.
+
+    .venv/bin/python benchmarks/bench_env.py [--steps 60] [--image-size 64] [--out benchmarks/results/env.json]
+
+Measures, on the same task, controller and control period:
+  raw robosuite steps/s with robosuite's own camera observation (the baseline the wrapper must keep >= 80%
+  of), raw robosuite steps/s without a camera, vmpc env steps/s (its fast renderer included), frames/s of the
+  renderer alone, one 30-step episode (reset + 30 steps + frames), and soft vs hard reset time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+from vmpc_envs.env import make_robosuite_task
+from vmpc_envs.layout import sample_layout
+
+import vmpc.registry
+
+SCENE = ["cube", "block", "cylinder"]
+
+
+def _random_goals(task, rng, steps, height_m):
+    """Absolute (x, y, z, grip) commands a random pusher would send: small moves around the start."""
+    site = task.robots[0].eef_site_id["right"]
+    for _ in range(steps):
+        xy = task.sim.data.site_xpos[site][:2] + rng.normal(0, 0.035, 2)
+        yield np.array([*np.clip(xy, -0.15, 0.15), height_m, 1.0])
+
+
+def _raw_steps_per_s(config, steps, rng, **robosuite_kwargs) -> float:
+    task = make_robosuite_task(config, **robosuite_kwargs)
+    layout = sample_layout(0, SCENE, config.workspace_xy)
+    task.placements = {n: (layout.xy[n], layout.yaw[n]) for n in SCENE}
+    task.reset()
+    height_m = task.table_top_z + config.push_height_m
+    task.step(next(_random_goals(task, rng, 1, height_m)))  # warm-up (first render, JIT)
+    start = time.perf_counter()
+    for goal in _random_goals(task, rng, steps, height_m):
+        obs, *_ = task.step(goal)
+    elapsed = time.perf_counter() - start
+    if robosuite_kwargs.get("use_camera_obs"):
+        assert obs["pushview_image"].shape == (config.image_size, config.image_size, 3)
+    task.close()
+    return steps / elapsed
+
+
+def _hard_reset_s(config, repeats=3) -> float:
+    task = make_robosuite_task(config, hard_reset=True)
+    start = time.perf_counter()
+    for _ in range(repeats):
+        task.reset()
+    elapsed = (time.perf_counter() - start) / repeats
+    task.close()
+    return elapsed
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=60, help="timed steps per measurement")
+    parser.add_argument("--image-size", type=int, default=64)
+    parser.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "env.json")
+    args = parser.parse_args(argv)
+
+    env = vmpc.registry.create("env", "sawyer-push", {"objects": SCENE, "image_size": args.image_size})
+    config = env.config
+    rng = np.random.default_rng(0)
+    results = {"image_size": args.image_size, "steps": args.steps, "load_average_1min": os.getloadavg()[0],
+               "control_period_s": config.control_period_s, "sim_timestep_s": config.sim_timestep_s}
+
+    results["raw_camera_steps_per_s"] = _raw_steps_per_s(
+        config, max(10, args.steps // 3), rng, use_camera_obs=True, has_offscreen_renderer=True,
+        camera_names="pushview", camera_heights=args.image_size, camera_widths=args.image_size)
+    results["raw_no_camera_steps_per_s"] = _raw_steps_per_s(config, args.steps, rng)
+
+    env.reset(seed=0)
+    env.step([0.0, 0.0, 0])
+    start = time.perf_counter()
+    for _ in range(args.steps):
+        env.step([*rng.normal(0, 0.035, 2), 0])
+    results["vmpc_steps_per_s"] = args.steps / (time.perf_counter() - start)
+
+    start = time.perf_counter()
+    for _ in range(3 * args.steps):
+        env.render()
+    results["render_frames_per_s"] = 3 * args.steps / (time.perf_counter() - start)
+
+    episodes = []
+    for seed in range(3):
+        start = time.perf_counter()
+        env.reset(seed=seed)
+        for _ in range(30):
+            env.step([*rng.normal(0, 0.035, 2), int(rng.random() < 0.2) * rng.integers(1, env.lift_values)])
+        episodes.append(time.perf_counter() - start)
+    results["episode_30_steps_s"] = float(np.mean(episodes))
+
+    start = time.perf_counter()
+    for seed in range(5):
+        env.reset(seed=seed)
+    results["soft_reset_s"] = (time.perf_counter() - start) / 5
+    env.close()
+    results["hard_reset_s"] = _hard_reset_s(config)
+
+    results["ratio_vmpc_to_raw_camera"] = results["vmpc_steps_per_s"] / results["raw_camera_steps_per_s"]
+    results["ratio_vmpc_to_raw_no_camera"] = results["vmpc_steps_per_s"] / results["raw_no_camera_steps_per_s"]
+    results["targets"] = {"ratio_vmpc_to_raw_camera >= 0.8": results["ratio_vmpc_to_raw_camera"] >= 0.8,
+                          "episode_30_steps_s < 1": results["episode_30_steps_s"] < 1.0}
+    for key, value in results.items():
+        print(f"{key:32s} {value:.3f}" if isinstance(value, float) else f"{key:32s} {value}")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(results, indent=2) + "\n")
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,325 @@
+"""`sawyer-push`: the vmpc Env around the robosuite SawyerPush task.
+
+Importing this module (and validating its Config) imports neither robosuite nor mujoco; the simulator is
+built on first use of an env instance.
+
+Actions are (dx, dy, lift) as in the paper: (dx, dy) moves the end-effector horizontally in metres (clipped
+to +-max_step_m), at pushing height; an integer lift n > 0 raises it (clear of every object) for this and
+the next n - 1 steps, after which it comes back down. One env step is one robosuite control step of
+`control_period_s`, long enough for the OSC position controller to reach the commanded point.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import logging
+import os
+from typing import Literal
+
+import numpy as np
+from pydantic import Field, field_validator, model_validator
+
+from vmpc.errors import VmpcError
+from vmpc.interfaces import ComponentConfig, Env, Observation, Task
+from vmpc_envs.layout import sample_layout, stream
+from vmpc_envs.objects import CATALOGUE, OBJECT_SETS
+
+_GRIP_CLOSED = 1.0  # closed fingers make a compact pusher
+
+
+def _check_object_names(names) -> None:
+    unknown = [n for n in names if n not in CATALOGUE]
+    if unknown:
+        raise ValueError(f"unknown object '{unknown[0]}'; valid objects: {', '.join(CATALOGUE)}")
+
+
+class SawyerPushEnv(Env):
+    name = "sawyer-push"
+
+    class Config(ComponentConfig):
+        image_size: int = Field(64, ge=16, le=256, description="square camera image side in pixels")
+        objects: list[str] | None = Field(
+            None, description="fixed objects of every scene (e.g. [cube]); None: draw from object_set")
+        object_set: Literal["seen", "unseen"] = Field(
+            "seen", description="catalogue set scenes are drawn from when `objects` is not given")
+        num_objects: tuple[int, int] = Field((1, 3), description="[min, max] objects per drawn scene")
+        max_step_m: float = Field(0.07, gt=0, le=0.15, description="clip of |dx|, |dy| per step (metres)")
+        lift_values: int = Field(4, ge=1, le=10, description="lift takes integers 0..lift_values-1")
+        workspace_xy: tuple[tuple[float, float], tuple[float, float]] = Field(
+            ((-0.15, 0.15), (-0.17, 0.17)), description="((xmin, xmax), (ymin, ymax)) world metres on the table")
+        push_height_m: float = Field(0.03, ge=0.02, le=0.1,
+                                     description="end-effector height above the table while pushing")
+        lift_height_m: float = Field(0.12, ge=0.05, le=0.3,
+                                     description="end-effector height above the table while lifted")
+        control_period_s: float = Field(0.2, gt=0, le=1.0, description="simulated seconds per env step")
+        sim_timestep_s: float = Field(0.004, gt=0, le=0.005, description="MuJoCo integration step")
+        controller_kp: float = Field(1500.0, gt=0, le=5000, description="OSC position stiffness")
+        camera_pos_m: tuple[float, float, float] = Field((0.40, 0.0, 1.42), description="camera position")
+        camera_target_m: tuple[float, float, float] = Field((-0.05, 0.0, 0.8), description="point looked at")
+        camera_fovy_deg: float = Field(40.0, gt=5, lt=120, description="vertical field of view")
+
+        @field_validator("objects")
+        @classmethod
+        def _known_objects(cls, names):
+            if names is not None:
+                _check_object_names(names)
+                if not 1 <= len(names) <= 3:
+                    raise ValueError(f"must name 1 to 3 objects (got {len(names)})")
+                if len(set(names)) != len(names):
+                    raise ValueError(f"must not repeat an object (got {names})")
+            return names
+
+        @field_validator("num_objects")
+        @classmethod
+        def _object_range(cls, rng):
+            if not 1 <= rng[0] <= rng[1] <= 3:
+                raise ValueError(f"must be [min, max] with 1 <= min <= max <= 3 (got {list(rng)})")
+            return rng
+
+        @field_validator("workspace_xy")
+        @classmethod
+        def _workspace_order(cls, ws):
+            if not all(lo < hi for lo, hi in ws):
+                raise ValueError(f"each range must be (min, max) with min < max (got {ws})")
+            return ws
+
+        @model_validator(mode="after")
+        def _heights(self):
+            if self.lift_height_m <= self.push_height_m:
+                raise ValueError(f"lift_height_m must be > push_height_m (got {self.lift_height_m})")
+            return self
+
+    def __init__(self, config: SawyerPushEnv.Config):
+        self.config = config
+        self.workspace_xy = config.workspace_xy
+        self.max_step_m = config.max_step_m
+        self.lift_values = config.lift_values
+        self.image_size = config.image_size
+        self._sim = None  # robosuite SawyerPush, built lazily
+        self._renderer = None
+        self._lift_steps_left = 0
+        self._last_warning_count = 0
+        self._scene: list[str] = []
+        self._suites: dict = {}  # suite -> list[Task], built once per env
+
+    # -- construction ---------------------------------------------------------------------------------
+
+    @property
+    def sim_env(self):
+        """The robosuite task (built on first use)."""
+        if self._sim is None:
+            self._build()
+        return self._sim
+
+    def _build(self) -> None:
+        from vmpc_envs.render import FixedCameraRenderer
+
+        self._sim = make_robosuite_task(self.config)
+        sim = self._sim.sim
+        self._renderer = FixedCameraRenderer(sim.model._model, sim.data._data, self._sim.CAMERA,
+                                             self.config.image_size)
+        self._eef_site = self._sim.robots[0].eef_site_id["right"]
+
+    # -- Env interface --------------------------------------------------------------------------------
+
+    def scene_objects(self, seed: int | None) -> list[str]:
+        """The objects of the scene `reset(seed)` builds (without a task)."""
+        if self.config.objects is not None:
+            return list(self.config.objects)
+        rng = stream(seed, "objects")
+        pool = [spec.name for spec in OBJECT_SETS[self.config.object_set]]
+        lo, hi = self.config.num_objects
+        count = int(rng.integers(lo, hi + 1))
+        return [pool[i] for i in sorted(rng.choice(len(pool), size=count, replace=False))]
+
+    def reset(self, seed=None, task=None) -> Observation:
+        if seed is None:
+            seed = task.seed if task is not None else int(np.random.SeedSequence().generate_state(1)[0])
+        env = self.sim_env
+        scene = list(dict.fromkeys(task.objects)) if task is not None else self.scene_objects(seed)
+        _check_scene(scene)
+        self._scene = scene
+        layout = sample_layout(seed, scene, self.workspace_xy)
+        env.placements = {name: (layout.xy[name], layout.yaw[name]) for name in scene}
+        import robosuite.macros as macros
+
+        with _sim_timestep(macros, self.config.sim_timestep_s):  # the reset rebuilds the controllers
+            env.reset()
+        self._lift_steps_left = 0
+        self._move_to_start(layout.ee_xy)
+        self._last_warning_count = self._warning_count()
+        return self.observe()
+
+    def step(self, action) -> Observation:
+        action = np.asarray(action, dtype=float).reshape(-1)
+        if action.shape != (3,):
+            raise ValueError(f"action must be (dx, dy, lift), got shape {action.shape}")
+        delta_xy = np.clip(action[:2], -self.max_step_m, self.max_step_m)
+        lift = int(np.clip(np.rint(action[2]), 0, self.lift_values - 1))
+        self._lift_steps_left = max(self._lift_steps_left, lift)
+        lifted = self._lift_steps_left > 0
+        self._lift_steps_left = max(0, self._lift_steps_left - 1)
+        (x0, x1), (y0, y1) = self.workspace_xy
+        # Relative to where the end-effector is (like robosuite's delta input), so a blocked push does not
+        # wind up a distant target.
+        target_xy = np.clip(self.ee_position()[:2] + delta_xy, (x0, y0), (x1, y1))
+        self._command(target_xy, lifted)
+        return self.observe()
+
+    def observe(self) -> Observation:
+        return Observation(image=self.render(), state=self.ee_position(),
+                           objects={name: self._sim.object_position(name) for name in self._scene})
+
+    def render(self) -> np.ndarray:  # (H, W, 3) uint8, row 0 = top
+        if self._renderer is None:
+            self._build()
+        return self._renderer.render()
+
+    def project(self, world_xyz) -> np.ndarray:  # (..., 2) float (row, col)
+        if self._renderer is None:
+            self._build()
+        return self._renderer.project(world_xyz)
+
+    def tasks(self, suite) -> list[Task]:
+        """The benchmark configurations of `suite` (deterministic; building them resets the env)."""
+        from vmpc_envs.tasks import build_suite
+
+        if suite not in self._suites:
+            self._suites[suite] = build_suite(self, suite)
+        return list(self._suites[suite])
+
+    def object_mask(self) -> dict:
+        """Object name -> (H, W) bool: where the object is visible in the current frame."""
+        if self._renderer is None:
+            self._build()
+        geom_ids = self._renderer.segment()
+        geom_body = self._sim.sim.model.geom_bodyid
+        body_of_pixel = np.where(geom_ids >= 0, geom_body[np.maximum(geom_ids, 0)], -1)
+        return {name: body_of_pixel == self._sim.object_body_ids[name] for name in self._scene}
+
+    def unstable(self) -> str | None:
+        """Why the last step is not fit for training data, or None."""
+        state = np.concatenate([self._sim.sim.data.qpos, self._sim.sim.data.qvel])
+        if not np.all(np.isfinite(state)):
+            return "NaN or inf in the simulator state"
+        warnings = self._warning_count()
+        if warnings > self._last_warning_count:
+            self._last_warning_count = warnings
+            return f"MuJoCo warning ({warnings} so far)"
+        (x0, x1), (y0, y1) = self.workspace_xy
+        margin_m = 0.1
+        for name in self._scene:
+            x, y, z = self._sim.object_position(name)
+            if z < self._sim.table_top_z - 0.01:
+                return f"object '{name}' fell off the table"
+            if not (x0 - margin_m <= x <= x1 + margin_m and y0 - margin_m <= y <= y1 + margin_m):
+                return f"object '{name}' left the workspace"
+        return None
+
+    def config_fingerprint(self) -> dict:
+        """What defines the data distribution: the config plus the catalogue entries it can draw from."""
+        used = self.config.objects or [spec.name for spec in OBJECT_SETS[self.config.object_set]]
+        fingerprint = {"env": self.name, "config": self.config.model_dump(mode="json"),
+                       "objects": {n: CATALOGUE[n]._asdict() for n in used}}
+        return json.loads(json.dumps(fingerprint))  # plain lists, as it reads back from a manifest
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        if self._sim is not None:
+            self._sim.close()
+            self._sim = None
+
+    # -- helpers ----------------------------------------------------------------------------------------
+
+    @property
+    def scene(self) -> list[str]:
+        """Object names of the current scene."""
+        return list(self._scene)
+
+    def ee_position(self) -> np.ndarray:  # (3,) world xyz of the gripper site
+        return np.array(self._sim.sim.data.site_xpos[self._eef_site])
+
+    def ee_height(self, lifted: bool) -> float:
+        cfg = self.config
+        return self.sim_env.table_top_z + (cfg.lift_height_m if lifted else cfg.push_height_m)
+
+    def _command(self, target_xy, lifted: bool, steps: int = 1) -> None:
+        goal = np.array([target_xy[0], target_xy[1], self.ee_height(lifted), _GRIP_CLOSED])
+        for _ in range(steps):
+            self._sim.step(goal)
+
+    def _move_to_start(self, start_xy) -> None:
+        # Over the start point at lift height first, so the arm does not sweep through objects, then down.
+        self._command(start_xy, lifted=True, steps=2)
+        self._command(start_xy, lifted=False, steps=2)
+
+    def _warning_count(self) -> int:
+        return int(sum(w.number for w in self._sim.sim.data._data.warning))
+
+
+def make_robosuite_task(config: SawyerPushEnv.Config, **overrides):
+    """The robosuite SawyerPush task for `config` (`robosuite.make`, like robosuite's own tasks).
+
+    `overrides` go to robosuite (the benchmark turns robosuite's own camera observation on with them).
+    """
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    with _quiet_robosuite():
+        import robosuite
+        import robosuite.macros as macros
+        from robosuite.controllers import load_composite_controller_config
+
+        import vmpc_envs.sawyer_push_task  # noqa: F401  (defining the class registers it with robosuite)
+
+        controller = load_composite_controller_config(robot="Sawyer")
+        # Absolute world-frame goals: the env computes each step's target itself (dx, dy, lift height).
+        controller["body_parts"]["right"].update(
+            type="OSC_POSITION", input_type="absolute", input_ref_frame="world",
+            kp=[config.controller_kp] * 3 + [150.0] * 3, kp_limits=[0, max(300.0, config.controller_kp)])
+        kwargs = dict(
+            object_specs=list(CATALOGUE.values()), camera_pos=config.camera_pos_m,
+            camera_target=config.camera_target_m, camera_fovy=config.camera_fovy_deg,
+            controller_configs=controller, control_freq=1.0 / config.control_period_s,
+            initialization_noise=None, use_camera_obs=False, has_renderer=False, has_offscreen_renderer=False,
+            hard_reset=False,  # one model holds every object, so a soft reset suffices (and is much faster)
+            ignore_done=True, horizon=10**9)
+        kwargs.update(overrides)
+        with _sim_timestep(macros, config.sim_timestep_s):
+            return robosuite.make("SawyerPush", **kwargs)
+
+
+def _check_scene(names) -> None:
+    try:
+        _check_object_names(names)
+    except ValueError as exc:
+        raise VmpcError(f"task objects: {exc}") from None
+
+
+@contextlib.contextmanager
+def _quiet_robosuite():
+    # robosuite's import and controller loading log set-up nags (private macro file, optional robot
+    # packages, "loading controller configuration") on every build; keep its errors only.
+    logger = logging.getLogger("robosuite_logs")
+
+    def errors_only(record):
+        return record.levelno >= logging.ERROR
+
+    logger.addFilter(errors_only)
+    try:
+        yield
+    finally:
+        logger.removeFilter(errors_only)
+
+
+@contextlib.contextmanager
+def _sim_timestep(macros, timestep_s: float):
+    # robosuite reads its global SIMULATION_TIMESTEP while building the model and controllers; restore it
+    # so other robosuite envs in the process keep their default.
+    saved = macros.SIMULATION_TIMESTEP
+    macros.SIMULATION_TIMESTEP = timestep_s
+    try:
+        yield
+    finally:
+        macros.SIMULATION_TIMESTEP = saved

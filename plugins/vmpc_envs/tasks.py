@@ -1,0 +1,147 @@
+"""Benchmark task suites of `sawyer-push`, generated deterministically from seeded layouts.
+
+Each task searches seeds (a fixed sequence per suite and index) for a layout with the wanted arrangement,
+using the pure layout function, then resets the simulator on it: designated pixels are the projections of
+the objects' true top centres after the reset (visible in the frame, checked with the segmentation
+render), goals are projections of reachable table points. No hand labelling.
+
+- push-seen / push-unseen: 20 each, one object, its designated pixel 10-25 px from its goal.
+- stationary-seen / stationary-unseen: 4 each, push object A past object B, whose pixel must stay put.
+- lift-over: 4, objects A and B side by side form a wall between the end-effector and A's far side; A must
+  come towards the end-effector, so the arm goes over (or around) the wall, and B must stay put.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from vmpc.errors import VmpcError
+from vmpc.interfaces import Task
+from vmpc_envs.layout import sample_layout, stream
+from vmpc_envs.objects import CATALOGUE, OBJECT_SETS
+
+GOAL_PX = (10.0, 25.0)  # allowed designated-to-goal distance at 64x64 (scaled with image_size)
+SEEDS_PER_TASK = 4000  # layout candidates tried per task; the pure filters make this cheap
+SUITES = {  # suite -> (first seed, object set, number of tasks, generator name)
+    "push-seen": (100_000, "seen", 20, "push"),
+    "push-unseen": (200_000, "unseen", 20, "push"),
+    "stationary-seen": (300_000, "seen", 4, "stationary"),
+    "stationary-unseen": (400_000, "unseen", 4, "stationary"),
+    "lift-over": (500_000, "seen", 4, "lift_over"),
+}
+
+
+def build_suite(env, suite: str) -> list[Task]:
+    if suite not in SUITES:
+        raise VmpcError(f"unknown task suite '{suite}'; valid suites: {', '.join(SUITES)}")
+    first_seed, object_set, count, kind = SUITES[suite]
+    pool = [spec.name for spec in OBJECT_SETS[object_set]]
+    generator = {"push": _push, "stationary": _stationary, "lift_over": _lift_over}[kind]
+    tasks = []
+    for index in range(count):
+        names = [pool[index % len(pool)]] if kind == "push" else [pool[index % len(pool)],
+                                                                  pool[(index + 1) % len(pool)]]
+        for seed in range(first_seed + index * SEEDS_PER_TASK, first_seed + (index + 1) * SEEDS_PER_TASK):
+            task = _realise(env, f"{suite}/{index:02d}", seed, names, generator)
+            if task is not None:
+                tasks.append(task)
+                break
+        else:
+            raise RuntimeError(f"{suite}: no layout found for task {index} in {SEEDS_PER_TASK} seeds")
+    return tasks
+
+
+def _realise(env, name, seed, objects, generator) -> Task | None:
+    """Try one seed: the generator's pure plan, then the simulator's true positions, projected."""
+    layout = sample_layout(seed, objects, env.workspace_xy)
+    plan = generator(env, layout, objects, stream(seed, "goal"))
+    if plan is None:  # plan: goal world xy per designated object (None: stays put)
+        return None
+    obs = env.reset(seed=seed, task=Task(name, seed, np.zeros((0, 2)), np.zeros((0, 2)), list(objects)))
+    masks = env.object_mask()
+    designated, goals = [], []
+    for obj, goal_xy in plan.items():
+        top = obs.objects[obj] + (0.0, 0.0, CATALOGUE[obj].half_height_m)
+        start_px = np.rint(env.project(top)).astype(int)
+        if not (_inside(env, start_px) and masks[obj][tuple(start_px)]):
+            return None  # occluded by the arm, or off the picture
+        goal_px = start_px if goal_xy is None else np.rint(env.project((*goal_xy, top[2]))).astype(int)
+        if goal_xy is not None and not (_inside(env, goal_px) and _goal_distance_ok(env, start_px, goal_px)):
+            return None
+        designated.append(start_px)
+        goals.append(goal_px)
+    return Task(name, seed, np.array(designated), np.array(goals), list(plan))
+
+
+def _push(env, layout, objects, rng):
+    (obj,) = objects
+    for _ in range(20):
+        angle = rng.uniform(0, 2 * np.pi)
+        direction = np.array([np.cos(angle), np.sin(angle)])
+        goal = layout.xy[obj] + rng.uniform(0.06, 0.2) * direction
+        if _reachable(env, obj, layout.xy[obj], goal) and _px_distance_ok(env, layout, obj, goal):
+            return {obj: goal}
+    return None
+
+
+def _stationary(env, layout, objects, rng):
+    mover, obstacle = objects
+    offset = layout.xy[obstacle] - layout.xy[mover]
+    reach = _radius(mover) + _radius(obstacle)
+    if not reach + 0.015 <= np.linalg.norm(offset) <= reach + 0.06:
+        return None
+    along = offset / np.linalg.norm(offset)
+    side = np.array([-along[1], along[0]]) * rng.choice([-1.0, 1.0])
+    # Right beside the obstacle: the straight push brushes it, a good plan steers around it.
+    goal = layout.xy[obstacle] + along * rng.uniform(0.0, 0.03) + side * (reach + 0.005)
+    if _reachable(env, mover, layout.xy[mover], goal) and _px_distance_ok(env, layout, mover, goal):
+        return {mover: goal, obstacle: None}
+    return None
+
+
+def _lift_over(env, layout, objects, rng):
+    mover, wall = objects
+    offset = layout.xy[wall] - layout.xy[mover]
+    gap = np.linalg.norm(offset) - _radius(mover) - _radius(wall)
+    if gap > 0.025:
+        return None
+    along = offset / np.linalg.norm(offset)
+    normal = np.array([-along[1], along[0]])
+    middle = (layout.xy[mover] + layout.xy[wall]) / 2
+    ee_side = np.dot(layout.ee_xy - middle, normal)
+    ee_along = np.dot(layout.ee_xy - middle, along)
+    if abs(ee_side) < 0.08 or abs(ee_along) > 0.05:  # the end-effector must face the wall, not its ends
+        return None
+    goal = layout.xy[mover] + np.sign(ee_side) * normal * rng.uniform(0.06, 0.12)
+    if _reachable(env, mover, layout.xy[mover], goal) and _px_distance_ok(env, layout, mover, goal):
+        return {mover: goal, wall: None}
+    return None
+
+
+def _radius(name) -> float:
+    return CATALOGUE[name].footprint_radius_m
+
+
+def _reachable(env, obj, start_xy, goal_xy) -> bool:
+    """The goal keeps the object on the workspace, and the pushing point behind the start is reachable."""
+    (x0, x1), (y0, y1) = env.workspace_xy
+    radius = _radius(obj)
+    direction = (goal_xy - start_xy) / max(1e-9, np.linalg.norm(goal_xy - start_xy))
+    behind = start_xy - direction * (radius + 0.03)
+    return bool(x0 + radius <= goal_xy[0] <= x1 - radius and y0 + radius <= goal_xy[1] <= y1 - radius
+                and x0 <= behind[0] <= x1 and y0 <= behind[1] <= y1)
+
+
+def _px_distance_ok(env, layout, obj, goal_xy) -> bool:
+    z = env.sim_env.table_top_z + 2 * CATALOGUE[obj].half_height_m  # the object's top face
+    start_px, goal_px = env.project([(*layout.xy[obj], z), (*goal_xy, z)])
+    return _goal_distance_ok(env, start_px, goal_px)
+
+
+def _goal_distance_ok(env, start_px, goal_px) -> bool:
+    scale = env.image_size / 64
+    return GOAL_PX[0] * scale <= float(np.linalg.norm(np.subtract(goal_px, start_px))) <= GOAL_PX[1] * scale
+
+
+def _inside(env, px) -> bool:
+    return bool(np.all((0 <= px) & (px < env.image_size)))

@@ -1,0 +1,543 @@
+"""Action-conditioned video predictors that move designated-pixel distributions (Finn 2016; Ebert 2017).
+
+One file, read top to bottom:
+
+1. `Config`           sizes (a "compact" or "paper" preset plus explicit overrides)
+2. `ConvLSTMCell`     one layer-normalised convolutional LSTM
+3. `Trunk`            the shared conv-LSTM encoder-decoder; action and state are tiled in at the bottleneck
+4. transformations    per-pixel kernels (DNA), whole-image kernels (CDNA), mask compositing
+5. `AdvectionPredictor` the recurrent roll-out: scheduled sampling, pixel maps, predicted states
+6. the five predictors; each differs only in its heads and in `composite`:
+   dna · cdna · sna (eq. 2) · sna-transformed · sna-general (eq. 1)
+
+Every predicted frame is a mask-weighted sum of transformed past frames. The pixel maps P (B, P, H, W) are
+stacked onto the image as extra channels, so they get exactly the image's kernels and masks, and are then
+renormalised to sum to 1. Kernels are gathering: out(p) = sum_o K(o) x(p + o), the same for DNA and CDNA.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from typing import ClassVar, Literal, NamedTuple
+
+import torch
+import torch.nn.functional as F
+from pydantic import Field, field_validator, model_validator
+from torch import Tensor, nn
+
+from vmpc.interfaces import ComponentConfig, Prediction, VideoPredictor, path_field
+
+# ----------------------------------------------------------------------------------------------------------
+# 1. Config
+
+PRESETS = {
+    # ~0.07 GFLOP per predicted 64x64 frame (FlopCounterMode). On CPU the cost of this model is memory
+    # traffic, not FLOPs, so the conv-LSTMs run at 16x16 and below and kernels/masks are predicted once per
+    # 2x2 pixel block: a CEM iteration of 200 sequences x 15 frames then takes ~1-2 s on two cores.
+    "compact": dict(widths=(16, 32, 64, 32, 16), kernel_size=3, dna_kernel=5, num_masks=2,
+                    lstm_stride=4, head_stride=2),
+    # The authors' Sawyer configuration: 5 conv-LSTMs (16, 32, 64, 32, 16) 5x5 from 32x32 down to an 8x8
+    # bottleneck, 9x9 DNA kernels predicted for every pixel of the 64x64 frame.
+    "paper": dict(widths=(16, 32, 64, 32, 16), kernel_size=5, dna_kernel=9, num_masks=2,
+                  lstm_stride=2, head_stride=1),
+}
+
+
+class Config(ComponentConfig):
+    size: Literal["compact", "paper"] = Field("compact", description="preset for the fields left unset")
+    widths: tuple[int, ...] | None = Field(
+        None, description="conv-LSTM widths, encoder -> bottleneck -> decoder; odd length, each encoder "
+                          "level halves the resolution")
+    kernel_size: int | None = Field(None, ge=1, description="conv-LSTM kernel size (odd)")
+    dna_kernel: int | None = Field(None, ge=1, description="side k of the k x k DNA / CDNA kernels (odd)")
+    num_masks: int | None = Field(None, ge=1, description="N: transformed images per step (DNA-family: the "
+                                                          "previous frame + N-1 per-pixel kernels)")
+    lstm_stride: int | None = Field(None, ge=1, description="the first conv-LSTM runs at image_size / "
+                                                            "lstm_stride (a power of 2)")
+    head_stride: int | None = Field(None, ge=1, description="kernels and masks are predicted once per s x s "
+                                                            "pixel block (1: every pixel, as in the paper)")
+    image_size: int = Field(64, ge=8, description="H = W of the frames, in pixels")
+    action_dim: int = Field(3, ge=1)
+    state_dim: int = Field(3, ge=1)
+    context_frames: int = Field(2, ge=1, description="real frames the prediction is conditioned on")
+    layer_norm: bool = True
+    autocast: Literal["none", "bf16"] = Field("bf16", description="bf16 autocast of the trunk and heads "
+                                                                  "(kernels, compositing and pixel maps "
+                                                                  "stay float32)")
+    device: str = Field("cpu", description="torch device the predictor is built on: cpu, cuda, auto")
+    checkpoint: str | None = path_field(None, description="trained weights (.pt from vmpc.checkpoint.save); "
+                                                          "the architecture then comes from the file")
+
+    @field_validator("kernel_size", "dna_kernel")
+    @classmethod
+    def _odd(cls, v):
+        if v is not None and v % 2 == 0:
+            raise ValueError(f"must be odd (got {v})")
+        return v
+
+    @field_validator("widths")
+    @classmethod
+    def _odd_length(cls, v):
+        if v is not None and (len(v) % 2 == 0 or min(v) < 1):
+            raise ValueError(f"must be an odd number of positive widths (got {list(v)})")
+        return v
+
+    @model_validator(mode="after")
+    def _fill_from_preset(self):
+        # Resolved here so a checkpoint's config dump holds concrete sizes, not a preset name whose
+        # meaning could change later.
+        for key, value in PRESETS[self.size].items():
+            if getattr(self, key) is None:
+                object.__setattr__(self, key, value)
+        for key in ("lstm_stride", "head_stride"):
+            value = getattr(self, key)
+            if value & (value - 1):
+                raise ValueError(f"{key} must be a power of 2 (got {value})")
+        if self.head_stride > self.lstm_stride:
+            raise ValueError(f"head_stride must be <= lstm_stride (got {self.head_stride} > {self.lstm_stride})")
+        divisor = self.lstm_stride * 2 ** (len(self.widths) // 2)
+        if self.image_size % divisor:
+            raise ValueError(f"image_size must be divisible by {divisor} (lstm_stride x 2^encoder levels) "
+                             f"(got {self.image_size})")
+        return self
+
+# ----------------------------------------------------------------------------------------------------------
+# 2. One conv-LSTM layer
+
+
+class ConvLSTMCell(nn.Module):
+    """LSTM whose gates are one convolution over [input, hidden]; layer norm on the output, as in Finn 2016.
+
+    On CPU the pointwise gate math, not the convolution, is most of the cost; it is written to make as few
+    passes over the (B, 4C, H, W) gate tensor as plain torch allows.
+    """
+
+    def __init__(self, in_channels: int, hidden: int, kernel_size: int, layer_norm: bool):
+        super().__init__()
+        self.hidden = hidden
+        self.gates = nn.Conv2d(in_channels + hidden, 4 * hidden, kernel_size, padding=kernel_size // 2)
+        self.norm = nn.GroupNorm(1, hidden) if layer_norm else nn.Identity()  # over (C, H, W) per sample
+
+    def forward(self, x: Tensor, state: tuple[Tensor, Tensor] | None) -> tuple[Tensor, Tensor, Tensor]:
+        """-> (output for the next layer, new h, new c)."""
+        if state is None:
+            zeros = x.new_zeros(x.shape[0], self.hidden, *x.shape[2:])
+            state = (zeros, zeros)
+        h, c = state
+        x, h, c = broadcast_batch(x, h, c)  # planning: B=1 context states meet B samples
+        gates = self.gates(torch.cat([x, h.to(x.dtype)], 1))  # (B, 4C, H, W): input, forget, output, cell
+        ifo = torch.sigmoid(gates[:, :3 * self.hidden])
+        i, f, o = ifo.chunk(3, 1)
+        c = torch.addcmul(f * c, i, torch.tanh(gates[:, 3 * self.hidden:]))
+        h = o * torch.tanh(c)
+        return self.norm(h), h, c
+
+
+def broadcast_batch(*tensors: Tensor) -> list[Tensor]:
+    """Expand batch-1 tensors to the largest batch (planning runs the shared context once, at B=1)."""
+    batch = max(t.shape[0] for t in tensors)
+    return [t if t.shape[0] == batch else t.expand(batch, *t.shape[1:]) for t in tensors]
+
+
+# ----------------------------------------------------------------------------------------------------------
+# 3. The shared trunk
+
+
+class TrunkOutput(NamedTuple):
+    features: Tensor  # (B, widths[-1], H/head_stride, W/head_stride) for the per-pixel heads
+    bottleneck: Tensor  # (B, widths[L//2], h, w) bottleneck output, for whole-image heads and the state
+
+
+class Trunk(nn.Module):
+    """Conv-LSTM encoder-decoder with U-Net skips; action and state are tiled in at the bottleneck.
+
+    image (H) -> space-to-depth + conv -> H/lstm_stride -> conv-LSTMs widths[0..n-1], each level halving the
+    resolution -> bottleneck conv-LSTM widths[n] (+ tiled action and state) -> decoder conv-LSTMs
+    widths[n+1..2n], each doubling it and seeing the encoder layer of its resolution -> transposed convs
+    up to H/head_stride.
+    """
+
+    def __init__(self, config: Config):
+        super().__init__()
+        widths, k, ln = config.widths, config.kernel_size, config.layer_norm
+        self.levels = len(widths) // 2
+        # Patchify stem: space-to-depth, then one conv. Much cheaper on CPU than strided convs over a
+        # 3-channel 64x64 image, for the same receptive field.
+        stride = config.lstm_stride
+        self.stem = nn.Sequential(nn.PixelUnshuffle(stride), nn.Conv2d(3 * stride * stride, widths[0], k, padding=k // 2),
+                                  nn.ReLU())
+        self.down = nn.ModuleList(
+            nn.Conv2d(widths[i], widths[i], 3, stride=2, padding=1) for i in range(self.levels))
+        cells = []
+        for i, width in enumerate(widths):
+            if i == 0:
+                in_ch = widths[0]
+            elif i < self.levels:
+                in_ch = widths[i - 1]
+            elif i == self.levels:
+                in_ch = widths[i - 1] + config.action_dim + config.state_dim
+            else:
+                in_ch = widths[i - 1] + widths[2 * self.levels - i]  # upsampled + encoder skip
+            cells.append(ConvLSTMCell(in_ch, width, k, ln))
+        self.cells = nn.ModuleList(cells)
+        up = []
+        for _ in range((config.lstm_stride // config.head_stride).bit_length() - 1):
+            up += [nn.ConvTranspose2d(widths[-1], widths[-1], 4, stride=2, padding=1), nn.ReLU()]
+        self.up = nn.Sequential(*up)
+
+    def forward(self, image: Tensor, state: Tensor, action: Tensor, memory: list | None):
+        # image (B, 3, H, W); state (B, S); action (B, A); memory: per-layer (h, c) or None
+        memory = memory or [None] * len(self.cells)
+        new_memory, skips = [], []
+        x = self.stem(image)  # (B, w0, H/lstm_stride, W/lstm_stride)
+        for i, cell in enumerate(self.cells):
+            if i == self.levels:  # bottleneck: condition on where the arm is and what it is told to do
+                cond = torch.cat(broadcast_batch(state, action.to(state.dtype)), 1)
+                cond = cond[:, :, None, None].expand(-1, -1, *x.shape[2:])
+                x = torch.cat(broadcast_batch(x, cond.to(x.dtype)), 1)  # (B, w + S + A, h, w)
+            elif i > self.levels:
+                x = F.interpolate(x, scale_factor=2.0, mode="nearest")  # (B, w, 2h, 2w)
+                x = torch.cat(broadcast_batch(x, skips[2 * self.levels - i]), 1)
+            x, h, c = cell(x, memory[i])
+            new_memory.append((h, c))
+            if i < self.levels:
+                skips.append(x)
+                x = self.down[i](x)  # halve the resolution
+            elif i == self.levels:
+                bottleneck = x
+        features = self.up(x)  # (B, w_last, H/head_stride, W/head_stride)
+        return TrunkOutput(features, bottleneck), new_memory
+
+
+# ----------------------------------------------------------------------------------------------------------
+# 4. Transformations and compositing (pure functions; the tests drive them with known kernels)
+
+
+def apply_pixel_kernels(x: Tensor, kernels: Tensor) -> Tensor:
+    """DNA: a normalised k x k kernel per output pixel, or per s x s block of output pixels.
+
+    x (Bx, C, H, W); kernels (B, k*k, H/s, W/s), summing to 1 over k*k -> (B, C, H, W).
+    A loop over the k*k taps with in-place multiply-adds: on CPU 10x faster than unfold, and its memory
+    stays at a few image-sized tensors even for 200 samples with 9x9 kernels. With s > 1 the frame is
+    split into its s*s pixel phases (pixel_unshuffle), so every tap is a contiguous slice.
+    """
+    taps, height, width = kernels.shape[1], x.shape[-2], x.shape[-1]
+    k, s = int(round(taps ** 0.5)), height // kernels.shape[-2]
+    pad = k // 2
+    batch, channels = max(x.shape[0], kernels.shape[0]), x.shape[1]
+    padded = F.pad(x, (pad, pad + (-(width + 2 * pad)) % s, pad, pad + (-(height + 2 * pad)) % s))
+    # phases[qy][qx] = padded[..., qy::s, qx::s]
+    unshuffled = F.pixel_unshuffle(padded, s).view(x.shape[0], channels, s, s, padded.shape[-2] // s,
+                                                    padded.shape[-1] // s)
+    out = x.new_zeros(s, s, batch, channels, height // s, width // s)
+    for py in range(s):
+        for px in range(s):
+            for tap in range(taps):
+                dy, dx = divmod(tap, k)
+                qy, oy = divmod(py + dy, s)  # row py+dy of the padded frame = phase oy, block row qy
+                qx, ox = divmod(px + dx, s)
+                src = unshuffled[:, :, oy, ox, qy:qy + height // s, qx:qx + width // s]
+                out[py, px].addcmul_(src, kernels[:, tap:tap + 1])
+    if s == 1:
+        return out[0, 0]
+    # (s, s, B, C, h, w) -> (B, C, h, s, w, s) -> (B, C, H, W)
+    return out.permute(2, 3, 4, 0, 5, 1).reshape(batch, channels, height, width)
+
+
+def apply_image_kernels(x: Tensor, kernels: Tensor) -> list[Tensor]:
+    """CDNA: N normalised k x k kernels per sample, each applied to the whole image.
+
+    x (Bx, C, H, W); kernels (B, N, k, k) -> N tensors (B, C, H, W).
+    """
+    batch, n, k, _ = kernels.shape
+    x = x.expand(batch, *x.shape[1:]) if x.shape[0] != batch else x
+    channels = x.shape[1]
+    with torch.autocast(x.device.type, enabled=False):  # pixel maps stay float32
+        # Channels become the conv batch and samples the groups: one grouped conv applies every sample's
+        # own N kernels to its own image.
+        out = F.conv2d(x.transpose(0, 1), kernels.reshape(batch * n, 1, k, k), padding=k // 2, groups=batch)
+    out = out.view(channels, batch, n, *x.shape[2:]).permute(2, 1, 0, 3, 4)  # (N, B, C, H, W)
+    return list(out.unbind(0))
+
+
+def composite(candidates: list[Tensor], masks: Tensor) -> Tensor:
+    """sum_i M_i * candidate_i; candidates each (B or 1, C, H, W), masks (B, M, H, W) summing to 1 over M."""
+    out = None
+    for i, candidate in enumerate(candidates):
+        if out is None:
+            out = candidate * masks[:, i:i + 1]
+        else:
+            out = out.addcmul_(candidate, masks[:, i:i + 1])  # in place: one pass fewer per candidate
+    return out
+
+
+def renormalise_(pixel_maps: Tensor) -> Tensor:
+    """(B, P, H, W), in place: each map divided by its sum (mass leaves at the border through zero padding)."""
+    return pixel_maps.div_(pixel_maps.sum((-2, -1), keepdim=True).clamp_min(1e-12))
+
+
+# ----------------------------------------------------------------------------------------------------------
+# 5. The recurrent roll-out shared by all five predictors
+
+
+class Rollout(NamedTuple):
+    images: Tensor  # (B, T, 3, H, W) predicted frames C0 .. C0+T-1
+    pixel_dists: Tensor  # (B, T, P, H, W)
+    states: Tensor  # (B, T, S) predicted states at the same frames (for the training state loss)
+
+
+class Heads(NamedTuple):
+    masks: Tensor  # (B, M, H, W), softmax over M
+    kernels: list  # per-pixel kernels, each (B, k*k, H/s, W/s), softmax over k*k
+
+
+class AdvectionPredictor(VideoPredictor):
+    """Trunk + heads. A subclass says how many masks and per-pixel kernels it needs (`head_sizes`) and how
+    it composites the next frame (`composite`); one 1x1 conv predicts all of them.
+
+    Step k (k = 0 .. C0+T-2) takes frame k, state k and action k and predicts frame k+1 and state k+1.
+    Frames k < C0 are real; later ones are the model's own predictions (or, under scheduled sampling,
+    ground truth with probability `sampling_prob` per sample). The "anchor" I_0 of the skip connections is
+    the latest real frame, min(k, C0-1): the last context frame once planning begins, never a future frame.
+    """
+
+    Config: ClassVar[type[Config]] = Config
+    history_frames: ClassVar[int] = 1  # past frames the compositing looks at (sna-general: its window)
+
+    def __init__(self, config: Config):
+        super().__init__()
+        ckpt = None
+        if config.checkpoint is not None:
+            from vmpc import checkpoint
+
+            ckpt = checkpoint.read(config.checkpoint, expect_name=self.name)
+            config = checkpoint.resolve_config(type(self).Config, config, ckpt, config.checkpoint)
+        self.config = config
+        self.context_frames = config.context_frames
+        self.trunk = Trunk(config)
+        feat, bott = config.widths[-1], config.widths[len(config.widths) // 2]
+        self.state_head = nn.Sequential(
+            nn.Linear(config.state_dim + config.action_dim + bott, 32), nn.ReLU(), nn.Linear(32, config.state_dim))
+        self.num_masks, self.num_kernels = self.head_sizes(config)
+        taps = config.dna_kernel ** 2
+        self.head = nn.Conv2d(feat, self.num_masks + self.num_kernels * taps, 1)
+        init_identity(self.head.bias.data[self.num_masks:].view(self.num_kernels, taps), config.dna_kernel)
+        self.build_extra_heads(feat, bott)
+        device = config.device
+        if device == "auto":
+            device = "cuda" if torch.cuda.is_available() else "cpu"
+        self.to(device)
+        self.checkpoint_metadata = {}
+        if ckpt is not None:
+            checkpoint.load_weights(self, ckpt, config.checkpoint)
+            self.checkpoint_metadata = ckpt["metadata"]
+
+    # --- what a subclass defines ----------------------------------------------------------------------------
+    def head_sizes(self, config: Config) -> tuple[int, int]:
+        """(masks, per-pixel kernels) predicted each step."""
+        raise NotImplementedError
+
+    def build_extra_heads(self, features: int, bottleneck: int) -> None:
+        """Heads beyond the per-pixel ones (CDNA's whole-image kernels)."""
+
+    def composite(self, out: TrunkOutput, current: Tensor, anchor: Tensor, history: list[Tensor]) -> Tensor:
+        """Next frame (B, 3+P, H, W) from the trunk output, the current frame, the anchor I_0 and the
+        window of past frames (oldest first, ending with `current`), each (B or 1, 3+P, H, W)."""
+        raise NotImplementedError
+
+    # --- the per-pixel heads --------------------------------------------------------------------------------
+    def heads(self, out: TrunkOutput) -> Heads:
+        logits = self.head(out.features)  # (B, M + K*k*k, H/s, W/s)
+        batch, _, height, width = logits.shape
+        masks = torch.softmax(logits[:, :self.num_masks], dim=1, dtype=torch.float32)
+        if self.config.head_stride > 1:  # one mask value per s x s block; nearest keeps the sum at 1
+            masks = F.interpolate(masks, scale_factor=float(self.config.head_stride), mode="nearest")
+        kernels = logits[:, self.num_masks:].reshape(batch, self.num_kernels, -1, height, width)
+        kernels = torch.softmax(kernels, dim=2, dtype=torch.float32)  # transition probabilities
+        return Heads(masks, list(kernels.unbind(1)))
+
+    # --- the roll-out ---------------------------------------------------------------------------------------
+    def forward(self, images, states, actions, pixel_dists=None, *, ground_truth=None,
+                sampling_prob=0.0) -> Prediction:
+        rollout = self.forward_with_states(images, states, actions, pixel_dists, ground_truth=ground_truth,
+                                           sampling_prob=sampling_prob)
+        return Prediction(rollout.images, rollout.pixel_dists)
+
+    def forward_with_states(self, images, states, actions, pixel_dists=None, *, ground_truth=None,
+                            ground_truth_states=None, sampling_prob=0.0) -> Rollout:
+        """images (B|1, C0, 3, H, W); states (B|1, C0, S); actions (B, C0+T-1, A);
+        pixel_dists (B|1, P, H, W) at frame C0-1 or None; ground_truth (B, >=C0+T-1, 3, H, W) true frames
+        0.. and ground_truth_states (B, >=C0+T-1, S) for scheduled sampling. Images of batch 1 are
+        expanded against a batch of action sequences only where they first differ."""
+        c0 = self.context_frames
+        steps = actions.shape[1]
+        if images.shape[1] < c0 or states.shape[1] < c0 or steps < c0:
+            raise ValueError(f"need {c0} context frames and states and >= {c0} actions (got "
+                             f"{images.shape[1]}, {states.shape[1]}, {steps})")
+        batch = actions.shape[0]
+        height, width = images.shape[-2:]
+        device = actions.device
+        if pixel_dists is None:
+            pixel_dists = images.new_zeros(images.shape[0], 0, height, width)
+        # While the past actions are shared by the whole batch, the warm-up runs once at batch 1.
+        shared = images.shape[0] == 1 and bool((actions[:, :c0 - 1] == actions[:1, :c0 - 1]).all())
+        use_truth = None
+        if ground_truth is not None and sampling_prob > 0:
+            use_truth = torch.rand(steps, batch, device=device) < sampling_prob  # per step, per sample
+
+        memory, history = None, []
+        anchor = None
+        frame, state = None, None
+        out_images, out_maps, out_states = [], [], []
+        for k in range(steps):
+            if k < c0:
+                image, state = images[:, k], states[:, k]
+                # Pixel maps exist from the last context frame on; before it they are not tracked.
+                maps = pixel_dists if k == c0 - 1 else pixel_dists.new_zeros(pixel_dists.shape)
+                frame = torch.cat(broadcast_batch(image, maps.to(image.dtype)), 1)
+                anchor = frame
+                history = [frame]
+            else:
+                frame, state = self._sample(frame, state, ground_truth, ground_truth_states, use_truth, k)
+                history[-1] = frame
+            action = actions[:1, k] if shared and k < c0 - 1 else actions[:, k]
+            window = ([anchor] * self.history_frames + history)[-self.history_frames:]
+            with self._autocast(device):  # trunk and heads; the compositing itself runs in float32
+                out, memory = self.trunk(frame[:, :3], state, action, memory)
+                nxt = self.composite(out, frame, anchor, window)  # (B, 3+P, H, W)
+            renormalise_(nxt[:, 3:])
+            pooled = out.bottleneck.float().mean((-2, -1))
+            state_in = torch.cat(broadcast_batch(state.float(), action.float(), pooled), 1)
+            state = broadcast_batch(state, state_in)[0] + self.state_head(state_in)  # residual next state
+            frame = nxt
+            history = (history + [frame])[-self.history_frames:]
+            if k >= c0 - 1:
+                out_images.append(frame[:, :3])
+                out_maps.append(frame[:, 3:])
+                out_states.append(state)
+        return Rollout(torch.stack(out_images, 1), torch.stack(out_maps, 1), torch.stack(out_states, 1))
+
+    def _sample(self, frame, state, ground_truth, ground_truth_states, use_truth, k):
+        """Scheduled sampling: per sample, the true frame (and state) instead of the model's own."""
+        if use_truth is None:
+            return frame, state
+        pick = use_truth[k][:, None]
+        image = torch.where(pick[:, :, None, None], ground_truth[:, k].to(frame.dtype), frame[:, :3])
+        frame = torch.cat([image, frame[:, 3:]], 1)
+        if ground_truth_states is not None:
+            state = torch.where(pick, ground_truth_states[:, k].to(state.dtype), state)
+        return frame, state
+
+    def _autocast(self, device):
+        if self.config.autocast == "bf16":
+            return torch.autocast(device.type, dtype=torch.bfloat16)
+        return contextlib.nullcontext()
+
+
+def init_identity(bias: Tensor, k: int) -> None:
+    """bias (n, k*k): favour the centre tap, so softmax kernels start close to the identity."""
+    bias.zero_()
+    bias[:, (k * k) // 2] = 4.0
+
+
+# ----------------------------------------------------------------------------------------------------------
+# 6. The five predictors
+
+
+class DNA(AdvectionPredictor):
+    """Î_{t+1} = M_1 I_t + sum_{i=2..N} M_i DNA_i(I_t): N masks incl. the untransformed previous frame."""
+
+    name = "dna"
+
+    def head_sizes(self, config):
+        return config.num_masks, config.num_masks - 1
+
+    def composite(self, out, current, anchor, history):
+        masks, kernels = self.heads(out)
+        return composite(transformed(current, kernels), masks)
+
+
+def transformed(frame: Tensor, kernels: list[Tensor]) -> list[Tensor]:
+    """A frame's DNA candidates: itself, then one per-pixel-kernel transform per kernel."""
+    return [frame] + [apply_pixel_kernels(frame, kernel) for kernel in kernels]
+
+
+class CDNAConfig(Config):
+    num_masks: int | None = Field(4, ge=1, description="N: whole-image kernels (and masks) per step")
+
+
+class CDNA(AdvectionPredictor):
+    """Î_{t+1} = sum_i M_i (K_i * I_t): N normalised whole-image kernels from the bottleneck."""
+
+    name = "cdna"
+    Config = CDNAConfig
+
+    def head_sizes(self, config):
+        return config.num_masks, 0
+
+    def build_extra_heads(self, features, bottleneck):
+        side = self.config.image_size // (self.config.lstm_stride * 2 ** (len(self.config.widths) // 2))
+        n, taps = self.config.num_masks, self.config.dna_kernel ** 2
+        self.image_kernel_head = nn.Linear(bottleneck * side * side, n * taps)
+        init_identity(self.image_kernel_head.bias.data.view(n, taps), self.config.dna_kernel)
+
+    def composite(self, out, current, anchor, history):
+        k, n = self.config.dna_kernel, self.config.num_masks
+        logits = self.image_kernel_head(out.bottleneck.flatten(1)).view(-1, n, k * k)
+        kernels = torch.softmax(logits, -1, dtype=torch.float32).view(-1, n, k, k)  # each sums to 1
+        return composite(apply_image_kernels(current, kernels), self.heads(out).masks)
+
+
+class SNA(AdvectionPredictor):
+    """Paper eq. 2: Î_{t+1} = M_{N+1} I_0 + sum_i M_i Ĩ_t^(i) (Ĩ_t: DNA candidates); the skip also carries
+    P_0, so a pixel that the arm occludes can come back."""
+
+    name = "sna"
+
+    def head_sizes(self, config):
+        return config.num_masks + 1, config.num_masks - 1
+
+    def composite(self, out, current, anchor, history):
+        masks, kernels = self.heads(out)
+        return composite(transformed(current, kernels) + [anchor], masks)
+
+
+class SNATransformed(AdvectionPredictor):
+    """SNA with Ĩ_0 (I_0 moved by its own predicted per-pixel kernel) in place of I_0."""
+
+    name = "sna-transformed"
+
+    def head_sizes(self, config):
+        return config.num_masks + 1, config.num_masks  # the last kernel moves I_0
+
+    def composite(self, out, current, anchor, history):
+        masks, kernels = self.heads(out)
+        skip = apply_pixel_kernels(anchor, kernels[-1])
+        return composite(transformed(current, kernels[:-1]) + [skip], masks)
+
+
+class SNAGeneralConfig(Config):
+    window: int = Field(3, ge=1, description="past frames j = t-window+1 .. t the masks see (eq. 1)")
+
+
+class SNAGeneral(AdvectionPredictor):
+    """Paper eq. 1: Î_{t+1} = sum_j sum_i M_{i,j} Ĩ_j^(i) over the past `window` frames, each with its own
+    N-1 kernels; frames before I_0 reuse I_0 (and P_0)."""
+
+    name = "sna-general"
+    Config = SNAGeneralConfig
+
+    @property
+    def history_frames(self) -> int:
+        return self.config.window
+
+    def head_sizes(self, config):
+        return config.num_masks * config.window, (config.num_masks - 1) * config.window
+
+    def composite(self, out, current, anchor, history):
+        masks, kernels = self.heads(out)
+        per_frame = len(kernels) // len(history)
+        candidates = []
+        for j, frame in enumerate(history):  # oldest first
+            candidates += transformed(frame, kernels[j * per_frame:(j + 1) * per_frame])
+        return composite(candidates, masks)

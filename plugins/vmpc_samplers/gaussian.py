@@ -1,0 +1,110 @@
+"""Gaussian action samplers for CEM-style optimizers.
+
+The optimizer works on raw real-valued vectors of `horizon // repeat` distinct steps x `dim` values (that is
+what it refits); `to_actions` turns them into the (n, horizon, 3) actions the predictor and env execute:
+each distinct step repeated `repeat` times, dx/dy clipped to +-clip_m, lift rounded and clipped (or 0).
+The authors' Sawyer code plans 5 distinct actions x 3 repeats = 15 predicted frames, hence repeat 3.
+"""
+
+from __future__ import annotations
+
+import torch
+from pydantic import Field
+from torch import Tensor
+
+from vmpc.errors import ConfigError
+from vmpc.interfaces import ActionSampler, ComponentConfig
+
+
+def gaussian_samples(mean: Tensor, cov: Tensor, n: int, generator=None) -> Tensor:  # (n, D)
+    """n draws of N(mean, cov) via a Cholesky factor, on the generator's device. A covariance that is only
+    positive semi-definite (e.g. refitted from fewer elites than dimensions) gets a growing diagonal jitter."""
+    device = generator.device if generator is not None else mean.device
+    mean = mean.to(device)
+    cov64 = cov.to(device=device, dtype=torch.float64)
+    scale = cov64.diagonal().abs().mean().clamp_min(1e-12)
+    jitter = 0.0
+    for _ in range(8):
+        eye = torch.eye(cov64.shape[0], dtype=torch.float64, device=device)
+        chol, info = torch.linalg.cholesky_ex(cov64 + jitter * eye)
+        if int(info) == 0:
+            break
+        jitter = scale * 1e-6 if jitter == 0.0 else jitter * 10
+    else:
+        raise ValueError("covariance is not positive definite even with jitter")
+    noise = torch.randn(n, mean.numel(), generator=generator, device=device, dtype=torch.float64)
+    return (mean.to(torch.float64) + noise @ chol.T).to(mean.dtype)
+
+
+class GaussianSampler(ActionSampler):
+    """Shared machinery; subclasses set `dim`, the per-step initial mean/std and the lift column."""
+
+    class Config(ComponentConfig):
+        initial_std_m: float = Field(0.035, gt=0, description="initial std of dx and dy per step (m)")
+        clip_m: float = Field(0.07, gt=0, description="executed dx and dy are clipped to +-clip_m (m)")
+        repeat: int = Field(3, ge=1, description="each distinct sampled action is executed this many steps; "
+                                                 "the horizon must be divisible by it")
+
+    def __init__(self, config: GaussianSampler.Config):
+        self.config = config
+
+    def distinct_steps(self, horizon: int) -> int:
+        """How many distinct actions a horizon holds; a horizon the repeat does not divide is a recipe error."""
+        if horizon < 1 or horizon % self.config.repeat:
+            raise ConfigError("repeat", f"must divide the planning horizon (got repeat {self.config.repeat}, "
+                                        f"horizon {horizon})")
+        return horizon // self.config.repeat
+
+    def step_mean_std(self) -> tuple[list[float], list[float]]:  # per distinct step, `dim` values each
+        raise NotImplementedError
+
+    def initial(self, horizon: int) -> tuple[Tensor, Tensor]:  # mean (Td*dim,), cov (Td*dim, Td*dim)
+        steps = self.distinct_steps(horizon)
+        step_mean, step_std = self.step_mean_std()
+        mean = torch.tensor(step_mean, dtype=torch.float32).repeat(steps)
+        std = torch.tensor(step_std, dtype=torch.float32).repeat(steps)
+        return mean, torch.diag(std**2)
+
+    def sample(self, mean: Tensor, cov: Tensor, n: int, generator=None) -> Tensor:  # (n, Td, dim)
+        return gaussian_samples(mean, cov, n, generator).reshape(n, -1, self.dim)
+
+    def lift(self, raw: Tensor) -> Tensor:  # (n, T, dim) -> (n, T, 1) executable lift
+        raise NotImplementedError
+
+    def to_actions(self, raw: Tensor) -> Tensor:  # (n, Td, dim) -> (n, Td*repeat, 3)
+        raw = raw.repeat_interleave(self.config.repeat, dim=1)  # (n, T, dim)
+        xy = raw[..., :2].clamp(-self.config.clip_m, self.config.clip_m)
+        return torch.cat([xy, self.lift(raw)], dim=-1)
+
+
+class Continuous(GaussianSampler):
+    name = "continuous"
+    dim = 2
+
+    class Config(GaussianSampler.Config):
+        pass
+
+    def step_mean_std(self):
+        return [0.0, 0.0], [self.config.initial_std_m] * 2
+
+    def lift(self, raw: Tensor) -> Tensor:  # never lifts, so a lift-trained predictor serves both samplers
+        return raw.new_zeros(*raw.shape[:-1], 1)
+
+
+class HybridLift(GaussianSampler):
+    name = "hybrid-lift"
+    dim = 3
+
+    class Config(GaussianSampler.Config):
+        lift_values: int = Field(4, ge=2, description="valid lifts are the integers 0..lift_values-1 "
+                                                      "(steps the end-effector stays lifted)")
+        initial_lift_mean: float = Field(0.0, description="initial mean of the real-valued lift per step")
+        initial_lift_std: float = Field(1.0, gt=0, description="initial std of the real-valued lift per step")
+
+    def step_mean_std(self):
+        cfg = self.config
+        return [0.0, 0.0, cfg.initial_lift_mean], [cfg.initial_std_m, cfg.initial_std_m, cfg.initial_lift_std]
+
+    def lift(self, raw: Tensor) -> Tensor:
+        # floor(x + 0.5): nearest integer with halves rounded up (torch.round would round halves to even)
+        return (raw[..., 2:3] + 0.5).floor().clamp(0, self.config.lift_values - 1)

@@ -1,0 +1,15 @@
+# SNA + expected-distance cost, MPPI instead of CEM (same 3 x 200 evaluations)
+# Run: vmpc run recipes/sna_mppi.yaml   (add --set task.index=3, --set optimizer.samples=50, ...)
+vmpc: 1
+name: sna-mppi
+description: SNA + expected-distance cost, MPPI instead of CEM (same 3 x 200 evaluations)
+seed: 0
+env:       {type: sawyer-push, image_size: 64}
+predictor: {type: sna, checkpoint: checkpoints/sna-push64.pt}
+cost:      {type: expected-distance}
+sampler:   {type: hybrid-lift, lift_values: 4}
+optimizer: {type: mppi, iterations: 3, samples: 200}
+mpc:       {horizon: 15, steps: 15}
+task:      {suite: push-seen, index: 0}
+# or an explicit task (the seed fixes the scene; pixels are (row, col) in the 64x64 reset image):
+# task:    {seed: 1234, objects: [cube], designated: [[30, 22]], goals: [[30, 40]]}

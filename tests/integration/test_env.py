@@ -1,0 +1,155 @@
+"""sawyer-push on the real simulator: image orientation, projection, action semantics, seeding, task suites."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from vmpc_envs.layout import sample_layout
+from vmpc_envs.objects import CATALOGUE
+
+import vmpc.registry
+from vmpc.errors import VmpcError
+
+pytestmark = pytest.mark.integration
+
+THREE = ["cube", "block", "cylinder"]
+
+
+@pytest.fixture(scope="module")
+def env():
+    env = vmpc.registry.create("env", "sawyer-push", {"objects": THREE})
+    yield env
+    env.close()
+
+
+def _top_centre(obs, name):
+    return obs.objects[name] + (0.0, 0.0, CATALOGUE[name].half_height_m)
+
+
+def _seed_with_clear_centre(names, workspace_xy):
+    """A seed whose end-effector starts near the workspace centre with every object > 12 cm away."""
+    for seed in range(10_000):
+        layout = sample_layout(seed, names, workspace_xy)
+        if np.linalg.norm(layout.ee_xy) < 0.05 and all(
+                np.linalg.norm(layout.xy[n] - layout.ee_xy) > 0.12 for n in names):
+            return seed
+    raise AssertionError("no such seed")
+
+
+def test_image_rows_start_at_the_top_and_projection_lands_on_objects(env):
+    obs = env.reset(seed=3)
+    assert obs.image.shape == (64, 64, 3) and obs.image.dtype == np.uint8
+    assert obs.state.shape == (3,) and set(obs.objects) == set(THREE)
+    masks = env.object_mask()
+    for name in THREE:
+        mask = masks[name]
+        assert mask.sum() >= 20, f"{name} covers only {mask.sum()} px"
+        row, col = np.rint(env.project(_top_centre(obs, name))).astype(int)
+        assert mask[row, col], f"projection of {name} misses it"
+        # The object's own colour dominates where it is drawn: the frame is not flipped against the mask.
+        pixel = obs.image[row, col].astype(float) / 255
+        distances = {n: np.abs(pixel - CATALOGUE[n].rgba[:3]).sum() for n in THREE}
+        assert min(distances, key=distances.get) == name
+        rows, cols = np.nonzero(mask)
+        centre = env.project(obs.objects[name])
+        assert abs(rows.mean() - centre[0]) < 2.5 and abs(cols.mean() - centre[1]) < 2.5
+    # The camera faces the robot from +x: an object at larger x is nearer, so lower in the picture; +y is
+    # to the right. Row 0 is the top, so the mask centroids must order like that.
+    centroids = {n: np.argwhere(masks[n]).mean(axis=0) for n in THREE}
+    by_x = sorted(THREE, key=lambda n: obs.objects[n][0])
+    assert centroids[by_x[0]][0] < centroids[by_x[-1]][0]
+    by_y = sorted(THREE, key=lambda n: obs.objects[n][1])
+    assert centroids[by_y[0]][1] < centroids[by_y[-1]][1]
+
+
+def test_dx_dy_move_the_end_effector_by_about_that_much(env):
+    seed = _seed_with_clear_centre(THREE, env.workspace_xy)
+    obs = env.reset(seed=seed)
+    table_z = env.sim_env.table_top_z
+    assert abs(obs.state[2] - table_z - env.config.push_height_m) < 0.01
+    for delta in ([0.05, 0.0], [0.0, -0.04], [-0.03, 0.03]):
+        before = obs.state
+        obs = env.step([*delta, 0])
+        np.testing.assert_allclose(obs.state[:2] - before[:2], delta, atol=0.01)
+        assert abs(obs.state[2] - table_z - env.config.push_height_m) < 0.01
+        assert env.unstable() is None
+    before = obs.state
+    obs = env.step([0.5, 0.0, 0])  # clipped to max_step_m
+    assert env.max_step_m - 0.015 < obs.state[0] - before[0] < env.max_step_m + 0.01
+    # A few pixels per step: the paper-sized step moves the end-effector visibly but not across the image.
+    moved_px = np.linalg.norm(env.project(obs.state) - env.project(before))
+    assert 3 < moved_px < 15
+
+
+@pytest.mark.parametrize("lift", [1, 3])
+def test_lift_n_keeps_the_end_effector_up_for_n_steps(env, lift):
+    env.reset(seed=_seed_with_clear_centre(THREE, env.workspace_xy))
+    table_z = env.sim_env.table_top_z
+    heights = [env.step([0.0, 0.0, lift]).state[2] - table_z]
+    heights += [env.step([0.01, 0.0, 0]).state[2] - table_z for _ in range(lift + 1)]
+    clear = 2 * max(CATALOGUE[n].half_height_m for n in THREE) + 0.02  # fingertips ~2 cm below the site
+    assert all(h > clear for h in heights[:lift]), heights
+    assert all(h < env.config.push_height_m + 0.01 for h in heights[lift + 1:]), heights
+    assert heights[lift] < heights[lift - 1] - 0.03, heights  # coming down after n steps
+
+
+def test_seeded_reset_is_reproducible(env):
+    first = env.reset(seed=11)
+    env.step([0.03, 0.02, 1])
+    env.reset(seed=99)
+    again = env.reset(seed=11)
+    assert np.array_equal(first.image, again.image)
+    np.testing.assert_array_equal(first.state, again.state)
+    for name in THREE:
+        np.testing.assert_array_equal(first.objects[name], again.objects[name])
+    other = env.reset(seed=12)
+    assert max(np.linalg.norm(other.objects[n] - first.objects[n]) for n in THREE) > 0.01
+
+
+def test_unstable_is_none_on_normal_steps_and_flags_an_object_off_the_table(env):
+    env.reset(seed=5)
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        env.step([*rng.normal(0, 0.035, 2), rng.integers(0, env.lift_values)])
+        assert env.unstable() is None
+    env.sim_env.set_object_pose("cube", (0.0, 0.7, 0.9))  # beyond the table's edge
+    env.step([0.0, 0.0, 0])
+    assert "cube" in (env.unstable() or "")
+
+
+def test_push_suites_are_deterministic_and_well_posed(env):
+    for suite in ("push-seen", "push-unseen"):
+        tasks = env.tasks(suite)
+        assert len(tasks) == 20
+        assert len({t.seed for t in tasks}) == 20
+        for task in tasks:
+            distance = np.linalg.norm(task.goals - task.designated, axis=1)
+            assert task.designated.shape == (1, 2) and np.all((10 <= distance) & (distance <= 25))
+            assert np.all((task.goals >= 0) & (task.goals < 64))
+        unseen_objects = {o for t in tasks for o in t.objects}
+        assert (suite == "push-unseen") == unseen_objects.isdisjoint({"cube", "block", "cylinder", "small-cube"})
+    # Recreated from the task alone: the designated pixel is the object's projection and lies on it.
+    for task in env.tasks("push-seen")[:3]:
+        obs = env.reset(seed=task.seed, task=task)
+        (name,) = task.objects
+        np.testing.assert_allclose(env.project(_top_centre(obs, name)), task.designated[0], atol=0.5)
+        assert env.object_mask()[name][tuple(task.designated[0])]
+
+
+def test_stationary_and_lift_over_suites(env):
+    for suite, count in (("stationary-seen", 4), ("stationary-unseen", 4), ("lift-over", 4)):
+        tasks = env.tasks(suite)
+        assert len(tasks) == count
+        for task in tasks:
+            assert task.stationary.tolist() == [False, True]  # object 0 moves, object 1 stays put
+            moving = np.linalg.norm(task.goals[0] - task.designated[0])
+            assert 10 <= moving <= 25
+    before = env.tasks("stationary-seen")
+    env._suites.clear()  # rebuild from scratch: the same tasks
+    after = env.tasks("stationary-seen")
+    for a, b in zip(before, after, strict=True):
+        assert (a.name, a.seed, a.objects) == (b.name, b.seed, b.objects)
+        np.testing.assert_array_equal(a.designated, b.designated)
+        np.testing.assert_array_equal(a.goals, b.goals)
+    with pytest.raises(VmpcError, match="valid suites: push-seen"):
+        env.tasks("push-everything")

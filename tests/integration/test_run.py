@@ -1,0 +1,62 @@
+"""`vmpc run` end to end on the real simulator: a short episode with a small CEM budget and a shipped
+checkpoint, and the random baseline (which needs no checkpoint)."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from vmpc.cli import main
+
+pytestmark = pytest.mark.integration
+
+ROOT = Path(__file__).parents[2]
+SMALL_CEM = ["--set", "optimizer.iterations=2", "--set", "optimizer.samples=24", "--set", "optimizer.elites=4"]
+
+
+@pytest.fixture(autouse=True)
+def _offscreen_gl(monkeypatch):
+    monkeypatch.setenv("MUJOCO_GL", os.environ.get("MUJOCO_GL", "egl"))
+
+
+def _run(tmp_path, recipe, *overrides) -> dict:
+    out = tmp_path / "run"
+    assert main(["run", str(ROOT / "recipes" / recipe), "--out", str(out), "--set", "mpc.steps=3",
+                 *overrides]) == 0
+    for name in ("recipe.yaml", "metrics.json", "timing.json", "episode.gif", "distance.png", "index.html"):
+        assert (out / name).stat().st_size > 0, name
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["steps"] == 3
+    for key in ("initial_distance_px", "final_distance_px", "improvement_px"):
+        assert np.isfinite(metrics[key]), key
+    assert metrics["improvement_px"] == pytest.approx(metrics["initial_distance_px"] - metrics["final_distance_px"])
+    timing = json.loads((out / "timing.json").read_text())
+    assert len(timing["steps"]) == 3 and timing["total"]["env_s"] > 0
+    return {"out": out, "metrics": metrics, "timing": timing, "episode": np.load(out / "episode.npz")}
+
+
+def test_sna_expected_distance_episode_with_the_shipped_checkpoint(tmp_path):
+    checkpoint = ROOT / "checkpoints" / "sna-push64.pt"
+    assert checkpoint.is_file(), f"{checkpoint} is missing: the training run (`vmpc train`) produces it"
+    run = _run(tmp_path, "sna_expdist.yaml", *SMALL_CEM)
+    episode = run["episode"]
+    assert episode["frames"].shape == (1 + 1 + 3, 64, 64, 3)  # reset, one zero-action context step, 3 steps
+    assert episode["plan_images"].shape == (3, 15, 64, 64, 3)
+    # Every P_0 is a distribution, and after the first step it is the previous plan's 1-step prediction.
+    np.testing.assert_allclose(episode["plan_p0"].astype(np.float32).sum(axis=(-2, -1)), 1.0, atol=2e-3)
+    np.testing.assert_array_equal(episode["plan_p0"][1:], episode["plan_pixel_dists"][:-1, 0])
+    assert run["timing"]["total"]["predictor_s"] > 0
+    assert (run["out"] / "plans" / "plan-02.png").is_file()
+
+
+def test_random_baseline_episode(tmp_path):
+    run = _run(tmp_path, "random.yaml")
+    episode = run["episode"]
+    assert episode["frames"].shape[0] == 1 + 3  # no context step without a predictor
+    assert np.abs(episode["actions"][:, :2]).max() <= 0.07 + 1e-6
+    assert not np.array_equal(episode["frames"][0], episode["frames"][-1])  # the arm moved
+    assert run["timing"]["total"]["predictor_s"] == 0

@@ -1,0 +1,391 @@
+"""Dataset writer/reader and resumable collection, against a small fake env (no simulator)."""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import os
+import pickle
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from types import SimpleNamespace
+
+import h5py
+import numpy as np
+import pytest
+from pydantic import Field
+
+from vmpc import data, registry
+from vmpc.collect import CollectConfig, PolicyConfig, PushPolicy, collect, main_collect
+from vmpc.errors import ConfigError, DataError
+from vmpc.interfaces import ComponentConfig, Env, Observation
+
+
+class FakePushEnv(Env):
+    """A flat 0.4 m square table seen from above: the end-effector is a red dot, objects green squares that
+    slide with the end-effector when it touches them on the table (lift 0)."""
+
+    name = "fake-push"
+    workspace_xy = ((-0.2, 0.2), (-0.2, 0.2))
+    max_step_m = 0.05
+    lift_values = 4
+    touch_m = 0.04
+
+    class Config(ComponentConfig):
+        image_size: int = 16
+        objects: list[str] = ["cube"]
+        unstable_seeds: list[int] = Field(default_factory=list, description="seeds that blow up at step 2")
+        step_delay_s: float = 0.0
+
+    def __init__(self, config):
+        self.config = config
+
+    def reset(self, seed=None, task=None):
+        rng = np.random.default_rng(seed)
+        self.seed, self.t, self.lifted = seed, 0, 0
+        self.ee = np.array([*rng.uniform(-0.15, 0.15, 2), 0.1])
+        self.objects = {name: np.array([*rng.uniform(-0.15, 0.15, 2), 0.02]) for name in self.config.objects}
+        return self._observe()
+
+    def step(self, action):
+        time.sleep(self.config.step_delay_s)
+        move = np.clip(np.asarray(action[:2], dtype=float), -self.max_step_m, self.max_step_m)
+        self.lifted = max(self.lifted - 1, int(action[2]))
+        self.ee[:2] += move
+        for pos in self.objects.values():
+            if not self.lifted and np.linalg.norm(pos[:2] - self.ee[:2]) < self.touch_m:
+                pos[:2] += move
+        self.t += 1
+        return self._observe()
+
+    def unstable(self):
+        return "object left the table" if self.seed in self.config.unstable_seeds and self.t >= 2 else None
+
+    def project(self, world_xyz):
+        size = self.config.image_size
+        x, y = np.asarray(world_xyz)[:2]
+        return np.array([(0.2 - y) / 0.4 * (size - 1), (x + 0.2) / 0.4 * (size - 1)])
+
+    def _observe(self):
+        image = np.zeros((self.config.image_size,) * 2 + (3,), np.uint8)
+        for pos, channel in [*((p, 1) for p in self.objects.values()), (self.ee, 0)]:
+            row, col = np.clip(np.round(self.project(pos)).astype(int), 0, self.config.image_size - 1)
+            image[row, col, channel] = 255
+        return Observation(image, self.ee.copy(), {n: p.copy() for n, p in self.objects.items()})
+
+
+def register_fake_env():
+    reg = registry.registry()
+    reg.entries[("env", "fake-push")] = registry.Entry("env", "fake-push", FakePushEnv, "test", "tests", "0")
+
+
+@pytest.fixture(autouse=True)
+def fake_env(monkeypatch):
+    reg = registry.registry()
+    monkeypatch.setitem(reg.entries, ("env", "fake-push"),
+                        registry.Entry("env", "fake-push", FakePushEnv, "test", "tests", "0"))
+
+
+ENV = {"type": "fake-push", "image_size": 16}
+
+
+def config(out, **kw) -> CollectConfig:
+    return CollectConfig(**{"episodes": 6, "steps": 5, "workers": 1, "out": str(out), "episodes_per_shard": 2,
+                            "base_seed": 10, **kw})
+
+
+def run_fake_collection(out, episodes, step_delay_s, workers=2):
+    """Entry point of the subprocess that the kill test kills."""
+    register_fake_env()
+    env = {**ENV, "step_delay_s": step_delay_s}
+    return collect(env, config(out, episodes=episodes, workers=workers), progress=False)
+
+
+def synthetic_episode(seed, steps=5, size=16):
+    rng = np.random.default_rng(seed)
+    return {"seed": seed,
+            "image": rng.integers(0, 256, (steps, size, size, 3), dtype=np.uint8),
+            "state": rng.normal(size=(steps, 3)).astype(np.float32),
+            "actions": rng.normal(size=(steps, 3)).astype(np.float32),
+            "objects": {"cube": rng.normal(size=(steps, 3)).astype(np.float32),
+                        "ball": rng.normal(size=(steps, 3)).astype(np.float32)}}
+
+
+def write_dataset(folder, seed_groups, identity=None):
+    """A dataset made of synthetic episodes, one shard per group of seeds, through the collector's folder."""
+    from vmpc.collect import DatasetFolder
+
+    target = DatasetFolder(folder, identity or {"env": {"type": "synthetic"}, "collect": {}})
+    target.open()
+    for seeds in seed_groups:
+        target.add_shard([synthetic_episode(s) for s in seeds], "gzip")
+    target.close()
+    return target
+
+
+def flip_image_byte(path, key):
+    """Corrupt one byte inside the stored (compressed) image chunk of one episode."""
+    with h5py.File(path, "r") as f:
+        offset = f["data"][key]["obs/image"].id.get_chunk_info(0).byte_offset
+    with open(path, "r+b") as f:
+        f.seek(offset + 40)
+        byte = f.read(1)
+        f.seek(offset + 40)
+        f.write(bytes([byte[0] ^ 0xFF]))
+
+
+def snapshot(folder):
+    return {p.name: (p.stat().st_mtime_ns, p.read_bytes()) for p in sorted(Path(folder).iterdir())}
+
+
+# ------------------------------------------------------------------------------------------- format
+
+
+def test_round_trip_returns_the_written_arrays(tmp_path):
+    write_dataset(tmp_path, [[3, 1], [2]])
+    ds = data.open_dataset(tmp_path)
+    assert len(ds) == 3 and ds.image_size == 16
+    assert [key for _, key in ds.episodes] == ["demo_1", "demo_2", "demo_3"]  # ordered by seed
+    assert ds.manifest["episodes"] == 3 and sorted(ds.manifest["shards"]) == ["shard-00000.h5", "shard-00001.h5"]
+    for index, seed in enumerate([1, 2, 3]):
+        got, want = ds.read_episode(index), synthetic_episode(seed)
+        assert got["seed"] == seed
+        assert got["image"].dtype == np.uint8 and got["image"].shape == (5, 16, 16, 3)
+        assert got["state"].dtype == np.float32 and got["actions"].dtype == np.float32
+        np.testing.assert_array_equal(got["image"], want["image"])
+        np.testing.assert_array_equal(got["actions"], want["actions"])
+        assert sorted(got["objects"]) == ["ball", "cube"]
+        np.testing.assert_array_equal(got["objects"]["ball"], want["objects"]["ball"])
+    with h5py.File(tmp_path / "shard-00000.h5") as f:  # the robomimic-style layout, seed as attribute
+        image = f["data/demo_3/obs/image"]
+        assert f["data/demo_3"].attrs["seed"] == 3 and image.compression == "gzip" and image.fletcher32
+        assert f["data/demo_3/objects/cube"].shape == (5, 3)
+
+
+@pytest.mark.parametrize("compression", ["gzip", "lzf", "none"])
+def test_every_compression_round_trips(tmp_path, compression):
+    entry = data.write_shard(tmp_path / "shard-00000.h5", [synthetic_episode(7)], {"x": 1}, compression)
+    assert entry["seeds"] == [7] and entry["frames"] == 5
+    assert entry["sha256"] == data.sha256_file(tmp_path / "shard-00000.h5")
+    info = data.inspect_shard(tmp_path / "shard-00000.h5")
+    assert info["seeds"] == [7] and info["identity"] == {"x": 1} and info["image_size"] == 16
+
+
+def test_failed_write_leaves_neither_shard_nor_temp(tmp_path, monkeypatch):
+    calls = []
+
+    def failing_replace(src, dst):
+        calls.append((Path(src).name, Path(dst).name))
+        raise OSError("disk full")
+
+    monkeypatch.setattr(data.os, "replace", failing_replace)
+    with pytest.raises(OSError, match="disk full"):
+        data.write_shard(tmp_path / "shard-00000.h5", [synthetic_episode(1)], {})
+    assert calls == [(f"shard-00000.h5.{os.getpid()}.tmp", "shard-00000.h5")]  # written under a temp name
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_missing_or_corrupt_data_raise_one_line_errors_naming_the_file(tmp_path):
+    with pytest.raises(DataError, match="no such dataset folder"):
+        data.open_dataset(tmp_path / "nope")
+    with pytest.raises(DataError, match=f"{tmp_path / 'manifest.json'}: missing manifest"):
+        data.open_dataset(tmp_path)
+    write_dataset(tmp_path, [[1, 2], [3]])
+    shard = tmp_path / "shard-00000.h5"
+    flip_image_byte(shard, "demo_2")
+    with pytest.raises(DataError) as err:
+        data.open_dataset(tmp_path)
+    assert str(err.value) == f"{shard}: corrupt shard (sha256 differs from manifest.json)"
+    # without the sha check the per-chunk checksum still refuses the damaged episode, but not the others
+    ds = data.open_dataset(tmp_path, verify=False)
+    assert ds.read_episode(0)["seed"] == 1
+    with pytest.raises(DataError, match=rf"^{shard}: cannot read demo_2 \(.*\)$"):
+        ds.read_episode(1)
+    with pytest.raises(DataError, match=f"^{shard}: corrupt shard"):
+        data.inspect_shard(shard)
+    other = tmp_path / "shard-00001.h5"
+    other.write_bytes(other.read_bytes()[:-100])
+    with pytest.raises(DataError, match=f"^{other}: shard listed in the manifest is missing or truncated$"):
+        data.open_dataset(tmp_path, verify=False)
+
+
+def test_check_dataset_statistics_and_cli_exit_path(tmp_path, capsys):
+    write_dataset(tmp_path, [[1, 2], [3]])
+    stats = data.check_dataset(tmp_path)
+    actions = np.concatenate([synthetic_episode(s)["actions"] for s in (1, 2, 3)])
+    assert (stats["episodes"], stats["shards"], stats["frames"], stats["image_size"]) == (3, 2, 15, 16)
+    np.testing.assert_allclose(stats["action_mean"], actions.mean(0), atol=1e-5)
+    np.testing.assert_allclose(stats["action_std"], actions.std(0), atol=1e-5)
+    assert stats["bytes_on_disk"] == sum(p.stat().st_size for p in tmp_path.glob("shard-*.h5"))
+    assert data.main_data_check(SimpleNamespace(dir=str(tmp_path))) == 0
+    assert "3 in 2 shards" in capsys.readouterr().out
+    flip_image_byte(tmp_path / "shard-00001.h5", "demo_3")
+    with pytest.raises(DataError) as err:
+        data.main_data_check(SimpleNamespace(dir=str(tmp_path)))
+    assert str(tmp_path / "shard-00001.h5") in str(err.value) and "\n" not in str(err.value)
+
+
+def test_dataset_reopens_files_in_a_forked_process_and_pickles_without_handles(tmp_path):
+    write_dataset(tmp_path, [[1, 2]])
+    ds = data.open_dataset(tmp_path)
+    parent_seed = ds.read_episode(0)["seed"]  # the parent now holds an open h5py handle
+    assert len(ds._files) == 1
+    with multiprocessing.get_context("fork").Pool(1) as pool:
+        child = pool.apply(_read_in_child, (ds,))
+    assert child == (parent_seed, 2, True)
+    clone = pickle.loads(pickle.dumps(ds))
+    assert clone._files == {} and clone.read_episode(1)["seed"] == 2
+
+
+def _read_in_child(ds):
+    inherited = dict(ds._files)
+    seeds = ds.read_episode(0)["seed"], ds.read_episode(1)["seed"]
+    return (*seeds, all(ds._files[p] is not h for p, h in inherited.items()))
+
+
+# --------------------------------------------------------------------------------------------- policy
+
+
+def test_policy_respects_step_workspace_and_lift_limits_and_is_deterministic():
+    env = FakePushEnv(FakePushEnv.Config(objects=["a", "b"]))
+    runs = []
+    for _ in range(2):
+        obs, policy, actions = env.reset(seed=5), PushPolicy(PolicyConfig(), env, 5), []
+        for _ in range(200):
+            actions.append(policy(obs))
+            obs = env.step(actions[-1])
+            assert np.all(np.abs(obs.state[:2]) <= 0.2 + 1e-9)
+        runs.append(np.array(actions))
+    np.testing.assert_array_equal(runs[0], runs[1])
+    assert np.abs(runs[0][:, :2]).max() <= 0.05 + 1e-7
+    lifts = runs[0][:, 2]
+    assert set(np.unique(lifts)) <= {0, 1, 2, 3} and 0.02 < np.mean(lifts > 0) < 0.2
+
+
+def test_heading_for_objects_pushes_them_far_more_often_than_random_moves():
+    def moved_fraction(towards_object_prob):
+        env = FakePushEnv(FakePushEnv.Config())
+        cfg = PolicyConfig(towards_object_prob=towards_object_prob)
+        moved = 0
+        for seed in range(40):
+            obs = env.reset(seed=seed)
+            start, policy = obs.objects["cube"].copy(), PushPolicy(cfg, env, seed)
+            for _ in range(30):
+                obs = env.step(policy(obs))
+            moved += np.linalg.norm(obs.objects["cube"][:2] - start[:2]) > data.OBJECT_MOVED_M
+        return moved / 40
+
+    biased, unbiased = moved_fraction(0.5), moved_fraction(0.0)
+    assert biased >= 0.6 and biased > unbiased + 0.3, (biased, unbiased)
+
+
+# ----------------------------------------------------------------------------------------- collection
+
+
+def test_collection_with_two_workers_keeps_every_stable_seed_once(tmp_path):
+    env = {**ENV, "unstable_seeds": [12]}
+    summary = collect(env, config(tmp_path / "two", workers=2), progress=False)
+    assert summary["collected_seeds"] == [10, 11, 13, 14, 15] and summary["dropped"] == 1
+    ds = data.open_dataset(tmp_path / "two")
+    assert ds.seeds == [10, 11, 13, 14, 15] and len(ds.manifest["shards"]) == 3
+    assert ds.manifest["dropped"] == {"count": 1, "reasons": {"object left the table": 1},
+                                      "seeds": {"12": "object left the table"}}
+    assert ds.manifest["env"] == {"type": "fake-push", "image_size": 16, "objects": ["cube"],
+                                  "unstable_seeds": [12], "step_delay_s": 0.0}
+    # an episode is a function of its seed: one in-process worker gives the same arrays
+    collect(env, config(tmp_path / "one", workers=1, episodes_per_shard=5), progress=False)
+    single = data.open_dataset(tmp_path / "one")
+    assert single.seeds == ds.seeds
+    for index in range(len(ds)):
+        a, b = ds.read_episode(index), single.read_episode(index)
+        for key in ("image", "state", "actions"):
+            np.testing.assert_array_equal(a[key], b[key])
+    first = ds.read_episode(0)
+    assert first["image"].shape == (5, 16, 16, 3) and first["actions"].shape == (5, 3)
+    np.testing.assert_allclose(first["state"][1:, :2] - first["state"][:-1, :2], first["actions"][:-1, :2],
+                               atol=1e-6)  # frame t+1 shows the outcome of action t
+
+
+def test_rerun_skips_done_and_dropped_seeds_and_extends(tmp_path):
+    env = {**ENV, "unstable_seeds": [11]}
+    collect(env, config(tmp_path, episodes=4), progress=False)
+    again = collect(env, config(tmp_path, episodes=4), progress=False)
+    assert (again["collected"], again["dropped"], again["skipped"]) == (0, 0, 4)
+    more = collect(env, config(tmp_path, episodes=7, workers=2), progress=False)
+    assert more["collected_seeds"] == [14, 15, 16] and more["episodes"] == 6
+    assert data.open_dataset(tmp_path).seeds == [10, 12, 13, 14, 15, 16]
+
+
+def test_orphan_shard_is_adopted_and_damaged_ones_are_recollected(tmp_path):
+    collect(ENV, config(tmp_path, episodes=6), progress=False)
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    orphan = manifest["shards"].pop("shard-00002.h5")  # killed after the rename, before the manifest
+    data.write_json_atomic(tmp_path / "manifest.json", manifest)
+    (tmp_path / "shard-00007.h5.999.tmp").write_bytes(b"half a shard")  # killed while writing
+    flip_image_byte(tmp_path / "shard-00001.h5", "demo_12")  # bit rot in a listed shard
+    summary = collect(ENV, config(tmp_path, episodes=6), progress=False)
+    assert summary["adopted"] == ["shard-00002.h5"] and summary["rejected"] == ["shard-00001.h5"]
+    assert summary["removed_temp"] == ["shard-00007.h5.999.tmp"]
+    assert summary["collected_seeds"] == [12, 13]  # only the damaged shard's episodes ran again
+    ds = data.open_dataset(tmp_path)
+    assert ds.seeds == [10, 11, 12, 13, 14, 15] and ds.manifest["shards"]["shard-00002.h5"] == orphan
+    assert sorted(ds.manifest["shards"]) == ["shard-00000.h5", "shard-00002.h5", "shard-00003.h5"]
+    assert (tmp_path / "shard-00001.h5.rejected").exists()
+    assert ds.manifest["rejected"][0]["file"] == "shard-00001.h5"
+    assert data.check_dataset(tmp_path)["episodes"] == 6
+
+
+def test_folder_of_another_env_config_is_refused_untouched(tmp_path):
+    collect(ENV, config(tmp_path, episodes=2), progress=False)
+    (tmp_path / "shard-00009.h5.1.tmp").write_bytes(b"x")  # would be cleaned by a matching run
+    before = snapshot(tmp_path)
+    with pytest.raises(DataError) as err:
+        collect({**ENV, "image_size": 24}, config(tmp_path, episodes=2), progress=False)
+    assert str(err.value) == (f"{tmp_path / 'manifest.json'}: dataset was collected with another "
+                              "configuration: env.image_size is 16 there, 24 here (choose another output folder)")
+    with pytest.raises(DataError, match="collect.steps is 5 there, 6 here"):
+        collect(ENV, config(tmp_path, episodes=2, steps=6), progress=False)
+    assert snapshot(tmp_path) == before
+
+
+def test_ray_executor_without_ray_is_a_clear_error(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)  # as if the optional extra were not installed
+    with pytest.raises(ConfigError, match=r"collect.executor: 'ray' needs .*pip install 'vmpc\[ray\]'"):
+        collect(ENV, config(tmp_path / "ray", executor="ray"), progress=False)
+    assert not (tmp_path / "ray").exists()
+
+
+def test_main_collect_applies_cli_overrides(tmp_path, capsys):
+    recipe = SimpleNamespace(path=tmp_path / "r.yaml", data={"env": dict(ENV)},
+                             config=lambda section: config(tmp_path / "recipe-out"))
+    args = SimpleNamespace(episodes=3, workers=None, out=str(tmp_path / "cli-out"))
+    assert main_collect(recipe, args) == 0
+    assert data.open_dataset(tmp_path / "cli-out").seeds == [10, 11, 12]
+    assert not (tmp_path / "recipe-out").exists()
+    assert "3 episodes in 2 shards (this run: 3 collected" in capsys.readouterr().out
+    with pytest.raises(ConfigError, match="collect.workers"):
+        main_collect(recipe, SimpleNamespace(episodes=None, workers=0, out=None))
+
+
+def test_sigkill_mid_collection_then_rerun_loses_and_duplicates_nothing(tmp_path):
+    out = tmp_path / "killed"
+    script = (f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import test_data; "
+              f"test_data.run_fake_collection({str(out)!r}, 12, 0.03)")
+    proc = subprocess.Popen([sys.executable, "-c", script])
+    deadline = time.monotonic() + 60
+    while not (out / "shard-00001.h5").exists():  # kill once some shards exist and others are in flight
+        assert proc.poll() is None and time.monotonic() < deadline
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    partial = data.open_dataset(out)
+    assert 2 <= len(partial) < 12
+    summary = run_fake_collection(out, 12, 0.03)  # the same command again
+    ds = data.open_dataset(out)
+    assert ds.seeds == list(range(10, 22))
+    adopted = [seed for name in summary["adopted"] for seed in ds.manifest["shards"][name]["seeds"]]
+    assert sorted(summary["collected_seeds"] + partial.seeds + adopted) == list(range(10, 22))
+    assert data.check_dataset(out)["episodes"] == 12

@@ -1,0 +1,109 @@
+"""sawyer-push without the simulator: light imports, config validation, seeded layouts, fingerprints."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from vmpc_envs.layout import sample_layout
+from vmpc_envs.objects import CATALOGUE, SEEN, UNSEEN
+
+import vmpc.registry
+from vmpc.errors import ConfigError, VmpcError
+
+
+def _config(**params):
+    return vmpc.registry.validate_params("env", "sawyer-push", params)
+
+
+def test_listing_and_validating_import_neither_robosuite_nor_mujoco():
+    code = ("import sys, vmpc.registry, vmpc_envs\n"
+            "assert 'sawyer-push' in vmpc.registry.names('env')\n"
+            "vmpc.registry.create('env', 'sawyer-push', {'objects': ['cube']}).config_fingerprint()\n"
+            "print(sorted(m for m in ('robosuite', 'mujoco') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"
+
+
+def test_defaults_and_attributes():
+    env = vmpc.registry.create("env", "sawyer-push", {})
+    assert env.config.image_size == 64 and env.max_step_m == 0.07 and env.lift_values == 4
+    (x0, x1), (y0, y1) = env.workspace_xy
+    assert x0 < x1 and y0 < y1
+
+
+def test_unknown_object_is_a_config_error_listing_the_choices():
+    with pytest.raises(ConfigError) as info:
+        _config(objects=["cube", "teapot"])
+    assert info.value.key == "objects"
+    assert "unknown object 'teapot'" in str(info.value)
+    assert all(name in str(info.value) for name in CATALOGUE)
+
+
+@pytest.mark.parametrize("params, key", [
+    ({"objects": []}, "objects"),
+    ({"objects": ["cube", "cube"]}, "objects"),
+    ({"num_objects": [2, 1]}, "num_objects"),
+    ({"num_objects": [1, 4]}, "num_objects"),
+    ({"object_set": "all"}, "object_set"),
+    ({"workspace_xy": [[0.1, -0.1], [-0.1, 0.1]]}, "workspace_xy"),
+    ({"lift_height_m": 0.06, "push_height_m": 0.08}, ""),
+    ({"image_sise": 64}, "image_sise"),
+])
+def test_bad_config_names_the_key(params, key):
+    with pytest.raises(ConfigError) as info:
+        _config(**params)
+    assert info.value.key == key
+
+
+def test_seen_and_unseen_sets_differ_in_names_and_colours():
+    assert not {s.name for s in SEEN} & {s.name for s in UNSEEN}
+    assert not {s.rgba for s in SEEN} & {s.rgba for s in UNSEEN}
+    for spec in SEEN + UNSEEN:  # nothing close to the Sawyer's red, its black, or the white table
+        r, g, b = spec.rgba[:3]
+        assert not (r > 0.7 and g < 0.3 and b < 0.3) and max(r, g, b) > 0.5 and min(r, g, b) < 0.7
+
+
+def test_scene_objects_come_from_the_configured_set():
+    env = vmpc.registry.create("env", "sawyer-push", {"object_set": "unseen", "num_objects": [2, 3]})
+    scenes = [env.scene_objects(seed) for seed in range(50)]
+    assert all(2 <= len(s) <= 3 and set(s) <= {o.name for o in UNSEEN} for s in scenes)
+    assert {len(s) for s in scenes} == {2, 3}
+    assert scenes == [env.scene_objects(seed) for seed in range(50)]
+    fixed = vmpc.registry.create("env", "sawyer-push", {"objects": ["ball", "cube"]})
+    assert fixed.scene_objects(7) == ["ball", "cube"]
+
+
+def test_layouts_are_seeded_inside_the_workspace_and_do_not_overlap():
+    workspace = ((-0.15, 0.15), (-0.17, 0.17))
+    names = ["cube", "block", "long-box"]
+    for seed in range(200):
+        layout = sample_layout(seed, names, workspace)
+        again = sample_layout(seed, names, workspace)
+        assert all(np.array_equal(layout.xy[n], again.xy[n]) for n in names)
+        for i, a in enumerate(names):
+            ra = CATALOGUE[a].footprint_radius_m
+            assert workspace[0][0] + ra <= layout.xy[a][0] <= workspace[0][1] - ra
+            assert workspace[1][0] + ra <= layout.xy[a][1] <= workspace[1][1] - ra
+            for b in names[i + 1:]:
+                assert np.linalg.norm(layout.xy[a] - layout.xy[b]) > ra + CATALOGUE[b].footprint_radius_m
+    assert not np.array_equal(sample_layout(1, names, workspace).ee_xy, sample_layout(2, names, workspace).ee_xy)
+
+
+def test_fingerprint_is_json_and_tracks_what_shapes_the_data():
+    base = vmpc.registry.create("env", "sawyer-push", {"objects": ["cube"]}).config_fingerprint()
+    assert json.loads(json.dumps(base)) == base
+    assert base["objects"]["cube"]["size_m"] == list(CATALOGUE["cube"].size_m)
+    bigger = vmpc.registry.create("env", "sawyer-push", {"objects": ["cube"], "image_size": 96})
+    assert bigger.config_fingerprint() != base
+
+
+def test_unknown_suite_lists_the_valid_ones_without_building_the_simulator():
+    env = vmpc.registry.create("env", "sawyer-push", {})
+    with pytest.raises(VmpcError, match="unknown task suite 'push'; valid suites: push-seen, push-unseen"):
+        env.tasks("push")
+    assert env._sim is None

@@ -1,0 +1,386 @@
+"""The visual MPC loop against an analytic predictor and a fake env whose geometry the predictor knows exactly.
+
+Fake world: 100 pixels per metre, row = 32 - 100 y, col = 32 + 100 x. The "cube" moves with every action
+(dx, dy), the "post" never moves. The analytic predictor shifts frames and the maps of the pixels on the cube by the
+action converted to pixels (bilinear, so mass is conserved), which is what the fake env does to the cube.
+"""
+
+import json
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pydantic
+import pytest
+import torch
+import torch.nn.functional as F
+import yaml
+
+from vmpc import registry
+from vmpc.errors import ConfigError, RecipeError, VmpcError
+from vmpc.interfaces import (
+    ComponentConfig,
+    Env,
+    Observation,
+    Prediction,
+    Task,
+    VideoPredictor,
+)
+from vmpc.mpc import (
+    MpcConfig,
+    TaskConfig,
+    episode_metrics,
+    main_run,
+    one_hot_pixels,
+    resolve_task,
+    run_episode,
+    validate,
+)
+from vmpc.recipe import load_recipe
+
+PX_PER_M = 100.0
+SIZE = 64
+
+
+def to_pixel(xyz):
+    return np.array([32.0 - PX_PER_M * xyz[1], 32.0 + PX_PER_M * xyz[0]])
+
+
+class FakeEnv(Env):
+    name = "fake"
+    image_size = SIZE
+    action_dim = 3
+    max_step_m = 0.07
+
+    def __init__(self, tasks=None):
+        self._tasks = tasks or [
+            Task("push-right", 7, np.array([[32.0, 20.0]]), np.array([[32.0, 44.0]]), ["cube"]),
+            Task("push-keep-post", 8, np.array([[32.0, 20.0], [20.0, 40.0]]),
+                 np.array([[40.0, 36.0], [20.0, 40.0]]), ["cube", "post"]),
+        ]
+        self.resets, self.actions = 0, []
+
+    def tasks(self, suite):
+        if suite != "push-seen":
+            raise VmpcError(f"unknown suite {suite}")
+        return self._tasks
+
+    def project(self, world_xyz):
+        return to_pixel(world_xyz)
+
+    def reset(self, seed=None, task=None):
+        self.resets += 1
+        # The task's first designated pixel sits on the cube; the post sits at (20, 40).
+        row, col = task.designated[0]
+        self.cube = np.array([(col - 32.0) / PX_PER_M, (32.0 - row) / PX_PER_M, 0.02])
+        self.post = np.array([0.08, 0.12, 0.02])
+        return self._observe()
+
+    def step(self, action):
+        action = np.asarray(action, dtype=np.float64)
+        self.actions.append(action)
+        self.cube[:2] += np.clip(action[:2], -self.max_step_m, self.max_step_m)
+        return self._observe()
+
+    def _observe(self):
+        image = np.zeros((SIZE, SIZE, 3), np.uint8)
+        for xyz, channel in ((self.cube, 0), (self.post, 2)):
+            r, c = np.round(to_pixel(xyz)).astype(int)
+            image[max(r - 1, 0):r + 2, max(c - 1, 0):c + 2, channel] = 255
+        return Observation(image, self.cube.copy(), {"cube": self.cube.copy(), "post": self.post.copy()})
+
+
+_ROWS, _COLS = torch.meshgrid(torch.arange(SIZE) + 0.5, torch.arange(SIZE) + 0.5, indexing="ij")
+_GRID = torch.stack([_COLS, _ROWS], -1) * (2.0 / SIZE) - 1.0  # (H, W, 2) pixel centres, grid_sample's (x, y)
+
+
+def shift(maps, drow, dcol):
+    """Move (B, C, H, W) maps by (drow, dcol) pixels per batch element (B,), bilinear, zero outside."""
+    offset = torch.stack([dcol, drow], -1) * (2.0 / SIZE)  # (B, 2): sample the input at (x - dcol, y - drow)
+    grid = _GRID[None] - offset[:, None, None]  # (B, H, W, 2)
+    return F.grid_sample(maps, grid, mode="bilinear", padding_mode="zeros", align_corners=False)
+
+
+class AnalyticPredictor(VideoPredictor):
+    name = "analytic"
+    context_frames = 2
+    image_size = SIZE
+    action_dim = 3
+    state_dim = 3
+
+    def __init__(self, moves=(True, False)):
+        super().__init__()
+        self.moves = torch.tensor(moves)  # per designated pixel: does it sit on the cube (which actions move)?
+        self.calls = []  # (images, states, actions, pixel_dists[0]) of every forward
+
+    def forward(self, images, states, actions, pixel_dists=None, *, ground_truth=None, sampling_prob=0.0):
+        c0 = images.shape[1]
+        horizon = actions.shape[1] - c0 + 1
+        self.calls.append((images[0].clone(), states.shape, actions.clone(), pixel_dists[0].clone()))
+        frame, maps = images[:, -1], pixel_dists  # (B, 3, H, W), (B, P, H, W)
+        frames, dists = [], []
+        for t in range(horizon):
+            step = actions[:, c0 - 1 + t].clamp(-0.07, 0.07)  # (B, A)
+            drow, dcol = -PX_PER_M * step[:, 1], PX_PER_M * step[:, 0]
+            frame = shift(frame, drow, dcol)
+            moving = self.moves[:maps.shape[1]]
+            maps = torch.where(moving[None, :, None, None], shift(maps, drow, dcol), maps)
+            maps = maps / maps.sum(dim=(-2, -1), keepdim=True).clamp_min(1e-12)
+            frames.append(frame)
+            dists.append(maps)
+        return Prediction(torch.stack(frames, 1), torch.stack(dists, 1))  # (B, T, 3|P, H, W)
+
+
+def components(samples=100, **kw):
+    """The shipped cost, sampler and optimizer around the analytic predictor (a small CEM budget)."""
+    return dict(predictor=AnalyticPredictor(), cost=registry.create("cost", "expected-distance", {}),
+                sampler=registry.create("sampler", "continuous", {"repeat": 1}),
+                optimizer=registry.create("optimizer", "cem", {"iterations": 2, "samples": samples}), **kw)
+
+
+def test_loop_reaches_goal_and_keeps_the_post():
+    env = FakeEnv()
+    task = env.tasks("push-seen")[1]
+    episode = run_episode(env, task, MpcConfig(horizon=4, steps=8), seed=1, progress=False, **components())
+    m = episode.metrics
+    assert m["initial_distance_px"] == pytest.approx(np.hypot(8, 16))
+    assert m["final_distance_px"] < 2.5
+    assert m["improvement_px"] == pytest.approx(m["initial_distance_px"] - m["final_distance_px"])
+    assert m["stationary_improvement_px"] == 0.0  # the post never moves
+    # The metrics use the simulator's truth: the cube's final projected position.
+    np.testing.assert_allclose(m["pixels"][0]["final"], to_pixel(env.cube), atol=1e-9)
+    assert len(episode.plans) == 8 and len(episode.timing) == 8
+    assert episode.frames.shape == (1 + 1 + 8, SIZE, SIZE, 3)  # reset, one zero-action context step, 8 steps
+    for entry in episode.timing:
+        assert set(entry) == {"predictor_s", "cost_s", "optimizer_s", "env_s"}
+        assert entry["predictor_s"] > 0 and min(entry.values()) >= 0
+
+
+def test_p0_is_the_previous_one_step_prediction_exactly():
+    env, parts = FakeEnv(), components()
+    task = env.tasks("push-seen")[1]
+    episode = run_episode(env, task, MpcConfig(horizon=3, steps=4), seed=0, progress=False, **parts)
+    np.testing.assert_array_equal(episode.plans[0].p0, one_hot_pixels(task.designated, (SIZE, SIZE)))
+    for prev, plan in zip(episode.plans, episode.plans[1:], strict=False):
+        np.testing.assert_array_equal(plan.p0, prev.pixel_dists[0])
+        assert not np.array_equal(plan.p0, prev.p0)  # the cube moved, so the map did too
+    # ... and the predictor was given exactly that P_0 in every call of every replanning
+    calls_per_plan = len(parts["predictor"].calls) // len(episode.plans)
+    for k, plan in enumerate(episode.plans):
+        for _, _, _, p0 in parts["predictor"].calls[k * calls_per_plan:(k + 1) * calls_per_plan]:
+            np.testing.assert_array_equal(p0.numpy(), plan.p0)
+
+
+def test_executing_a_block_carries_over_the_prediction_of_the_frame_reached():
+    env = FakeEnv()
+    episode = run_episode(env, env.tasks("push-seen")[0], MpcConfig(horizon=4, steps=5, execute_steps=2),
+                          seed=0, progress=False, **components())
+    assert [p.step for p in episode.plans] == [0, 2, 4]
+    np.testing.assert_array_equal(episode.plans[1].p0, episode.plans[0].pixel_dists[1])
+    np.testing.assert_array_equal(episode.plans[2].p0, episode.plans[1].pixel_dists[1])
+    np.testing.assert_array_equal(episode.actions[1:3], episode.plans[0].actions[:2])
+    assert len(episode.actions) == 1 + 5 and len(episode.timing) == 5
+
+
+def test_context_frames_and_action_history():
+    env, parts = FakeEnv(), components()
+    episode = run_episode(env, env.tasks("push-seen")[0], MpcConfig(horizon=3, steps=2), seed=0,
+                          progress=False, **parts)
+    np.testing.assert_array_equal(env.actions[0], np.zeros(3))  # the zero-action context step
+    first, later = parts["predictor"].calls[0], parts["predictor"].calls[-1]
+    assert first[0].shape == (2, 3, SIZE, SIZE) and first[1][1:] == (2, 3)
+    assert first[2].shape[1:] == (2 + 3 - 1, 3)
+    torch.testing.assert_close(first[2][0, 0], torch.zeros(3))  # history: the zero action
+    # In the second replanning the history is the action executed in the first.
+    torch.testing.assert_close(later[2][0, 0], torch.from_numpy(episode.plans[0].actions[0]))
+    torch.testing.assert_close(later[0][-1], torch.from_numpy(episode.frames[-2]).permute(2, 0, 1).float() / 255)
+
+
+def test_repeat_context_does_not_step_the_env():
+    env, parts = FakeEnv(), components()
+    run_episode(env, env.tasks("push-seen")[0], MpcConfig(horizon=3, steps=2, context="repeat"), seed=0,
+                progress=False, **parts)
+    assert len(env.actions) == 2
+    images = parts["predictor"].calls[0][0]
+    torch.testing.assert_close(images[0], images[1])
+
+
+def test_random_policy_needs_no_model_and_does_worse_than_planning():
+    env = FakeEnv()
+    task = env.tasks("push-seen")[0]
+    mpc = MpcConfig(horizon=4, steps=8, policy="random")
+    sampler = registry.create("sampler", "continuous", {"repeat": 1})
+    random_episode = run_episode(env, task, mpc, sampler=sampler, seed=3, progress=False)
+    assert len(env.actions) == 8  # no context step without a predictor
+    assert all(p.images is None for p in random_episode.plans)
+    assert np.abs(random_episode.actions[:, :2]).max() <= 0.07
+    np.testing.assert_array_equal(random_episode.actions, np.stack([p.actions[0] for p in random_episode.plans]))
+    planned = run_episode(FakeEnv(), task, MpcConfig(horizon=4, steps=8), seed=3, progress=False, **components())
+    assert planned.metrics["improvement_px"] > random_episode.metrics["improvement_px"] + 10
+
+
+def test_metrics_on_a_hand_made_case():
+    m = episode_metrics(designated=[[10, 10], [40, 40], [5, 5]], goals=[[10, 20], [40, 40], [5, 25]],
+                        final_pixels=[[10, 17], [43, 44], [5, 15]])
+    assert set(m) == {"initial_distance_px", "final_distance_px", "improvement_px", "stationary_improvement_px",
+                      "pixels"}
+    assert m["initial_distance_px"] == pytest.approx(15.0)  # mean of 10 and 20
+    assert m["final_distance_px"] == pytest.approx(6.5)  # mean of 3 and 10
+    assert m["improvement_px"] == pytest.approx(8.5)
+    assert m["stationary_improvement_px"] == pytest.approx(-5.0)  # pushed 5 px away from where it was
+    assert m["pixels"][1] == {"start": [40.0, 40.0], "goal": [40.0, 40.0], "final": [43.0, 44.0],
+                              "stationary": True, "initial_distance_px": 0.0, "final_distance_px": 5.0,
+                              "improvement_px": -5.0}
+    assert "stationary_improvement_px" not in episode_metrics([[1, 1]], [[1, 3]], [[1, 2]])
+
+
+def test_task_config_forms():
+    assert resolve_task(TaskConfig(suite="push-seen", index=1), FakeEnv()).name == "push-keep-post"
+    task = resolve_task(TaskConfig(seed=5, objects=["cube"], designated=[[30, 22]], goals=[[30, 40]]), FakeEnv())
+    assert task.seed == 5 and task.goals.tolist() == [[30.0, 40.0]] and task.objects == ["cube"]
+    bad = [dict(seed=1, objects=["cube"], designated=[[1, 2]], goals=[[1, 2], [3, 4]]),  # one goal per pixel
+           dict(seed=1, objects=["cube", "post"], designated=[[1, 2]], goals=[[1, 3]]),
+           dict(suite="push-seen", seed=3),
+           dict(seed=1, designated=[[1, 2]], goals=[[1, 3]]),
+           dict(index=2),
+           dict(suite="push-seen", index=-1)]
+    for params in bad:
+        with pytest.raises(pydantic.ValidationError):
+            TaskConfig.model_validate(params)
+    with pytest.raises(pydantic.ValidationError, match="execute_steps must be <= horizon"):
+        MpcConfig(horizon=3, execute_steps=4)
+    assert issubclass(TaskConfig, ComponentConfig) and issubclass(MpcConfig, ComponentConfig)
+
+
+def test_task_index_out_of_range_is_a_one_line_error():
+    with pytest.raises(ConfigError, match=r"^task\.index: 2 is out of range: suite 'push-seen' has 2 tasks"):
+        resolve_task(TaskConfig(suite="push-seen", index=2), FakeEnv())
+
+
+@pytest.mark.parametrize("change, key", [
+    (dict(task=Task("t", 1, np.array([[3.0, 3.0]]), np.array([[3.0, 9.0], [4.0, 4.0]]), ["cube"])), "task.goals"),
+    (dict(task=Task("t", 1, np.array([[3.0, 3.0]]), np.array([[3.0, 3.0]]), ["cube"])), "task.goals"),
+    (dict(task=Task("t", 1, np.array([[3.0, 3.0]]), np.array([[3.0, 70.0]]), ["cube"])), "task.goals"),
+    (dict(image_size=32), "env.image_size"),
+    (dict(action_dim=2), "sampler"),
+    (dict(predictor=None), "predictor"),
+])
+def test_mismatches_fail_before_any_simulation(change, key):
+    env = FakeEnv()
+    parts = components()
+    task = change.pop("task", env.tasks("push-seen")[0])
+    if "predictor" in change:
+        parts["predictor"] = change.pop("predictor")
+    for name, value in change.items():
+        setattr(env, name, value)
+    with pytest.raises(ConfigError) as info:
+        run_episode(env, task, MpcConfig(horizon=3, steps=2), progress=False, **parts)
+    assert info.value.key == key and "\n" not in str(info.value)
+    assert env.resets == 0
+
+
+def test_predictor_image_size_is_checked_against_the_rendered_frame():
+    env = FakeEnv()
+    env.image_size = None  # an env that does not say: the first observation decides
+    parts = components()
+    parts["predictor"].image_size = 48
+    with pytest.raises(ConfigError, match="renders 64x64 images but the predictor works on 48x48"):
+        run_episode(env, env.tasks("push-seen")[0], MpcConfig(horizon=3, steps=2), progress=False, **parts)
+    assert env.actions == []
+
+
+def test_an_object_the_scene_lacks_is_refused_before_the_first_step():
+    env = FakeEnv()
+    task = Task("t", 1, np.array([[32.0, 20.0]]), np.array([[32.0, 30.0]]), ["ball"])
+    with pytest.raises(ConfigError, match=r"'ball' is not in the scene \(objects: cube, post\)"):
+        run_episode(env, task, MpcConfig(horizon=3, steps=2, policy="random"), progress=False,
+                    sampler=components()["sampler"])
+    assert env.actions == []
+
+
+class FakeRecipe:
+    """What main_run uses of vmpc.recipe.Recipe."""
+
+    def __init__(self, tmp_path, sections, data=None):
+        self.path = tmp_path / "fake.yaml"
+        self.seed = 0
+        self.sections = sections
+        self.data = data or {"predictor": {"type": "analytic"}}
+        self.tmp_path = tmp_path
+
+    def config(self, section):
+        return self.sections[section]
+
+    def build(self, section):
+        return self.sections[section]
+
+    def run_dir(self, out=None, name=None):
+        out = self.tmp_path / (out or "run")
+        out.mkdir(parents=True, exist_ok=True)
+        return out
+
+
+def test_main_run_writes_a_run_folder(tmp_path, capsys):
+    env = FakeEnv()
+    recipe = FakeRecipe(tmp_path, dict(components(), env=env, mpc=MpcConfig(horizon=3, steps=3),
+                                       task=TaskConfig(suite="push-seen", index=1)))
+    assert main_run(recipe, SimpleNamespace(out="out")) == 0
+    run = tmp_path / "out"
+    metrics = json.loads((run / "metrics.json").read_text())
+    assert metrics["task"] == "push-keep-post" and metrics["steps"] == 3
+    assert metrics["improvement_px"] > 0 and len(metrics["pixels"]) == 2
+    timing = json.loads((run / "timing.json").read_text())
+    assert len(timing["steps"]) == 3 and timing["total"]["predictor_s"] > 0
+    for name in ("index.html", "episode.gif", "distance.png", "plans/plan-00.png", "plans/plan-02.png"):
+        assert (run / name).stat().st_size > 0, name
+    assert "report:" in capsys.readouterr().out
+
+
+def test_horizon_the_sampler_repeat_does_not_divide_is_a_sampler_error():
+    env, parts = FakeEnv(), components()
+    parts["sampler"] = registry.create("sampler", "continuous", {"repeat": 2})
+    with pytest.raises(ConfigError, match=r"^sampler\.repeat: must divide the planning horizon"):
+        run_episode(env, env.tasks("push-seen")[0], MpcConfig(horizon=5, steps=2), progress=False, **parts)
+    assert env.resets == 0
+
+
+def test_main_run_index_error_names_the_recipe(tmp_path):
+    recipe = FakeRecipe(tmp_path, dict(components(), env=FakeEnv(), mpc=MpcConfig(horizon=3, steps=3),
+                                       task=TaskConfig(suite="push-seen", index=5)))
+    with pytest.raises(VmpcError, match=r"fake\.yaml: task\.index: 5 is out of range"):
+        main_run(recipe, SimpleNamespace(out=None))
+    assert not (tmp_path / "run").exists()
+
+
+RECIPES = sorted((Path(__file__).parents[2] / "recipes").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", RECIPES, ids=[p.name for p in RECIPES])
+def test_shipped_recipes_validate(path, tmp_path):
+    # Checkpoints are produced by training later; point at a stand-in file so the rest is validated now.
+    stand_in = tmp_path / "weights.pt"
+    stand_in.write_bytes(b"")
+    has_predictor = "predictor:" in path.read_text()
+    recipe = load_recipe(path, [f"predictor.checkpoint={stand_in}"] if has_predictor else [])
+    mpc, task = recipe.config("mpc"), recipe.config("task")
+    assert isinstance(mpc, MpcConfig) and isinstance(task, TaskConfig)
+    assert (mpc.horizon, mpc.steps, task.suite) == (15, 15, "push-seen")
+    assert (mpc.policy == "plan") == has_predictor
+    if has_predictor:
+        name = recipe.data["predictor"]["type"]
+        assert Path(yaml.safe_load(path.read_text())["predictor"]["checkpoint"]).name == f"{name}-push64.pt"
+
+
+def test_missing_checkpoint_is_a_one_line_recipe_error(tmp_path):
+    text = (Path(__file__).parents[2] / "recipes" / "sna_expdist.yaml").read_text()
+    path = tmp_path / "sna.yaml"
+    path.write_text(text.replace("checkpoints/sna-push64.pt", "missing/sna-push64.pt"))
+    with pytest.raises(RecipeError, match=r"sna\.yaml: predictor\.checkpoint: file not found: "
+                                          r"missing/sna-push64\.pt") as info:
+        load_recipe(path)
+    assert "\n" not in str(info.value)
+
+
+def test_validate_accepts_a_consistent_setup():
+    env = FakeEnv()
+    validate(env, env.tasks("push-seen")[1], MpcConfig(), **components())

@@ -1,0 +1,133 @@
+"""CEM and MPPI on objectives with known optima: accuracy, beating random search, determinism, stats."""
+
+import pytest
+import torch
+
+from vmpc import registry
+from vmpc.errors import ConfigError
+
+# one target per distinct action of a horizon-15, repeat-3 plan, so that the optimum (cost 0) is reachable
+TARGET_XY = torch.tensor([[0.02, -0.01], [0.04, 0.0], [-0.03, 0.05], [0.0, 0.01], [0.01, -0.04]])
+
+
+def quadratic(target_xy, target_lift=None):
+    """(n, T, 3) actions -> (n,) squared distance to the target sequence (targets repeated like actions)."""
+    xy = target_xy.repeat_interleave(3, dim=0)  # (T, 2)
+
+    def objective(actions):
+        cost = ((actions[..., :2] - xy) ** 2).sum((1, 2))
+        if target_lift is not None:
+            cost = cost + 1e-3 * ((actions[..., 2] - target_lift) ** 2).sum(1)
+        return cost
+
+    return objective
+
+
+def random_search_best(objective, sampler, horizon, evaluations, seed):
+    mean, cov = sampler.initial(horizon)
+    raw = sampler.sample(mean, cov, evaluations, torch.Generator().manual_seed(seed))
+    return objective(sampler.to_actions(raw)).min().item()
+
+
+def test_elites_must_not_exceed_samples():
+    with pytest.raises(ConfigError, match=r"^elites: must be <= samples \(got 300\)$"):
+        registry.create("optimizer", "cem", {"samples": 200, "elites": 300})
+    assert registry.create("optimizer", "cem", {"samples": 300, "elites": 300}).config.elites == 300
+
+
+@pytest.mark.parametrize("name, params", [("cem", {"iterations": 10}), ("mppi", {"iterations": 10})])
+def test_reaches_the_optimum_of_a_quadratic(name, params):
+    optimizer = registry.create("optimizer", name, params)
+    sampler = registry.create("sampler", "continuous", {})
+    target = TARGET_XY[:2]  # horizon 6: 2 distinct actions, 4 dimensions
+    best = optimizer.optimize(quadratic(target), sampler, 6, torch.Generator().manual_seed(0))
+    assert best.shape == (6, 3)
+    torch.testing.assert_close(best[::3, :2], target, atol=3e-3, rtol=0)
+
+
+@pytest.mark.parametrize("name", ["cem", "mppi"])
+def test_beats_random_sampling_with_the_same_evaluations(name):
+    optimizer = registry.create("optimizer", name, {})  # paper defaults: 3 iterations x 200 samples
+    sampler = registry.create("sampler", "continuous", {})
+    objective = quadratic(TARGET_XY)
+    evaluations = optimizer.config.iterations * optimizer.config.samples
+    ours, random = [], []
+    for seed in range(4):
+        best = optimizer.optimize(objective, sampler, 15, torch.Generator().manual_seed(seed))
+        ours.append(objective(best[None]).item())
+        random.append(random_search_best(objective, sampler, 15, evaluations, seed))
+        assert optimizer.last_info["evaluations"] == evaluations
+    assert all(o < r for o, r in zip(ours, random, strict=True)), (ours, random)
+    assert sum(ours) < 0.7 * sum(random), (ours, random)
+
+
+def test_cem_finds_the_integer_lift():
+    optimizer = registry.create("optimizer", "cem", {"iterations": 8})
+    sampler = registry.create("sampler", "hybrid-lift", {})
+    best = optimizer.optimize(quadratic(TARGET_XY[:2], target_lift=2.0), sampler, 6,
+                              torch.Generator().manual_seed(0))
+    assert best[:, 2].tolist() == [2.0] * 6
+    torch.testing.assert_close(best[::3, :2], TARGET_XY[:2], atol=5e-3, rtol=0)
+
+
+@pytest.mark.parametrize("name", ["cem", "mppi"])
+def test_seeded_determinism(name):
+    optimizer = registry.create("optimizer", name, {"samples": 50, "elites": 5} if name == "cem" else {"samples": 50})
+    sampler = registry.create("sampler", "hybrid-lift", {})
+    objective = quadratic(TARGET_XY, target_lift=1.0)
+    first = optimizer.optimize(objective, sampler, 15, torch.Generator().manual_seed(7))
+    costs = list(optimizer.last_info["best_cost"])
+    second = optimizer.optimize(objective, sampler, 15, torch.Generator().manual_seed(7))
+    third = optimizer.optimize(objective, sampler, 15, torch.Generator().manual_seed(8))
+    assert torch.equal(first, second)
+    assert optimizer.last_info["best_cost"] != costs or not torch.equal(first, third)
+    assert not torch.equal(first, third)
+
+
+def test_cem_returns_the_best_sequence_seen_and_records_stats():
+    optimizer = registry.create("optimizer", "cem", {"iterations": 4, "samples": 64, "elites": 8})
+    sampler = registry.create("sampler", "hybrid-lift", {})
+    seen = []
+
+    def objective(actions):
+        assert actions.shape == (64, 15, 3)
+        seen.append(actions.clone())
+        return quadratic(TARGET_XY, target_lift=0.0)(actions)
+
+    best = optimizer.optimize(objective, sampler, 15, torch.Generator().manual_seed(0))
+    info = optimizer.last_info
+    every = torch.cat(seen)  # (4 * 64, 15, 3)
+    costs = quadratic(TARGET_XY, target_lift=0.0)(every)
+    assert torch.equal(best, every[costs.argmin()])
+    assert info["best_cost_overall"] == pytest.approx(costs.min().item())
+    assert info["best_cost_overall"] == pytest.approx(min(info["best_cost"]))
+    assert len(info["best_cost"]) == len(info["mean_cost"]) == 4
+    assert info["mean_cost"][-1] < info["mean_cost"][0]  # the distribution moved towards the optimum
+    assert info["evaluations"] == 256
+    phases = info["time_sample_s"] + info["time_objective_s"] + info["time_refit_s"]
+    assert 0 < phases <= info["time_total_s"]
+
+
+def test_mppi_options():
+    sampler = registry.create("sampler", "continuous", {})
+    objective = quadratic(TARGET_XY)
+    fixed = registry.create("optimizer", "mppi", {"covariance": "fixed", "select": "best"})
+    best = fixed.optimize(objective, sampler, 15, torch.Generator().manual_seed(0))
+    assert objective(best[None]).item() == pytest.approx(fixed.last_info["best_cost_overall"], rel=1e-6)
+    with pytest.raises(ConfigError) as err:
+        registry.create("optimizer", "mppi", {"covariance": "diagonal"})
+    assert err.value.key == "covariance"
+
+
+@pytest.mark.parametrize("name, params", [("cem", {}), ("mppi", {"select": "best"})])
+def test_nan_costs_are_never_chosen(name, params):
+    optimizer = registry.create("optimizer", name, params)
+    sampler = registry.create("sampler", "continuous", {})
+    quad = quadratic(TARGET_XY)  # its optimum (first dx 0.02) lies where this objective diverges
+
+    def objective(actions):
+        return torch.where(actions[:, 0, 0] > 0.01, torch.nan, quad(actions))
+
+    best = optimizer.optimize(objective, sampler, 15, torch.Generator().manual_seed(0))
+    assert best[0, 0].item() <= 0.01
+    assert all(c < 1 for c in optimizer.last_info["best_cost"])  # finite, and found every iteration

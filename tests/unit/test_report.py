@@ -1,0 +1,86 @@
+"""The run report: pictures with the right sizes and colours, and an index.html that links them."""
+
+from types import SimpleNamespace
+
+import imageio.v3 as iio
+import numpy as np
+import pytest
+from PIL import Image
+
+from vmpc import report
+from vmpc.errors import VmpcError
+from vmpc.interfaces import Task
+from vmpc.mpc import TIMING_KEYS, Episode, PlanRecord, episode_metrics, save_episode
+
+H = W = 16
+T = 2
+
+
+def hand_made_episode() -> Episode:
+    """Two designated pixels (one must stay put), a context frame, 3 executed steps, 3 plans of T=2."""
+    rng = np.random.default_rng(0)
+    task = Task("hand-made", 11, np.array([[4.0, 4.0], [12.0, 12.0]]), np.array([[4.0, 10.0], [12.0, 12.0]]),
+                ["cube", "post"])
+    frames = rng.integers(0, 255, size=(5, H, W, 3), dtype=np.uint8)
+    true_pixels = np.array([[[4, 4], [12, 12]], [[4, 4], [12, 12]], [[4, 6], [12, 12]], [[4, 8], [12, 13]],
+                            [[4, 9], [12, 13]]], dtype=np.float64)
+    plans = []
+    for k in range(3):
+        dists = np.zeros((T, 2, H, W), np.float32)
+        dists[:, 0, 4, 5 + k] = dists[:, 1, 12, 12] = 1.0
+        plans.append(PlanRecord(step=k, actions=np.full((T, 3), 0.01 * k, np.float32), p0=dists[0],
+                                images=frames[k + 1:k + 1 + T].copy() if k < 2 else frames[3:5].copy(),
+                                pixel_dists=dists, cost=10.0 - k))
+    timing = [dict.fromkeys(TIMING_KEYS, 0.5) for _ in range(3)]
+    return Episode(task=task, frames=frames, states=np.zeros((5, 3), np.float32),
+                   actions=np.zeros((4, 3), np.float32), first_step=1,
+                   objects={"cube": np.zeros((5, 3)), "post": np.zeros((5, 3))}, true_pixels=true_pixels,
+                   plans=plans, timing=timing,
+                   metrics=episode_metrics(task.designated, task.goals, true_pixels[-1]))
+
+
+def test_run_report_writes_index_gif_and_plan_strips(tmp_path):
+    save_episode(hand_made_episode(), tmp_path)
+    index = report.build_run_report(tmp_path)
+    page = index.read_text()
+    assert index == tmp_path / "index.html"
+    for link in ("episode.gif", "distance.png", "plans/plan-00.png", "plans/plan-02.png", "timing.json"):
+        assert f"'{link}'" in page and (tmp_path / link).is_file(), link
+    assert "<td>final_distance_px</td><td>1.00</td>" in page  # the pixel that must move ended 1 px short
+    assert "<td>stationary_improvement_px</td><td>-1.00</td>" in page
+    assert "<th>predictor_s</th>" in page  # the timing table
+
+    gif = iio.imread(tmp_path / "episode.gif", index=None)
+    assert gif.shape[:3] == (5, 18 + 4 * H, 4 * W)  # every real frame, caption band + 4x upscale
+    assert Image.open(tmp_path / "episode.gif").info["duration"] == 300
+    strip = iio.imread(tmp_path / "plans" / "plan-01.png")
+    tile_h, tile_w = 18 + 2 * H, 2 * W
+    assert strip.shape == (2 * tile_h + 3, (T + 1) * (tile_w + 3) - 3, 3)
+
+
+def test_main_report_rebuilds_and_refuses_other_folders(tmp_path, capsys):
+    save_episode(hand_made_episode(), tmp_path)
+    assert report.main_report(SimpleNamespace(run_dir=str(tmp_path))) == 0
+    assert (tmp_path / "index.html").is_file() and str(tmp_path / "index.html") in capsys.readouterr().out
+    with pytest.raises(VmpcError, match="not a run folder"):
+        report.main_report(SimpleNamespace(run_dir=str(tmp_path / "plans")))
+
+
+def test_heat_map_paints_the_mass_in_the_pixel_colour():
+    frame = np.full((H, W, 3), 200, np.uint8)
+    dists = np.zeros((2, H, W), np.float32)
+    dists[0, 3, 5] = 1.0
+    dists[1, 10, 2] = dists[1, 10, 3] = 0.5
+    out = report.overlay_pixel_dists(frame, dists, scale=4)
+    assert out.shape == (4 * H, 4 * W, 3)
+    np.testing.assert_array_equal(out[3 * 4 + 1, 5 * 4 + 1], report.COLORS[0])
+    np.testing.assert_array_equal(out[10 * 4 + 2, 2 * 4 + 2], report.COLORS[1])
+    np.testing.assert_array_equal(out[0, 15 * 4], [80, 80, 80])  # no mass: the frame in dark grey
+    np.testing.assert_allclose(report.expected_pixels(dists), [[3.0, 5.0], [10.0, 2.5]])
+
+
+def test_markers_sit_on_the_block_centre():
+    image = report.draw_markers(np.zeros((4 * H, 4 * W, 3), np.uint8), 4, goals=[[2, 9]], current=[[12, 3]])
+    np.testing.assert_array_equal(image[2 * 4 + 2, 9 * 4 + 2], report.COLORS[0])  # cross centre
+    np.testing.assert_array_equal(image[12 * 4 + 2, 3 * 4 + 2], report.COLORS[0])  # dot
+    assert image[8 * 4, 8 * 4].sum() == 0  # nothing drawn elsewhere

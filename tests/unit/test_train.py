@@ -1,0 +1,267 @@
+"""`vmpc train`: window sampling, the scheduled-sampling schedule, a few real iterations on a synthetic
+dataset, exact resumption, SIGTERM checkpoints, bad-input errors and a 2-process DistributedDataParallel run."""
+
+import argparse
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import torch
+
+from vmpc import checkpoint
+from vmpc.data import open_dataset
+from vmpc.errors import CheckpointError, DataError
+from vmpc.recipe import load_recipe
+from vmpc.train import STATE_FILE, ground_truth_probability, main_train, psnr, scaled_sampling_k
+from vmpc.windows import EpisodeWindows, batch_generator, fixed_windows, sample_windows, split_episodes
+
+SIZE_PX, STEPS = 16, 12
+TINY_PREDICTOR = "{type: sna, widths: [4, 4, 4], kernel_size: 3, dna_kernel: 3, image_size: %d, autocast: none}"
+
+
+def square_episode(seed: int, steps: int = STEPS, size: int = SIZE_PX) -> dict:
+    """A 3x3 yellow square on a grey table, moved by the (dx, dy) actions: something a model can learn."""
+    rng = np.random.default_rng(seed)
+    actions = rng.uniform(-1, 1, (steps, 3)).astype(np.float32)
+    start = np.array([size // 2, size // 2])
+    pos = np.clip(start + np.cumsum(np.round(actions[:, :2]), 0), 1, size - 2).astype(int)  # after action t
+    image = np.full((steps, size, size, 3), 40, np.uint8)
+    for t in range(steps):
+        r, c = pos[t - 1] if t else start
+        image[t, r - 1:r + 2, c - 1:c + 2] = (230, 200, 60)
+    state = np.c_[np.r_[[start], pos[:-1]] / size, np.zeros(steps)].astype(np.float32)
+    return {"seed": seed, "image": image, "state": state, "actions": actions,
+            "objects": {"cube": np.zeros((steps, 3), np.float32)}}
+
+
+def make_dataset(folder, episodes: int = 8, size: int = SIZE_PX):
+    from vmpc.collect import DatasetFolder
+
+    target = DatasetFolder(folder, {"env": {"type": "synthetic", "image_size": size}, "collect": {}})
+    target.open()
+    half = episodes // 2
+    for seeds in (range(half), range(half, episodes)):  # two shards
+        target.add_shard([square_episode(s, size=size) for s in seeds], "gzip")
+    target.close()
+    return folder
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    return make_dataset(tmp_path_factory.mktemp("data"))
+
+
+def write_recipe(path, data, predictor=None, **train):
+    options = {"data": str(data), "iterations": 4, "batch_size": 4, "sequence_length": 6, "val_fraction": 0.25,
+               "val_windows": 4, "num_workers": 0, "checkpoint_every": 2, "log_every": 1, "val_every": 2,
+               "gif_every": 0, "output": str(path.parent / "ckpt" / "sna-tiny.pt"), **train}
+    path.write_text("vmpc: 1\nseed: 0\n"
+                    f"predictor: {predictor or TINY_PREDICTOR % SIZE_PX}\n"
+                    f"train: {json.dumps(options)}\n")
+    return path
+
+
+def train_once(recipe_path, out, resume=False, iterations=None, overrides=()):
+    args = argparse.Namespace(data=None, iterations=iterations, resume=resume, out=str(out))
+    return main_train(load_recipe(recipe_path, list(overrides)), args)
+
+
+# ------------------------------------------------------------------------------------------------ windows
+
+def test_windows_fit_their_episode_cover_every_offset_and_depend_only_on_seed_iteration_rank():
+    lengths = np.array([20, 12, 30])
+    draws = sample_windows(lengths, [0, 1, 2], 3000, 10, batch_generator(7, 3, 0))
+    starts = {e: [s for ep, s in draws if ep == e] for e in range(3)}
+    for episode, length in enumerate(lengths):
+        assert min(starts[episode]) == 0 and max(starts[episode]) == length - 10  # every offset, none past
+    assert abs(len(starts[1]) / 3000 - 1 / 3) < 0.05  # episodes uniformly
+    again = sample_windows(lengths, [0, 1, 2], 3000, 10, batch_generator(7, 3, 0))
+    other_rank = sample_windows(lengths, [0, 1, 2], 3000, 10, batch_generator(7, 3, 1))
+    next_iteration = sample_windows(lengths, [0, 1, 2], 3000, 10, batch_generator(7, 4, 0))
+    assert again == draws and other_rank != draws and next_iteration != draws
+    assert {e for e, _ in sample_windows(lengths, [2], 50, 10, batch_generator(0, 0, 0))} == {2}
+    fixed = fixed_windows(lengths, [1, 2], 5, 10)
+    assert [e for e, _ in fixed] == [1, 2, 1, 2, 1] and fixed == fixed_windows(lengths, [1, 2], 5, 10)
+
+
+def test_validation_split_is_by_episode_deterministic_and_independent_of_listing_order():
+    keys = [f"demo_{i}" for i in range(40)]
+    train, val = split_episodes(keys, 0.1)
+    assert len(val) == 4 and len(train) == 36 and not set(train) & set(val)
+    shuffled = keys[::-1]
+    _, val_shuffled = split_episodes(shuffled, 0.1)
+    assert sorted(shuffled[i] for i in val_shuffled) == sorted(keys[i] for i in val)
+    assert split_episodes(keys, 0.0) == (list(range(40)), [])
+    assert len(split_episodes(keys[:3], 0.01)[1]) == 1  # a non-zero fraction holds out at least one
+    with pytest.raises(DataError, match="1 episode"):
+        split_episodes(keys[:1], 0.5)
+
+
+def test_episode_windows_return_the_stored_frames(dataset):
+    ds = open_dataset(dataset)
+    windows = EpisodeWindows(ds, 5)
+    item = windows[(3, 4)]
+    episode = ds.read_episode(3)
+    assert item["image"].dtype == torch.uint8 and tuple(item["image"].shape) == (5, SIZE_PX, SIZE_PX, 3)
+    assert np.array_equal(item["image"].numpy(), episode["image"][4:9])
+    assert np.array_equal(item["actions"].numpy(), episode["actions"][4:9])
+    assert np.array_equal(item["state"].numpy(), episode["state"][4:9])
+
+
+# ----------------------------------------------------------------------------------------------- schedule
+
+def test_ground_truth_probability_is_an_inverse_sigmoid_halving_at_k_ln_k():
+    k = 900.0
+    assert ground_truth_probability(0, k) == pytest.approx(900 / 901)
+    assert ground_truth_probability(round(k * math.log(k)), k) == pytest.approx(0.5, abs=1e-3)
+    probs = [ground_truth_probability(i, k) for i in range(0, 20000, 500)]
+    assert (np.diff(probs) < 0).all()
+    assert ground_truth_probability(10**9, k) == 0.0 and ground_truth_probability(5, None) == 0.0
+
+
+def test_scaled_k_keeps_the_half_point_at_the_same_fraction_of_the_run():
+    assert scaled_sampling_k(900, 66000, 66000) == pytest.approx(900, rel=1e-9)
+    assert scaled_sampling_k(900, 1234, None) == 900
+    for iterations in (300, 6600, 200000):
+        k = scaled_sampling_k(900, iterations, 66000)
+        half = k * math.log(k)
+        assert half / iterations == pytest.approx(900 * math.log(900) / 66000, rel=1e-6)
+        assert ground_truth_probability(round(half), k) == pytest.approx(0.5, abs=0.01)
+
+
+# ----------------------------------------------------------------------------------------------- training
+
+def test_short_run_writes_checkpoint_metrics_logs_and_gif(tmp_path, dataset):
+    recipe = write_recipe(tmp_path / "r.yaml", dataset, gif_every=4)
+    assert train_once(recipe, tmp_path / "run") == 0
+    run = tmp_path / "run"
+    model = checkpoint.load(tmp_path / "ckpt" / "sna-tiny.pt")
+    meta = model.checkpoint_metadata["training"]
+    assert meta["iterations"] == 4 and meta["train_episodes"] == 6 and meta["val_episodes"] == 2
+    metrics = json.loads((tmp_path / "ckpt" / "sna-tiny.metrics.json").read_text())
+    assert metrics == meta == json.loads((run / "metrics.json").read_text())
+
+    # The copy-last baseline, recomputed here from the stored episodes, matches what training reported.
+    ds = open_dataset(dataset)
+    val_ids = split_episodes([k for _, k in ds.episodes], 0.25)[1]
+    lengths = np.array([STEPS] * len(ds))
+    errors = []
+    for episode, start in fixed_windows(lengths, val_ids, 4, 6):
+        frames = ds.read_episode(episode)["image"][start:start + 6].astype(np.float64) / 255
+        errors.append(np.mean((frames[2:] - frames[1:2]) ** 2))  # 2 context frames: the 2nd is held
+    assert metrics["val"]["copy_last_mse"] == pytest.approx(np.mean(errors), rel=1e-5)
+    assert metrics["val"]["copy_last_psnr"] == pytest.approx(psnr(np.mean(errors)))
+    assert 0 < metrics["val"]["mse"] < 1 and metrics["val"]["psnr"] == pytest.approx(psnr(metrics["val"]["mse"]))
+
+    lines = [json.loads(line) for line in (run / "log.jsonl").read_text().splitlines()]
+    train_lines = [line for line in lines if "train/mse" in line]
+    assert [line["iteration"] for line in train_lines] == [1, 2, 3, 4]
+    assert [line["iteration"] for line in lines if "val/psnr" in line] == [2, 4]
+    assert all(0 <= line["train/ground_truth_prob"] <= 1 for line in train_lines)
+    assert list((run / "tensorboard").glob("events.out.tfevents.*"))
+    import imageio.v3 as iio
+
+    gif = iio.imread(run / "prediction-0000004.gif", index=None)
+    assert gif.shape[0] == 6 and gif.shape[2] == 3 * gif.shape[1]  # L frames: truth | prediction | overlay
+    assert torch.load(run / STATE_FILE, weights_only=True)["iteration"] == 4
+
+
+def test_resume_continues_at_the_saved_iteration_with_identical_optimizer_state(tmp_path, dataset):
+    # Fixed k: the schedule of a 2-iteration run must equal the first half of the 4-iteration one.
+    recipe = write_recipe(tmp_path / "r.yaml", dataset, sampling_reference_iterations=None, sampling_k=3.0)
+    assert train_once(recipe, tmp_path / "straight") == 0
+    assert train_once(recipe, tmp_path / "split", iterations=2) == 0
+    halfway = torch.load(tmp_path / "split" / STATE_FILE, weights_only=True)
+    assert halfway["iteration"] == 2
+    assert train_once(recipe, tmp_path / "split", resume=True) == 0  # to the recipe's 4 iterations
+
+    straight = torch.load(tmp_path / "straight" / STATE_FILE, weights_only=True)
+    resumed = torch.load(tmp_path / "split" / STATE_FILE, weights_only=True)
+    assert resumed["iteration"] == straight["iteration"] == 4
+    for name, weight in straight["model"].items():
+        assert torch.equal(weight, resumed["model"][name]), name
+    for index, moments in straight["optimizer"]["state"].items():
+        assert float(moments["step"]) == 4 == float(resumed["optimizer"]["state"][index]["step"])
+        assert torch.equal(moments["exp_avg"], resumed["optimizer"]["state"][index]["exp_avg"])
+        assert torch.equal(moments["exp_avg_sq"], resumed["optimizer"]["state"][index]["exp_avg_sq"])
+    assert any(not torch.equal(halfway["model"][name], w) for name, w in resumed["model"].items())  # it trained
+    logged = [json.loads(line)["iteration"] for line in (tmp_path / "split" / "log.jsonl").read_text().splitlines()
+              if "train/mse" in line]
+    assert logged == [1, 2, 3, 4]  # the resumed part starts at 3, not at 1
+
+
+def test_bad_inputs_are_one_line_user_errors(tmp_path, dataset):
+    recipe = write_recipe(tmp_path / "r.yaml", dataset, predictor=TINY_PREDICTOR % 32)
+    with pytest.raises(DataError, match=r"images are 16x16 px but predictor 'sna' takes 32x32"):
+        train_once(recipe, tmp_path / "a")
+    recipe = write_recipe(tmp_path / "r.yaml", tmp_path / "no-such-data")
+    with pytest.raises(DataError, match="no-such-data: dataset folder not found"):
+        train_once(recipe, tmp_path / "b")
+    with pytest.raises(CheckpointError, match=f"{tmp_path / 'b' / STATE_FILE}: no training state"):
+        train_once(recipe, tmp_path / "b", resume=True)
+    recipe = write_recipe(tmp_path / "r.yaml", dataset, iterations=1)
+    assert train_once(recipe, tmp_path / "c") == 0
+    other = write_recipe(tmp_path / "dna.yaml", dataset, predictor=TINY_PREDICTOR.replace("sna", "dna") % 16)
+    with pytest.raises(CheckpointError, match="training state of predictor 'sna', but the recipe trains 'dna'"):
+        train_once(other, tmp_path / "c", resume=True)
+    with pytest.raises(CheckpointError, match=r"predictor.dna_kernel differ"):
+        train_once(recipe, tmp_path / "c", resume=True, overrides=["predictor.dna_kernel=5"])
+
+
+def test_cli_exits_2_with_one_line_for_a_missing_dataset(tmp_path, vmpc_cli):
+    recipe = write_recipe(tmp_path / "r.yaml", tmp_path / "nothing-here")
+    res = vmpc_cli("train", recipe, "--out", tmp_path / "run", timeout=120)
+    assert res.returncode == 2, res.stderr
+    assert res.stderr.strip().splitlines() == [
+        f"vmpc: error: {tmp_path / 'nothing-here'}: dataset folder not found "
+        "(collect one with `vmpc collect` or pass --data)"]
+
+
+def test_sigterm_saves_a_resumable_state(tmp_path, dataset, root):
+    recipe = write_recipe(tmp_path / "r.yaml", dataset, iterations=100000, checkpoint_every=100000,
+                          val_every=100000, num_workers=1)
+    run = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "vmpc.cli", "train", str(recipe), "--out", str(run)],
+                            cwd=root, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)  # its own process group, like a job under a scheduler
+    log = run / "log.jsonl"
+    try:
+        deadline = time.time() + 120
+        while (len(log.read_text().splitlines()) if log.exists() else 0) < 2:
+            assert proc.poll() is None, proc.communicate()
+            assert time.time() < deadline, "training did not start"
+            time.sleep(0.2)
+        os.killpg(proc.pid, signal.SIGTERM)  # main process and its DataLoader worker alike
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 128 + signal.SIGTERM, stderr
+    logged = len(log.read_text().splitlines())
+    state = torch.load(run / STATE_FILE, weights_only=True)
+    assert state["iteration"] == logged  # the step in flight finishes and is logged, then it saves
+    assert f"stopped by SIGTERM at iteration {logged}" in stdout
+    assert train_once(recipe, run, resume=True, iterations=state["iteration"] + 1) == 0
+    assert torch.load(run / STATE_FILE, weights_only=True)["iteration"] == state["iteration"] + 1
+
+
+def test_torchrun_two_cpu_processes_train_with_ddp_and_only_rank_0_writes(tmp_path, dataset, root):
+    recipe = write_recipe(tmp_path / "r.yaml", dataset, iterations=3, val_every=3)
+    run = tmp_path / "run"
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    res = subprocess.run([sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node=2",
+                          "-m", "vmpc.cli", "train", str(recipe), "--out", str(run)],
+                         cwd=root, env=env, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr[-3000:]
+    meta = json.loads((tmp_path / "ckpt" / "sna-tiny.metrics.json").read_text())
+    assert meta["world_size"] == 2 and meta["iterations"] == 3
+    lines = [json.loads(line) for line in (run / "log.jsonl").read_text().splitlines()]
+    assert [line["iteration"] for line in lines if "train/mse" in line] == [1, 2, 3]  # one writer
+    assert torch.load(run / STATE_FILE, weights_only=True)["iteration"] == 3
+    assert checkpoint.load(tmp_path / "ckpt" / "sna-tiny.pt").checkpoint_metadata["training"]["world_size"] == 2

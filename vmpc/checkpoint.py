@@ -1,0 +1,151 @@
+"""Predictor checkpoints: weights + JSON config, written atomically, read with torch.load(weights_only=True).
+
+File layout (a plain dict, so `weights_only=True` can read it without unpickling any class):
+    {"format": "vmpc-predictor", "api_version": int, "name": str,
+     "config_json": str,            # json of {"name", "config", "api_version", "metadata"}
+     "state_dict": {str: Tensor}}
+and a sidecar `<path>.json` with the same JSON for people and tools that do not load torch.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import torch
+
+import vmpc
+from vmpc.errors import CheckpointError, ConfigError, PluginError
+
+FORMAT = "vmpc-predictor"
+# Config fields that say how to run a model, not what it is: a recipe may change them for a checkpoint.
+RUNTIME_FIELDS = ("autocast", "device")
+
+
+def sidecar_path(path) -> Path:
+    path = Path(path)
+    return path.with_name(path.name + ".json")
+
+
+def save(predictor, path, metadata: dict | None = None) -> Path:
+    """Write `predictor`'s weights and config to `path` (.pt) and `<path>.json`; returns the .pt path.
+
+    metadata: JSON-serialisable training facts (iteration, loss, data, ...)."""
+    path = Path(path)
+    config = predictor.config.model_dump(mode="json")
+    config.pop("checkpoint", None)  # the weights are in this file; no chain back to an older one
+    info = {"name": predictor.name, "config": config, "api_version": vmpc.API_VERSION,
+            "metadata": metadata or {}}
+    text = json.dumps(info, indent=2, sort_keys=True)
+    payload = {"format": FORMAT, "api_version": vmpc.API_VERSION, "name": predictor.name,
+               "config_json": text,
+               "state_dict": {k: v.detach().cpu() for k, v in predictor.state_dict().items()}}
+    _write_atomic(path, lambda f: torch.save(payload, f))
+    _write_atomic(sidecar_path(path), lambda f: f.write(text.encode() + b"\n"))
+    return path
+
+
+def _write_atomic(path: Path, write) -> None:
+    """temp file in the same folder + fsync + rename: a crash leaves the old file or the new one."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    dir_fd = os.open(path.parent, os.O_RDONLY)
+    try:
+        os.fsync(dir_fd)  # make the rename itself durable
+    finally:
+        os.close(dir_fd)
+
+
+def read(path, expect_name: str | None = None) -> dict:
+    """The checked contents of a checkpoint: {"name", "config", "api_version", "metadata", "state_dict"}."""
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"{path}: checkpoint file not found")
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # truncated zip, random bytes, pickled objects weights_only refuses
+        reason = str(exc).strip().splitlines()[0][:200] if str(exc).strip() else type(exc).__name__
+        raise CheckpointError(f"{path}: not a readable vmpc checkpoint (truncated or corrupt?): {reason}") \
+            from None
+    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
+        raise CheckpointError(f"{path}: not a vmpc predictor checkpoint (no '{FORMAT}' format marker)")
+    if payload.get("api_version") != vmpc.API_VERSION:
+        raise CheckpointError(f"{path}: written by vmpc API version {payload.get('api_version')}, "
+                              f"this vmpc reads version {vmpc.API_VERSION}")
+    try:
+        info = json.loads(payload["config_json"])
+        state_dict = payload["state_dict"]
+        name, config = info["name"], info["config"]
+    except (KeyError, TypeError, ValueError) as exc:
+        raise CheckpointError(f"{path}: damaged checkpoint header ({type(exc).__name__}: {exc})") from None
+    if expect_name is not None and name != expect_name:
+        raise CheckpointError(f"{path}: holds a '{name}' predictor, expected '{expect_name}'")
+    return {**info, "state_dict": state_dict, "config": config}
+
+
+def load(path, device=None, expect_name: str | None = None, overrides: dict | None = None):
+    """Build the checkpoint's predictor through the registry and load its weights (eval mode).
+
+    device: where to put it (default: the stored device, or cpu where that one is absent);
+    overrides: runtime fields (autocast, device) to change."""
+    from vmpc import registry
+
+    ckpt = read(path, expect_name)
+    config = dict(ckpt["config"])
+    overrides = dict(overrides or {})
+    if device is not None:
+        overrides["device"] = str(device)
+    bad = sorted(set(overrides) - set(RUNTIME_FIELDS))
+    if bad:
+        raise CheckpointError(f"{path}: cannot override {', '.join(bad)} of a trained model "
+                              f"(only {', '.join(RUNTIME_FIELDS)})")
+    config.update(overrides)
+    if "device" not in overrides and str(config.get("device", "cpu")).startswith("cuda") \
+            and not torch.cuda.is_available():
+        config["device"] = "cpu"
+    try:
+        predictor = registry.create("predictor", ckpt["name"], config)
+    except (ConfigError, PluginError) as exc:
+        raise CheckpointError(f"{path}: cannot build predictor '{ckpt['name']}': {exc}") from None
+    load_weights(predictor, ckpt, path)
+    predictor.checkpoint_metadata = ckpt["metadata"]
+    return predictor.eval()
+
+
+def load_weights(predictor, ckpt: dict, path) -> None:
+    try:
+        predictor.load_state_dict(ckpt["state_dict"], strict=True)
+    except RuntimeError as exc:
+        first = str(exc).strip().splitlines()
+        raise CheckpointError(f"{path}: weights do not fit the '{ckpt['name']}' config "
+                              f"({' '.join(first[:2])[:200]})") from None
+
+
+def resolve_config(config_cls, config, ckpt: dict, path):
+    """The config a predictor built from a recipe `checkpoint:` runs with: the checkpoint's architecture,
+    the recipe's runtime fields. A recipe that sets an architecture field differently is an error."""
+    stored = dict(ckpt["config"])
+    given = config.model_dump(mode="json")
+    for key in sorted(config.model_fields_set - {"checkpoint", *RUNTIME_FIELDS}):
+        if key in stored and given[key] != stored[key]:
+            raise CheckpointError(f"{path}: checkpoint has {key}={stored[key]!r}, "
+                                  f"but the predictor config sets {given[key]!r}")
+    for key in RUNTIME_FIELDS:
+        if key in config.model_fields_set:
+            stored[key] = given[key]
+    stored["checkpoint"] = given["checkpoint"]
+    try:
+        return config_cls.model_validate(stored)
+    except Exception as exc:
+        raise CheckpointError(f"{path}: stored config does not validate: {exc}".splitlines()[0]) from None

@@ -1,0 +1,488 @@
+"""Random pushing data collection (`vmpc collect`), resumable after a kill at any moment.
+
+Episode i uses seed `base_seed + i`; `env.reset(seed=...)` fixes the scene and the policy draws from its own
+generator seeded by the same number, so an episode is a pure function of its seed. Workers only simulate;
+the parent process alone writes shards and the manifest (each atomically), so a killed run leaves at worst
+temp files (removed on the next run) and a finished shard not yet in the manifest (verified and adopted).
+A rerun skips every seed that is in a verified shard or was dropped as unstable.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import json
+import logging
+import math
+import multiprocessing
+import os
+import re
+import signal
+import sys
+import time
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from pydantic import Field
+
+from vmpc import data
+from vmpc.errors import ConfigError, DataError, VmpcError
+from vmpc.interfaces import ComponentConfig, path_field
+
+log = logging.getLogger("vmpc.collect")
+
+POLICY_STREAM = 0x5EED  # keeps the policy's random stream apart from any stream the env derives from the seed
+LOCK_WAIT_S = 20.0  # workers of a killed run die with their parent; give them this long to release the lock
+
+
+class PolicyConfig(ComponentConfig):
+    """Random pushing policy: moves are held for a few steps like the paper's random data; part of the time
+    the arm heads for (and past) a random object so that the data shows many pushes."""
+
+    towards_object_prob: float = Field(0.5, ge=0, le=1, description="chance that a move segment heads for "
+                                       "a random object instead of a random direction")
+    overshoot_m: float = Field(0.06, ge=0, description="how far past the object's centre such a move aims")
+    noise_frac: float = Field(0.3, ge=0, description="std of noise on moves towards an object, as a "
+                              "fraction of env.max_step_m")
+    random_std_frac: float = Field(0.6, ge=0, description="std of random moves, as a fraction of "
+                                   "env.max_step_m")
+    repeat: int = Field(3, ge=1, description="steps a random move is held (the authors' data: 3)")
+    approach_steps_max: int = Field(10, ge=1, description="most steps one move towards an object lasts")
+    lift_prob: float = Field(0.15, ge=0, le=1, description="chance per segment of a lift in "
+                             "{1..lift_values-1} (otherwise lift 0)")
+
+
+class CollectConfig(ComponentConfig):
+    episodes: int = Field(100, ge=1, description="seeds to collect: base_seed .. base_seed+episodes-1 "
+                          "(unstable ones are dropped and counted)")
+    steps: int = Field(30, ge=2, description="frames per episode (the paper: 30)")
+    workers: int = Field(2, ge=1, description="simulation processes (or Ray actors)")
+    executor: Literal["multiprocessing", "ray"] = Field("multiprocessing", description="ray needs the "
+                                                        "optional extra: pip install 'vmpc[ray]'")
+    out: str = path_field("data/push-seen", kind="output", description="dataset folder")
+    episodes_per_shard: int = Field(50, ge=1, description="episodes per HDF5 shard")
+    base_seed: int = Field(100_000, ge=0, description="seed of episode 0; kept apart from benchmark task "
+                           "seeds so training scenes are not test scenes")
+    compression: Literal["gzip", "lzf", "none"] = Field("gzip", description="HDF5 filter for the arrays")
+    policy: PolicyConfig = Field(default_factory=PolicyConfig)
+
+
+# ------------------------------------------------------------------------------------------------ policy
+
+
+class PushPolicy:
+    """One episode's random pushing policy. Uses only Observation.state/objects and the env attributes
+    workspace_xy ((x_lo, x_hi), (y_lo, y_hi)) in metres, max_step_m and lift_values."""
+
+    def __init__(self, config: PolicyConfig, env, seed: int):
+        self.config = config
+        self.rng = np.random.default_rng([POLICY_STREAM, int(seed)])
+        bounds = np.asarray(env.workspace_xy, dtype=np.float64).reshape(2, 2)  # rows x, y; cols lo, hi
+        self.low_m, self.high_m = bounds[:, 0], bounds[:, 1]
+        self.max_step_m = float(env.max_step_m)
+        self.lift_values = int(env.lift_values)
+        self.steps_left = 0
+        self.target_xy = None  # set while heading for an object
+        self.move_xy = np.zeros(2)
+
+    def __call__(self, obs) -> np.ndarray:  # (3,) dx_m, dy_m, lift
+        cfg, rng = self.config, self.rng
+        ee_xy = np.asarray(obs.state[:2], dtype=np.float64)
+        lift = 0
+        if self.steps_left == 0:
+            names = sorted(obs.objects)
+            if names and rng.random() < cfg.towards_object_prob:
+                object_xy = np.asarray(obs.objects[names[rng.integers(len(names))]][:2], dtype=np.float64)
+                offset = object_xy - ee_xy
+                distance_m = float(np.linalg.norm(offset))
+                self.target_xy = object_xy + offset / max(distance_m, 1e-9) * cfg.overshoot_m
+                steps = math.ceil((distance_m + cfg.overshoot_m) / self.max_step_m)
+                self.steps_left = min(cfg.approach_steps_max, max(1, steps))
+            else:
+                self.target_xy = None
+                self.move_xy = rng.normal(0.0, cfg.random_std_frac * self.max_step_m, 2)
+                self.steps_left = cfg.repeat
+            if self.lift_values > 1 and rng.random() < cfg.lift_prob:
+                lift = int(rng.integers(1, self.lift_values))
+        self.steps_left -= 1
+        if self.target_xy is not None:
+            move = np.clip(self.target_xy - ee_xy, -self.max_step_m, self.max_step_m)
+            move = move + rng.normal(0.0, cfg.noise_frac * self.max_step_m, 2)
+        else:
+            move = self.move_xy
+        move = np.clip(ee_xy + move, self.low_m, self.high_m) - ee_xy  # stay inside the workspace
+        move = np.clip(move, -self.max_step_m, self.max_step_m)
+        return np.array([move[0], move[1], lift], dtype=np.float32)
+
+
+# ----------------------------------------------------------------------------------------------- workers
+
+
+class EpisodeRunner:
+    """Holds one env and turns seeds into episodes; used in-process, in pool workers and as a Ray actor."""
+
+    def __init__(self, env_type: str, env_params: dict, config: CollectConfig):
+        from vmpc import registry
+
+        self.env = registry.create("env", env_type, env_params)
+        self.config = config
+
+    def run(self, seed: int) -> dict:
+        """An episode dict (image, state, actions, objects, seed) or {"seed", "dropped": reason}."""
+        env, steps = self.env, self.config.steps
+        unstable = getattr(env, "unstable", lambda: None)
+        obs = env.reset(seed=seed)
+        policy = PushPolicy(self.config.policy, env, seed)
+        images, states, actions = [], [], []
+        objects = {name: [] for name in obs.objects}
+        for t in range(steps):
+            reason = unstable()
+            if reason:
+                return {"seed": seed, "dropped": str(reason)}
+            action = policy(obs)
+            images.append(obs.image)
+            states.append(obs.state)
+            actions.append(action)
+            for name, pos in obs.objects.items():
+                objects[name].append(pos)
+            if t < steps - 1:  # the last action is recorded with its frame; its outcome is never needed
+                obs = env.step(action)
+        return {"seed": seed,
+                "image": np.stack(images).astype(np.uint8, copy=False),  # (T, H, W, 3)
+                "state": np.stack(states).astype(np.float32),  # (T, S)
+                "actions": np.stack(actions),  # (T, A)
+                "objects": {name: np.stack(pos).astype(np.float32) for name, pos in objects.items()}}
+
+    def close(self) -> None:
+        self.env.close()
+
+
+_RUNNER: EpisodeRunner | None = None
+_RUNNER_ERROR: BaseException | None = None
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """A pool worker must not outlive a parent killed with SIGKILL: it would hold the folder lock."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        PR_SET_PDEATHSIG = 1
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    if os.getppid() != parent_pid:  # the parent died before prctl took effect
+        os._exit(1)
+
+
+def _init_worker(parent_pid: int, env_type: str, env_params: dict, config: CollectConfig) -> None:
+    global _RUNNER, _RUNNER_ERROR
+    _die_with_parent(parent_pid)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    try:
+        _RUNNER = EpisodeRunner(env_type, env_params, config)
+    except BaseException as exc:  # a failing initializer makes Pool respawn forever; report it per task
+        _RUNNER_ERROR = exc
+
+
+def _run_in_worker(seed: int) -> dict:
+    if _RUNNER_ERROR is not None:
+        raise _RUNNER_ERROR
+    return _RUNNER.run(seed)
+
+
+def _require_ray():
+    try:
+        import ray
+    except ImportError:
+        raise ConfigError("collect.executor", "'ray' needs the optional ray extra: "
+                          "pip install 'vmpc[ray]'") from None
+    return ray
+
+
+@contextlib.contextmanager
+def episode_results(env_type: str, env_params: dict, config: CollectConfig, seeds: list[int]):
+    """Yield an iterator of episode results for `seeds`, in completion order."""
+    workers = max(1, min(config.workers, len(seeds)))
+    if config.executor == "ray":
+        ray = _require_ray()
+        from ray.util import ActorPool
+
+        if not ray.is_initialized():
+            ray.init()  # RAY_ADDRESS (or `ray start`) selects a cluster; otherwise a local one
+        actor_cls = ray.remote(EpisodeRunner)
+        actors = [actor_cls.remote(env_type, env_params, config) for _ in range(workers)]
+        try:
+            yield ActorPool(actors).map_unordered(lambda actor, seed: actor.run.remote(seed), seeds)
+        finally:
+            for actor in actors:
+                ray.kill(actor)
+    elif workers == 1:
+        runner = EpisodeRunner(env_type, env_params, config)
+        try:
+            yield (runner.run(seed) for seed in seeds)
+        finally:
+            runner.close()
+    else:
+        # fork: the parent never builds an env (no GL context to inherit) and workers start fast
+        ctx = multiprocessing.get_context("fork")
+        with ctx.Pool(workers, _init_worker, (os.getpid(), env_type, env_params, config)) as pool:
+            yield pool.imap_unordered(_run_in_worker, seeds, chunksize=1)
+
+
+# ------------------------------------------------------------------------------------------ the folder
+
+
+def reason_kind(reason: str) -> str:
+    """Count "MuJoCo warning (3 so far)" and "MuJoCo warning (4 so far)" as one reason."""
+    return re.sub(r"\s*\([^)]*\)\s*$", "", reason) or reason
+
+
+class DatasetFolder:
+    """A dataset folder while collection writes to it: lock, manifest, resume, adoption."""
+
+    def __init__(self, folder: Path, identity: dict):
+        self.folder = Path(folder)
+        self.identity = identity
+        self.manifest_path = self.folder / data.MANIFEST
+        self.manifest: dict = {}
+        self._lock_fd: int | None = None
+
+    def check_identity(self) -> None:
+        """Refuse a folder collected with another configuration before anything on disk is touched."""
+        if self.manifest_path.exists():
+            self._compare(data.load_manifest(self.folder))
+
+    def _compare(self, manifest: dict) -> None:
+        theirs = {key: manifest.get(key) for key in self.identity}
+        key = data.first_difference(theirs, self.identity)
+        if key is not None:
+            raise DataError(f"{self.manifest_path}: dataset was collected with another configuration: {key} "
+                            f"is {data.lookup(theirs, key)!r} there, {data.lookup(self.identity, key)!r} "
+                            f"here (choose another output folder)")
+
+    def open(self) -> dict:
+        """Lock the folder and bring it to a consistent state. Returns what was repaired."""
+        self.check_identity()
+        self.folder.mkdir(parents=True, exist_ok=True)
+        self._lock()
+        report = {"removed_temp": data.remove_temp_files(self.folder), "adopted": [], "rejected": []}
+        if self.manifest_path.exists():
+            self.manifest = data.load_manifest(self.folder)
+            self._compare(self.manifest)  # again, now under the lock
+        else:
+            self.manifest = {"format": data.FORMAT, "version": data.FORMAT_VERSION, **self.identity,
+                             "fingerprint": data.fingerprint(self.identity), "image_size": None,
+                             "shards": {}, "dropped": {"count": 0, "reasons": {}, "seeds": {}},
+                             "rejected": []}
+        for name, entry in sorted(self.manifest["shards"].items()):
+            try:
+                data.verify_shard(self.folder / name, entry)
+            except DataError as exc:
+                del self.manifest["shards"][name]
+                report["rejected"].append(self._set_aside(name, str(exc)))
+        for path in sorted(self.folder.glob("shard-*.h5")):
+            if data.SHARD_RE.match(path.name) and path.name not in self.manifest["shards"]:
+                self._adopt(path, report)
+        self.save()
+        return report
+
+    def _adopt(self, path: Path, report: dict) -> None:
+        try:
+            info = data.inspect_shard(path)
+            if info["identity"] != self.identity:
+                raise DataError(f"{path}: written with another configuration "
+                                f"({data.first_difference(info['identity'], self.identity)} differs)")
+            if set(info["seeds"]) & (self.kept_seeds() | self.dropped_seeds()):
+                raise DataError(f"{path}: holds episodes that other shards already hold")
+            self._check_image_size(path, info["image_size"])
+        except DataError as exc:
+            report["rejected"].append(self._set_aside(path.name, str(exc)))
+            return
+        self.manifest["shards"][path.name] = {"sha256": data.sha256_file(path), "bytes": path.stat().st_size,
+                                              "seeds": info["seeds"], "frames": info["frames"]}
+        report["adopted"].append(path.name)
+        log.info("adopted %s (%d episodes, finished before the manifest was updated)", path.name,
+                 len(info["seeds"]))
+
+    def _check_image_size(self, path: Path, size: int) -> None:
+        if self.manifest["image_size"] is None:
+            self.manifest["image_size"] = size
+        elif self.manifest["image_size"] != size:
+            raise DataError(f"{path}: {size} px images, the dataset has {self.manifest['image_size']} px")
+
+    def _set_aside(self, name: str, why: str) -> str:
+        """Rename a damaged file out of the dataset (kept for inspection); its episodes get re-collected."""
+        source = self.folder / name
+        target = source.with_name(name + ".rejected")
+        counter = 1
+        while target.exists():
+            target, counter = source.with_name(f"{name}.rejected{counter}"), counter + 1
+        if source.exists():
+            os.replace(source, target)
+        self.manifest.setdefault("rejected", []).append({"file": name, "moved_to": target.name, "why": why})
+        log.warning("set aside %s: %s", name, why)
+        return name
+
+    def _lock(self) -> None:
+        fd = os.open(self.folder / ".lock", os.O_RDWR | os.O_CREAT, 0o644)
+        deadline = time.monotonic() + LOCK_WAIT_S
+        while True:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                if time.monotonic() > deadline:
+                    os.close(fd)
+                    raise DataError(f"{self.folder}: another `vmpc collect` is writing to this folder "
+                                    f"(lock {self.folder / '.lock'} is held)") from None
+                time.sleep(0.5)
+        self._lock_fd = fd
+
+    def close(self) -> None:
+        if self._lock_fd is not None:
+            os.close(self._lock_fd)  # releases the flock
+            self._lock_fd = None
+
+    def kept_seeds(self) -> set[int]:
+        return {seed for entry in self.manifest["shards"].values() for seed in entry["seeds"]}
+
+    def dropped_seeds(self) -> set[int]:
+        return {int(seed) for seed in self.manifest["dropped"]["seeds"]}
+
+    def next_index(self) -> int:
+        """One past the highest shard number in use, counting temp and set-aside files too."""
+        names = list(self.manifest["shards"]) + [p.name for p in self.folder.glob("shard-*")]
+        indices = [int(m.group(1)) for m in map(data.SHARD_PREFIX_RE.match, names) if m]
+        return max(indices, default=-1) + 1
+
+    def add_shard(self, episodes: list[dict], compression: str) -> str:
+        self._check_image_size(self.folder, int(episodes[0]["image"].shape[1]))
+        name = data.shard_name(self.next_index())
+        self.manifest["shards"][name] = data.write_shard(self.folder / name, episodes, self.identity,
+                                                         compression)
+        self.save()
+        return name
+
+    def add_dropped(self, seed: int, reason: str) -> None:
+        dropped = self.manifest["dropped"]
+        dropped["seeds"][str(seed)] = reason
+        kind = reason_kind(reason)
+        dropped["reasons"][kind] = dropped["reasons"].get(kind, 0) + 1
+        dropped["count"] = len(dropped["seeds"])
+        self.save()
+
+    def save(self) -> None:
+        self.manifest["episodes"] = len(self.kept_seeds())
+        data.write_json_atomic(self.manifest_path, self.manifest)
+
+
+# ------------------------------------------------------------------------------------------- collection
+
+
+def env_identity(env_section: dict) -> tuple[str, dict, dict]:
+    """(type, params, identity) for an env section {type: ..., ...}. The identity holds the validated
+    config with every default filled in, plus whatever else the env says shapes its data
+    (`config_fingerprint()`, e.g. the object catalogue; such envs must construct without simulating)."""
+    from vmpc import registry
+
+    params = {k: v for k, v in env_section.items() if k != "type"}
+    env_type = env_section["type"]
+    validated = registry.validate_params("env", env_type, params)
+    identity = {"env": {"type": env_type, **validated.model_dump(mode="json")}}
+    env_cls = registry.get_class("env", env_type)
+    if hasattr(env_cls, "config_fingerprint"):
+        env = env_cls(validated)
+        try:
+            details = env.config_fingerprint()
+        finally:
+            env.close()
+        identity["env_details"] = json.loads(data.canonical_json(details))  # tuples -> lists, as on disk
+    return env_type, params, identity
+
+
+def collect(env_section: dict, config: CollectConfig, *, progress: bool = True) -> dict:
+    """Collect (or finish collecting) episodes base_seed .. base_seed+episodes-1 into config.out."""
+    if config.executor == "ray":
+        _require_ray()
+    env_type, env_params, identity = env_identity(env_section)
+    identity["collect"] = {"steps": config.steps, "base_seed": config.base_seed,
+                           "policy": config.policy.model_dump(mode="json")}
+    folder = DatasetFolder(Path(config.out).resolve(), identity)
+    repaired = folder.open()
+    try:
+        done = folder.kept_seeds() | folder.dropped_seeds()
+        todo = [seed for seed in range(config.base_seed, config.base_seed + config.episodes) if seed not in done]
+        start = time.perf_counter()
+        collected, dropped, buffer, arrivals_s = [], [], [], []
+        if todo:
+            from tqdm import tqdm
+
+            with episode_results(env_type, env_params, config, todo) as results, \
+                    tqdm(total=len(todo), unit="ep", desc="collect", disable=not progress,
+                         dynamic_ncols=True) as bar:
+                for result in results:
+                    if "dropped" in result:
+                        folder.add_dropped(result["seed"], result["dropped"])
+                        dropped.append(result["seed"])
+                        log.warning("dropped episode seed %d: %s", result["seed"], result["dropped"])
+                    else:
+                        buffer.append(result)
+                        collected.append(result["seed"])
+                    if len(buffer) >= config.episodes_per_shard:
+                        folder.add_shard(buffer, config.compression)
+                        buffer = []
+                    arrivals_s.append(time.perf_counter() - start)
+                    bar.update(1)
+                    bar.set_postfix(dropped=len(dropped), refresh=False)
+                if buffer:
+                    folder.add_shard(buffer, config.compression)
+        seconds = time.perf_counter() - start
+    finally:
+        folder.close()
+    return {"out": str(folder.folder), "requested": config.episodes, "skipped": config.episodes - len(todo),
+            "collected": len(collected), "collected_seeds": sorted(collected), "dropped": len(dropped),
+            "episodes": len(folder.kept_seeds()), "shards": len(folder.manifest["shards"]),
+            "seconds": round(seconds, 3),
+            "episodes_per_s": round(len(arrivals_s) / seconds, 3) if todo else 0.0,
+            "steady_episodes_per_s": steady_rate(arrivals_s, min(config.workers, len(todo))),
+            **repaired}
+
+
+def steady_rate(arrivals_s: list[float], workers: int) -> float | None:
+    """Episodes/s once every worker has finished its first episode (which pays for imports and building
+    the simulator): (n - workers) episodes over the time from the workers-th to the last arrival."""
+    if len(arrivals_s) <= workers or arrivals_s[-1] <= arrivals_s[workers - 1]:
+        return None
+    return round((len(arrivals_s) - workers) / (arrivals_s[-1] - arrivals_s[workers - 1]), 3)
+
+
+def format_summary(summary: dict) -> str:
+    lines = [f"{summary['out']}: {summary['episodes']} episodes in {summary['shards']} shards "
+             f"(this run: {summary['collected']} collected, {summary['dropped']} dropped as unstable, "
+             f"{summary['skipped']} already done; {summary['episodes_per_s']:.2f} episodes/s)"]
+    if summary["adopted"]:
+        lines.append(f"adopted finished shards missing from the manifest: {', '.join(summary['adopted'])}")
+    if summary["rejected"]:
+        lines.append(f"set aside damaged shards (episodes re-collected): {', '.join(summary['rejected'])}")
+    if summary["removed_temp"]:
+        lines.append(f"removed {len(summary['removed_temp'])} temp files of an interrupted run")
+    return "\n".join(lines)
+
+
+def main_collect(recipe, args) -> int:
+    """`vmpc collect RECIPE [--episodes N] [--workers N] [--out DIR]`."""
+    from vmpc.registry import validate_config
+
+    config = recipe.config("collect")
+    overrides = {key: getattr(args, key, None) for key in ("episodes", "workers", "out")}
+    overrides = {key: value for key, value in overrides.items() if value is not None}
+    if "out" in overrides:
+        overrides["out"] = str(Path(overrides["out"]).resolve())
+    if overrides:
+        try:
+            config = validate_config(CollectConfig, {**config.model_dump(), **overrides})
+        except ConfigError as exc:
+            raise ConfigError(f"collect.{exc.key}", exc.message) from None
+    if "env" not in recipe.data:
+        raise VmpcError(f"{recipe.path}: env: missing section (collection needs an env)")
+    print(format_summary(collect(dict(recipe.data["env"]), config)))
+    return 0

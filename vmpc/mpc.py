@@ -1,0 +1,532 @@
+"""The visual MPC loop (paper section 3): plan over the predictor, execute, replan after every step.
+
+One episode:
+  1. Context. The predictor conditions on `context_frames` (C0) real frames and the C0-1 actions between
+     them. With `context: zero-actions` (default) the env is stepped C0-1 times with a zero action after
+     reset, so the context is made of real frames exactly as in the training data; with `context: repeat`
+     the first frame is repeated C0 times (no simulation, but a still scene the model never saw in training).
+     The designated pixels are given in the reset image; a zero action does not move the objects.
+  2. P_0 is one-hot at the designated pixels at the first real step; at every later step it is the chosen
+     plan's prediction for the frame that was actually reached (the 1-step-ahead prediction when one action
+     is executed per plan), the carry-over of the paper.
+  3. Plan: objective(actions (n, T, A)) -> predictor -> pixel_dists (n, T, P, H, W) -> cost(., goals) (n,).
+     The optimizer returns the best sequence (T, A); `execute_steps` of it are executed (1 in the paper; set
+     it to the sampler's repeat to execute a whole repeated block), then the loop replans.
+True final positions come from the simulator: the designated pixel moves by the projected displacement of the
+object it sits on (object rotation is ignored).
+
+Import-light: the recipe loader imports `MpcConfig` and `TaskConfig` from here; torch and the components are
+imported inside the functions that need them.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from pydantic import Field, field_validator, model_validator
+
+from vmpc.errors import ConfigError, RecipeError
+from vmpc.interfaces import ComponentConfig, Task
+
+TIMING_KEYS = ("predictor_s", "cost_s", "optimizer_s", "env_s")
+
+
+class MpcConfig(ComponentConfig):
+    horizon: int = Field(15, ge=1, description="predicted frames per plan (T)")
+    steps: int = Field(15, ge=1, description="real env steps (executed actions) per episode")
+    policy: Literal["plan", "random"] = Field(
+        "plan", description="plan: optimise through the predictor; random: actions from the sampler's initial "
+                            "distribution (the baseline; needs no predictor, cost or optimizer)")
+    execute_steps: int = Field(1, ge=1, description="actions of each plan executed before replanning")
+    context: Literal["zero-actions", "repeat"] = Field(
+        "zero-actions", description="how the predictor's context frames are filled at the start")
+
+    @model_validator(mode="after")
+    def _execute_within_horizon(self):
+        if self.execute_steps > self.horizon:
+            raise ValueError(f"execute_steps must be <= horizon (got {self.execute_steps} > {self.horizon})")
+        return self
+
+
+Pixel = tuple[float, float]
+
+
+class TaskConfig(ComponentConfig):
+    """Either a benchmark task `{suite, index}` or an explicit one `{seed, objects, designated, goals}`."""
+
+    suite: str | None = Field(None, description="task suite of the env, e.g. push-seen")
+    index: int | None = Field(None, ge=0, description="task index within the suite (default 0)")
+    seed: int | None = Field(None, description="scene seed of an explicit task (same layout as env.reset(seed))")
+    designated: list[Pixel] | None = Field(None, description="start pixels [[row, col], ...] in the reset image")
+    goals: list[Pixel] | None = Field(None, description="goal pixels; a pixel that must stay put has its start")
+    objects: list[str] | None = Field(None, description="the object each designated pixel sits on")
+    name: str | None = Field(None, description="a name for an explicit task")
+
+    @field_validator("goals")
+    @classmethod
+    def _one_goal_per_pixel(cls, goals, info):
+        designated = info.data.get("designated")
+        if goals is not None and designated is not None and len(goals) != len(designated):
+            raise ValueError(f"needs one goal per designated pixel (got {len(goals)} goals for "
+                             f"{len(designated)} designated pixels)")
+        return goals
+
+    @field_validator("objects")
+    @classmethod
+    def _one_object_per_pixel(cls, objects, info):
+        designated = info.data.get("designated")
+        if objects is not None and designated is not None and len(objects) != len(designated):
+            raise ValueError(f"needs one object per designated pixel (got {len(objects)} objects for "
+                             f"{len(designated)} designated pixels)")
+        return objects
+
+    @model_validator(mode="after")
+    def _one_kind_of_task(self):
+        explicit = {k: getattr(self, k) for k in ("seed", "designated", "goals", "objects")}
+        given = [k for k, v in explicit.items() if v is not None]
+        if self.suite is not None:
+            if given:
+                raise ValueError(f"give either suite/index or seed/designated/goals/objects, not both "
+                                 f"(got suite and {', '.join(given)})")
+        elif self.index is not None:
+            raise ValueError("index needs a suite")
+        elif len(given) < len(explicit):
+            missing = [k for k in explicit if explicit[k] is None]
+            raise ValueError(f"needs suite (+ index) or all of seed, designated, goals, objects "
+                             f"(missing {', '.join(missing)})")
+        elif not self.designated:
+            raise ValueError("needs at least one designated pixel")
+        return self
+
+
+def resolve_task(config: TaskConfig, env) -> Task:
+    """The Task a TaskConfig names; raises ConfigError("task.index", ...) for an index out of range."""
+    if config.suite is None:
+        return Task(name=config.name or f"seed{config.seed}", seed=int(config.seed),
+                    designated=np.asarray(config.designated, dtype=np.float64),
+                    goals=np.asarray(config.goals, dtype=np.float64), objects=list(config.objects))
+    tasks = env.tasks(config.suite)
+    index = config.index or 0
+    if index >= len(tasks):
+        raise ConfigError("task.index", f"{index} is out of range: suite '{config.suite}' has {len(tasks)} "
+                                        f"tasks (0..{len(tasks) - 1})")
+    return tasks[index]
+
+
+# --- episode record -----------------------------------------------------------------------------------
+
+
+@dataclass
+class PlanRecord:
+    step: int  # index of the first executed action of this plan (0 = first real step)
+    actions: np.ndarray  # (T, A) the chosen plan
+    p0: np.ndarray | None = None  # (P, H, W) designated-pixel distributions the plan started from
+    images: np.ndarray | None = None  # (T, H, W, 3) uint8 predicted frames of the chosen plan
+    pixel_dists: np.ndarray | None = None  # (T, P, H, W) predicted pixel maps of the chosen plan
+    cost: float | None = None  # the cost of the chosen plan
+
+
+@dataclass
+class Episode:
+    task: Task
+    frames: np.ndarray  # (N, H, W, 3) uint8: every real frame, context included
+    states: np.ndarray  # (N, S)
+    actions: np.ndarray  # (N-1, A): actions[i] led from frames[i] to frames[i+1]
+    first_step: int  # frames[first_step] is where planning starts (the last context frame)
+    objects: dict  # object name -> (N, 3) true world positions
+    true_pixels: np.ndarray  # (N, P, 2) where each designated pixel truly is in each frame
+    plans: list = field(default_factory=list)  # PlanRecord per replanning
+    timing: list = field(default_factory=list)  # per executed step: TIMING_KEYS -> seconds
+    metrics: dict = field(default_factory=dict)
+    policy: str = "plan"
+
+
+def episode_metrics(designated, goals, final_pixels) -> dict:
+    """DESIGN.md metrics from start, goal and true final pixels, all (P, 2) (row, col).
+
+    Distances of the pixels that must move are averaged into initial/final/improvement_px; pixels whose goal
+    is their start (stationary) into stationary_improvement_px (= minus how far they were pushed away)."""
+    designated, goals, final_pixels = (np.asarray(a, dtype=np.float64) for a in (designated, goals,
+                                                                                    final_pixels))
+    stationary = np.all(designated == goals, axis=-1)  # (P,)
+    initial = np.linalg.norm(designated - goals, axis=-1)  # (P,)
+    final = np.linalg.norm(final_pixels - goals, axis=-1)
+    improvement = initial - final
+    pixels = [{"start": designated[p].tolist(), "goal": goals[p].tolist(), "final": final_pixels[p].tolist(),
+               "stationary": bool(stationary[p]), "initial_distance_px": float(initial[p]),
+               "final_distance_px": float(final[p]), "improvement_px": float(improvement[p])}
+              for p in range(len(designated))]
+    moving = ~stationary
+    metrics = {}
+    if moving.any():
+        metrics.update(initial_distance_px=float(initial[moving].mean()),
+                       final_distance_px=float(final[moving].mean()),
+                       improvement_px=float(improvement[moving].mean()))
+    if stationary.any():
+        metrics["stationary_improvement_px"] = float(improvement[stationary].mean())
+    metrics["pixels"] = pixels
+    return metrics
+
+
+# --- validation ---------------------------------------------------------------------------------------
+
+
+def _attr(component, name):
+    """A component's `name` attribute, or its config's, or None when it does not say."""
+    value = getattr(component, name, None)
+    if value is None:
+        value = getattr(getattr(component, "config", None), name, None)
+    return value
+
+
+def _sampler_action_dim(sampler, horizon: int) -> int:
+    """A of the sampler's executable actions, from one throw-away sample (its own generator)."""
+    import torch
+
+    try:
+        mean, cov = sampler.initial(horizon)
+    except ConfigError as exc:  # e.g. a repeat that does not divide the horizon
+        raise ConfigError(f"sampler.{exc.key}" if exc.key else "sampler", exc.message) from None
+    raw = sampler.sample(mean, cov, 1, torch.Generator().manual_seed(0))  # (1, T, dim)
+    actions = sampler.to_actions(raw)  # (1, T, A)
+    if actions.shape[1] != horizon:
+        raise ConfigError("sampler", f"makes {actions.shape[1]}-step plans for a horizon of {horizon}")
+    return int(actions.shape[-1])
+
+
+def validate(env, task: Task, mpc: MpcConfig, predictor=None, sampler=None, cost=None, optimizer=None) -> None:
+    """Check that the components and the task agree, before any simulation. Raises ConfigError (one line)."""
+    designated, goals = np.asarray(task.designated), np.asarray(task.goals)
+    if designated.ndim != 2 or designated.shape[-1] != 2 or len(designated) == 0:
+        raise ConfigError("task.designated", f"must be a non-empty list of [row, col] (got shape "
+                                             f"{designated.shape})")
+    if goals.shape != designated.shape:
+        raise ConfigError("task.goals", f"needs one [row, col] per designated pixel (got {len(goals)} goals "
+                                        f"for {len(designated)} designated pixels)")
+    if len(task.objects) != len(designated):
+        raise ConfigError("task.objects", f"needs one object per designated pixel (got {len(task.objects)} "
+                                          f"for {len(designated)})")
+    if np.all(designated == goals):
+        raise ConfigError("task.goals", "every goal equals its start: at least one pixel must move")
+    if sampler is None:
+        raise ConfigError("sampler", "missing: both policies draw actions from a sampler")
+    if mpc.policy == "plan":
+        for section, component in (("predictor", predictor), ("cost", cost), ("optimizer", optimizer)):
+            if component is None:
+                raise ConfigError(section, "missing: policy 'plan' needs a predictor, a cost and an optimizer")
+
+    env_size = _attr(env, "image_size")
+    model_size = _attr(predictor, "image_size") if mpc.policy == "plan" else None
+    if env_size is not None and model_size is not None and int(env_size) != int(model_size):
+        raise ConfigError("env.image_size", f"is {env_size} but the predictor works on {model_size}x{model_size}"
+                                            f" images")
+    size = env_size if env_size is not None else model_size
+    if size is not None:
+        for key, pixels in (("task.designated", designated), ("task.goals", goals)):
+            outside = [p.tolist() for p in pixels if not (0 <= p[0] < size and 0 <= p[1] < size)]
+            if outside:
+                raise ConfigError(key, f"pixel {outside[0]} is outside the {size}x{size} image")
+
+    action_dim = _sampler_action_dim(sampler, mpc.horizon)
+    for section, component in (("env", env), ("predictor", predictor if mpc.policy == "plan" else None)):
+        expected = _attr(component, "action_dim")
+        if expected is not None and int(expected) != action_dim:
+            raise ConfigError("sampler", f"emits {action_dim}-dimensional actions but the {section} takes "
+                                         f"{expected}")
+    env_lifts, sampler_lifts = _attr(env, "lift_values"), _attr(sampler, "lift_values")
+    if env_lifts is not None and sampler_lifts is not None and int(sampler_lifts) > int(env_lifts):
+        raise ConfigError("sampler.lift_values", f"is {sampler_lifts} but the env has only {env_lifts} lift values")
+
+
+def _check_observation(obs, task: Task, predictor, key="env"):
+    """Checks only a real observation can answer: the task's objects are in the scene; image size and state
+    dimension match the predictor (None for the random policy)."""
+    absent = [name for name in task.objects if name not in obs.objects]
+    if absent:
+        raise ConfigError("task.objects", f"'{absent[0]}' is not in the scene (objects: "
+                                          f"{', '.join(obs.objects) or 'none'})")
+    if predictor is None:
+        return
+    size = _attr(predictor, "image_size")
+    h, w = obs.image.shape[:2]
+    if size is not None and (h, w) != (int(size), int(size)):
+        raise ConfigError(key, f"renders {h}x{w} images but the predictor works on {size}x{size}")
+    state_dim = _attr(predictor, "state_dim")
+    if state_dim is not None and int(state_dim) != len(obs.state):
+        raise ConfigError(key, f"state has {len(obs.state)} dimensions but the predictor takes {state_dim}")
+
+
+# --- the loop -----------------------------------------------------------------------------------------
+
+
+def one_hot_pixels(designated, size_hw) -> np.ndarray:
+    """(P, H, W) float32 maps, each 1 at its (rounded) designated pixel."""
+    h, w = size_hw
+    maps = np.zeros((len(designated), h, w), dtype=np.float32)
+    for p, (row, col) in enumerate(np.asarray(designated)):
+        maps[p, int(np.clip(round(row), 0, h - 1)), int(np.clip(round(col), 0, w - 1))] = 1.0
+    return maps
+
+
+def _module_device(module):
+    import torch
+
+    try:
+        return next(module.parameters()).device
+    except (StopIteration, AttributeError):
+        return torch.device("cpu")
+
+
+class _Clock:
+    """Accumulates seconds per phase; synchronises CUDA so GPU work is charged to the phase that queued it."""
+
+    def __init__(self, device):
+        import torch
+
+        self._sync = torch.cuda.synchronize if device.type == "cuda" else (lambda: None)
+        self.seconds = dict.fromkeys(TIMING_KEYS, 0.0)
+
+    def timed(self, key, fn, *args):
+        self._sync()
+        start = time.perf_counter()
+        out = fn(*args)
+        self._sync()
+        self.seconds[key] += time.perf_counter() - start
+        return out
+
+
+class _Tracker:
+    """Real frames, states, actions and true designated-pixel positions as the episode unfolds."""
+
+    def __init__(self, env, task: Task, obs):
+        self.env, self.task = env, task
+        self.designated = np.asarray(task.designated, dtype=np.float64)
+        self.frames, self.states, self.actions = [], [], []
+        self.objects = {name: [] for name in obs.objects}
+        self._start_px = None
+        self.true_pixels = []
+        self.add(obs)
+
+    def add(self, obs, action=None):
+        if action is not None:
+            self.actions.append(np.asarray(action, dtype=np.float32))
+        self.frames.append(np.asarray(obs.image, dtype=np.uint8))
+        self.states.append(np.asarray(obs.state, dtype=np.float32))
+        for name in self.objects:
+            self.objects[name].append(np.asarray(obs.objects[name], dtype=np.float64))
+        projected = np.stack([np.asarray(self.env.project(obs.objects[name]), dtype=np.float64)
+                              for name in self.task.objects])  # (P, 2)
+        if self._start_px is None:  # the designated pixels are given in the reset image
+            self._start_px = projected
+        self.true_pixels.append(self.designated + projected - self._start_px)
+
+    def context(self, frames: int):
+        """The last `frames` frames (C0, 3, H, W) in [0, 1], states (C0, S), and the C0-1 actions between."""
+        import torch
+
+        images = torch.from_numpy(np.stack(self.frames[-frames:])).permute(0, 3, 1, 2).float() / 255.0
+        states = torch.from_numpy(np.stack(self.states[-frames:]))
+        history = self.actions[len(self.actions) - (frames - 1):] if frames > 1 else []
+        actions = torch.from_numpy(np.stack(history)) if history else torch.zeros(0, 0)
+        return images, states, actions
+
+
+def _to_uint8_frames(images) -> np.ndarray:  # (T, 3, H, W) float in [0, 1] -> (T, H, W, 3) uint8
+    frames = (images.detach().float().clamp(0, 1) * 255).round().byte()
+    return frames.permute(0, 2, 3, 1).cpu().numpy()
+
+
+def _plan(predictor, cost, optimizer, sampler, mpc, context, p0, goals, generator, clock) -> PlanRecord:
+    """One replanning: optimise the action sequence, then predict the chosen plan once more (its pixel maps
+    carry over to the next step, its frames go to the report)."""
+    import torch
+
+    device = p0.device
+    images, states, history = (t.to(device) for t in context)  # (C0, 3, H, W), (C0, S), (C0-1, A)
+
+    def predict(actions):  # (n, T, A) -> Prediction with (n, T, ...) tensors
+        n = actions.shape[0]
+        actions = actions.to(device=device, dtype=torch.float32)
+        full = torch.cat([history.expand(n, *history.shape), actions], 1) if history.numel() else actions
+        return predictor(images.expand(n, *images.shape), states.expand(n, *states.shape), full,  # (n, C0-1+T, A)
+                         p0.expand(n, *p0.shape))
+
+    def objective(actions):  # (n, T, A) -> (n,)
+        prediction = clock.timed("predictor_s", predict, actions)
+        return clock.timed("cost_s", cost, prediction.pixel_dists, goals).cpu()
+
+    with torch.no_grad():
+        best = torch.as_tensor(optimizer.optimize(objective, sampler, mpc.horizon, generator),
+                               dtype=torch.float32).cpu()  # (T, A)
+        chosen = clock.timed("predictor_s", predict, best[None])
+        chosen_cost = float(clock.timed("cost_s", cost, chosen.pixel_dists, goals)[0])
+    return PlanRecord(step=0, actions=best.numpy(), p0=p0.cpu().numpy(), images=_to_uint8_frames(chosen.images[0]),
+                      pixel_dists=chosen.pixel_dists[0].float().cpu().numpy(), cost=chosen_cost)
+
+
+def _random_plan(sampler, horizon, generator) -> PlanRecord:
+    mean, cov = sampler.initial(horizon)
+    actions = sampler.to_actions(sampler.sample(mean, cov, 1, generator))[0]  # (T, A)
+    return PlanRecord(step=0, actions=actions.float().cpu().numpy())
+
+
+def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cost=None, optimizer=None,
+                seed: int = 0, progress: bool = True) -> Episode:
+    """Run one visual-MPC episode (see the module docstring) and return its record with metrics."""
+    import torch
+    from tqdm import tqdm
+
+    validate(env, task, mpc, predictor=predictor, sampler=sampler, cost=cost, optimizer=optimizer)
+    planning = mpc.policy == "plan"
+    device = _module_device(predictor) if planning else torch.device("cpu")
+    context_frames = int(getattr(predictor, "context_frames", 1)) if planning else 1
+    action_dim = _sampler_action_dim(sampler, mpc.horizon)
+    generator = torch.Generator().manual_seed(seed)
+    zero_action = np.zeros(action_dim, dtype=np.float32)
+
+    env_start = time.perf_counter()
+    obs = env.reset(seed=task.seed, task=task)
+    _check_observation(obs, task, predictor if planning else None)
+    if planning:
+        predictor.eval()
+    track = _Tracker(env, task, obs)
+    for _ in range(context_frames - 1):
+        if mpc.context == "zero-actions":
+            obs = env.step(zero_action)
+        track.add(obs, zero_action)
+    first_step = len(track.frames) - 1
+    setup_env_s = time.perf_counter() - env_start
+
+    goals = torch.as_tensor(np.asarray(task.goals), dtype=torch.float32, device=device)  # (P, 2)
+    p0 = torch.from_numpy(one_hot_pixels(task.designated, obs.image.shape[:2])).to(device)  # (P, H, W)
+    moving = ~task.stationary
+    plans, timing = [], []
+    bar = tqdm(total=mpc.steps, desc=f"{task.name} {mpc.policy}", unit="step", disable=not progress,
+               file=sys.stderr)
+    step = 0
+    while step < mpc.steps:
+        clock = _Clock(device)
+        plan_start = time.perf_counter()
+        if planning:
+            plan = _plan(predictor, cost, optimizer, sampler, mpc, track.context(context_frames), p0, goals,
+                         generator, clock)
+        else:
+            plan = _random_plan(sampler, mpc.horizon, generator)
+        plan.step = step
+        clock.seconds["optimizer_s"] = max(0.0, time.perf_counter() - plan_start - clock.seconds["predictor_s"]
+                                           - clock.seconds["cost_s"])
+        plans.append(plan)
+
+        executed = min(mpc.execute_steps, mpc.steps - step)
+        env_start = time.perf_counter()
+        for action in plan.actions[:executed]:
+            track.add(env.step(action), action)
+        clock.seconds["env_s"] = time.perf_counter() - env_start
+        if planning:  # carry-over: the plan's prediction of the frame just reached is the next P_0
+            p0 = torch.from_numpy(plan.pixel_dists[executed - 1]).to(device)  # (P, H, W)
+        # A plan's seconds are spread over the steps it executed, so every step has one timing entry.
+        timing.extend({k: v / executed for k, v in clock.seconds.items()} for _ in range(executed))
+        step += executed
+        bar.update(executed)
+        distance_px = np.linalg.norm(track.true_pixels[-1] - task.goals, axis=-1)[moving].mean()
+        bar.set_postfix(dist_px=f"{distance_px:.1f}")
+    bar.close()
+    timing[0]["env_s"] += setup_env_s  # reset and context steps are charged to the first step
+
+    true_pixels = np.stack(track.true_pixels)  # (N, P, 2)
+    episode = Episode(task=task, frames=np.stack(track.frames), states=np.stack(track.states),
+                      actions=np.stack(track.actions), first_step=first_step,
+                      objects={k: np.stack(v) for k, v in track.objects.items()}, true_pixels=true_pixels,
+                      plans=plans, timing=timing, policy=mpc.policy)
+    episode.metrics = episode_metrics(task.designated, task.goals, true_pixels[-1])
+    return episode
+
+
+# --- saving and loading a run -------------------------------------------------------------------------
+
+
+def timing_summary(timing: list) -> dict:
+    totals = {k: float(sum(t[k] for t in timing)) for k in TIMING_KEYS}
+    return {"steps": timing, "total": totals,
+            "mean_per_step": {k: v / max(1, len(timing)) for k, v in totals.items()}}
+
+
+def save_episode(episode: Episode, run_dir) -> None:
+    """metrics.json, timing.json and episode.npz (everything the report draws) into `run_dir`."""
+    run_dir = Path(run_dir)
+    task = episode.task
+    metrics = dict(episode.metrics, task=task.name, seed=int(task.seed), policy=episode.policy,
+                   steps=len(episode.actions) - episode.first_step)
+    (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    (run_dir / "timing.json").write_text(json.dumps(timing_summary(episode.timing), indent=2) + "\n")
+    arrays = {"frames": episode.frames, "states": episode.states, "actions": episode.actions,
+              "true_pixels": episode.true_pixels, "first_step": np.int64(episode.first_step),
+              "designated": np.asarray(task.designated, np.float64), "goals": np.asarray(task.goals, np.float64),
+              "plan_steps": np.array([p.step for p in episode.plans], np.int64),
+              "plan_actions": np.stack([p.actions for p in episode.plans])}
+    for name, positions in episode.objects.items():
+        arrays[f"object/{name}"] = positions
+    if episode.plans and episode.plans[0].images is not None:
+        arrays.update(plan_images=np.stack([p.images for p in episode.plans]),  # (K, T, H, W, 3)
+                      plan_pixel_dists=np.stack([p.pixel_dists for p in episode.plans]).astype(np.float16),
+                      plan_p0=np.stack([p.p0 for p in episode.plans]).astype(np.float16),
+                      plan_costs=np.array([p.cost for p in episode.plans], np.float64))
+    np.savez_compressed(run_dir / "episode.npz", **arrays)
+
+
+# --- CLI entry points ---------------------------------------------------------------------------------
+
+
+def build_predictor(recipe):
+    """The recipe's predictor. With `checkpoint:` the predictor loads its trained weights (and the
+    checkpoint's architecture) itself; the recipe loader has already refused a checkpoint path that does not
+    exist, in one line naming predictor.checkpoint."""
+    predictor = recipe.build("predictor")
+    if (recipe.data.get("predictor") or {}).get("checkpoint") is None:
+        print(f"{recipe.path}: warning: predictor has no checkpoint; planning with untrained weights",
+              file=sys.stderr)
+    return predictor
+
+
+def _prefixed(recipe, exc: ConfigError) -> RecipeError:
+    return RecipeError(f"{recipe.path}: {exc}")
+
+
+def main_run(recipe, args) -> int:
+    """`vmpc run RECIPE`: one episode of the recipe's task, written to a run folder with a report."""
+    from vmpc import report
+
+    mpc: MpcConfig = recipe.config("mpc")
+    task_config: TaskConfig = recipe.config("task")
+    planning = mpc.policy == "plan"
+    predictor = build_predictor(recipe) if planning else None
+    parts = {"sampler": recipe.build("sampler")}
+    if planning:
+        parts.update(cost=recipe.build("cost"), optimizer=recipe.build("optimizer"))
+    env = recipe.build("env")
+    try:
+        try:
+            task = resolve_task(task_config, env)
+            validate(env, task, mpc, predictor=predictor, **parts)
+        except ConfigError as exc:
+            raise _prefixed(recipe, exc) from None
+        run_dir = recipe.run_dir(getattr(args, "out", None))
+        try:
+            episode = run_episode(env, task, mpc, predictor=predictor, seed=recipe.seed, **parts)
+        except ConfigError as exc:  # checks that need the first observation
+            raise _prefixed(recipe, exc) from None
+    finally:
+        env.close()
+    save_episode(episode, run_dir)
+    index = report.build_run_report(run_dir)
+    m = episode.metrics
+    line = ", ".join(f"{k} {m[k]:.2f}" for k in ("initial_distance_px", "final_distance_px", "improvement_px",
+                                                 "stationary_improvement_px") if k in m)
+    print(f"{task.name}: {line}\nreport: {index}")
+    return 0

@@ -1,0 +1,263 @@
+"""Pictures and an HTML page for a `vmpc run` folder.
+
+Frames are 64x64 uint8 (H, W, 3); everything drawn on them is upscaled by nearest neighbour first, so the
+model's pixels stay visible as blocks. Pixel coordinates are (row, col) in the model's resolution; a marker for
+pixel (r, c) sits at the centre of that pixel's block. Designated pixel p always has colour COLORS[p].
+Markers: goal = cross, start = ring, true current position = dot.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+from pathlib import Path
+
+import numpy as np
+
+# Chosen to stand out from the red arm, the white table and the primary-coloured objects.
+COLORS = [(255, 0, 220), (0, 220, 255), (255, 230, 0), (0, 235, 0), (255, 140, 0), (160, 100, 255)]
+
+
+def color(p: int) -> tuple:
+    return COLORS[p % len(COLORS)]
+
+
+def upscale(frame: np.ndarray, scale: int) -> np.ndarray:
+    """(H, W, ...) -> (H*scale, W*scale, ...), nearest neighbour, same dtype."""
+    return np.repeat(np.repeat(np.asarray(frame), scale, axis=0), scale, axis=1)
+
+
+def overlay_pixel_dists(frame: np.ndarray, dists: np.ndarray, scale: int) -> np.ndarray:
+    """The upscaled frame in dark grey with each (H, W) map of `dists` (P, H, W) painted in its pixel's colour,
+    and a ring at each map's expected position (so a map peaked on one pixel is easy to find).
+
+    Each map is normalised by its own maximum (with a square root to keep low mass visible), so a map spread
+    over many pixels is as readable as a peaked one; the caption should say so."""
+    grey = np.asarray(frame, np.float32).mean(-1, keepdims=True)  # (H, W, 1): colour belongs to the maps
+    base = upscale(np.repeat(grey, 3, -1), scale) * 0.4
+    for p, dist in enumerate(np.asarray(dists, dtype=np.float32)):
+        peak = float(dist.max())
+        if peak <= 0:
+            continue
+        alpha = upscale(np.sqrt(dist / peak)[..., None], scale)  # (H*scale, W*scale, 1) in [0, 1]
+        base = base * (1 - alpha) + np.asarray(color(p), np.float32) * alpha
+    return draw_markers(base.clip(0, 255).astype(np.uint8), scale, starts=expected_pixels(dists))
+
+
+def expected_pixels(dists: np.ndarray) -> np.ndarray:
+    """(P, H, W) maps -> (P, 2) expected (row, col) under each map."""
+    dists = np.asarray(dists, np.float64)
+    mass = dists.sum(axis=(1, 2)).clip(1e-12)
+    rows, cols = np.arange(dists.shape[1]), np.arange(dists.shape[2])
+    return np.stack([(dists.sum(2) * rows).sum(1) / mass, (dists.sum(1) * cols).sum(1) / mass], -1)
+
+
+def _centre(pixel, scale: int) -> tuple[int, int]:  # (row, col) -> cv2 point (x, y) of the block centre
+    row, col = pixel
+    return int(round((col + 0.5) * scale)), int(round((row + 0.5) * scale))
+
+
+def draw_markers(image: np.ndarray, scale: int, goals=None, starts=None, current=None) -> np.ndarray:
+    """Draw per-pixel markers on an upscaled image (a copy): goals as crosses, starts as rings, current
+    true positions as dots; each list is (P, 2) (row, col), None to skip. A black outline keeps every marker
+    visible on any background."""
+    import cv2
+
+    image = np.ascontiguousarray(image).copy()
+    radius = max(3, round(1.5 * scale))
+    for pixels, kind in ((starts, "start"), (goals, "goal"), (current, "current")):
+        if pixels is None:
+            continue
+        for p, pixel in enumerate(np.asarray(pixels, dtype=np.float64)):
+            centre = _centre(pixel, scale)
+            for col, width in (((0, 0, 0), 3), (color(p), 1)):  # outline first, then the colour on top
+                if kind == "goal":
+                    cv2.drawMarker(image, centre, col, cv2.MARKER_CROSS, 2 * radius + 1, width)
+                elif kind == "start":
+                    cv2.circle(image, centre, radius, col, width, lineType=cv2.LINE_AA)
+                else:
+                    cv2.circle(image, centre, max(2, scale // 2) + (width - 1) // 2, col, -1,
+                               lineType=cv2.LINE_AA)
+    return image
+
+
+def caption(image: np.ndarray, text: str, height: int = 18) -> np.ndarray:
+    """A white band with `text` above the image."""
+    import cv2
+
+    band = np.full((height, image.shape[1], 3), 255, np.uint8)
+    cv2.putText(band, text, (3, height - 5), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (0, 0, 0), 1, cv2.LINE_AA)
+    return np.concatenate([band, image], axis=0)
+
+
+def grid(rows: list[list[np.ndarray]], gap: int = 3) -> np.ndarray:
+    """Tile equally sized images into rows with white gaps."""
+    h, w = rows[0][0].shape[:2]
+    width = max(len(r) for r in rows)
+    out = np.full((len(rows) * (h + gap) - gap, width * (w + gap) - gap, 3), 255, np.uint8)
+    for i, row in enumerate(rows):
+        for j, tile in enumerate(row):
+            out[i * (h + gap):i * (h + gap) + h, j * (w + gap):j * (w + gap) + w] = tile
+    return out
+
+
+def write_gif(path, frames: list[np.ndarray], seconds_per_frame: float = 0.3) -> None:
+    import imageio.v3 as iio
+
+    # Pillow's GIF writer takes the frame duration in milliseconds.
+    iio.imwrite(path, np.stack(frames), extension=".gif", duration=int(seconds_per_frame * 1000), loop=0)
+
+
+def write_png(path, image: np.ndarray) -> None:
+    import imageio.v3 as iio
+
+    iio.imwrite(path, image, extension=".png")
+
+
+# --- a run folder -------------------------------------------------------------------------------------
+
+
+def load_run(run_dir) -> dict:
+    """episode.npz arrays plus metrics.json and timing.json of a run folder."""
+    run_dir = Path(run_dir)
+    with np.load(run_dir / "episode.npz") as data:
+        run = {k: data[k] for k in data.files}
+    run["metrics"] = json.loads((run_dir / "metrics.json").read_text())
+    timing_path = run_dir / "timing.json"
+    run["timing"] = json.loads(timing_path.read_text()) if timing_path.exists() else None
+    return run
+
+
+def episode_frames(run: dict, scale: int = 4) -> list[np.ndarray]:
+    """Every real frame, upscaled, with goals, starts and the true current positions, captioned."""
+    first = int(run["first_step"])
+    out = []
+    for i, frame in enumerate(run["frames"]):
+        label = "context" if i < first else f"step {i - first}/{len(run['frames']) - 1 - first}"
+        image = draw_markers(upscale(frame, scale), scale, goals=run["goals"], starts=run["designated"],
+                             current=run["true_pixels"][i])
+        out.append(caption(image, label))
+    return out
+
+
+def plan_strip(run: dict, k: int, scale: int = 2) -> np.ndarray:
+    """Plan k: top row the real frame it started from then its predicted frames; bottom row the pixel maps
+    (P_0 on the real frame, then the predicted maps on the predicted frames)."""
+    frame = run["frames"][int(run["first_step"]) + int(run["plan_steps"][k])]
+    images, dists = run["plan_images"][k], run["plan_pixel_dists"][k].astype(np.float32)  # (T,H,W,3), (T,P,H,W)
+    goals = run["goals"]
+    top = [caption(draw_markers(upscale(frame, scale), scale, goals=goals), "now")]
+    bottom = [caption(draw_markers(overlay_pixel_dists(frame, run["plan_p0"][k], scale), scale, goals=goals),
+                      "P_0")]
+    for t in range(len(images)):
+        top.append(caption(draw_markers(upscale(images[t], scale), scale, goals=goals), f"t+{t + 1}"))
+        bottom.append(caption(draw_markers(overlay_pixel_dists(images[t], dists[t], scale), scale, goals=goals),
+                              f"t+{t + 1}"))
+    return grid([top, bottom])
+
+
+def distance_plot(run: dict, path) -> None:
+    """True distance of each designated pixel to its goal over the executed steps."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    first = int(run["first_step"])
+    distances = np.linalg.norm(run["true_pixels"][first:] - run["goals"][None], axis=-1)  # (steps+1, P)
+    stationary = np.all(run["designated"] == run["goals"], axis=-1)
+    fig, ax = plt.subplots(figsize=(5, 3), dpi=100)
+    for p in range(distances.shape[1]):
+        label = f"pixel {p} ({'stationary' if stationary[p] else 'moved'})"
+        ax.plot(distances[:, p], marker="o", ms=3, color=np.asarray(color(p)) / 255, label=label)
+    ax.set_xlabel("executed step")
+    ax.set_ylabel("distance to goal (px)")
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def _table(header: list[str], rows: list[list]) -> str:
+    def cell(v):
+        return f"{v:.2f}" if isinstance(v, float) else html.escape(str(v))
+
+    head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
+    body = "".join("<tr>" + "".join(f"<td>{cell(v)}</td>" for v in row) + "</tr>" for row in rows)
+    return f"<table><tr>{head}</tr>{body}</table>"
+
+
+def _fmt_pixel(pixel) -> str:
+    return "(" + ", ".join(f"{v:.1f}" for v in pixel) + ")"
+
+
+def build_run_report(run_dir) -> Path:
+    """Render episode.gif, plans/plan-XX.png and distance.png from episode.npz, then write index.html."""
+    run_dir = Path(run_dir)
+    run = load_run(run_dir)
+    metrics, timing = run["metrics"], run["timing"]
+    write_gif(run_dir / "episode.gif", episode_frames(run))
+    distance_plot(run, run_dir / "distance.png")
+    plan_files = []
+    if "plan_images" in run:
+        (run_dir / "plans").mkdir(exist_ok=True)
+        for k in range(len(run["plan_steps"])):
+            name = f"plans/plan-{k:02d}.png"
+            write_png(run_dir / name, plan_strip(run, k))
+            plan_files.append((k, name))
+
+    summary_keys = ("initial_distance_px", "final_distance_px", "improvement_px", "stationary_improvement_px")
+    summary = _table(["metric", "value"], [[k, metrics[k]] for k in summary_keys if k in metrics])
+    pixels = _table(["pixel", "start", "goal", "true final", "stationary", "initial px", "final px",
+                     "improvement px"],
+                    [[p, _fmt_pixel(e["start"]), _fmt_pixel(e["goal"]), _fmt_pixel(e["final"]), e["stationary"],
+                      e["initial_distance_px"], e["final_distance_px"], e["improvement_px"]]
+                     for p, e in enumerate(metrics["pixels"])])
+    parts = [f"<h1>{html.escape(str(metrics.get('task', run_dir.name)))}</h1>",
+             f"<p>policy <b>{html.escape(str(metrics.get('policy', '?')))}</b>, scene seed "
+             f"{metrics.get('seed', '?')}, {metrics.get('steps', '?')} executed steps. "
+             f"<a href='recipe.yaml'>recipe</a> · <a href='metrics.json'>metrics.json</a> · "
+             f"<a href='timing.json'>timing.json</a></p>",
+             "<h2>Metrics</h2>", summary, pixels,
+             "<p>True final position: the designated pixel moved by the projected displacement of the object "
+             "it sits on. Improvement = initial − final distance to the goal.</p>",
+             "<h2>Episode</h2><div class='row'><img src='episode.gif' alt='episode'>"
+             "<img src='distance.png' alt='distance over time'></div>",
+             "<p>Cross: goal · ring: start · dot: true current position (one colour per designated pixel).</p>"]
+    if timing is not None:
+        keys = list(timing["total"])
+        parts += ["<h2>Timing</h2>",
+                  _table(["", *keys], [["total s", *(timing["total"][k] for k in keys)],
+                                       ["mean s / step", *(timing["mean_per_step"][k] for k in keys)]])]
+    if plan_files:
+        costs = run.get("plan_costs")
+        parts.append("<h2>Plans</h2><p>Top: the real frame the plan started from, then the predicted frames of "
+                     "the chosen action sequence. Bottom: the designated-pixel distributions (each map scaled to "
+                     "its own maximum).</p>")
+        for k, name in plan_files:
+            cost = f", cost {costs[k]:.3g}" if costs is not None else ""
+            actions = "; ".join(_fmt_pixel(a) for a in run["plan_actions"][k][:3])
+            parts.append(f"<h3>step {int(run['plan_steps'][k])}{cost}</h3><p class='small'>first actions: "
+                         f"{html.escape(actions)} …</p><div class='strip'><img src='{name}' alt='plan {k}'></div>")
+    style = ("body{font-family:sans-serif;margin:2em;max-width:1400px} table{border-collapse:collapse;"
+             "margin:0.5em 0} td,th{border:1px solid #ccc;padding:3px 8px;text-align:right} "
+             ".row img{margin-right:1em;vertical-align:top} .strip{overflow-x:auto} .small{font-size:90%}")
+    page = (f"<!doctype html><html><head><meta charset='utf-8'><title>vmpc run {html.escape(run_dir.name)}"
+            f"</title><style>{style}</style></head><body>{''.join(parts)}</body></html>\n")
+    index = run_dir / "index.html"
+    index.write_text(page)
+    return index
+
+
+def main_report(args) -> int:
+    """`vmpc report RUN_DIR`: (re)build the media and index.html of a run folder from its episode.npz."""
+    from vmpc.errors import VmpcError
+
+    run_dir = Path(args.run_dir)
+    missing = [name for name in ("episode.npz", "metrics.json") if not (run_dir / name).is_file()]
+    if missing:
+        raise VmpcError(f"{run_dir}: not a run folder (no {' or '.join(missing)}; `vmpc run RECIPE` writes one)")
+    print(build_run_report(run_dir))
+    return 0
