@@ -1,6 +1,7 @@
 """Throughput of the sawyer-push env against raw robosuite.
 
     .venv/bin/python benchmarks/bench_env.py [--steps 60] [--image-size 64] [--out benchmarks/results/env.json]
+                                             [--picture docs/img/sawyer-push.png]
 
 Measures, on the same task, controller and control period:
   raw robosuite steps/s with robosuite's own camera observation (the baseline the wrapper must keep >= 80%
@@ -60,12 +61,41 @@ def _hard_reset_s(config, repeats=3) -> float:
     return elapsed
 
 
+def save_picture(path: Path, scale: int = 4) -> None:
+    """First frames of push-seen/00, push-unseen/00, stationary-seen/00 and lift-over/00, side by side;
+    white circles: designated pixels, black crosses: goals (a stationary pixel's goal is its start)."""
+    import cv2
+    import imageio.v2 as imageio
+
+    def centre(row, col):  # pixel (row, col) -> (x, y) of its centre in the upscaled picture
+        return int((col + 0.5) * scale), int((row + 0.5) * scale)
+
+    env = vmpc.registry.create("env", "sawyer-push", {})
+    panels = []
+    for suite in ("push-seen", "push-unseen", "stationary-seen", "lift-over"):
+        task = env.tasks(suite)[0]
+        frame = env.reset(seed=task.seed, task=task).image
+        big = cv2.resize(frame, None, fx=scale, fy=scale, interpolation=cv2.INTER_NEAREST)
+        for (row, col), (goal_row, goal_col) in zip(task.designated, task.goals, strict=True):
+            cv2.circle(big, centre(row, col), 2 * scale, (255, 255, 255), 1)
+            cv2.drawMarker(big, centre(goal_row, goal_col), (0, 0, 0), cv2.MARKER_CROSS, 3 * scale, 1)
+        panels.append(np.pad(big, ((0, 0), (0, 4), (0, 0)), constant_values=255))
+    env.close()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    imageio.imwrite(path, np.concatenate(panels, axis=1)[:, :-4])
+    print(f"wrote {path}")
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=60, help="timed steps per measurement")
     parser.add_argument("--image-size", type=int, default=64)
     parser.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "env.json")
+    parser.add_argument("--picture", type=Path, default=None,
+                        help="also save frames of four tasks (x4 nearest-neighbour) with start/goal marks")
     args = parser.parse_args(argv)
+    if args.picture is not None:
+        save_picture(args.picture)
 
     env = vmpc.registry.create("env", "sawyer-push", {"objects": SCENE, "image_size": args.image_size})
     config = env.config

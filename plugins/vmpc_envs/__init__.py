@@ -1,6 +1,12 @@
 """Built-in vmpc envs: robosuite Sawyer pushing (robosuite is imported only when an env is built)."""
 
+import os
+
 from vmpc.hookspecs import ComponentSpec, hookimpl
+
+# mujoco picks its GL backend when first imported; on a headless machine only EGL works, so choose it
+# before anything imports mujoco (a user's MUJOCO_GL wins).
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 @hookimpl

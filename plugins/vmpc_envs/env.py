@@ -152,6 +152,8 @@ class SawyerPushEnv(Env):
         return self.observe()
 
     def step(self, action) -> Observation:
+        if not self._scene:
+            raise RuntimeError("call reset() before step()")
         action = np.asarray(action, dtype=float).reshape(-1)
         if action.shape != (3,):
             raise ValueError(f"action must be (dx, dy, lift), got shape {action.shape}")
@@ -231,6 +233,7 @@ class SawyerPushEnv(Env):
         if self._sim is not None:
             self._sim.close()
             self._sim = None
+        self._scene = []
 
     # -- helpers ----------------------------------------------------------------------------------------
 

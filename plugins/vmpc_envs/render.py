@@ -38,6 +38,7 @@ class FixedCameraRenderer:
         self.options = mujoco.MjvOption()
         self.options.geomgroup[0] = 0  # group 0 holds robosuite's collision meshes: draw visual meshes only
         self.options.geomgroup[_CULLED_GROUP] = 0
+        self.cull = True  # skip geoms outside the view frustum (False: draw everything, same picture)
         self._groups = model.geom_group.copy()
         self._cullable = model.geom_rbound > 0  # rbound 0: planes, unbounded
         signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])  # (8, 3)
@@ -64,7 +65,8 @@ class FixedCameraRenderer:
         for lateral in (local[..., 0], -local[..., 0], local[..., 1], -local[..., 1]):
             outside |= np.all(lateral * cos_a - depth * sin_a > 0, axis=1)  # every corner beyond one side
         outside |= np.all(depth < 0, axis=1)
-        self.model.geom_group[:] = np.where(outside & self._cullable, _CULLED_GROUP, self._groups)
+        culled = outside & self._cullable if self.cull else np.zeros_like(outside)
+        self.model.geom_group[:] = np.where(culled, _CULLED_GROUP, self._groups)
         self.renderer.update_scene(self.data, camera=self.camera_id, scene_option=self.options)
 
     def segment(self) -> np.ndarray:  # (H, W) int: MuJoCo geom id per pixel, -1 for background

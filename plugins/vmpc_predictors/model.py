@@ -31,10 +31,10 @@ from vmpc.interfaces import ComponentConfig, Prediction, VideoPredictor, path_fi
 # 1. Config
 
 PRESETS = {
-    # ~0.07 GFLOP per predicted 64x64 frame (FlopCounterMode). On CPU the cost of this model is memory
-    # traffic, not FLOPs, so the conv-LSTMs run at 16x16 and below and kernels/masks are predicted once per
-    # 2x2 pixel block: a CEM iteration of 200 sequences x 15 frames then takes ~1-2 s on two cores.
-    "compact": dict(widths=(16, 32, 64, 32, 16), kernel_size=3, dna_kernel=5, num_masks=2,
+    # ~0.04 GFLOP per predicted 64x64 frame (FlopCounterMode). On CPU this model's cost is memory traffic,
+    # not FLOPs, so the conv-LSTMs run at 16x16 and 8x8 and kernels/masks are predicted once per 2x2 pixel
+    # block (see docs/predictors.md for the measurements behind these choices).
+    "compact": dict(widths=(16, 32, 16), kernel_size=3, dna_kernel=5, num_masks=2,
                     lstm_stride=4, head_stride=2),
     # The authors' Sawyer configuration: 5 conv-LSTMs (16, 32, 64, 32, 16) 5x5 from 32x32 down to an 8x8
     # bottleneck, 9x9 DNA kernels predicted for every pixel of the 64x64 frame.
@@ -94,7 +94,8 @@ class Config(ComponentConfig):
             if value & (value - 1):
                 raise ValueError(f"{key} must be a power of 2 (got {value})")
         if self.head_stride > self.lstm_stride:
-            raise ValueError(f"head_stride must be <= lstm_stride (got {self.head_stride} > {self.lstm_stride})")
+            raise ValueError(f"head_stride must be <= lstm_stride (got {self.head_stride} > "
+                             f"{self.lstm_stride})")
         divisor = self.lstm_stride * 2 ** (len(self.widths) // 2)
         if self.image_size % divisor:
             raise ValueError(f"image_size must be divisible by {divisor} (lstm_stride x 2^encoder levels) "
@@ -164,8 +165,8 @@ class Trunk(nn.Module):
         # Patchify stem: space-to-depth, then one conv. Much cheaper on CPU than strided convs over a
         # 3-channel 64x64 image, for the same receptive field.
         stride = config.lstm_stride
-        self.stem = nn.Sequential(nn.PixelUnshuffle(stride), nn.Conv2d(3 * stride * stride, widths[0], k, padding=k // 2),
-                                  nn.ReLU())
+        self.stem = nn.Sequential(nn.PixelUnshuffle(stride),
+                                  nn.Conv2d(3 * stride * stride, widths[0], k, padding=k // 2), nn.ReLU())
         self.down = nn.ModuleList(
             nn.Conv2d(widths[i], widths[i], 3, stride=2, padding=1) for i in range(self.levels))
         cells = []
@@ -272,7 +273,7 @@ def composite(candidates: list[Tensor], masks: Tensor) -> Tensor:
 
 
 def renormalise_(pixel_maps: Tensor) -> Tensor:
-    """(B, P, H, W), in place: each map divided by its sum (mass leaves at the border through zero padding)."""
+    """(B, P, H, W), in place: each map divided by its sum (mass leaves at the border via zero padding)."""
     return pixel_maps.div_(pixel_maps.sum((-2, -1), keepdim=True).clamp_min(1e-12))
 
 
@@ -316,8 +317,9 @@ class AdvectionPredictor(VideoPredictor):
         self.context_frames = config.context_frames
         self.trunk = Trunk(config)
         feat, bott = config.widths[-1], config.widths[len(config.widths) // 2]
-        self.state_head = nn.Sequential(
-            nn.Linear(config.state_dim + config.action_dim + bott, 32), nn.ReLU(), nn.Linear(32, config.state_dim))
+        self.state_head = nn.Sequential(  # residual next state from state, action and the pooled bottleneck
+            nn.Linear(config.state_dim + config.action_dim + bott, 32), nn.ReLU(),
+            nn.Linear(32, config.state_dim))
         self.num_masks, self.num_kernels = self.head_sizes(config)
         taps = config.dna_kernel ** 2
         self.head = nn.Conv2d(feat, self.num_masks + self.num_kernels * taps, 1)
@@ -352,7 +354,8 @@ class AdvectionPredictor(VideoPredictor):
         masks = torch.softmax(logits[:, :self.num_masks], dim=1, dtype=torch.float32)
         if self.config.head_stride > 1:  # one mask value per s x s block; nearest keeps the sum at 1
             masks = F.interpolate(masks, scale_factor=float(self.config.head_stride), mode="nearest")
-        kernels = logits[:, self.num_masks:].reshape(batch, self.num_kernels, -1, height, width)
+        taps = self.config.dna_kernel ** 2
+        kernels = logits[:, self.num_masks:].reshape(batch, self.num_kernels, taps, height, width)
         kernels = torch.softmax(kernels, dim=2, dtype=torch.float32)  # transition probabilities
         return Heads(masks, list(kernels.unbind(1)))
 

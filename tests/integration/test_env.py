@@ -62,6 +62,20 @@ def test_image_rows_start_at_the_top_and_projection_lands_on_objects(env):
     assert centroids[by_y[0]][1] < centroids[by_y[-1]][1]
 
 
+def test_frustum_culling_leaves_the_picture_unchanged(env):
+    env.reset(seed=8)
+    renderer = env._renderer
+    for action in ([0.0, 0.0, 0], [0.06, -0.05, 0], [-0.07, 0.07, 2]):
+        env.step(action)
+        culled = renderer.render()
+        renderer.cull = False
+        try:
+            full = renderer.render()
+        finally:
+            renderer.cull = True
+        assert np.array_equal(culled, full)
+
+
 def test_dx_dy_move_the_end_effector_by_about_that_much(env):
     seed = _seed_with_clear_centre(THREE, env.workspace_xy)
     obs = env.reset(seed=seed)
@@ -91,6 +105,28 @@ def test_lift_n_keeps_the_end_effector_up_for_n_steps(env, lift):
     assert all(h > clear for h in heights[:lift]), heights
     assert all(h < env.config.push_height_m + 0.01 for h in heights[lift + 1:]), heights
     assert heights[lift] < heights[lift - 1] - 0.03, heights  # coming down after n steps
+
+
+def _cube_ahead_of_the_end_effector(env, ahead_m):
+    obs = env.reset(seed=_seed_with_clear_centre(THREE, env.workspace_xy))
+    x, y, _ = obs.state
+    env.sim_env.set_object_pose("cube", (x + ahead_m, y, obs.objects["cube"][2]))
+    for name in ("block", "cylinder"):  # out of the way, at the far corner
+        env.sim_env.set_object_pose(name, (-0.12 if name == "block" else 0.12, -0.14, obs.objects[name][2]))
+    return env.step([0.0, 0.0, 0]).objects["cube"]
+
+
+def test_pushing_height_moves_objects_and_lift_height_clears_them(env):
+    before = _cube_ahead_of_the_end_effector(env, 0.07)
+    for _ in range(3):
+        obs = env.step([0.05, 0.0, 0])
+    assert obs.objects["cube"][0] - before[0] > 0.05  # pushed along +x
+    before = _cube_ahead_of_the_end_effector(env, 0.07)
+    env.step([0.0, 0.0, 3])  # up first, then over the cube while still lifted
+    for _ in range(2):
+        obs = env.step([0.07, 0.0, 0])
+    assert np.linalg.norm(obs.objects["cube"] - before) < 0.01
+    assert obs.state[0] > before[0] + 0.03  # landed beyond it
 
 
 def test_seeded_reset_is_reproducible(env):

@@ -48,5 +48,6 @@ def test_cem_expected_distance_moves_the_pixel_to_its_goal(sampler_name):
     assert distances[3] < start_distance - 10  # it heads for the goal at nearly the 3.5 px/step limit
     # it arrives and stays: within 1 px on average over the last 5 steps; sampling noise (3 iterations
     # with 1.75 px exploration) makes single steps wobble by a few tenths of a pixel
+    assert min(distances) < 1.0, distances  # it gets within 1 px of the goal
     assert sum(distances[-5:]) / 5 < 1.0, distances
     assert max(distances[-5:]) < 2.0, distances

@@ -1,0 +1,36 @@
+"""`vmpc bench` on the real simulator with two spawned workers: the random baseline on two push-seen tasks,
+then a resume that has nothing left to do."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import pytest
+
+from vmpc.cli import main
+
+pytestmark = pytest.mark.integration
+
+ROOT = Path(__file__).parents[2]
+
+
+def test_random_baseline_bench_in_two_workers(tmp_path, monkeypatch):
+    monkeypatch.setenv("MUJOCO_GL", os.environ.get("MUJOCO_GL", "egl"))
+    suite = tmp_path / "suite.yaml"
+    suite.write_text(json.dumps({"vmpc": 1, "bench": {
+        "suite": "push-seen", "workers": 2, "overrides": ["mpc.steps=2"],
+        "methods": {"random": str(ROOT / "recipes" / "random.yaml")}}}))
+    out = tmp_path / "out"
+    assert main(["bench", str(suite), "--out", str(out), "--episodes", "2"]) == 0
+    records = [json.loads((out / "episodes" / "random" / f"{i:03d}.json").read_text()) for i in range(2)]
+    assert [r["task"] for r in records] == ["push-seen/00", "push-seen/01"]
+    assert all(r["steps"] == 2 and r["planner_seed"] == r["index"] for r in records)
+    results = json.loads((out / "results.json").read_text())
+    assert results["methods"]["random"]["episodes"] == 2
+    mean = sum(r["metrics"]["final_distance_px"] for r in records) / 2
+    assert results["methods"]["random"]["final_distance_px"]["mean"] == pytest.approx(mean)
+    before = (out / "episodes" / "random" / "000.json").stat().st_mtime_ns
+    assert main(["bench", str(suite), "--out", str(out), "--episodes", "2"]) == 0  # resume: nothing to run
+    assert (out / "episodes" / "random" / "000.json").stat().st_mtime_ns == before

@@ -1,0 +1,114 @@
+"""`vmpc bench` orchestration: jobs, per-episode resume, fingerprints, result tables. The episodes themselves are
+replaced by a fake runner (the MPC loop has its own tests); the worker pool is exercised in
+tests/integration/test_bench.py."""
+
+import json
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from vmpc import bench
+from vmpc.errors import RecipeError, VmpcError
+from vmpc.mpc import TIMING_KEYS, episode_metrics
+from vmpc.recipe import load_recipe
+
+ROOT = Path(__file__).parents[2]
+
+
+class FakeRunner:
+    """Episode i of the method whose recipe file is `random.yaml` ends 10 - i px from its goal (start 10 px
+    away), the other method's 2 px away, with a stationary pixel pushed 1 px."""
+
+    runs = []
+
+    def __init__(self, recipe_path, overrides):
+        self.random = Path(recipe_path).name == "random.yaml"
+        self.overrides = overrides
+
+    def run(self, suite, index, media_dir=None):
+        FakeRunner.runs.append((self.random, index))
+        final = 10.0 - index if self.random else 2.0
+        metrics = episode_metrics([[0, 0], [30, 30]], [[0, 10], [30, 30]], [[0, 10 - final], [31, 30]])
+        return {"task": f"{suite}/{index:02d}", "index": index, "metrics": metrics, "steps": 2,
+                "timing": dict.fromkeys(TIMING_KEYS, 0.25)}
+
+
+@pytest.fixture
+def fake_episodes(monkeypatch):
+    FakeRunner.runs = []
+    monkeypatch.setattr(bench, "MethodRunner", FakeRunner)
+    monkeypatch.setattr(bench, "_RUNNERS", {})
+    monkeypatch.setattr(bench, "_task_count", lambda path, overrides, suite: 3)
+
+
+def bench_recipe(tmp_path, extra_overrides=()):
+    stand_in = tmp_path / "weights.pt"
+    stand_in.write_bytes(b"")
+    path = tmp_path / "suite.yaml"
+    path.write_text(json.dumps({
+        "vmpc": 1, "name": "suite",
+        "bench": {"suite": "push-seen", "out": str(tmp_path / "out"), "overrides": ["mpc.steps=2", *extra_overrides],
+                  "methods": {"random": str(ROOT / "recipes" / "random.yaml"),
+                              "sna": {"recipe": str(ROOT / "recipes" / "sna_expdist.yaml"),
+                                      "overrides": [f"predictor.checkpoint={stand_in}"]}}}}))
+    return load_recipe(path)
+
+
+def test_bench_runs_every_method_on_every_task_and_resumes(tmp_path, fake_episodes, capsys):
+    args = SimpleNamespace(out=None, episodes=None, workers=None)
+    assert bench.main_bench(bench_recipe(tmp_path), args) == 0
+    out = tmp_path / "out"
+    assert sorted(FakeRunner.runs) == [(False, 0), (False, 1), (False, 2), (True, 0), (True, 1), (True, 2)]
+    results = json.loads((out / "results.json").read_text())
+    assert results["suite"] == "push-seen"
+    random, sna = results["methods"]["random"], results["methods"]["sna"]
+    assert random["episodes"] == sna["episodes"] == 3
+    assert random["final_distance_px"] == pytest.approx({"mean": 9.0, "std": np.std([10, 9, 8])})
+    assert random["improvement_px"]["mean"] == pytest.approx(1.0)
+    assert sna["final_distance_px"] == {"mean": 2.0, "std": 0.0}
+    assert sna["stationary_improvement_px"] == {"mean": -1.0, "std": 0.0}
+    record = json.loads(bench.episode_path(out, "sna", 1).read_text())
+    assert record["method"] == "sna" and record["task"] == "push-seen/01" and len(record["recipe_sha256"]) == 64
+    table = (out / "results.md").read_text()
+    assert "| random | 9.00 ± 0.82 | 1.00 ± 0.82 | -1.00 ± 0.00 | 3 | 0.50 |" in table
+    assert (out / "results.png").stat().st_size > 0 and (out / "recipe.yaml").is_file()
+
+    # Resume: only the missing episode runs again.
+    bench.episode_path(out, "random", 2).unlink()
+    FakeRunner.runs = []
+    assert bench.main_bench(bench_recipe(tmp_path), args) == 0
+    assert FakeRunner.runs == [(True, 2)]
+    assert json.loads((out / "results.json").read_text()) == results
+    assert "(5 done, 1 to run" in capsys.readouterr().err
+
+
+def test_episodes_limit_and_its_bounds(tmp_path, fake_episodes):
+    bench.main_bench(bench_recipe(tmp_path), SimpleNamespace(out=None, episodes=2, workers=1))
+    results = json.loads((tmp_path / "out" / "results.json").read_text())
+    assert results["methods"]["sna"]["episodes"] == 2 and len(FakeRunner.runs) == 4
+    with pytest.raises(RecipeError, match=r"suite\.yaml: bench\.episodes: 4 is more than the 3 tasks"):
+        bench.main_bench(bench_recipe(tmp_path), SimpleNamespace(out=None, episodes=4, workers=1))
+
+
+def test_resuming_with_another_setup_is_refused(tmp_path, fake_episodes):
+    bench.main_bench(bench_recipe(tmp_path), SimpleNamespace(out=None, episodes=1, workers=1))
+    with pytest.raises(VmpcError, match=r"random/000\.json: was run with another 'random' recipe"):
+        bench.main_bench(bench_recipe(tmp_path, ["mpc.steps=3"]), SimpleNamespace(out=None, episodes=1, workers=1))
+
+
+def test_a_broken_method_recipe_fails_before_any_episode(tmp_path, fake_episodes):
+    path = tmp_path / "suite.yaml"
+    path.write_text(json.dumps({"vmpc": 1, "bench": {"suite": "push-seen", "methods": {
+        "random": str(ROOT / "recipes" / "random.yaml")}, "overrides": ["mpc.execute_steps=16"]}}))
+    with pytest.raises(RecipeError, match=r"random\.yaml: mpc: execute_steps must be <= horizon"):
+        bench.main_bench(load_recipe(path), SimpleNamespace(out=str(tmp_path / "o"), episodes=None, workers=None))
+    assert FakeRunner.runs == []
+
+
+def test_bench_config_checks_method_names():
+    with pytest.raises(ValueError, match="method names"):
+        bench.BenchConfig(suite="push-seen", methods={"a b": "x.yaml"})
+    config = bench.BenchConfig(suite="push-seen", methods={"a": "x.yaml"})
+    assert config.methods["a"].recipe == "x.yaml" and config.methods["a"].overrides == []

@@ -1,0 +1,340 @@
+"""Benchmarks (`vmpc bench SUITE_RECIPE`): every method on every task of a suite, resumable per episode.
+
+A suite recipe names the env's task suite and the methods, each a `vmpc run` recipe (plus overrides):
+
+    bench:
+      suite: push-seen
+      out: runs/bench/push-seen          # fixed folder, so a rerun resumes
+      methods:
+        random: recipes/random.yaml
+        sna-expdist: {recipe: recipes/sna_expdist.yaml, overrides: [optimizer.samples=100]}
+
+Episode (method, i) runs task i of the suite with the method recipe's components and the planner seed
+`method recipe seed + i` (the task fixes the scene), so it is a pure function of the recipes and i. Each
+finished episode is written atomically to `episodes/<method>/<i>.json`; a rerun skips those. Episodes run in
+worker processes (spawned: each builds its own simulator and models, once per method). At the end the
+parent writes results.json (DESIGN.md), results.md and results.png from every episode on disk.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from pydantic import Field, field_validator
+
+from vmpc.errors import RecipeError, VmpcError
+from vmpc.interfaces import ComponentConfig, path_field
+
+METRICS = ("final_distance_px", "improvement_px", "stationary_improvement_px")
+
+
+class MethodConfig(ComponentConfig):
+    recipe: str = Field(description="a `vmpc run` recipe: its env, predictor, cost, sampler, optimizer and mpc")
+    overrides: list[str] = Field(default_factory=list, description="--set style key.path=value for it")
+
+
+class BenchConfig(ComponentConfig):
+    suite: str = Field(description="the env's task suite, e.g. push-seen")
+    methods: dict[str, MethodConfig] = Field(description="method name -> recipe (a path, or {recipe, overrides})")
+    episodes: int | None = Field(None, ge=1, description="run the first N tasks of the suite (default: all)")
+    workers: int = Field(1, ge=1, description="parallel worker processes")
+    overrides: list[str] = Field(default_factory=list, description="key.path=value applied to every method")
+    out: str | None = path_field(None, kind="output", description="results folder (default runs/<name>-<time>)")
+    media: bool = Field(False, description="also write a `vmpc run` folder (GIF, plans, index.html) per episode")
+
+    @field_validator("methods", mode="before")
+    @classmethod
+    def _paths_are_methods(cls, methods):
+        if isinstance(methods, dict):
+            methods = {k: {"recipe": v} if isinstance(v, str) else v for k, v in methods.items()}
+        return methods
+
+    @field_validator("methods")
+    @classmethod
+    def _names(cls, methods):
+        if not methods:
+            raise ValueError("needs at least one method")
+        bad = [m for m in methods if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", m)]
+        if bad:
+            raise ValueError(f"method names must be letters, digits, '-', '_' or '.' (got '{bad[0]}')")
+        return methods
+
+
+# --- one episode --------------------------------------------------------------------------------------
+
+
+def episode_path(out: Path, method: str, index: int) -> Path:
+    return Path(out) / "episodes" / method / f"{index:03d}.json"
+
+
+def write_json_atomic(path: Path, payload: dict) -> None:
+    """temp file + fsync + rename: a killed bench leaves a finished episode or none, never half of one."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with open(tmp, "w") as f:
+        f.write(json.dumps(payload, indent=1) + "\n")
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+class MethodRunner:
+    """A method's components, built once per process, and the suite's tasks of its env (cached per env)."""
+
+    _envs: dict = {}  # env section json -> (env, {suite: tasks})
+
+    def __init__(self, recipe_path: str, overrides: list[str]):
+        from vmpc.recipe import load_recipe
+
+        self.recipe = load_recipe(recipe_path, overrides)
+        self.mpc = self.recipe.config("mpc")
+        key = json.dumps(self.recipe.data["env"], sort_keys=True)
+        if key not in MethodRunner._envs:
+            MethodRunner._envs[key] = (self.recipe.build("env"), {})
+        self.env, self._tasks = MethodRunner._envs[key]
+        self.parts = {"sampler": self.recipe.build("sampler")}
+        if self.mpc.policy == "plan":
+            from vmpc.mpc import build_predictor
+
+            self.parts.update(predictor=build_predictor(self.recipe), cost=self.recipe.build("cost"),
+                              optimizer=self.recipe.build("optimizer"))
+
+    def tasks(self, suite: str) -> list:
+        if suite not in self._tasks:
+            self._tasks[suite] = self.env.tasks(suite)
+        return self._tasks[suite]
+
+    def run(self, suite: str, index: int, media_dir: Path | None = None) -> dict:
+        from vmpc.mpc import TaskConfig, resolve_task, run_episode, save_episode, timing_summary
+
+        task = resolve_task(TaskConfig(suite=suite, index=index), self)  # it only asks for .tasks(suite)
+        episode = run_episode(self.env, task, self.mpc, seed=self.recipe.seed + index, progress=False,
+                              **self.parts)
+        if media_dir is not None:
+            from vmpc import report
+
+            media_dir.mkdir(parents=True, exist_ok=True)
+            save_episode(episode, media_dir)
+            report.build_run_report(media_dir)
+        return {"task": task.name, "index": index, "scene_seed": int(task.seed),
+                "planner_seed": self.recipe.seed + index, "policy": self.mpc.policy,
+                "metrics": episode.metrics, "timing": timing_summary(episode.timing)["total"],
+                "steps": len(episode.timing)}
+
+
+_RUNNERS: dict = {}
+
+
+def run_job(job: dict) -> dict:
+    """One (method, task) episode in this process; writes its JSON and returns the record."""
+    key = (job["recipe"], tuple(job["overrides"]))
+    if key not in _RUNNERS:
+        _RUNNERS[key] = MethodRunner(job["recipe"], job["overrides"])
+    out = Path(job["out"])
+    media = out / "media" / job["method"] / f"{job['index']:03d}" if job["media"] else None
+    start = time.perf_counter()
+    record = _RUNNERS[key].run(job["suite"], job["index"], media)
+    record.update(method=job["method"], recipe_sha256=job["fingerprint"], wall_s=time.perf_counter() - start)
+    write_json_atomic(episode_path(out, job["method"], job["index"]), record)
+    return record
+
+
+def _init_worker(parent_pid: int, threads: int) -> None:
+    import signal
+
+    import torch
+
+    from vmpc.collect import _die_with_parent
+
+    _die_with_parent(parent_pid)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    torch.set_num_threads(threads)  # workers share the cores instead of each claiming all of them
+
+
+def run_jobs(jobs: list[dict], workers: int):
+    """Yield finished records in completion order: in this process for one worker, else a spawned pool
+    (spawn, not fork: the parent has built a simulator to count the tasks, and CUDA does not survive fork)."""
+    if workers == 1:
+        yield from (run_job(job) for job in jobs)
+        return
+    import multiprocessing
+
+    threads = max(1, (os.cpu_count() or 1) // workers)
+    ctx = multiprocessing.get_context("spawn")
+    with ctx.Pool(workers, _init_worker, (os.getpid(), threads)) as pool:
+        yield from pool.imap_unordered(run_job, jobs, chunksize=1)
+
+
+# --- results ------------------------------------------------------------------------------------------
+
+
+def summarize(suite: str, records: dict) -> dict:
+    """results.json of DESIGN.md from {method: [episode record, ...]}; std is the population std."""
+    methods = {}
+    for method, recs in records.items():
+        entry = {}
+        for key in METRICS:
+            values = [r["metrics"][key] for r in recs if key in r["metrics"]]
+            if values:
+                entry[key] = {"mean": float(np.mean(values)), "std": float(np.std(values))}
+        entry["episodes"] = len(recs)
+        methods[method] = entry
+    return {"suite": suite, "methods": methods}
+
+
+def _seconds_per_step(recs: list) -> float:
+    steps = sum(r["steps"] for r in recs)
+    return sum(sum(r["timing"].values()) for r in recs) / max(1, steps)
+
+
+def results_markdown(results: dict, records: dict) -> str:
+    stationary = any("stationary_improvement_px" in m for m in results["methods"].values())
+    header = ["method", "final distance (px)", "improvement (px)"]
+    header += ["stationary improvement (px)"] if stationary else []
+    header += ["episodes", "s / step"]
+    lines = [f"# {results['suite']}", "",
+             "Mean ± std (population) over the suite's tasks; distances are true (simulator) positions of the "
+             "designated pixels in the 64×64 image. Stationary improvement: minus how far a pixel that had to "
+             "stay put was pushed.", "",
+             "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+
+    def cell(entry, key):
+        return f"{entry[key]['mean']:.2f} ± {entry[key]['std']:.2f}" if key in entry else "–"
+
+    for method, entry in results["methods"].items():
+        row = [method, cell(entry, "final_distance_px"), cell(entry, "improvement_px")]
+        row += [cell(entry, "stationary_improvement_px")] if stationary else []
+        row += [str(entry["episodes"]), f"{_seconds_per_step(records[method]):.2f}"]
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def results_plot(results: dict, records: dict, path: Path) -> None:
+    """Per metric, one bar per method (mean ± std) with every episode as a dot."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    keys = [k for k in METRICS if any(k in e for e in results["methods"].values())]
+    names = list(results["methods"])
+    fig, axes = plt.subplots(1, len(keys), figsize=(4 * len(keys), 3.6), dpi=100, squeeze=False)
+    for ax, key in zip(axes[0], keys, strict=True):
+        for i, name in enumerate(names):
+            entry = results["methods"][name].get(key)
+            if entry is None:
+                continue
+            ax.bar(i, entry["mean"], yerr=entry["std"], color="#9ecae1", edgecolor="#3182bd", capsize=4)
+            values = [r["metrics"][key] for r in records[name] if key in r["metrics"]]
+            jitter = np.linspace(-0.15, 0.15, len(values)) if len(values) > 1 else [0.0]
+            ax.scatter(i + np.asarray(jitter), values, s=8, color="#08519c", zorder=3)
+        ax.axhline(0, color="black", lw=0.6)
+        ax.set_xticks(range(len(names)), names, rotation=30, ha="right", fontsize=8)
+        ax.set_title(key.replace("_px", " (px)").replace("_", " "), fontsize=9)
+        ax.grid(axis="y", alpha=0.3)
+    fig.suptitle(results["suite"], fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def load_records(out: Path, methods, indices) -> dict:
+    """{method: [record, ...]} of the finished episodes among `indices`."""
+    records = {}
+    for method in methods:
+        paths = [episode_path(out, method, i) for i in indices]
+        records[method] = [json.loads(p.read_text()) for p in paths if p.is_file()]
+    return records
+
+
+def write_results(out: Path, suite: str, records: dict) -> dict:
+    results = summarize(suite, records)
+    (out / "results.json").write_text(json.dumps(results, indent=2) + "\n")
+    (out / "results.md").write_text(results_markdown(results, records))
+    results_plot(results, records, out / "results.png")
+    return results
+
+
+# --- CLI ----------------------------------------------------------------------------------------------
+
+
+def _method_recipes(recipe, config: BenchConfig) -> dict:
+    """{method: (resolved recipe path, overrides, fingerprint)}, each loaded once here so that a broken method
+    recipe (or a missing checkpoint) fails before any episode runs. The fingerprint is the sha256 of the
+    method's validated recipe, kept in every episode record so a resumed bench cannot mix two setups."""
+    import hashlib
+
+    from vmpc.recipe import load_recipe, resolve_path
+
+    methods = {}
+    for name, method in config.methods.items():
+        path = resolve_path(recipe.path, method.recipe, f"bench.methods.{name}.recipe", must_exist=True)
+        overrides = [*config.overrides, *method.overrides]
+        loaded = load_recipe(path, overrides)
+        missing = [s for s in ("env", "sampler") if s not in loaded.data]
+        if loaded.config("mpc").policy == "plan":
+            missing += [s for s in ("predictor", "cost", "optimizer") if s not in loaded.data]
+        if missing:
+            raise RecipeError(f"{path}: {missing[0]}: section missing (bench method '{name}')")
+        digest = hashlib.sha256(json.dumps(loaded.data, sort_keys=True).encode()).hexdigest()
+        methods[name] = (str(path), overrides, digest)
+    return methods
+
+
+def _check_resumable(out: Path, methods: dict, indices) -> None:
+    """Refuse to resume on episodes another setup produced."""
+    for name, (_, _, digest) in methods.items():
+        for i in indices:
+            path = episode_path(out, name, i)
+            if path.is_file() and json.loads(path.read_text()).get("recipe_sha256") != digest:
+                raise VmpcError(f"{path}: was run with another '{name}' recipe or overrides (use another "
+                                f"--out, or delete {path.parent} to rerun that method)")
+
+
+def _task_count(recipe_path: str, overrides: list[str], suite: str) -> int:
+    from vmpc.recipe import load_recipe
+
+    env = load_recipe(recipe_path, overrides).build("env")
+    try:
+        return len(env.tasks(suite))
+    finally:
+        env.close()
+
+
+def main_bench(recipe, args) -> int:
+    """`vmpc bench SUITE_RECIPE [--episodes N] [--workers N] [--out DIR]`."""
+    from tqdm import tqdm
+
+    config: BenchConfig = recipe.config("bench")
+    methods = _method_recipes(recipe, config)
+    path, overrides, _ = next(iter(methods.values()))
+    count = _task_count(path, overrides, config.suite)
+    episodes = getattr(args, "episodes", None) or config.episodes or count
+    if episodes > count:
+        raise RecipeError(f"{recipe.path}: bench.episodes: {episodes} is more than the {count} tasks of suite "
+                          f"'{config.suite}'")
+    workers = getattr(args, "workers", None) or config.workers
+    out = Path(getattr(args, "out", None) or config.out or recipe.run_dir())
+    indices = range(episodes)
+    _check_resumable(out, methods, indices)
+    recipe.run_dir(out)
+    jobs = [{"method": name, "recipe": path, "overrides": overrides, "fingerprint": digest, "suite": config.suite,
+             "index": i, "out": str(out), "media": config.media}
+            for name, (path, overrides, digest) in methods.items() for i in indices
+            if not episode_path(out, name, i).is_file()]
+    done = len(methods) * episodes - len(jobs)
+    print(f"{config.suite}: {len(methods)} methods x {episodes} tasks -> {out} ({done} done, {len(jobs)} to run, "
+          f"{workers} workers)", file=sys.stderr)
+    with tqdm(total=len(jobs), desc=config.suite, unit="episode", file=sys.stderr) as bar:
+        for record in run_jobs(jobs, min(workers, max(1, len(jobs)))):
+            bar.update(1)
+            bar.set_postfix(last=f"{record['method']} {record['metrics'].get('final_distance_px', 0):.1f}px")
+    write_results(out, config.suite, load_records(out, methods, indices))
+    print((out / "results.md").read_text() + f"\nresults: {out / 'results.json'}")
+    return 0
