@@ -24,7 +24,8 @@ from vmpc.collect import CollectConfig, collect
 ROOT = Path(__file__).resolve().parents[1]
 ENV = {"type": "sawyer-push", "object_set": "seen"}
 # (label, compression, gzip level, frames per chunk)
-STORAGE = [("gzip-1", "gzip", 1, None), ("gzip-4", "gzip", 4, None), ("gzip-9", "gzip", 9, None),
+STORAGE = [("gzip-1", "gzip", 1, None), ("gzip-4", "gzip", 4, None), ("gzip-6", "gzip", 6, None),
+           ("gzip-9", "gzip", 9, None),
            ("lzf", "lzf", 1, None), ("none", "none", 1, None), ("gzip-1 per-frame chunks", "gzip", 1, 1),
            ("lzf per-frame chunks", "lzf", 1, 1)]
 
@@ -38,10 +39,11 @@ def throughput(folder: Path, episodes: int, steps: int, workers: int) -> dict:
             "dropped": summary["dropped"], "seconds": summary["seconds"],
             "episodes_per_s": summary["episodes_per_s"],
             "steady_episodes_per_s": summary["steady_episodes_per_s"],
+            "worker_cpu_s_per_episode": summary["worker_cpu_s_per_episode"],
             "load_average_1min_before": round(load_before, 2)}
 
 
-def storage(folder: Path, repeats: int = 3) -> list[dict]:
+def storage(folder: Path, repeats: int = 5) -> list[dict]:
     source = data.open_dataset(folder)
     episodes = [source.read_episode(i) for i in range(len(source))]
     frames = sum(len(ep["actions"]) for ep in episodes)

@@ -75,7 +75,8 @@ def read(path, expect_name: str | None = None) -> dict:
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # truncated zip, random bytes, pickled objects weights_only refuses
-        reason = str(exc).strip().splitlines()[0][:200] if str(exc).strip() else type(exc).__name__
+        text = str(exc).strip()
+        reason = text.splitlines()[0].split(". ")[0][:160] if text else type(exc).__name__
         raise CheckpointError(f"{path}: not a readable vmpc checkpoint (truncated or corrupt?): {reason}") \
             from None
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:

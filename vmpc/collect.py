@@ -51,6 +51,8 @@ class PolicyConfig(ComponentConfig):
     approach_steps_max: int = Field(10, ge=1, description="most steps one move towards an object lasts")
     lift_prob: float = Field(0.15, ge=0, le=1, description="chance per segment of a lift in "
                              "{1..lift_values-1} (otherwise lift 0)")
+    edge_margin_m: float = Field(0.04, ge=0, description="the end-effector and its targets stay this far "
+                                 "inside env.workspace_xy, so pushes rarely shove objects off the workspace")
 
 
 class CollectConfig(ComponentConfig):
@@ -62,8 +64,8 @@ class CollectConfig(ComponentConfig):
                                                         "optional extra: pip install 'vmpc[ray]'")
     out: str = path_field("data/push-seen", kind="output", description="dataset folder")
     episodes_per_shard: int = Field(50, ge=1, description="episodes per HDF5 shard")
-    base_seed: int = Field(100_000, ge=0, description="seed of episode 0; kept apart from benchmark task "
-                           "seeds so training scenes are not test scenes")
+    base_seed: int = Field(1_000_000, ge=0, description="seed of episode 0; the default keeps training "
+                           "scenes apart from the sawyer-push benchmark task seeds (100,000-516,000)")
     compression: Literal["gzip", "lzf", "none"] = Field("gzip", description="HDF5 filter for the arrays")
     policy: PolicyConfig = Field(default_factory=PolicyConfig)
 
@@ -79,7 +81,9 @@ class PushPolicy:
         self.config = config
         self.rng = np.random.default_rng([POLICY_STREAM, int(seed)])
         bounds = np.asarray(env.workspace_xy, dtype=np.float64).reshape(2, 2)  # rows x, y; cols lo, hi
-        self.low_m, self.high_m = bounds[:, 0], bounds[:, 1]
+        centre_m, half_m = bounds.mean(1), (bounds[:, 1] - bounds[:, 0]) / 2
+        half_m = np.maximum(half_m - config.edge_margin_m, 0.0)
+        self.low_m, self.high_m = centre_m - half_m, centre_m + half_m
         self.max_step_m = float(env.max_step_m)
         self.lift_values = int(env.lift_values)
         self.steps_left = 0
@@ -122,14 +126,21 @@ class PushPolicy:
 class EpisodeRunner:
     """Holds one env and turns seeds into episodes; used in-process, in pool workers and as a Ray actor."""
 
-    def __init__(self, env_type: str, env_params: dict, config: CollectConfig):
-        from vmpc import registry
-
-        self.env = registry.create("env", env_type, env_params)
+    def __init__(self, env_cls: type, env_config, config: CollectConfig):
+        # The class itself (pickled by reference) rather than a registry lookup: spawned workers then
+        # need no plugin discovery, and an env registered at run time works too.
+        self.env = env_cls(env_config)
         self.config = config
 
     def run(self, seed: int) -> dict:
-        """An episode dict (image, state, actions, objects, seed) or {"seed", "dropped": reason}."""
+        """An episode dict (image, state, actions, objects, seed) or {"seed", "dropped": reason}, with
+        "cpu_s": this process's CPU time for it (wall time above it means the cores were busy elsewhere)."""
+        start_cpu_s = time.process_time()
+        result = self._simulate(seed)
+        result["cpu_s"] = time.process_time() - start_cpu_s
+        return result
+
+    def _simulate(self, seed: int) -> dict:
         env, steps = self.env, self.config.steps
         unstable = getattr(env, "unstable", lambda: None)
         obs = env.reset(seed=seed)
@@ -162,23 +173,26 @@ _RUNNER: EpisodeRunner | None = None
 _RUNNER_ERROR: BaseException | None = None
 
 
-def _die_with_parent(parent_pid: int) -> None:
-    """A pool worker must not outlive a parent killed with SIGKILL: it would hold the folder lock."""
+def _die_with_parent(main_pid: int) -> None:
+    """A pool worker must not outlive a collection killed with SIGKILL (it would still be simulating when
+    the rerun starts). Its parent is the fork server, which exits when the main process dies."""
     if sys.platform.startswith("linux"):
         import ctypes
 
         PR_SET_PDEATHSIG = 1
         ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
-    if os.getppid() != parent_pid:  # the parent died before prctl took effect
+    try:
+        os.kill(main_pid, 0)
+    except ProcessLookupError:  # the main process died before prctl took effect
         os._exit(1)
 
 
-def _init_worker(parent_pid: int, env_type: str, env_params: dict, config: CollectConfig) -> None:
+def _init_worker(main_pid: int, env_cls: type, env_config, config: CollectConfig) -> None:
     global _RUNNER, _RUNNER_ERROR
-    _die_with_parent(parent_pid)
+    _die_with_parent(main_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     try:
-        _RUNNER = EpisodeRunner(env_type, env_params, config)
+        _RUNNER = EpisodeRunner(env_cls, env_config, config)
     except BaseException as exc:  # a failing initializer makes Pool respawn forever; report it per task
         _RUNNER_ERROR = exc
 
@@ -199,7 +213,7 @@ def _require_ray():
 
 
 @contextlib.contextmanager
-def episode_results(env_type: str, env_params: dict, config: CollectConfig, seeds: list[int]):
+def episode_results(env_cls: type, env_config, config: CollectConfig, seeds: list[int]):
     """Yield an iterator of episode results for `seeds`, in completion order."""
     workers = max(1, min(config.workers, len(seeds)))
     if config.executor == "ray":
@@ -209,22 +223,25 @@ def episode_results(env_type: str, env_params: dict, config: CollectConfig, seed
         if not ray.is_initialized():
             ray.init()  # RAY_ADDRESS (or `ray start`) selects a cluster; otherwise a local one
         actor_cls = ray.remote(EpisodeRunner)
-        actors = [actor_cls.remote(env_type, env_params, config) for _ in range(workers)]
+        actors = [actor_cls.remote(env_cls, env_config, config) for _ in range(workers)]
         try:
             yield ActorPool(actors).map_unordered(lambda actor, seed: actor.run.remote(seed), seeds)
         finally:
             for actor in actors:
                 ray.kill(actor)
     elif workers == 1:
-        runner = EpisodeRunner(env_type, env_params, config)
+        runner = EpisodeRunner(env_cls, env_config, config)
         try:
             yield (runner.run(seed) for seed in seeds)
         finally:
             runner.close()
     else:
-        # fork: the parent never builds an env (no GL context to inherit) and workers start fast
-        ctx = multiprocessing.get_context("fork")
-        with ctx.Pool(workers, _init_worker, (os.getpid(), env_type, env_params, config)) as pool:
+        # Not plain fork: a child forked from a process that has rendered (an EGL context, e.g. after an
+        # in-process run) hangs in its first render. The fork server is a clean process that has imported
+        # torch and vmpc once, so workers start fast.
+        ctx = multiprocessing.get_context("forkserver")
+        ctx.set_forkserver_preload(["vmpc.collect"])
+        with ctx.Pool(workers, _init_worker, (os.getpid(), env_cls, env_config, config)) as pool:
             yield pool.imap_unordered(_run_in_worker, seeds, chunksize=1)
 
 
@@ -264,11 +281,11 @@ class DatasetFolder:
         self.check_identity()
         self.folder.mkdir(parents=True, exist_ok=True)
         self._lock()
-        report = {"removed_temp": data.remove_temp_files(self.folder), "adopted": [], "rejected": []}
         if self.manifest_path.exists():
             self.manifest = data.load_manifest(self.folder)
             self._compare(self.manifest)  # again, now under the lock
-        else:
+        report = {"removed_temp": data.remove_temp_files(self.folder), "adopted": [], "rejected": []}
+        if not self.manifest:
             self.manifest = {"format": data.FORMAT, "version": data.FORMAT_VERSION, **self.identity,
                              "fingerprint": data.fingerprint(self.identity), "image_size": None,
                              "shards": {}, "dropped": {"count": 0, "reasons": {}, "seeds": {}},
@@ -378,8 +395,8 @@ class DatasetFolder:
 # ------------------------------------------------------------------------------------------- collection
 
 
-def env_identity(env_section: dict) -> tuple[str, dict, dict]:
-    """(type, params, identity) for an env section {type: ..., ...}. The identity holds the validated
+def env_identity(env_section: dict) -> tuple[type, object, dict]:
+    """(env class, validated Config, identity) for an env section {type: ..., ...}. The identity holds the validated
     config with every default filled in, plus whatever else the env says shapes its data
     (`config_fingerprint()`, e.g. the object catalogue; such envs must construct without simulating)."""
     from vmpc import registry
@@ -396,30 +413,31 @@ def env_identity(env_section: dict) -> tuple[str, dict, dict]:
         finally:
             env.close()
         identity["env_details"] = json.loads(data.canonical_json(details))  # tuples -> lists, as on disk
-    return env_type, params, identity
+    return env_cls, validated, identity
 
 
 def collect(env_section: dict, config: CollectConfig, *, progress: bool = True) -> dict:
     """Collect (or finish collecting) episodes base_seed .. base_seed+episodes-1 into config.out."""
     if config.executor == "ray":
         _require_ray()
-    env_type, env_params, identity = env_identity(env_section)
+    env_cls, env_config, identity = env_identity(env_section)
     identity["collect"] = {"steps": config.steps, "base_seed": config.base_seed,
                            "policy": config.policy.model_dump(mode="json")}
     folder = DatasetFolder(Path(config.out).resolve(), identity)
-    repaired = folder.open()
     try:
+        repaired = folder.open()
         done = folder.kept_seeds() | folder.dropped_seeds()
         todo = [seed for seed in range(config.base_seed, config.base_seed + config.episodes) if seed not in done]
         start = time.perf_counter()
-        collected, dropped, buffer, arrivals_s = [], [], [], []
+        collected, dropped, buffer, arrivals_s, cpu_s = [], [], [], [], []
         if todo:
             from tqdm import tqdm
 
-            with episode_results(env_type, env_params, config, todo) as results, \
+            with episode_results(env_cls, env_config, config, todo) as results, \
                     tqdm(total=len(todo), unit="ep", desc="collect", disable=not progress,
                          dynamic_ncols=True) as bar:
                 for result in results:
+                    cpu_s.append(result.pop("cpu_s"))
                     if "dropped" in result:
                         folder.add_dropped(result["seed"], result["dropped"])
                         dropped.append(result["seed"])
@@ -444,6 +462,7 @@ def collect(env_section: dict, config: CollectConfig, *, progress: bool = True) 
             "seconds": round(seconds, 3),
             "episodes_per_s": round(len(arrivals_s) / seconds, 3) if todo else 0.0,
             "steady_episodes_per_s": steady_rate(arrivals_s, min(config.workers, len(todo))),
+            "worker_cpu_s_per_episode": round(float(np.mean(cpu_s)), 3) if cpu_s else None,
             **repaired}
 
 

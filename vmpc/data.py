@@ -36,9 +36,10 @@ SHARD_RE = re.compile(r"^shard-(\d{5,})\.h5$")
 SHARD_PREFIX_RE = re.compile(r"^shard-(\d{5,})\.h5")  # also matches its temp and set-aside files
 TEMP_SUFFIX = ".tmp"  # temp files: "<final name>.<pid>.tmp"; git-ignored by the repository's *.tmp rule
 COMPRESSIONS = ("gzip", "lzf", "none")
-# gzip level 1: measured (benchmarks/bench_collect.py --compression) to compress rendered frames almost as
-# well as level 4-6 while decoding/encoding fastest; see docs/data.md.
-GZIP_LEVEL = 1
+# gzip level 6 (benchmarks/bench_collect.py, docs/data.md): 64x64 rendered episodes shrink to ~22 % of raw
+# vs 31 % at level 1 and 64 % with lzf, read back as fast (inflate speed hardly depends on the level) and cost
+# 10-20 ms per episode to write, ~1 % of simulating one. One chunk per episode beats per-frame chunks.
+GZIP_LEVEL = 6
 
 
 def shard_name(index: int) -> str:

@@ -50,7 +50,9 @@ class TrainConfig(ComponentConfig):
     val_fraction: float = Field(0.05, ge=0, lt=1, description="episodes held out for validation")
     val_windows: int = Field(256, ge=1, description="fixed validation windows evaluated each time")
     val_every: int = Field(1000, ge=1, description="validate every N iterations (and at the end)")
-    num_workers: int = Field(2, ge=0, description="DataLoader worker processes per training process")
+    num_workers: int = Field(1, ge=0, description="DataLoader worker processes per training process")
+    threads: int | None = Field(None, ge=1, description="torch CPU threads per process (default: torch's, one "
+                                                        "per core); 1 avoids stalls on a CPU shared with others")
     checkpoint_every: int = Field(500, ge=1, description="write the resumable train_state.pt every N iterations")
     log_every: int = Field(50, ge=1, description="TensorBoard / log.jsonl scalars every N iterations")
     gif_every: int = Field(2000, ge=0, description="prediction GIF with the pixel overlay every N (0: only at end)")
@@ -374,12 +376,15 @@ def main_train(recipe, args) -> int:
     except ConfigError as exc:
         raise RecipeError(f"{recipe.path}: train.{exc}") from None
     predictor_type = recipe.data["predictor"]["type"]
-    dist = Distributed(str(recipe.data.get("device", "auto")))
     try:
-        run_dir = _run_dir(recipe, getattr(args, "out", None), bool(getattr(args, "resume", False)), dist)
-        return train(cfg, lambda: recipe.build("predictor"), predictor_type,
-                     section_params(recipe, "predictor"), run_dir, seed=recipe.seed,
-                     resume=bool(getattr(args, "resume", False)), dist=dist)
+        dist = Distributed(str(recipe.data.get("device", "auto")))
+    except VmpcError as exc:
+        raise RecipeError(f"{recipe.path}: {exc}") from None
+    resume = bool(getattr(args, "resume", False))
+    try:
+        return train(cfg, lambda: recipe.build("predictor"), predictor_type, section_params(recipe, "predictor"),
+                     lambda: _run_dir(recipe, getattr(args, "out", None), resume, dist), seed=recipe.seed,
+                     resume=resume, dist=dist)
     finally:
         dist.close()
 
@@ -393,9 +398,12 @@ def _run_dir(recipe, out, resume: bool, dist: Distributed) -> Path:
         out = states[-1].parent
     if resume and not (Path(out) / STATE_FILE).exists():
         raise CheckpointError(f"{Path(out) / STATE_FILE}: no training state to resume")
+    if not resume and out is not None and (Path(out) / STATE_FILE).exists():  # never overwrite progress
+        raise CheckpointError(f"{Path(out) / STATE_FILE}: a training run is already here "
+                              "(add --resume to continue it, or choose another --out)")
     if dist.is_main:
         return recipe.run_dir(out)
-    return Path(out) if out is not None else Path("runs") / "unused-by-nonzero-rank"
+    return Path(out or ".")  # other ranks never write; they read the state on resume, when `out` is known
 
 
 def _open_data(cfg: TrainConfig, verify: bool):
@@ -413,9 +421,10 @@ def _model_image_size(model) -> int | None:
     return None if size is None else int(size)
 
 
-def train(cfg: TrainConfig, build_model, predictor_type: str, predictor_params: dict, run_dir: Path, *,
+def train(cfg: TrainConfig, build_model, predictor_type: str, predictor_params: dict, run_dir, *,
           seed: int = 0, resume: bool = False, dist: Distributed | None = None) -> int:
-    """The training loop (see the module docstring). `build_model()` returns a fresh predictor.
+    """The training loop (see the module docstring). `build_model()` returns a fresh predictor; `run_dir`
+    is a folder or a function making it (called once the inputs are checked, so a bad input leaves nothing).
     Returns 0 when done, 128 + the signal number when stopped by SIGTERM/SIGINT (state saved)."""
     from tqdm import tqdm
 
@@ -432,10 +441,12 @@ def train(cfg: TrainConfig, build_model, predictor_type: str, predictor_params: 
     )
 
     dist = dist or Distributed("auto")
-    device, run_dir, started = dist.device, Path(run_dir), time.time()
+    device, started = dist.device, time.time()
     if cfg.batch_size % dist.world_size:
         raise VmpcError(f"train.batch_size: {cfg.batch_size} does not split over {dist.world_size} processes")
 
+    if cfg.threads is not None:
+        torch.set_num_threads(cfg.threads)
     ds = _open_data(cfg, verify=dist.is_main)  # one verification is enough
     torch.manual_seed(seed)  # the same initial weights on every rank (DDP also broadcasts rank 0's)
     model = build_model().to(device)
@@ -452,6 +463,7 @@ def train(cfg: TrainConfig, build_model, predictor_type: str, predictor_params: 
         raise DataError(f"{cfg.data}: an episode has {int(lengths.min())} frames, fewer than "
                         f"train.sequence_length {length}")
     train_ids, val_ids = split_episodes([key for _, key in ds.episodes], cfg.val_fraction)
+    run_dir = Path(run_dir() if callable(run_dir) else run_dir)
 
     objective = WindowLoss(model, cfg.state_loss_weight, cfg.bf16)
     optimizer = torch.optim.Adam(model.parameters(), lr=cfg.lr)

@@ -349,7 +349,8 @@ class AdvectionPredictor(VideoPredictor):
 
     # --- the per-pixel heads --------------------------------------------------------------------------------
     def heads(self, out: TrunkOutput) -> Heads:
-        logits = self.head(out.features)  # (B, M + K*k*k, H/s, W/s)
+        with torch.autocast(out.features.device.type, enabled=False):  # bf16 logits: visibly worse kernels
+            logits = self.head(out.features.float())  # (B, M + K*k*k, H/s, W/s)
         batch, _, height, width = logits.shape
         masks = torch.softmax(logits[:, :self.num_masks], dim=1, dtype=torch.float32)
         if self.config.head_stride > 1:  # one mask value per s x s block; nearest keeps the sum at 1
@@ -486,7 +487,8 @@ class CDNA(AdvectionPredictor):
 
     def composite(self, out, current, anchor, history):
         k, n = self.config.dna_kernel, self.config.num_masks
-        logits = self.image_kernel_head(out.bottleneck.flatten(1)).view(-1, n, k * k)
+        with torch.autocast(out.bottleneck.device.type, enabled=False):
+            logits = self.image_kernel_head(out.bottleneck.float().flatten(1)).view(-1, n, k * k)
         kernels = torch.softmax(logits, -1, dtype=torch.float32).view(-1, n, k, k)  # each sums to 1
         return composite(apply_image_kernels(current, kernels), self.heads(out).masks)
 

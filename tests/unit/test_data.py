@@ -33,6 +33,7 @@ class FakePushEnv(Env):
     max_step_m = 0.05
     lift_values = 4
     touch_m = 0.04
+    catalogue = {"cube": {"size_m": 0.04}}
 
     class Config(ComponentConfig):
         image_size: int = 16
@@ -61,8 +62,13 @@ class FakePushEnv(Env):
         self.t += 1
         return self._observe()
 
+    def config_fingerprint(self):  # like sawyer-push: what beyond the Config shapes the data
+        return {"catalogue": self.catalogue}
+
     def unstable(self):
-        return "object left the table" if self.seed in self.config.unstable_seeds and self.t >= 2 else None
+        if self.seed in self.config.unstable_seeds and self.t >= 2:
+            return f"object left the table (step {self.t})"
+        return None
 
     def project(self, world_xyz):
         size = self.config.image_size
@@ -135,6 +141,23 @@ def flip_image_byte(path, key):
         byte = f.read(1)
         f.seek(offset + 40)
         f.write(bytes([byte[0] ^ 0xFF]))
+
+
+def descendants(pid) -> list[int]:
+    """Every live descendant of a process (Linux /proc)."""
+    children: dict[int, list[int]] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        children.setdefault(int(fields[1]), []).append(int(stat.parent.name))
+    found, todo = [], [pid]
+    while todo:
+        kids = children.get(todo.pop(), [])
+        found += kids
+        todo += kids
+    return found
 
 
 def snapshot(folder):
@@ -257,7 +280,7 @@ def test_policy_respects_step_workspace_and_lift_limits_and_is_deterministic():
         for _ in range(200):
             actions.append(policy(obs))
             obs = env.step(actions[-1])
-            assert np.all(np.abs(obs.state[:2]) <= 0.2 + 1e-9)
+            assert np.all(np.abs(obs.state[:2]) <= 0.2 - PolicyConfig().edge_margin_m + 1e-9)
         runs.append(np.array(actions))
     np.testing.assert_array_equal(runs[0], runs[1])
     assert np.abs(runs[0][:, :2]).max() <= 0.05 + 1e-7
@@ -289,12 +312,14 @@ def test_collection_with_two_workers_keeps_every_stable_seed_once(tmp_path):
     env = {**ENV, "unstable_seeds": [12]}
     summary = collect(env, config(tmp_path / "two", workers=2), progress=False)
     assert summary["collected_seeds"] == [10, 11, 13, 14, 15] and summary["dropped"] == 1
+    assert 0 < summary["worker_cpu_s_per_episode"] < 1 and summary["episodes_per_s"] > 0
     ds = data.open_dataset(tmp_path / "two")
     assert ds.seeds == [10, 11, 13, 14, 15] and len(ds.manifest["shards"]) == 3
     assert ds.manifest["dropped"] == {"count": 1, "reasons": {"object left the table": 1},
-                                      "seeds": {"12": "object left the table"}}
+                                      "seeds": {"12": "object left the table (step 2)"}}
     assert ds.manifest["env"] == {"type": "fake-push", "image_size": 16, "objects": ["cube"],
                                   "unstable_seeds": [12], "step_delay_s": 0.0}
+    assert ds.manifest["env_details"] == {"catalogue": {"cube": {"size_m": 0.04}}}
     # an episode is a function of its seed: one in-process worker gives the same arrays
     collect(env, config(tmp_path / "one", workers=1, episodes_per_shard=5), progress=False)
     single = data.open_dataset(tmp_path / "one")
@@ -338,7 +363,16 @@ def test_orphan_shard_is_adopted_and_damaged_ones_are_recollected(tmp_path):
     assert data.check_dataset(tmp_path)["episodes"] == 6
 
 
-def test_folder_of_another_env_config_is_refused_untouched(tmp_path):
+def test_a_lost_manifest_is_rebuilt_from_the_shards(tmp_path):
+    collect(ENV, config(tmp_path, episodes=4), progress=False)
+    before = json.loads((tmp_path / "manifest.json").read_text())["shards"]
+    (tmp_path / "manifest.json").unlink()
+    summary = collect(ENV, config(tmp_path, episodes=4), progress=False)
+    assert summary["adopted"] == ["shard-00000.h5", "shard-00001.h5"] and summary["collected"] == 0
+    assert data.open_dataset(tmp_path).manifest["shards"] == before
+
+
+def test_folder_of_another_env_config_is_refused_untouched(tmp_path, monkeypatch):
     collect(ENV, config(tmp_path, episodes=2), progress=False)
     (tmp_path / "shard-00009.h5.1.tmp").write_bytes(b"x")  # would be cleaned by a matching run
     before = snapshot(tmp_path)
@@ -348,7 +382,24 @@ def test_folder_of_another_env_config_is_refused_untouched(tmp_path):
                               "configuration: env.image_size is 16 there, 24 here (choose another output folder)")
     with pytest.raises(DataError, match="collect.steps is 5 there, 6 here"):
         collect(ENV, config(tmp_path, episodes=2, steps=6), progress=False)
+    monkeypatch.setattr(FakePushEnv, "catalogue", {"cube": {"size_m": 0.05}})
+    with pytest.raises(DataError, match="env_details.catalogue.cube.size_m is 0.04 there, 0.05 here"):
+        collect(ENV, config(tmp_path, episodes=2), progress=False)
     assert snapshot(tmp_path) == before
+
+
+def test_a_second_collection_into_a_locked_folder_fails(tmp_path, monkeypatch):
+    import fcntl
+
+    from vmpc import collect as collect_module
+
+    collect(ENV, config(tmp_path, episodes=2), progress=False)
+    monkeypatch.setattr(collect_module, "LOCK_WAIT_S", 0.3)
+    with open(tmp_path / ".lock") as held:
+        fcntl.flock(held, fcntl.LOCK_EX)  # as a running collection holds it
+        with pytest.raises(DataError, match=f"^{tmp_path}: another `vmpc collect` is writing"):
+            collect(ENV, config(tmp_path, episodes=4), progress=False)
+    assert collect(ENV, config(tmp_path, episodes=4), progress=False)["collected_seeds"] == [12, 13]
 
 
 def test_ray_executor_without_ray_is_a_clear_error(tmp_path, monkeypatch):
@@ -379,8 +430,14 @@ def test_sigkill_mid_collection_then_rerun_loses_and_duplicates_nothing(tmp_path
     while not (out / "shard-00001.h5").exists():  # kill once some shards exist and others are in flight
         assert proc.poll() is None and time.monotonic() < deadline
         time.sleep(0.02)
+    workers = descendants(proc.pid)
+    assert len(workers) >= 2  # the fork server, its pool workers (and the resource tracker)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
+    deadline = time.monotonic() + 10
+    while any(Path(f"/proc/{pid}").exists() for pid in workers):  # orphans must not write on
+        assert time.monotonic() < deadline, f"processes outlived the killed collection: {workers}"
+        time.sleep(0.1)
     partial = data.open_dataset(out)
     assert 2 <= len(partial) < 12
     summary = run_fake_collection(out, 12, 0.03)  # the same command again

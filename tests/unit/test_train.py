@@ -207,6 +207,8 @@ def test_bad_inputs_are_one_line_user_errors(tmp_path, dataset):
         train_once(recipe, tmp_path / "b", resume=True)
     recipe = write_recipe(tmp_path / "r.yaml", dataset, iterations=1)
     assert train_once(recipe, tmp_path / "c") == 0
+    with pytest.raises(CheckpointError, match="a training run is already here .add --resume"):
+        train_once(recipe, tmp_path / "c")
     other = write_recipe(tmp_path / "dna.yaml", dataset, predictor=TINY_PREDICTOR.replace("sna", "dna") % 16)
     with pytest.raises(CheckpointError, match="training state of predictor 'sna', but the recipe trains 'dna'"):
         train_once(other, tmp_path / "c", resume=True)

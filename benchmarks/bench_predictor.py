@@ -1,0 +1,177 @@
+"""Predictor speed on this machine: planning (CEM iterations, MPC steps), training, GFLOP/s vs. a matmul.
+
+    .venv/bin/python benchmarks/bench_predictor.py [--quick] [--out benchmarks/results/predictor.json]
+
+A CEM iteration is one forward pass over `samples` action sequences of `horizon` predicted frames from one
+shared context (images at batch 1, as the planner passes them); an MPC step is `iterations` of those. The
+paper-size model is timed on fewer samples and scaled linearly to 200 (it says so in the JSON). Training is
+forward + backward + Adam on random data. The machine is shared; the load average is recorded.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+from pathlib import Path
+
+import torch
+from torch.utils.flop_counter import FlopCounterMode
+
+from vmpc import registry
+
+CONTEXT = 2
+
+
+def best_of(fn, repeats: int, clock=time.perf_counter, warm_up=True) -> float:
+    if warm_up:
+        fn()  # allocator, oneDNN primitive caches
+    times = []
+    for _ in range(repeats):
+        start = clock()
+        fn()
+        times.append(clock() - start)
+    return min(times)
+
+
+def single_thread_cpu_s(fn) -> float:
+    """CPU seconds of one thread: unlike wall time, barely moved by other jobs on this shared machine."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        return best_of(fn, 1, clock=time.process_time, warm_up=False)
+    finally:
+        torch.set_num_threads(threads)
+
+
+def matmul_gflops(dtype, n=2048, repeats=5) -> float:
+    a, b = torch.randn(n, n, dtype=dtype), torch.randn(n, n, dtype=dtype)
+    return 2 * n ** 3 / best_of(lambda: a @ b, repeats) / 1e9
+
+
+def planning_inputs(samples, horizon, seed=0):
+    g = torch.Generator().manual_seed(seed)
+    images = torch.rand(1, CONTEXT, 3, 64, 64, generator=g)
+    states = torch.rand(1, CONTEXT, 3, generator=g)
+    actions = (torch.rand(samples, CONTEXT - 1 + horizon, 3, generator=g) - 0.5) * 0.1
+    actions[:, :CONTEXT - 1] = actions[:1, :CONTEXT - 1]  # one shared past action
+    maps = torch.zeros(1, 2, 64, 64)
+    maps[0, 0, 30, 20] = maps[0, 1, 40, 44] = 1.0
+    return images, states, actions, maps
+
+
+def flops_per_frame(model, horizon) -> float:
+    images, states, actions, maps = planning_inputs(1, horizon)
+    with torch.inference_mode(), FlopCounterMode(display=False) as counter:
+        model(images, states, actions, maps)
+    return counter.get_total_flops() / actions.shape[1]
+
+
+def bench_planning(name, params, samples, horizon, repeats):
+    out = {}
+    predictions = {}
+    for autocast in ("none", "bf16"):
+        torch.manual_seed(0)  # the same weights for both precisions
+        model = registry.create("predictor", name, {**params, "autocast": autocast}).eval()
+        images, states, actions, maps = planning_inputs(samples, horizon)
+        with torch.inference_mode():
+            def run():
+                return model(images, states, actions, maps)  # noqa: B023
+            seconds = best_of(run, repeats)
+            cpu = single_thread_cpu_s(run)
+            predictions[autocast] = model(images, states, actions[:8], maps)
+        out[autocast] = {"measured_samples": samples, "measured_iteration_s": seconds,
+                         "measured_single_thread_cpu_s": cpu}
+    return out, predictions
+
+
+def bench_training(name, params, batch, frames, repeats):
+    out = {}
+    for autocast in ("none", "bf16"):
+        torch.manual_seed(0)
+        model = registry.create("predictor", name, {**params, "autocast": autocast})
+        optimizer = torch.optim.Adam(model.parameters(), lr=1e-3)
+        seq = torch.rand(batch, frames, 3, 64, 64)
+        states = torch.rand(batch, frames, 3)
+        actions = torch.rand(batch, frames - 1, 3) - 0.5
+
+        def step():
+            rollout = model.forward_with_states(seq[:, :CONTEXT], states[:, :CONTEXT], actions,  # noqa: B023
+                                                ground_truth=seq, ground_truth_states=states,  # noqa: B023
+                                                sampling_prob=0.5)
+            loss = ((rollout.images - seq[:, CONTEXT:]) ** 2).mean() \
+                + 1e-3 * ((rollout.states - states[:, CONTEXT:]) ** 2).mean()  # noqa: B023
+            optimizer.zero_grad()  # noqa: B023
+            loss.backward()
+            optimizer.step()  # noqa: B023
+
+        seconds = best_of(step, repeats)
+        out[autocast] = {"iteration_s": seconds, "iterations_per_s": 1 / seconds}
+    return out
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default="benchmarks/results/predictor.json")
+    parser.add_argument("--quick", action="store_true", help="fewer repeats and samples (smoke test)")
+    parser.add_argument("--name", default="sna")
+    args = parser.parse_args(argv)
+    samples, horizon, iterations = 200, 15, 3
+    repeats = 1  # after one warm-up run; a 200-sample iteration is long enough to time once
+    matmul = {"float32": matmul_gflops(torch.float32), "bfloat16": matmul_gflops(torch.bfloat16)}
+    print(f"matmul 2048^2: fp32 {matmul['float32']:.0f} GFLOP/s, bf16 {matmul['bfloat16']:.0f} GFLOP/s")
+    result = {
+        "predictor": args.name, "torch": torch.__version__, "threads": torch.get_num_threads(),
+        "cpu": platform.processor() or platform.machine(), "load_average_before": os.getloadavg(),
+        "matmul_2048_gflops": matmul,
+        "cem_iteration": f"{samples} samples x {horizon} predicted frames, context at batch 1",
+        "mpc_step": f"{iterations} CEM iterations", "configs": {},
+    }
+    plans = (("compact", 8 if args.quick else samples), ("paper", 4 if args.quick else 20))
+    for size, measured_samples in plans:
+        params = {"size": size}
+        fp32_model = registry.create("predictor", args.name, {**params, "autocast": "none"})
+        flops = flops_per_frame(fp32_model, horizon)
+        timing, predictions = bench_planning(args.name, params, measured_samples, horizon, repeats)
+        entry = {"gflop_per_frame": flops / 1e9, "planning": {}}
+        for autocast, t in timing.items():
+            scale = samples / measured_samples
+            iteration_s = t["measured_iteration_s"] * scale
+            achieved = flops * samples * horizon / iteration_s / 1e9
+            peak = matmul["bfloat16" if autocast == "bf16" else "float32"]
+            entry["planning"][autocast] = {
+                **t, "cem_iteration_s": iteration_s, "mpc_step_s": iteration_s * iterations,
+                "cem_iteration_single_thread_cpu_s": t["measured_single_thread_cpu_s"] * scale,
+                "extrapolated_from_samples": measured_samples if scale != 1 else None,
+                "model_gflops": achieved, "fraction_of_matmul": achieved / peak}
+            print(f"{size:8s} {autocast:5s} CEM iteration {iteration_s:7.2f} s (1-thread CPU "
+                  f"{t['measured_single_thread_cpu_s'] * scale:6.2f} s)  MPC step "
+                  f"{iteration_s * iterations:7.2f} s  ({achieved:.1f} GFLOP/s, {achieved / peak:.1%} of "
+                  "matmul)" + (f"  [measured on {measured_samples} samples, x{scale:.0f}]" * (scale != 1)))
+        diff_images = (predictions["none"].images - predictions["bf16"].images).abs().max().item()
+        diff_maps = (predictions["none"].pixel_dists - predictions["bf16"].pixel_dists).abs().max().item()
+        entry["bf16_vs_fp32_max_abs_diff"] = {"images": diff_images, "pixel_dists": diff_maps,
+                                              "over_frames": horizon, "weights": "random init (untrained)"}
+        print(f"{size:8s} bf16 vs fp32 over {horizon} frames: images {diff_images:.4f}, "
+              f"maps {diff_maps:.2e}")
+        if size == "compact" or not args.quick:
+            batch = 4 if args.quick else 32
+            train_repeats = 1 if size == "paper" else 2
+            entry["training"] = {"batch": batch, "window_frames": horizon,
+                                 **bench_training(args.name, params, batch, horizon, train_repeats)}
+            for autocast in ("none", "bf16"):
+                rate = entry["training"][autocast]["iterations_per_s"]
+                print(f"{size:8s} {autocast:5s} training {rate:.2f} it/s (batch {batch} x {horizon} frames)")
+        result["configs"][size] = entry
+    result["load_average_after"] = os.getloadavg()
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=2) + "\n")
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,121 @@
+"""`vmpc collect` and `vmpc data check` on the real sawyer-push env: a few short episodes each."""
+
+from __future__ import annotations
+
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+from conftest import ROOT, run_vmpc
+
+from vmpc import data
+from vmpc.collect import CollectConfig, EpisodeRunner, env_identity
+
+pytestmark = pytest.mark.integration
+
+RECIPE = "recipes/collect_push.yaml"
+BASE_SEED = 1_000_000  # the recipe's
+SEEN = {"cube", "block", "cylinder", "small-cube"}
+
+
+def collect_args(out, episodes, steps, per_shard):
+    return ["collect", RECIPE, "--episodes", episodes, "--workers", 2, "--out", out,
+            "--set", f"collect.steps={steps}", "--set", f"collect.episodes_per_shard={per_shard}"]
+
+
+def expected_seeds(ds, episodes):
+    """Every requested seed except those the manifest records as dropped (unstable)."""
+    dropped = {int(seed) for seed in ds.manifest["dropped"]["seeds"]}
+    assert len(dropped) <= episodes // 4, ds.manifest["dropped"]
+    return sorted(set(range(BASE_SEED, BASE_SEED + episodes)) - dropped)
+
+
+@pytest.fixture(scope="module")
+def small_dataset(tmp_path_factory):
+    out = tmp_path_factory.mktemp("collect") / "push"
+    done = run_vmpc(*collect_args(out, 4, 6, 2))
+    assert done.returncode == 0, done.stderr[-2000:]
+    return out, done
+
+
+def test_two_workers_write_verified_deterministic_episodes(small_dataset):
+    out, done = small_dataset
+    ds = data.open_dataset(out)
+    assert ds.seeds == expected_seeds(ds, 4) and len(ds) >= 3
+    assert ds.image_size == 64 and ds.manifest["env"]["type"] == "sawyer-push"
+    assert f"{len(ds)} episodes in" in done.stdout
+    for index in range(len(ds)):
+        ep = ds.read_episode(index)
+        assert ep["image"].shape == (6, 64, 64, 3) and ep["image"].dtype == np.uint8
+        assert ep["state"].shape == (6, 3) and ep["actions"].shape == (6, 3)
+        assert 1 <= len(ep["objects"]) <= 3 and set(ep["objects"]) <= SEEN
+        assert np.abs(ep["actions"][:, :2]).max() <= 0.07 + 1e-6
+        assert set(np.unique(ep["actions"][:, 2])) <= {0, 1, 2, 3}
+    # the seed alone fixes an episode: rerunning one here, in this process, gives identical arrays
+    recipe_env = {"type": "sawyer-push", "object_set": "seen", "num_objects": [1, 3], "image_size": 64}
+    env_cls, env_config, _ = env_identity(recipe_env)
+    runner = EpisodeRunner(env_cls, env_config, CollectConfig(steps=6))
+    try:
+        again = runner.run(ds.seeds[0])
+    finally:
+        runner.close()
+    first = ds.read_episode(0)
+    for key in ("image", "state", "actions"):
+        np.testing.assert_array_equal(again[key], first[key])
+
+
+def test_data_check_passes_then_refuses_a_corrupted_shard_with_exit_2(small_dataset, tmp_path):
+    out, _ = small_dataset
+    ok = run_vmpc("data", "check", out)
+    assert ok.returncode == 0, ok.stderr[-2000:]
+    assert "episodes" in ok.stdout and "64x64 px" in ok.stdout
+    broken = tmp_path / "broken"
+    shutil.copytree(out, broken)
+    shard = broken / "shard-00000.h5"
+    with h5py.File(shard) as f:
+        key = next(iter(f["data"]))
+        offset = f["data"][key]["obs/image"].id.get_chunk_info(0).byte_offset
+    raw = bytearray(shard.read_bytes())
+    raw[offset + 100] ^= 0xFF
+    shard.write_bytes(bytes(raw))
+    bad = run_vmpc("data", "check", broken)
+    assert bad.returncode == 2
+    lines = bad.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(shard) in lines[0] and "corrupt shard" in lines[0], bad.stderr
+
+
+def test_folder_of_another_env_config_is_refused_with_the_key(small_dataset):
+    out, _ = small_dataset
+    before = sorted((p.name, p.stat().st_mtime_ns) for p in out.iterdir())
+    refused = run_vmpc(*collect_args(out, 4, 6, 2), "--set", "env.image_size=48")
+    assert refused.returncode == 2
+    assert "env.image_size is 64 there, 48 here" in refused.stderr, refused.stderr
+    assert sorted((p.name, p.stat().st_mtime_ns) for p in out.iterdir()) == before
+
+
+def test_sigkill_mid_collection_then_the_same_command_finishes_exactly(tmp_path):
+    out, episodes = tmp_path / "killed", 10
+    args = [str(a) for a in collect_args(out, episodes, 5, 1)]
+    proc = subprocess.Popen([sys.executable, "-m", "vmpc.cli", *args], cwd=ROOT, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 300
+    while not (out / "shard-00001.h5").exists():
+        assert proc.poll() is None and time.monotonic() < deadline
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    partial = data.open_dataset(out)
+    assert len(partial) < episodes  # killed while episodes were still in flight
+    rerun = run_vmpc(*args)
+    assert rerun.returncode == 0, rerun.stderr[-2000:]
+    ds = data.open_dataset(out)
+    assert ds.seeds == expected_seeds(ds, episodes)  # sorted and each seed once
+    assert len(ds.seeds) == len(set(ds.seeds))
+    assert set(partial.seeds) <= set(ds.seeds)
+    assert data.check_dataset(out)["episodes"] == len(ds)  # every shard verifies and decodes
+    assert not list(out.glob("*.tmp"))

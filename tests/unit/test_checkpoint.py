@@ -1,0 +1,111 @@
+"""vmpc.checkpoint: round trips, weights_only loading, and one-line errors for bad files."""
+
+import json
+
+import pytest
+import torch
+
+import vmpc
+from vmpc import checkpoint, registry
+from vmpc.errors import CheckpointError
+
+SMALL = {"widths": [4, 8, 4], "image_size": 16, "lstm_stride": 2, "head_stride": 1, "dna_kernel": 3,
+         "autocast": "none"}
+
+
+def trained_like(name="sna", seed=0):
+    model = registry.create("predictor", name, SMALL)
+    g = torch.Generator().manual_seed(seed)
+    with torch.no_grad():
+        for p in model.parameters():
+            p.add_(torch.randn(p.shape, generator=g) * 0.3)
+    return model.eval()
+
+
+def predict(model):
+    g = torch.Generator().manual_seed(1)
+    images, states = torch.rand(2, 2, 3, 16, 16, generator=g), torch.rand(2, 2, 3, generator=g)
+    actions = torch.rand(2, 4, 3, generator=g)
+    maps = torch.zeros(2, 1, 16, 16)
+    maps[:, 0, 8, 8] = 1.0
+    with torch.no_grad():
+        return model.forward_with_states(images, states, actions, maps)
+
+
+@pytest.mark.parametrize("name", ["sna", "cdna", "sna-general"])
+def test_round_trip_gives_the_same_predictions(tmp_path, name):
+    model = trained_like(name)
+    path = checkpoint.save(model, tmp_path / "m.pt", {"iteration": 7, "loss": 0.01})
+    loaded = checkpoint.load(path, expect_name=name)
+    assert type(loaded) is type(model) and loaded.config == model.config
+    for a, b in zip(predict(model), predict(loaded), strict=True):
+        assert torch.equal(a, b)
+    assert loaded.checkpoint_metadata == {"iteration": 7, "loss": 0.01}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.pt", "m.pt.json"]  # no temp files left
+
+
+def test_file_is_plain_data_for_weights_only(tmp_path):
+    path = checkpoint.save(trained_like(), tmp_path / "m.pt", {"data": "data/seen"})
+    payload = torch.load(path, weights_only=True)
+    assert payload["api_version"] == vmpc.API_VERSION and payload["name"] == "sna"
+    info = json.loads(payload["config_json"])
+    assert info["config"]["widths"] == [4, 8, 4] and info["metadata"] == {"data": "data/seen"}
+    assert all(isinstance(v, torch.Tensor) for v in payload["state_dict"].values())
+    assert json.loads((tmp_path / "m.pt.json").read_text()) == info
+
+
+def test_recipe_checkpoint_option_builds_the_stored_architecture(tmp_path):
+    model = trained_like()
+    path = checkpoint.save(model, tmp_path / "m.pt", {})
+    # a recipe names only type + checkpoint (+ runtime fields); sizes come from the file
+    built = registry.create("predictor", "sna", {"checkpoint": str(path), "autocast": "bf16"})
+    assert built.config.widths == (4, 8, 4) and built.config.autocast == "bf16"
+    assert torch.equal(built.state_dict()["head.weight"], model.state_dict()["head.weight"])
+    with pytest.raises(CheckpointError, match="checkpoint has widths"):
+        registry.create("predictor", "sna", {"checkpoint": str(path), "widths": [8, 8, 8]})
+    with pytest.raises(CheckpointError, match="holds a 'sna' predictor, expected 'dna'"):
+        registry.create("predictor", "dna", {"checkpoint": str(path)})
+
+
+def one_line_error(path, **kwargs) -> str:
+    with pytest.raises(CheckpointError) as info:
+        checkpoint.load(path, **kwargs)
+    message = str(info.value)
+    assert str(path) in message and "\n" not in message
+    return message
+
+
+def test_bad_checkpoints_raise_one_line_errors(tmp_path):
+    good = checkpoint.save(trained_like(), tmp_path / "good.pt", {})
+    assert "not found" in one_line_error(tmp_path / "missing.pt")
+
+    truncated = tmp_path / "truncated.pt"
+    truncated.write_bytes(good.read_bytes()[: good.stat().st_size // 2])
+    assert "truncated or corrupt" in one_line_error(truncated)
+
+    garbage = tmp_path / "garbage.pt"
+    garbage.write_bytes(b"\x00not a checkpoint" * 50)
+    assert "truncated or corrupt" in one_line_error(garbage)
+
+    payload = torch.load(good, weights_only=True)
+    torch.save({**payload, "api_version": vmpc.API_VERSION + 1}, tmp_path / "future.pt")
+    assert f"API version {vmpc.API_VERSION + 1}" in one_line_error(tmp_path / "future.pt")
+
+    torch.save({"state_dict": payload["state_dict"]}, tmp_path / "bare.pt")
+    assert "not a vmpc predictor checkpoint" in one_line_error(tmp_path / "bare.pt")
+
+    assert "expected 'dna'" in one_line_error(good, expect_name="dna")
+    assert "cannot override widths" in one_line_error(good, overrides={"widths": [8, 8, 8]})
+
+    wrong = dict(payload["state_dict"])
+    wrong["head.weight"] = torch.zeros(1)
+    torch.save({**payload, "state_dict": wrong}, tmp_path / "wrong.pt")
+    assert "weights do not fit" in one_line_error(tmp_path / "wrong.pt")
+
+
+def test_save_replaces_atomically(tmp_path):
+    path = tmp_path / "m.pt"
+    checkpoint.save(trained_like(seed=0), path, {"iteration": 1})
+    checkpoint.save(trained_like(seed=1), path, {"iteration": 2})
+    assert checkpoint.read(path)["metadata"] == {"iteration": 2}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.pt", "m.pt.json"]

@@ -1,0 +1,234 @@
+"""The five built-in predictors: shapes, normalised pixel maps, identity and skip behaviour, learning."""
+
+import pytest
+import torch
+from torch.utils.flop_counter import FlopCounterMode
+from vmpc_predictors.model import apply_image_kernels, apply_pixel_kernels
+
+from vmpc import registry
+from vmpc.interfaces import Prediction
+
+NAMES = ["dna", "cdna", "sna", "sna-transformed", "sna-general"]
+# A tiny 16x16 model: the behaviour under test does not depend on size.
+SMALL = {"widths": [8, 16, 8], "image_size": 16, "lstm_stride": 2, "head_stride": 1, "dna_kernel": 3,
+         "autocast": "none"}
+C0 = 2
+
+
+@pytest.fixture(autouse=True)
+def one_thread():
+    """These models are tiny: one thread is faster than two fighting the other test processes."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
+def inputs(batch=2, frames=3, size=16, points=2, seed=0):
+    """Random context frames/states, C0-1+frames actions and one-hot pixel maps at the last context frame."""
+    g = torch.Generator().manual_seed(seed)
+    images = torch.rand(batch, C0, 3, size, size, generator=g)
+    states = torch.rand(batch, C0, 3, generator=g)
+    actions = torch.rand(batch, C0 + frames - 1, 3, generator=g) - 0.5
+    maps = torch.zeros(batch, points, size, size)
+    for p in range(points):
+        maps[:, p, 3 + 4 * p, 5 + 3 * p] = 1.0
+    return images, states, actions, maps
+
+
+def randomise(model, seed=1):
+    """Perturb every parameter so that kernels and masks are far from their near-identity start."""
+    g = torch.Generator().manual_seed(seed)
+    with torch.no_grad():
+        for p in model.parameters():
+            p.add_(torch.randn(p.shape, generator=g) * 0.5)
+    return model
+
+
+def test_all_five_are_registered():
+    assert set(NAMES) <= set(registry.names("predictor"))
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_shape_contract(name):
+    model = registry.create("predictor", name, SMALL)
+    images, states, actions, maps = inputs(batch=3, frames=4, points=2)
+    pred = model(images, states, actions, maps)
+    assert isinstance(pred, Prediction)
+    assert pred.images.shape == (3, 4, 3, 16, 16)
+    assert pred.pixel_dists.shape == (3, 4, 2, 16, 16)
+    rollout = model.forward_with_states(images, states, actions, maps)
+    assert rollout.states.shape == (3, 4, 3)
+    assert torch.allclose(rollout.images, pred.images)
+    assert model(images, states, actions).pixel_dists.shape == (3, 4, 0, 16, 16)
+    assert 0.0 <= pred.images.min() and pred.images.max() <= 1.0  # composites of frames in [0, 1]
+
+
+@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("params", [SMALL, {"autocast": "bf16"}], ids=["small-fp32", "compact-bf16"])
+def test_pixel_maps_stay_distributions(name, params):
+    model = randomise(registry.create("predictor", name, params))
+    size = model.config.image_size
+    images, states, actions, maps = inputs(batch=2, frames=3, size=size)
+    with torch.no_grad():
+        dists = model(images, states, actions, maps).pixel_dists
+    assert dists.min() >= 0.0
+    assert torch.allclose(dists.sum((-2, -1)), torch.ones(2, 3, 2), atol=1e-5)
+    assert (dists[:, -1] < 1.0 - 1e-3).any()  # randomised kernels do spread the mass
+
+
+@pytest.mark.parametrize("stride", [1, 2])
+def test_identity_pixel_kernels_reproduce_the_input(stride):
+    x = torch.rand(2, 4, 8, 8)
+    identity = torch.zeros(2, 9, 8 // stride, 8 // stride)
+    identity[:, 4] = 1.0  # centre tap of a 3x3 kernel
+    assert torch.equal(apply_pixel_kernels(x, identity), x)
+    shift = torch.zeros_like(identity)
+    shift[:, 5] = 1.0  # right-hand tap: each pixel takes its right neighbour's value
+    moved = apply_pixel_kernels(x, shift)
+    assert torch.equal(moved[..., :-1], x[..., 1:]) and torch.equal(moved[..., -1], torch.zeros(2, 4, 8))
+
+
+def test_identity_image_kernels_reproduce_the_input():
+    x = torch.rand(3, 4, 8, 8)
+    kernels = torch.zeros(3, 2, 5, 5)
+    kernels[:, :, 2, 2] = 1.0
+    for out in apply_image_kernels(x[:1], kernels):  # batch-1 input is expanded against the kernels
+        assert torch.equal(out, x[:1].expand(3, -1, -1, -1))
+
+
+def force_heads(model, kernel_bias=None, mask_bias=None):
+    """Make the per-pixel heads ignore the features: kernels/masks become softmax(bias)."""
+    taps = model.config.dna_kernel ** 2
+    with torch.no_grad():
+        model.head.weight.zero_()
+        if mask_bias is not None:
+            model.head.bias[:model.num_masks] = mask_bias
+        if kernel_bias is not None:
+            model.head.bias[model.num_masks:] = kernel_bias.repeat(model.num_kernels)
+        if hasattr(model, "image_kernel_head"):
+            model.image_kernel_head.weight.zero_()
+            if kernel_bias is not None:
+                model.image_kernel_head.bias.copy_(kernel_bias.repeat(model.config.num_masks))
+    assert model.head.bias.shape[0] == model.num_masks + model.num_kernels * taps
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_identity_kernels_reproduce_the_last_frame(name):
+    model = randomise(registry.create("predictor", name, SMALL))
+    centre = torch.full((9,), -30.0)
+    centre[4] = 30.0
+    force_heads(model, kernel_bias=centre)  # masks stay random: every candidate is the same frame
+    images, states, actions, maps = inputs(frames=4)
+    with torch.no_grad():
+        pred = model(images, states, actions, maps)
+    last = images[:, -1:].expand(-1, 4, -1, -1, -1)
+    assert torch.allclose(pred.images, last, atol=1e-5)
+    assert torch.allclose(pred.pixel_dists, maps[:, None].expand(-1, 4, -1, -1, -1), atol=1e-5)
+
+
+@pytest.mark.parametrize("name", ["sna", "sna-transformed"])
+def test_sna_skip_mask_one_returns_the_context_frame(name):
+    model = randomise(registry.create("predictor", name, SMALL))
+    skip = torch.full((model.num_masks,), -40.0)
+    skip[-1] = 40.0  # all weight on the skip candidate, M_{N+1}
+    centre = torch.full((9,), -30.0)
+    centre[4] = 30.0
+    # sna: kernels stay random (they must not matter); sna-transformed: its I_0 kernel is the identity
+    force_heads(model, kernel_bias=centre if name == "sna-transformed" else None, mask_bias=skip)
+    images, states, actions, maps = inputs(frames=4)
+    with torch.no_grad():
+        pred = model(images, states, actions, maps)
+    assert torch.allclose(pred.images, images[:, -1:].expand(-1, 4, -1, -1, -1), atol=1e-6)
+    assert torch.allclose(pred.pixel_dists, maps[:, None].expand(-1, 4, -1, -1, -1), atol=1e-6)
+
+
+def test_sna_general_oldest_frame_reuses_the_first_image():
+    model = randomise(registry.create("predictor", "sna-general", {**SMALL, "window": 3}))
+    oldest = torch.full((model.num_masks,), -40.0)
+    oldest[0] = 40.0  # the untransformed oldest frame of the window, j = t - 2
+    force_heads(model, mask_bias=oldest)
+    images, states, actions, maps = inputs(frames=5)
+    with torch.no_grad():
+        pred = model(images, states, actions, maps)
+    # frames 1, 2 predict from a window reaching before I_0 (so: I_0); frame 3 from j = 1 = frame 1, ...
+    assert torch.allclose(pred.images[:, 0], images[:, -1], atol=1e-6)
+    assert torch.allclose(pred.images[:, 1], images[:, -1], atol=1e-6)
+    assert torch.allclose(pred.images[:, 3], pred.images[:, 1], atol=1e-6)
+    assert torch.allclose(pred.pixel_dists[:, 2], maps, atol=1e-6)
+
+
+def test_scheduled_sampling_feeds_true_frames():
+    model = randomise(registry.create("predictor", "sna", SMALL))
+    images, states, actions, _ = inputs(frames=3)
+    truth = torch.rand(2, C0 + 2, 3, 16, 16)
+    other = truth.clone()
+    other[:, C0] = 1.0 - other[:, C0]  # a different true frame C0
+    with torch.no_grad():
+        own = model(images, states, actions).images
+        never = model(images, states, actions, ground_truth=other, sampling_prob=0.0).images
+        a = model(images, states, actions, ground_truth=truth, sampling_prob=1.0).images
+        b = model(images, states, actions, ground_truth=other, sampling_prob=1.0).images
+    assert torch.equal(own, never)
+    assert torch.equal(a[:, 0], b[:, 0])  # the first prediction comes from the real context
+    assert (a[:, 1] - b[:, 1]).abs().max() > 1e-3  # the second one from ground-truth frame C0
+    assert (a[:, 1] - own[:, 1]).abs().max() > 1e-3
+
+
+@pytest.mark.parametrize("name", ["sna", "cdna"])
+def test_batch_one_context_matches_an_expanded_batch(name):
+    model = randomise(registry.create("predictor", name, SMALL))
+    images, states, actions, maps = inputs(batch=4, frames=3)
+    actions[:, :C0 - 1] = actions[:1, :C0 - 1]  # the same past, different plans
+    with torch.no_grad():
+        shared = model(images[:1], states[:1], actions, maps[:1])
+        expanded = model(images[:1].expand(4, -1, -1, -1, -1), states[:1].expand(4, -1, -1), actions,
+                         maps[:1].expand(4, -1, -1, -1))
+    # Only float rounding differs (the conv algorithms depend on the batch size).
+    assert torch.allclose(shared.images, expanded.images, atol=2e-3)
+    assert torch.allclose(shared.pixel_dists, expanded.pixel_dists, atol=2e-3)
+    assert (shared.images[0] - shared.images[1]).abs().max() > 1e-2  # the plans do differ
+
+
+def test_compact_costs_at_most_0_15_gflop_per_frame():
+    model = registry.create("predictor", "sna", {"autocast": "none"})
+    images, states, actions, maps = inputs(batch=1, frames=5, size=64)
+    with torch.no_grad(), FlopCounterMode(display=False) as counter:
+        model(images, states, actions, maps)
+    per_frame = counter.get_total_flops() / actions.shape[1]  # every step predicts one frame
+    assert 0.01e9 < per_frame <= 0.15e9
+
+
+def moving_squares(batch, frames, size=16):
+    """A 4x4 square moving one pixel per frame in the direction its action says."""
+    images = torch.full((batch, frames, 3, size, size), 0.1)
+    actions = torch.zeros(batch, frames, 3)
+    states = torch.zeros(batch, frames, 3)
+    for b in range(batch):
+        dr, dc = [(0, 1), (1, 0), (0, -1), (-1, 0)][b % 4]
+        for t in range(frames):
+            r, c = 5 + dr * t, 5 + dc * t
+            images[b, t, :, r:r + 4, c:c + 4] = 0.9
+            actions[b, t, :2] = torch.tensor([dr, dc])
+            states[b, t, :2] = torch.tensor([r, c]) / size
+    return images, states, actions
+
+
+@pytest.mark.parametrize("name", ["sna", "cdna"])
+def test_overfits_a_tiny_batch(name):
+    torch.manual_seed(0)
+    model = registry.create("predictor", name, SMALL)
+    images, states, actions = moving_squares(4, 6)
+    optimizer = torch.optim.Adam(model.parameters(), lr=3e-3)
+    losses = []
+    for _ in range(100):
+        rollout = model.forward_with_states(images[:, :C0], states[:, :C0], actions[:, :5],
+                                            ground_truth=images, ground_truth_states=states,
+                                            sampling_prob=0.2)
+        loss = ((rollout.images - images[:, C0:]) ** 2).mean() \
+            + ((rollout.states - states[:, C0:]) ** 2).mean()
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+        losses.append(loss.item())
+    assert min(losses[-5:]) < losses[0] / 10
