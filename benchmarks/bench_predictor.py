@@ -108,7 +108,8 @@ def bench_training(name, params, batch, frames, repeats):
             optimizer.step()  # noqa: B023
 
         seconds = best_of(step, repeats)
-        out[autocast] = {"iteration_s": seconds, "iterations_per_s": 1 / seconds}
+        out[autocast] = {"iteration_s": seconds, "iterations_per_s": 1 / seconds,
+                         "single_thread_cpu_s": single_thread_cpu_s(step)}
     return out
 
 
@@ -129,7 +130,9 @@ def main(argv=None) -> int:
         "cem_iteration": f"{samples} samples x {horizon} predicted frames, context at batch 1",
         "mpc_step": f"{iterations} CEM iterations", "configs": {},
     }
-    plans = (("compact", 8 if args.quick else samples), ("paper", 4 if args.quick else 20))
+    plans = (("compact", 8 if args.quick else samples), ("paper", 4 if args.quick else 10))
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
     for size, measured_samples in plans:
         params = {"size": size}
         fp32_model = registry.create("predictor", args.name, {**params, "autocast": "none"})
@@ -156,19 +159,21 @@ def main(argv=None) -> int:
                                               "over_frames": horizon, "weights": "random init (untrained)"}
         print(f"{size:8s} bf16 vs fp32 over {horizon} frames: images {diff_images:.4f}, "
               f"maps {diff_maps:.2e}")
-        if size == "compact" or not args.quick:
-            batch = 4 if args.quick else 32
-            train_repeats = 1 if size == "paper" else 2
-            entry["training"] = {"batch": batch, "window_frames": horizon,
-                                 **bench_training(args.name, params, batch, horizon, train_repeats)}
-            for autocast in ("none", "bf16"):
-                rate = entry["training"][autocast]["iterations_per_s"]
-                print(f"{size:8s} {autocast:5s} training {rate:.2f} it/s (batch {batch} x {horizon} frames)")
+        # The paper model trains on a batch of 4, scaled linearly to 32 (said in the JSON).
+        batch = 4 if args.quick or size == "paper" else 32
+        entry["training"] = {"batch": 32, "measured_batch": batch, "window_frames": horizon,
+                             **bench_training(args.name, params, batch, horizon, 1)}
+        for autocast in ("none", "bf16"):
+            timing = entry["training"][autocast]
+            timing["iteration_s"] *= 32 / batch
+            timing["single_thread_cpu_s"] *= 32 / batch
+            timing["iterations_per_s"] = 1 / timing["iteration_s"]
+            print(f"{size:8s} {autocast:5s} training {timing['iterations_per_s']:.2f} it/s (1-thread CPU "
+                  f"{timing['single_thread_cpu_s']:.2f} s/it) (batch 32 x "
+                  f"{horizon} frames" + (f", measured on batch {batch})" if batch != 32 else ")"))
         result["configs"][size] = entry
-    result["load_average_after"] = os.getloadavg()
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=2) + "\n")
+        result["load_average_after"] = os.getloadavg()
+        out.write_text(json.dumps(result, indent=2) + "\n")  # after each config: partial runs keep data
     print(f"wrote {out}")
     return 0
 

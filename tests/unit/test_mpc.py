@@ -352,7 +352,8 @@ def test_main_run_index_error_names_the_recipe(tmp_path):
     assert not (tmp_path / "run").exists()
 
 
-RECIPES = sorted((Path(__file__).parents[2] / "recipes").glob("*.yaml"))
+# the `vmpc run` recipes (collection and training recipes have no task)
+RECIPES = [p for p in sorted((Path(__file__).parents[2] / "recipes").glob("*.yaml")) if "\ntask:" in p.read_text()]
 
 
 @pytest.mark.parametrize("path", RECIPES, ids=[p.name for p in RECIPES])

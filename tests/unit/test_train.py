@@ -203,9 +203,10 @@ def test_bad_inputs_are_one_line_user_errors(tmp_path, dataset):
     recipe = write_recipe(tmp_path / "r.yaml", tmp_path / "no-such-data")
     with pytest.raises(DataError, match="no-such-data: dataset folder not found"):
         train_once(recipe, tmp_path / "b")
+    assert not (tmp_path / "b").exists()  # a refused run leaves no run folder behind
+    recipe = write_recipe(tmp_path / "r.yaml", dataset, iterations=1)
     with pytest.raises(CheckpointError, match=f"{tmp_path / 'b' / STATE_FILE}: no training state"):
         train_once(recipe, tmp_path / "b", resume=True)
-    recipe = write_recipe(tmp_path / "r.yaml", dataset, iterations=1)
     assert train_once(recipe, tmp_path / "c") == 0
     with pytest.raises(CheckpointError, match="a training run is already here .add --resume"):
         train_once(recipe, tmp_path / "c")
