@@ -15,11 +15,15 @@ from vmpc.errors import VmpcError
 EXIT_USER_ERROR = 2
 
 
-def _recipe_args(p: argparse.ArgumentParser) -> None:
+def _recipe_args(p: argparse.ArgumentParser, episodes: str | None = None) -> None:
+    """The options of every recipe command; `episodes` (its help text) adds --episodes/--workers."""
     p.add_argument("recipe", help="YAML recipe, e.g. recipes/sna_expdist.yaml")
     p.add_argument("--out", default=None, help="output folder (default: the recipe's own, or runs/<name>-<time>/)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY.PATH=VALUE",
                    help="override a recipe value (repeatable), validated like the file")
+    if episodes:
+        p.add_argument("--episodes", type=int, default=None, help=episodes)
+        p.add_argument("--workers", type=int, default=None, help="worker processes (default: the recipe's)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -40,9 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func="vmpc.cli:cmd_validate")
 
     p = sub.add_parser("collect", help="collect random pushing episodes into HDF5 shards (resumable)")
-    _recipe_args(p)
-    p.add_argument("--episodes", type=int, default=None, help="number of episodes (default: the recipe's)")
-    p.add_argument("--workers", type=int, default=None, help="worker processes (default: the recipe's)")
+    _recipe_args(p, episodes="number of episodes (default: the recipe's)")
     p.set_defaults(func="vmpc.collect:main_collect", needs_recipe=True)
 
     p = sub.add_parser("data", help="dataset tools")
@@ -63,9 +65,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func="vmpc.mpc:main_run", needs_recipe=True)
 
     p = sub.add_parser("bench", help="run a benchmark suite for several methods (resumable)")
-    _recipe_args(p)
-    p.add_argument("--episodes", type=int, default=None, help="limit the number of tasks per method")
-    p.add_argument("--workers", type=int, default=None, help="parallel worker processes")
+    _recipe_args(p, episodes="limit the number of tasks per method")
     p.set_defaults(func="vmpc.bench:main_bench", needs_recipe=True)
 
     p = sub.add_parser("report", help="(re)build the HTML report of a run folder")

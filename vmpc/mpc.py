@@ -68,23 +68,15 @@ class TaskConfig(ComponentConfig):
     objects: list[str] | None = Field(None, description="the object each designated pixel sits on")
     name: str | None = Field(None, description="a name for an explicit task")
 
-    @field_validator("goals")
+    @field_validator("goals", "objects")
     @classmethod
-    def _one_goal_per_pixel(cls, goals, info):
+    def _one_per_pixel(cls, values, info):
         designated = info.data.get("designated")
-        if goals is not None and designated is not None and len(goals) != len(designated):
-            raise ValueError(f"needs one goal per designated pixel (got {len(goals)} goals for "
+        if values is not None and designated is not None and len(values) != len(designated):
+            what = info.field_name.rstrip("s")
+            raise ValueError(f"needs one {what} per designated pixel (got {len(values)} {info.field_name} for "
                              f"{len(designated)} designated pixels)")
-        return goals
-
-    @field_validator("objects")
-    @classmethod
-    def _one_object_per_pixel(cls, objects, info):
-        designated = info.data.get("designated")
-        if objects is not None and designated is not None and len(objects) != len(designated):
-            raise ValueError(f"needs one object per designated pixel (got {len(objects)} objects for "
-                             f"{len(designated)} designated pixels)")
-        return objects
+        return values
 
     @model_validator(mode="after")
     def _one_kind_of_task(self):
