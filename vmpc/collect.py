@@ -436,21 +436,26 @@ def collect(env_section: dict, config: CollectConfig, *, progress: bool = True) 
             with episode_results(env_cls, env_config, config, todo) as results, \
                     tqdm(total=len(todo), unit="ep", desc="collect", disable=not progress,
                          dynamic_ncols=True) as bar:
-                for result in results:
-                    cpu_s.append(result.pop("cpu_s"))
-                    if "dropped" in result:
-                        folder.add_dropped(result["seed"], result["dropped"])
-                        dropped.append(result["seed"])
-                        log.warning("dropped episode seed %d: %s", result["seed"], result["dropped"])
-                    else:
-                        buffer.append(result)
-                        collected.append(result["seed"])
-                    if len(buffer) >= config.episodes_per_shard:
+                try:
+                    for result in results:
+                        cpu_s.append(result.pop("cpu_s"))
+                        if "dropped" in result:
+                            folder.add_dropped(result["seed"], result["dropped"])
+                            dropped.append(result["seed"])
+                            log.warning("dropped episode seed %d: %s", result["seed"], result["dropped"])
+                        else:
+                            buffer.append(result)
+                            collected.append(result["seed"])
+                        if len(buffer) >= config.episodes_per_shard:
+                            folder.add_shard(buffer, config.compression)
+                            buffer = []
+                        arrivals_s.append(time.perf_counter() - start)
+                        bar.update(1)
+                        bar.set_postfix(dropped=len(dropped), refresh=False)
+                except KeyboardInterrupt:  # Ctrl-C or SIGTERM: keep what is finished, then stop
+                    if buffer:
                         folder.add_shard(buffer, config.compression)
-                        buffer = []
-                    arrivals_s.append(time.perf_counter() - start)
-                    bar.update(1)
-                    bar.set_postfix(dropped=len(dropped), refresh=False)
+                    raise
                 if buffer:
                     folder.add_shard(buffer, config.compression)
         seconds = time.perf_counter() - start
@@ -503,5 +508,14 @@ def main_collect(recipe, args) -> int:
             raise ConfigError(f"collect.{exc.key}", exc.message) from None
     if "env" not in recipe.data:
         raise VmpcError(f"{recipe.path}: env: missing section (collection needs an env)")
-    print(format_summary(collect(dict(recipe.data["env"]), config)))
+    previous = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        print(format_summary(collect(dict(recipe.data["env"]), config)))
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     return 0
+
+
+def _interrupt(signum, frame):
+    """SIGTERM stops a collection like Ctrl-C: finished episodes are written, workers are shut down quietly."""
+    raise KeyboardInterrupt
