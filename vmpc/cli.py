@@ -110,8 +110,9 @@ def cmd_list(args) -> int:
         entries = sorted((e for (k, _), e in reg.entries.items() if k == kind), key=lambda e: e.name)
         print(f"{kind}s:" if entries else f"{kind}s: (none)")
         width = max((len(e.name) for e in entries), default=0)
+        origin_width = max((len(f"{e.dist} {e.version}") for e in entries), default=0)
         for e in entries:
-            print(f"  {e.name:<{width}}  {e.dist} {e.version}  {e.description}")
+            print(f"  {e.name:<{width}}  {e.dist + ' ' + e.version:<{origin_width}}  {e.description}")
     for msg in reg.duplicates:
         print(f"error: {msg}")
     if reg.failed:
