@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 from pydantic import Field, field_validator
 
-from vmpc.errors import RecipeError, VmpcError
+from vmpc.errors import ConfigError, RecipeError, VmpcError
 from vmpc.interfaces import ComponentConfig, path_field
 
 METRICS = ("final_distance_px", "improvement_px", "stationary_improvement_px")
@@ -114,8 +114,11 @@ class MethodRunner:
         from vmpc.mpc import TaskConfig, resolve_task, run_episode, save_episode, timing_summary
 
         task = resolve_task(TaskConfig(suite=suite, index=index), self)  # it only asks for .tasks(suite)
-        episode = run_episode(self.env, task, self.mpc, seed=self.recipe.seed + index, progress=False,
-                              **self.parts)
+        try:
+            episode = run_episode(self.env, task, self.mpc, seed=self.recipe.seed + index, progress=False,
+                                  **self.parts)
+        except ConfigError as exc:  # components that disagree: name the method's recipe file
+            raise RecipeError(f"{self.recipe.path}: {exc}") from None
         if media_dir is not None:
             from vmpc import report
 

@@ -28,6 +28,7 @@ def _recipe_args(p: argparse.ArgumentParser, episodes: str | None = None) -> Non
 
 def build_parser() -> argparse.ArgumentParser:
     from vmpc import __version__
+    from vmpc.config import KINDS
 
     parser = argparse.ArgumentParser(
         prog="vmpc", description="Visual model-predictive control with action-conditioned video prediction.",
@@ -36,7 +37,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     p = sub.add_parser("list", help="list installed components by kind, and plugins that failed to load")
-    p.add_argument("--kind", default=None, help="only this kind (predictor, cost, sampler, optimizer, env)")
+    p.add_argument("--kind", default=None, choices=KINDS, help="only this kind")
     p.set_defaults(func="vmpc.cli:cmd_list")
 
     p = sub.add_parser("validate", help="validate a recipe without running anything")
@@ -101,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def cmd_list(args) -> int:
-    from vmpc.interfaces import KINDS
+    from vmpc.config import KINDS
     from vmpc.registry import registry
 
     reg = registry()

@@ -17,6 +17,9 @@ class ConfigError(VmpcError):
         self.message = message
         super().__init__(f"{key}: {message}" if key else message)
 
+    def __reduce__(self):  # picklable, so an error raised in a worker process reaches the parent
+        return (type(self), (self.key, self.message))
+
 
 class PluginError(VmpcError):
     """Plugin discovery problems: duplicates, unknown names, import failures."""

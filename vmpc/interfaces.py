@@ -10,7 +10,8 @@ from collections.abc import Callable
 from typing import ClassVar, NamedTuple
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict
+
+from vmpc.config import KINDS, ComponentConfig, path_field  # noqa: F401  (re-exported: the public names)
 
 try:  # torch is a hard dependency, but keep `vmpc list` importable while it is being installed
     import torch
@@ -19,12 +20,6 @@ except ImportError:  # pragma: no cover
     torch = None
     Tensor = "Tensor"  # type: ignore[misc,assignment]
     nn = None
-
-
-class ComponentConfig(BaseModel):
-    """Base for every component's `Config`: unknown keys are errors."""
-
-    model_config = ConfigDict(extra="forbid")
 
 
 class Prediction(NamedTuple):
@@ -124,12 +119,3 @@ class Env:  # kind "env"; wraps robosuite
         pass
 
 
-KINDS = ("predictor", "cost", "sampler", "optimizer", "env")
-
-
-def path_field(default=None, kind: str = "input", **kwargs):
-    """A config field holding a file or folder path. The recipe loader resolves a relative path against the
-    recipe's folder, then the repository root; `kind="input"` paths must exist (checked at validation)."""
-    from pydantic import Field
-
-    return Field(default, json_schema_extra={"vmpc_path": kind}, **kwargs)

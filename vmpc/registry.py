@@ -17,8 +17,8 @@ from typing import Any
 import pluggy
 
 from vmpc import hookspecs
+from vmpc.config import KINDS
 from vmpc.errors import ConfigError, PluginError
-from vmpc.interfaces import KINDS
 
 GROUP = "vmpc"
 
@@ -96,8 +96,10 @@ def discover() -> Registry:
         seen_eps.add((dist, ep.name))
         try:
             module = ep.load()
-            pm.register(module, name=f"{dist}:{ep.name}")
-            specs = module.vmpc_components()
+            plugin_name = f"{dist}:{ep.name}"
+            pm.register(module, name=plugin_name)  # pluggy checks the implementation against the hookspec
+            impls = [i for i in pm.hook.vmpc_components.get_hookimpls() if i.plugin_name == plugin_name]
+            specs = [spec for impl in impls for spec in impl.function()]
             for spec in specs:
                 spec = hookspecs.ComponentSpec(*spec)
                 if spec.kind not in KINDS:

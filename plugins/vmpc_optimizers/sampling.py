@@ -134,6 +134,8 @@ class MPPI(SamplingOptimizer):
                                                                     "best evaluated sample")
 
     def update(self, raw, costs, mean, cov, initial_cov):
+        if not torch.isfinite(costs.min()):  # every sample diverged: nothing to weight, keep the distribution
+            return mean, cov
         advantage = costs - costs.min()
         if self.config.normalize_costs:
             finite = costs[torch.isfinite(costs)]

@@ -78,8 +78,8 @@ class Config(ComponentConfig):
     @field_validator("widths")
     @classmethod
     def _odd_length(cls, v):
-        if v is not None and (len(v) % 2 == 0 or min(v) < 1):
-            raise ValueError(f"must be an odd number of positive widths (got {list(v)})")
+        if v is not None and (len(v) % 2 == 0 or len(v) < 3 or min(v) < 1):
+            raise ValueError(f"must be an odd number (>= 3) of positive widths (got {list(v)})")
         return v
 
     @model_validator(mode="after")
@@ -396,11 +396,14 @@ class AdvectionPredictor(VideoPredictor):
         for k in range(steps):
             if k < c0:
                 image, state = images[:, k], states[:, k]
-                # Pixel maps exist from the last context frame on; before it they are not tracked.
-                maps = pixel_dists if k == c0 - 1 else pixel_dists.new_zeros(pixel_dists.shape)
-                frame = torch.cat(broadcast_batch(image, maps.to(image.dtype)), 1)
+                # Pixel maps are only known at the last context frame; earlier context frames carry the same
+                # P_0 (so that sna-general's window over them moves probability mass, not zeros).
+                frame = torch.cat(broadcast_batch(image, pixel_dists.to(image.dtype)), 1)
                 anchor = frame
-                history = [frame]
+                if history:  # the real context frame replaces the model's guess of it
+                    history[-1] = frame
+                else:
+                    history = [frame]
             else:
                 frame, state = self._sample(frame, state, ground_truth, ground_truth_states, use_truth, k)
                 history[-1] = frame

@@ -120,6 +120,8 @@ def test_identity_kernels_reproduce_the_last_frame(name):
     centre[4] = 30.0
     force_heads(model, kernel_bias=centre)  # masks stay random: every candidate is the same frame
     images, states, actions, maps = inputs(frames=4)
+    if name == "sna-general":  # its window also holds the earlier context frame: make the scene static
+        images = images[:, -1:].expand_as(images).contiguous()
     with torch.no_grad():
         pred = model(images, states, actions, maps)
     last = images[:, -1:].expand(-1, 4, -1, -1, -1)
@@ -151,10 +153,14 @@ def test_sna_general_oldest_frame_reuses_the_first_image():
     images, states, actions, maps = inputs(frames=5)
     with torch.no_grad():
         pred = model(images, states, actions, maps)
-    # frames 1, 2 predict from a window reaching before I_0 (so: I_0); frame 3 from j = 1 = frame 1, ...
+    # the window over frames j = t-2..t: the first prediction's window reaches before the first context frame
+    # (negative j reuse the first image, the SNA anchor = last context frame); the second one's oldest frame is
+    # the earlier real context frame; later ones reach back to the model's own predictions
     assert torch.allclose(pred.images[:, 0], images[:, -1], atol=1e-6)
-    assert torch.allclose(pred.images[:, 1], images[:, -1], atol=1e-6)
-    assert torch.allclose(pred.images[:, 3], pred.images[:, 1], atol=1e-6)
+    assert torch.allclose(pred.images[:, 1], images[:, 0], atol=1e-6)
+    assert (images[:, 0] - images[:, -1]).abs().max() > 0.1  # (so the two checks above differ)
+    assert torch.allclose(pred.images[:, 2], images[:, -1], atol=1e-6)
+    assert torch.allclose(pred.images[:, 3], pred.images[:, 0], atol=1e-6)
     assert torch.allclose(pred.pixel_dists[:, 2], maps, atol=1e-6)
 
 

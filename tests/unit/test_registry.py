@@ -117,5 +117,14 @@ def test_light_commands_import_neither_robosuite_nor_mujoco(argv, root):
     assert result["heavy"] == []
 
 
+@pytest.mark.parametrize("argv", [["--help"], ["list"]])
+def test_help_and_list_do_not_even_import_torch(argv, root):
+    code = ("import sys\nfrom vmpc.cli import main\n"
+            "try:\n    main(%r)\nexcept SystemExit:\n    pass\n"
+            "print('HEAVY', sorted(m for m in sys.modules if m.split('.')[0] == 'torch'))" % argv)
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=root)
+    assert res.stdout.strip().endswith("HEAVY []"), res.stdout[-300:] + res.stderr[-300:]
+
+
 def test_kinds_are_the_design_kinds():
     assert KINDS == ("predictor", "cost", "sampler", "optimizer", "env")
