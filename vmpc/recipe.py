@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 import difflib
 import importlib
+import re
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -157,6 +158,8 @@ def validate(path: Path, data: dict) -> Recipe:
     for key, typ in SCALARS.items():
         if key in data and (not isinstance(data[key], typ) or isinstance(data[key], bool)):
             raise RecipeError(f"{path}: {key}: must be {typ.__name__} (got {data[key]!r})")
+    if "device" in data and not re.fullmatch(r"auto|cpu|cuda(:\d+)?", data["device"]):
+        raise RecipeError(f"{path}: device: must be auto, cpu, cuda or cuda:N (got {data['device']!r})")
 
     recipe = Recipe(path=path, data=data)
     for section, kind in COMPONENT_SECTIONS.items():
@@ -174,6 +177,9 @@ def validate(path: Path, data: dict) -> Recipe:
             cls = entry.load()
         except PluginError as exc:
             raise RecipeError(f"{path}: {section}.type: {exc}") from None
+        # a component with a `device` option follows the recipe's top-level `device:` unless it sets its own
+        if "device" in data and "device" not in params and "device" in cls.Config.model_fields:
+            params["device"] = data["device"]
         resolve_paths(path, section, cls.Config, params)
         recipe.configs[section] = _validated(path, section, cls.Config, params)
         data[section] = {"type": name, **recipe.configs[section].model_dump(mode="json")}

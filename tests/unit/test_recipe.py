@@ -1,5 +1,7 @@
 """Recipe validation: two stages, one-line errors naming file and key, exit status 2, nothing executed."""
 
+from pathlib import Path
+
 import pytest
 
 from vmpc.errors import RecipeError
@@ -27,6 +29,7 @@ BAD = [
     ("vmpc: 1\noptimizer: {type: cem, samples: -4}\n", "optimizer.samples: input should be greater than"),
     ("vmpc: 1\nsampler: {type: hybrid-lift, lift_values: 0}\n", "sampler.lift_values: input should be greater"),
     ("vmpc: 1\nseed: [1]\n", "seed: must be int (got [1])"),
+    ("vmpc: 1\ndevice: gpu\n", "device: must be auto, cpu, cuda or cuda:N (got 'gpu')"),
     ("vmpc: 1\ncost: expected-distance\n", "cost: must be a mapping with a `type:`"),
     ("vmpc: 1\ncost: {type: expected-distance\n", "malformed YAML"),
     ("vmpc: 1\ncost: !!python/object:os.system {}\n", "YAML tags are not allowed"),
@@ -92,6 +95,14 @@ def test_set_overrides_are_typed_and_validated(tmp_path):
         load_recipe(path, ["optimizer.sample=3"])
 
 
+def test_components_follow_the_top_level_device_unless_they_set_their_own(tmp_path):
+    path = tmp_path / "d.yaml"
+    path.write_text("vmpc: 1\ndevice: auto\npredictor: {type: sna}\ncost: {type: expected-distance}\n")
+    assert load_recipe(path).config("predictor").device == "auto"
+    assert load_recipe(path, ["predictor.device=cpu"]).config("predictor").device == "cpu"
+    assert "device" not in load_recipe(path).data["cost"]
+
+
 def test_relative_paths_resolve_against_recipe_folder_then_repo_root(tmp_path, root):
     (tmp_path / "weights.pt").write_bytes(b"x")
     path = tmp_path / "r.yaml"
@@ -101,8 +112,25 @@ def test_relative_paths_resolve_against_recipe_folder_then_repo_root(tmp_path, r
     assert load_recipe(path).data["predictor"]["checkpoint"] == str(root / "pyproject.toml")
 
 
-def test_every_shipped_recipe_validates(root):
+# Checkpoints committed under checkpoints/ (the other predictors' recipes point at files training will add).
+SHIPPED_CHECKPOINTS = ["sna-push64.pt"]
+
+
+def test_shipped_checkpoints_are_there(root):
+    for name in SHIPPED_CHECKPOINTS:
+        assert (root / "checkpoints" / name).is_file(), name
+        assert (root / "checkpoints" / f"{name}.json").is_file(), name
+
+
+def test_every_shipped_recipe_validates(root, tmp_path):
+    import yaml
+
     recipes = sorted((root / "recipes").rglob("*.yaml"))
     assert len(recipes) >= 5
+    stand_in = tmp_path / "not-yet-trained.pt"
+    stand_in.write_bytes(b"")
     for path in recipes:
-        load_recipe(path)
+        checkpoint = (yaml.safe_load(path.read_text()).get("predictor") or {}).get("checkpoint")
+        missing = checkpoint is not None and Path(checkpoint).name not in SHIPPED_CHECKPOINTS
+        recipe = load_recipe(path, [f"predictor.checkpoint={stand_in}"] if missing else [])
+        assert recipe.data["vmpc"] == 1
