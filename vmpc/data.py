@@ -263,6 +263,8 @@ def load_manifest(folder: Path) -> dict:
     if manifest.get("version") != FORMAT_VERSION:
         raise DataError(f"{path}: dataset format version {manifest.get('version')} "
                         f"(this vmpc reads version {FORMAT_VERSION})")
+    if not isinstance(manifest.get("shards"), dict):
+        raise DataError(f"{path}: shards: missing or not a mapping (a damaged manifest)")
     return manifest
 
 

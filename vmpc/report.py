@@ -10,9 +10,12 @@ from __future__ import annotations
 
 import html
 import json
+import zipfile
 from pathlib import Path
 
 import numpy as np
+
+from vmpc.errors import VmpcError
 
 # Chosen to stand out from the red arm, the white table and the primary-coloured objects.
 COLORS = [(255, 0, 220), (0, 220, 255), (255, 230, 0), (0, 235, 0), (255, 140, 0), (160, 100, 255)]
@@ -120,11 +123,18 @@ def write_png(path, image: np.ndarray) -> None:
 def load_run(run_dir) -> dict:
     """episode.npz arrays plus metrics.json and timing.json of a run folder."""
     run_dir = Path(run_dir)
-    with np.load(run_dir / "episode.npz") as data:
-        run = {k: data[k] for k in data.files}
-    run["metrics"] = json.loads((run_dir / "metrics.json").read_text())
-    timing_path = run_dir / "timing.json"
-    run["timing"] = json.loads(timing_path.read_text()) if timing_path.exists() else None
+    path = run_dir / "episode.npz"
+    try:
+        with np.load(path) as data:
+            run = {k: data[k] for k in data.files}
+        path = run_dir / "metrics.json"
+        run["metrics"] = json.loads(path.read_text())
+        path = run_dir / "timing.json"
+        run["timing"] = json.loads(path.read_text()) if path.exists() else None
+    except FileNotFoundError:
+        raise VmpcError(f"{path}: missing (is {run_dir} a folder written by `vmpc run`?)") from None
+    except (OSError, ValueError, zipfile.BadZipFile) as exc:
+        raise VmpcError(f"{path}: unreadable ({type(exc).__name__}: {exc})") from None
     return run
 
 
@@ -253,8 +263,6 @@ def build_run_report(run_dir) -> Path:
 
 def main_report(args) -> int:
     """`vmpc report RUN_DIR`: (re)build the media and index.html of a run folder from its episode.npz."""
-    from vmpc.errors import VmpcError
-
     run_dir = Path(args.run_dir)
     missing = [name for name in ("episode.npz", "metrics.json") if not (run_dir / name).is_file()]
     if missing:

@@ -207,7 +207,9 @@ def load_train_state(path: Path, predictor_type: str, predictor_params: dict) ->
     if not isinstance(state, dict) or state.get("format") != STATE_FORMAT:
         raise CheckpointError(f"{path}: not a vmpc training state (format {state.get('format')!r})"
                               if isinstance(state, dict) else f"{path}: not a vmpc training state")
-    saved = state["predictor"]
+    saved = state.get("predictor")
+    if not isinstance(saved, dict) or not {"type", "params"} <= set(saved):
+        raise CheckpointError(f"{path}: predictor: missing from the training state (a damaged file)")
     if saved["type"] != predictor_type:
         raise CheckpointError(f"{path}: is a training state of predictor '{saved['type']}', "
                               f"but the recipe trains '{predictor_type}'")
