@@ -34,13 +34,19 @@ PRESETS = {
     # ~0.04 GFLOP per predicted 64x64 frame (FlopCounterMode). On CPU this model's cost is memory traffic,
     # not FLOPs, so the conv-LSTMs run at 16x16 and 8x8 and kernels/masks are predicted once per 2x2 pixel
     # block (see docs/predictors.md for the measurements behind these choices).
-    "compact": dict(widths=(16, 32, 16), kernel_size=3, dna_kernel=5, num_masks=2,
+    # Its 5 x 5 kernels are dilated 2x, so they reach +-4 px like the paper's 9 x 9 (one 0.035 m step moves
+    # the arm ~5 px at 64x64) at under a third of the cost.
+    "compact": dict(widths=(16, 32, 16), kernel_size=3, dna_kernel=5, dna_dilation=2, num_masks=2,
                     lstm_stride=4, head_stride=2),
     # The authors' Sawyer configuration: 5 conv-LSTMs (16, 32, 64, 32, 16) 5x5 from 32x32 down to an 8x8
     # bottleneck, 9x9 DNA kernels predicted for every pixel of the 64x64 frame.
-    "paper": dict(widths=(16, 32, 64, 32, 16), kernel_size=5, dna_kernel=9, num_masks=2,
+    "paper": dict(widths=(16, 32, 64, 32, 16), kernel_size=5, dna_kernel=9, dna_dilation=1, num_masks=2,
                   lstm_stride=2, head_stride=1),
 }
+
+# Architecture fields added after checkpoint API version 1 was fixed, with the value that reproduces the older
+# behaviour for checkpoints whose stored config lacks them.
+ADDED_FIELDS = {"dna_dilation": 1}
 
 
 class Config(ComponentConfig):
@@ -50,6 +56,8 @@ class Config(ComponentConfig):
                           "level halves the resolution")
     kernel_size: int | None = Field(None, ge=1, description="conv-LSTM kernel size (odd)")
     dna_kernel: int | None = Field(None, ge=1, description="side k of the k x k DNA / CDNA kernels (odd)")
+    dna_dilation: int | None = Field(None, ge=1, description="spacing of the kernel taps in pixels: k x k taps "
+                                                             "with dilation d reach +-d(k-1)/2 px")
     num_masks: int | None = Field(None, ge=1, description="N: transformed images per step (DNA-family: the "
                                                           "previous frame + N-1 per-pixel kernels)")
     lstm_stride: int | None = Field(None, ge=1, description="the first conv-LSTM runs at image_size / "
@@ -134,6 +142,20 @@ class ConvLSTMCell(nn.Module):
         return self.norm(h), h, c
 
 
+class PointwiseConv(nn.Conv2d):
+    """A 1x1 convolution computed as one batched matmul: on CPU 4-5x faster than oneDNN's 1x1 conv at
+    float32 for the (200, 16, 32, 32) planning batch. Same parameters (and state-dict keys) as nn.Conv2d."""
+
+    def __init__(self, in_channels: int, out_channels: int):
+        super().__init__(in_channels, out_channels, 1)
+
+    def forward(self, x: Tensor) -> Tensor:
+        batch, channels, height, width = x.shape
+        weight = self.weight[None, :, :, 0, 0].to(x.dtype).expand(batch, -1, -1)
+        out = torch.bmm(weight, x.reshape(batch, channels, height * width)).view(batch, -1, height, width)
+        return out + self.bias[:, None, None].to(x.dtype)
+
+
 def broadcast_batch(*tensors: Tensor) -> list[Tensor]:
     """Expand batch-1 tensors to the largest batch (planning runs the shared context once, at B=1)."""
     batch = max(t.shape[0] for t in tensors)
@@ -214,38 +236,98 @@ class Trunk(nn.Module):
 # 4. Transformations and compositing (pure functions; the tests drive them with known kernels)
 
 
-def apply_pixel_kernels(x: Tensor, kernels: Tensor) -> Tensor:
+def apply_pixel_kernels(x: Tensor, kernels: Tensor, dilation: int = 1) -> Tensor:
     """DNA: a normalised k x k kernel per output pixel, or per s x s block of output pixels.
 
-    x (Bx, C, H, W); kernels (B, k*k, H/s, W/s), summing to 1 over k*k -> (B, C, H, W).
-    A loop over the k*k taps with in-place multiply-adds: on CPU 10x faster than unfold, and its memory
+    x (Bx, C, H, W); kernels (B, k*k, H/s, W/s), summing to 1 over k*k -> (B, C, H, W). Tap (i, j) reads
+    the pixel at offset (dilation * (i - k//2), dilation * (j - k//2)). A loop over the k*k taps with
+    in-place multiply-adds: on CPU 10x faster than unfold, and its memory
     stays at a few image-sized tensors even for 200 samples with 9x9 kernels. With s > 1 the frame is
-    split into its s*s pixel phases (pixel_unshuffle), so every tap is a contiguous slice.
+    split into its s*s pixel phases (pixel_unshuffle), so every tap is a contiguous slice. The backward
+    pass is written by hand (`_PixelKernels`): autograd's own would allocate a padded-frame-sized zero
+    tensor for every tap's slice, which made it 3.5x slower than this.
     """
-    taps, height, width = kernels.shape[1], x.shape[-2], x.shape[-1]
-    k, s = int(round(taps ** 0.5)), height // kernels.shape[-2]
-    pad = k // 2
-    batch, channels = max(x.shape[0], kernels.shape[0]), x.shape[1]
-    padded = F.pad(x, (pad, pad + (-(width + 2 * pad)) % s, pad, pad + (-(height + 2 * pad)) % s))
-    # phases[qy][qx] = padded[..., qy::s, qx::s]
-    unshuffled = F.pixel_unshuffle(padded, s).view(x.shape[0], channels, s, s, padded.shape[-2] // s,
-                                                    padded.shape[-1] // s)
-    out = x.new_zeros(s, s, batch, channels, height // s, width // s)
-    for py in range(s):
-        for px in range(s):
-            for tap in range(taps):
-                dy, dx = divmod(tap, k)
-                qy, oy = divmod(py + dy, s)  # row py+dy of the padded frame = phase oy, block row qy
-                qx, ox = divmod(px + dx, s)
-                src = unshuffled[:, :, oy, ox, qy:qy + height // s, qx:qx + width // s]
-                out[py, px].addcmul_(src, kernels[:, tap:tap + 1])
-    if s == 1:
-        return out[0, 0]
-    # (s, s, B, C, h, w) -> (B, C, h, s, w, s) -> (B, C, H, W)
-    return out.permute(2, 3, 4, 0, 5, 1).reshape(batch, channels, height, width)
+    return _PixelKernels.apply(x, kernels, dilation)
 
 
-def apply_image_kernels(x: Tensor, kernels: Tensor) -> list[Tensor]:
+class _TapGeometry(NamedTuple):
+    k: int  # kernel side
+    d: int  # dilation
+    s: int  # output pixels per kernel block side
+    height: int
+    width: int
+    pads: tuple[int, int, int, int]  # F.pad order: left, right, top, bottom
+
+    @classmethod
+    def of(cls, x: Tensor, kernels: Tensor, dilation: int) -> _TapGeometry:
+        height, width = x.shape[-2:]
+        k, s = int(round(kernels.shape[1] ** 0.5)), height // kernels.shape[-2]
+        pad = dilation * (k // 2)
+        pads = (pad, pad + (-(width + 2 * pad)) % s, pad, pad + (-(height + 2 * pad)) % s)
+        return cls(k, dilation, s, height, width, pads)
+
+    def phases(self, x: Tensor) -> Tensor:
+        """(Bx, C, H, W) -> zero-padded (Bx, C, s, s, Hp/s, Wp/s) with [..., oy, ox, i, j] = padded[i*s+oy, j*s+ox]."""
+        padded = F.pad(x, self.pads)
+        s = self.s
+        return F.pixel_unshuffle(padded, s).view(x.shape[0], x.shape[1], s, s, padded.shape[-2] // s,
+                                                 padded.shape[-1] // s)
+
+    def taps(self):
+        """(py, px, tap, index into `phases`) for every output phase and kernel tap."""
+        k, d, s, h, w = self.k, self.d, self.s, self.height // self.s, self.width // self.s
+        for py in range(s):
+            for px in range(s):
+                for tap in range(k * k):
+                    dy, dx = (d * i for i in divmod(tap, k))
+                    qy, oy = divmod(py + dy, s)  # row py+dy of the padded frame = phase oy, block row qy
+                    qx, ox = divmod(px + dx, s)
+                    yield py, px, tap, (slice(None), slice(None), oy, ox, slice(qy, qy + h), slice(qx, qx + w))
+
+
+class _PixelKernels(torch.autograd.Function):
+    @staticmethod
+    def forward(ctx, x: Tensor, kernels: Tensor, dilation: int) -> Tensor:
+        geo = _TapGeometry.of(x, kernels, dilation)
+        s, batch, channels = geo.s, max(x.shape[0], kernels.shape[0]), x.shape[1]
+        phases = geo.phases(x)
+        out = x.new_zeros(s, s, batch, channels, geo.height // s, geo.width // s)
+        for py, px, tap, index in geo.taps():
+            out[py, px].addcmul_(phases[index], kernels[:, tap:tap + 1])
+        ctx.save_for_backward(x, kernels)
+        ctx.dilation = dilation
+        if s == 1:
+            return out[0, 0]
+        # (s, s, B, C, h, w) -> (B, C, h, s, w, s) -> (B, C, H, W)
+        return out.permute(2, 3, 4, 0, 5, 1).reshape(batch, channels, geo.height, geo.width)
+
+    @staticmethod
+    def backward(ctx, grad: Tensor):
+        x, kernels = ctx.saved_tensors
+        geo = _TapGeometry.of(x, kernels, ctx.dilation)
+        s, (batch, channels) = geo.s, grad.shape[:2]
+        h, w = geo.height // s, geo.width // s
+        grad = grad.reshape(batch, channels, h, s, w, s).permute(3, 5, 0, 1, 2, 4)  # (s, s, B, C, h, w)
+        grad_x = grad_kernels = None
+        if ctx.needs_input_grad[0]:  # scatter each tap's share back into one padded buffer
+            hp, wp = geo.height + geo.pads[2] + geo.pads[3], geo.width + geo.pads[0] + geo.pads[1]
+            buffer = grad.new_zeros(batch, channels, s, s, hp // s, wp // s)
+            for py, px, tap, index in geo.taps():
+                buffer[index].addcmul_(grad[py, px], kernels[:, tap:tap + 1])
+            padded = F.pixel_shuffle(buffer.view(batch, channels * s * s, hp // s, wp // s), s)
+            grad_x = padded[..., geo.pads[2]:geo.pads[2] + geo.height, geo.pads[0]:geo.pads[0] + geo.width]
+            grad_x = grad_x.sum(0, keepdim=True) if x.shape[0] != batch else grad_x
+        if ctx.needs_input_grad[1]:
+            phases = geo.phases(x)
+            grad_kernels = grad.new_zeros(batch, kernels.shape[1], h, w)
+            for py, px, tap, index in geo.taps():
+                grad_kernels[:, tap] += (grad[py, px] * phases[index]).sum(1)
+            if kernels.shape[0] != batch:
+                grad_kernels = grad_kernels.sum(0, keepdim=True)
+        return grad_x, grad_kernels, None
+
+
+def apply_image_kernels(x: Tensor, kernels: Tensor, dilation: int = 1) -> list[Tensor]:
     """CDNA: N normalised k x k kernels per sample, each applied to the whole image.
 
     x (Bx, C, H, W); kernels (B, N, k, k) -> N tensors (B, C, H, W).
@@ -256,7 +338,8 @@ def apply_image_kernels(x: Tensor, kernels: Tensor) -> list[Tensor]:
     with torch.autocast(x.device.type, enabled=False):  # pixel maps stay float32
         # Channels become the conv batch and samples the groups: one grouped conv applies every sample's
         # own N kernels to its own image.
-        out = F.conv2d(x.transpose(0, 1), kernels.reshape(batch * n, 1, k, k), padding=k // 2, groups=batch)
+        out = F.conv2d(x.transpose(0, 1), kernels.reshape(batch * n, 1, k, k), padding=dilation * (k // 2),
+                       dilation=dilation, groups=batch)
     out = out.view(channels, batch, n, *x.shape[2:]).permute(2, 1, 0, 3, 4)  # (N, B, C, H, W)
     return list(out.unbind(0))
 
@@ -312,6 +395,8 @@ class AdvectionPredictor(VideoPredictor):
             from vmpc import checkpoint
 
             ckpt = checkpoint.read(config.checkpoint, expect_name=self.name)
+            for key, value in ADDED_FIELDS.items():  # files written before a field existed behave as then
+                ckpt["config"].setdefault(key, value)
             config = checkpoint.resolve_config(type(self).Config, config, ckpt, config.checkpoint)
         self.config = config
         self.context_frames = config.context_frames
@@ -322,7 +407,7 @@ class AdvectionPredictor(VideoPredictor):
             nn.Linear(32, config.state_dim))
         self.num_masks, self.num_kernels = self.head_sizes(config)
         taps = config.dna_kernel ** 2
-        self.head = nn.Conv2d(feat, self.num_masks + self.num_kernels * taps, 1)
+        self.head = PointwiseConv(feat, self.num_masks + self.num_kernels * taps)
         init_identity(self.head.bias.data[self.num_masks:].view(self.num_kernels, taps), config.dna_kernel)
         self.build_extra_heads(feat, bott)
         device = config.device
@@ -461,12 +546,12 @@ class DNA(AdvectionPredictor):
 
     def composite(self, out, current, anchor, history):
         masks, kernels = self.heads(out)
-        return composite(transformed(current, kernels), masks)
+        return composite(transformed(current, kernels, self.config.dna_dilation), masks)
 
 
-def transformed(frame: Tensor, kernels: list[Tensor]) -> list[Tensor]:
+def transformed(frame: Tensor, kernels: list[Tensor], dilation: int) -> list[Tensor]:
     """A frame's DNA candidates: itself, then one per-pixel-kernel transform per kernel."""
-    return [frame] + [apply_pixel_kernels(frame, kernel) for kernel in kernels]
+    return [frame] + [apply_pixel_kernels(frame, kernel, dilation) for kernel in kernels]
 
 
 class CDNAConfig(Config):
@@ -493,7 +578,7 @@ class CDNA(AdvectionPredictor):
         with torch.autocast(out.bottleneck.device.type, enabled=False):
             logits = self.image_kernel_head(out.bottleneck.float().flatten(1)).view(-1, n, k * k)
         kernels = torch.softmax(logits, -1, dtype=torch.float32).view(-1, n, k, k)  # each sums to 1
-        return composite(apply_image_kernels(current, kernels), self.heads(out).masks)
+        return composite(apply_image_kernels(current, kernels, self.config.dna_dilation), self.heads(out).masks)
 
 
 class SNA(AdvectionPredictor):
@@ -507,7 +592,7 @@ class SNA(AdvectionPredictor):
 
     def composite(self, out, current, anchor, history):
         masks, kernels = self.heads(out)
-        return composite(transformed(current, kernels) + [anchor], masks)
+        return composite(transformed(current, kernels, self.config.dna_dilation) + [anchor], masks)
 
 
 class SNATransformed(AdvectionPredictor):
@@ -520,8 +605,8 @@ class SNATransformed(AdvectionPredictor):
 
     def composite(self, out, current, anchor, history):
         masks, kernels = self.heads(out)
-        skip = apply_pixel_kernels(anchor, kernels[-1])
-        return composite(transformed(current, kernels[:-1]) + [skip], masks)
+        skip = apply_pixel_kernels(anchor, kernels[-1], self.config.dna_dilation)
+        return composite(transformed(current, kernels[:-1], self.config.dna_dilation) + [skip], masks)
 
 
 class SNAGeneralConfig(Config):
@@ -547,5 +632,6 @@ class SNAGeneral(AdvectionPredictor):
         per_frame = len(kernels) // len(history)
         candidates = []
         for j, frame in enumerate(history):  # oldest first
-            candidates += transformed(frame, kernels[j * per_frame:(j + 1) * per_frame])
+            candidates += transformed(frame, kernels[j * per_frame:(j + 1) * per_frame],
+                                      self.config.dna_dilation)
         return composite(candidates, masks)

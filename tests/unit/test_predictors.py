@@ -89,6 +89,28 @@ def test_identity_pixel_kernels_reproduce_the_input(stride):
     assert torch.equal(moved[..., :-1], x[..., 1:]) and torch.equal(moved[..., -1], torch.zeros(2, 4, 8))
 
 
+@pytest.mark.parametrize("stride", [1, 2])
+def test_dilated_kernels_reach_further(stride):
+    x = torch.rand(2, 4, 8, 8)
+    shift = torch.zeros(2, 9, 8 // stride, 8 // stride)
+    shift[:, 7] = 1.0  # bottom tap of a 3x3 kernel: with dilation 2 it reads two rows down
+    moved = apply_pixel_kernels(x, shift, dilation=2)
+    assert torch.equal(moved[:, :, :-2], x[:, :, 2:]) and not moved[:, :, -2:].any()
+    image_shift = torch.zeros(2, 1, 3, 3)
+    image_shift[:, :, 2, 1] = 1.0
+    assert torch.equal(apply_image_kernels(x, image_shift, dilation=2)[0], moved)
+
+
+@pytest.mark.parametrize(("stride", "dilation", "x_batch"), [(1, 1, 3), (2, 1, 3), (2, 2, 1), (4, 3, 3)])
+def test_pixel_kernel_gradients_match_finite_differences(stride, dilation, x_batch):
+    """The hand-written backward pass against torch's numerical Jacobian (float64), incl. a batch-1 frame."""
+    g = torch.Generator().manual_seed(stride + dilation)
+    x = torch.rand(x_batch, 2, 8, 8, dtype=torch.float64, generator=g).requires_grad_()
+    logits = torch.rand(3, 9, 8 // stride, 8 // stride, dtype=torch.float64, generator=g)
+    kernels = torch.softmax(logits, 1).requires_grad_()
+    assert torch.autograd.gradcheck(lambda a, b: apply_pixel_kernels(a, b, dilation), (x, kernels))
+
+
 def test_identity_image_kernels_reproduce_the_input():
     x = torch.rand(3, 4, 8, 8)
     kernels = torch.zeros(3, 2, 5, 5)
