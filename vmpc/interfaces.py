@@ -36,6 +36,9 @@ class VideoPredictor(_Module):  # kind "predictor"
     name: ClassVar[str] = ""
     Config: ClassVar[type[ComponentConfig]] = ComponentConfig
     context_frames: int = 2
+    # Optional: True if forward() also takes images/states/pixel_dists of batch 1 against B action sequences
+    # (the planner then passes the shared context once instead of B copies).
+    batch_one_context: ClassVar[bool] = False
 
     def forward(self, images, states, actions, pixel_dists=None, *, ground_truth=None,
                 sampling_prob=0.0) -> Prediction:

@@ -346,7 +346,9 @@ def _plan(predictor, cost, optimizer, sampler, mpc, context, p0, goals, generato
         n = actions.shape[0]
         actions = actions.to(device=device, dtype=torch.float32)
         full = torch.cat([history.expand(n, *history.shape), actions], 1) if history.numel() else actions
-        return predictor(images.expand(n, *images.shape), states.expand(n, *states.shape), full,  # (n, C0-1+T, A)
+        if getattr(predictor, "batch_one_context", False):  # it runs the shared warm-up once
+            return predictor(images[None], states[None], full, p0[None])  # full: (n, C0-1+T, A)
+        return predictor(images.expand(n, *images.shape), states.expand(n, *states.shape), full,
                          p0.expand(n, *p0.shape))
 
     def objective(actions):  # (n, T, A) -> (n,)

@@ -386,6 +386,7 @@ class AdvectionPredictor(VideoPredictor):
     """
 
     Config: ClassVar[type[Config]] = Config
+    batch_one_context: ClassVar[bool] = True
     history_frames: ClassVar[int] = 1  # past frames the compositing looks at (sna-general: its window)
 
     def __init__(self, config: Config):
