@@ -24,6 +24,7 @@ import re
 import sys
 import time
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 from pydantic import Field, field_validator
@@ -43,7 +44,10 @@ class BenchConfig(ComponentConfig):
     suite: str = Field(description="the env's task suite, e.g. push-seen")
     methods: dict[str, MethodConfig] = Field(description="method name -> recipe (a path, or {recipe, overrides})")
     episodes: int | None = Field(None, ge=1, description="run the first N tasks of the suite (default: all)")
-    workers: int = Field(1, ge=1, description="parallel worker processes")
+    workers: int = Field(1, ge=1, description="parallel worker processes (ray: episodes in flight)")
+    executor: Literal["multiprocessing", "ray"] = Field(
+        "multiprocessing", description="ray (pip install 'vmpc[ray]') runs the episodes as Ray tasks on a local "
+                                       "or RAY_ADDRESS cluster")
     overrides: list[str] = Field(default_factory=list, description="key.path=value applied to every method")
     out: str | None = path_field(None, kind="output", description="results folder (default runs/<name>-<time>)")
     media: bool = Field(False, description="also write a `vmpc run` folder (GIF, plans, index.html) per episode")
@@ -160,9 +164,40 @@ def _init_worker(parent_pid: int, threads: int) -> None:
     torch.set_num_threads(threads)  # workers share the cores instead of each claiming all of them
 
 
-def run_jobs(jobs: list[dict], workers: int):
+def _run_ray_job(job: dict, threads: int) -> dict:
+    import torch
+
+    torch.set_num_threads(threads)
+    return run_job(job)  # Ray reuses its worker processes, so the method's models stay built between tasks
+
+
+def run_ray_jobs(jobs: list[dict], workers: int, threads: int):
+    """Ray tasks, at most `workers` in flight, each reserving `threads` CPUs; completion order."""
+    from vmpc.collect import _require_ray
+
+    ray = _require_ray("bench.executor")
+    if not ray.is_initialized():
+        ray.init()  # RAY_ADDRESS (or `ray start`) selects a cluster; otherwise a local one
+    remote = ray.remote(num_cpus=threads)(_run_ray_job)
+    queue, pending = list(jobs), []
+    try:
+        while queue or pending:
+            while queue and len(pending) < workers:
+                pending.append(remote.remote(queue.pop(0), threads))
+            done, pending = ray.wait(pending, num_returns=1)
+            yield ray.get(done[0])
+    finally:
+        for ref in pending:
+            ray.cancel(ref, force=True)
+
+
+def run_jobs(jobs: list[dict], workers: int, executor: str = "multiprocessing"):
     """Yield finished records in completion order: in this process for one worker, else a spawned pool
-    (spawn, not fork: the parent has built a simulator to count the tasks, and CUDA does not survive fork)."""
+    (spawn, not fork: the parent has built a simulator to count the tasks, and CUDA does not survive fork),
+    or Ray tasks."""
+    if executor == "ray":
+        yield from run_ray_jobs(jobs, workers, threads=max(1, (os.cpu_count() or 1) // workers))
+        return
     if workers == 1:
         yield from (run_job(job) for job in jobs)
         return
@@ -315,6 +350,13 @@ def main_bench(recipe, args) -> int:
     from tqdm import tqdm
 
     config: BenchConfig = recipe.config("bench")
+    if config.executor == "ray":
+        from vmpc.collect import _require_ray
+
+        try:
+            _require_ray("bench.executor")
+        except ConfigError as exc:
+            raise RecipeError(f"{recipe.path}: {exc}") from None
     methods = _method_recipes(recipe, config)
     path, overrides, _ = next(iter(methods.values()))
     count = _task_count(path, overrides, config.suite)
@@ -335,7 +377,7 @@ def main_bench(recipe, args) -> int:
     print(f"{config.suite}: {len(methods)} methods x {episodes} tasks -> {out} ({done} done, {len(jobs)} to run, "
           f"{workers} workers)", file=sys.stderr)
     with tqdm(total=len(jobs), desc=config.suite, unit="episode", file=sys.stderr) as bar:
-        for record in run_jobs(jobs, min(workers, max(1, len(jobs)))):
+        for record in run_jobs(jobs, min(workers, max(1, len(jobs))), config.executor):
             bar.update(1)
             bar.set_postfix(last=f"{record['method']} {record['metrics'].get('final_distance_px', 0):.1f}px")
     write_results(out, config.suite, load_records(out, methods, indices))

@@ -203,12 +203,11 @@ def _run_in_worker(seed: int) -> dict:
     return _RUNNER.run(seed)
 
 
-def _require_ray():
+def _require_ray(key: str = "collect.executor"):
     try:
         import ray
     except ImportError:
-        raise ConfigError("collect.executor", "'ray' needs the optional ray extra: "
-                          "pip install 'vmpc[ray]'") from None
+        raise ConfigError(key, "'ray' needs the optional ray extra: pip install 'vmpc[ray]'") from None
     return ray
 
 

@@ -34,3 +34,25 @@ def test_random_baseline_bench_in_two_workers(tmp_path, monkeypatch):
     before = (out / "episodes" / "random" / "000.json").stat().st_mtime_ns
     assert main(["bench", str(suite), "--out", str(out), "--episodes", "2"]) == 0  # resume: nothing to run
     assert (out / "episodes" / "random" / "000.json").stat().st_mtime_ns == before
+
+
+def test_ray_executor_gives_the_same_episodes(tmp_path, monkeypatch):
+    """`executor: ray` on a local Ray instance: the same records as the process pool (episodes are pure
+    functions of the recipes and the task index)."""
+    ray = pytest.importorskip("ray", reason="the ray extra is part of .[dev]; install it to run this test")
+    monkeypatch.setenv("MUJOCO_GL", os.environ.get("MUJOCO_GL", "egl"))
+    outs = {}
+    for executor in ("multiprocessing", "ray"):
+        suite = tmp_path / f"{executor}.yaml"
+        suite.write_text(json.dumps({"vmpc": 1, "bench": {
+            "suite": "push-seen", "workers": 2, "executor": executor, "overrides": ["mpc.steps=2"],
+            "methods": {"random": str(ROOT / "recipes" / "random.yaml")}}}))
+        outs[executor] = tmp_path / executor
+        try:
+            assert main(["bench", str(suite), "--out", str(outs[executor]), "--episodes", "2"]) == 0
+        finally:
+            if executor == "ray":
+                ray.shutdown()
+    for i in range(2):
+        a, b = (json.loads((outs[e] / "episodes" / "random" / f"{i:03d}.json").read_text()) for e in outs)
+        assert a["task"] == b["task"] and a["metrics"] == b["metrics"]
