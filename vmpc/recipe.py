@@ -182,7 +182,11 @@ def validate(path: Path, data: dict) -> Recipe:
             params["device"] = data["device"]
         resolve_paths(path, section, cls.Config, params)
         recipe.configs[section] = _validated(path, section, cls.Config, params)
-        data[section] = {"type": name, **recipe.configs[section].model_dump(mode="json")}
+        config = recipe.configs[section]
+        # With a checkpoint the architecture comes from the file: keep only what the recipe set, so a run
+        # folder's recipe.yaml does not pin preset sizes that another checkpoint would contradict.
+        from_file = bool(getattr(config, "checkpoint", None))
+        data[section] = {"type": name, **config.model_dump(mode="json", exclude_unset=from_file)}
     for section in CORE_SECTIONS:
         if section in data:
             params = data[section]

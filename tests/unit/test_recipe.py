@@ -134,3 +134,14 @@ def test_every_shipped_recipe_validates(root, tmp_path):
         missing = checkpoint is not None and Path(checkpoint).name not in SHIPPED_CHECKPOINTS
         recipe = load_recipe(path, [f"predictor.checkpoint={stand_in}"] if missing else [])
         assert recipe.data["vmpc"] == 1
+
+
+def test_run_folder_recipe_keeps_a_checkpoint_predictor_to_what_was_set(root, tmp_path):
+    """The architecture of a checkpointed predictor comes from the file: the resolved recipe must not pin the
+    preset's sizes, or the same recipe.yaml would refuse a paper-size checkpoint."""
+    recipe = load_recipe(root / "recipes" / "sna_expdist.yaml")
+    assert recipe.data["predictor"]["checkpoint"].endswith("sna-push64.pt")
+    assert "widths" not in recipe.data["predictor"] and "dna_kernel" not in recipe.data["predictor"]
+    again = load_recipe(recipe.run_dir(tmp_path / "run") / "recipe.yaml")
+    assert again.data["predictor"] == recipe.data["predictor"]
+    assert "widths" in load_recipe(root / "recipes" / "train_sna.yaml").data["predictor"]  # no checkpoint: all
