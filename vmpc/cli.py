@@ -139,6 +139,10 @@ def cmd_validate(args) -> int:
     from vmpc.recipe import load_recipe
 
     recipe = load_recipe(args.recipe, args.overrides)
+    if "task" in recipe.data or "mpc" in recipe.data:  # a `vmpc run` recipe: do its components agree?
+        from vmpc.mpc import check_recipe
+
+        check_recipe(recipe)
     sections = [s for s in recipe.data if isinstance(recipe.data[s], dict)]
     print(f"{recipe.path}: ok ({', '.join(sections)})")
     return 0

@@ -192,20 +192,23 @@ def _sampler_action_dim(sampler, horizon: int) -> int:
     return int(actions.shape[-1])
 
 
-def validate(env, task: Task, mpc: MpcConfig, predictor=None, sampler=None, cost=None, optimizer=None) -> None:
-    """Check that the components and the task agree, before any simulation. Raises ConfigError (one line)."""
-    designated, goals = np.asarray(task.designated), np.asarray(task.goals)
-    if designated.ndim != 2 or designated.shape[-1] != 2 or len(designated) == 0:
-        raise ConfigError("task.designated", f"must be a non-empty list of [row, col] (got shape "
-                                             f"{designated.shape})")
-    if goals.shape != designated.shape:
-        raise ConfigError("task.goals", f"needs one [row, col] per designated pixel (got {len(goals)} goals "
-                                        f"for {len(designated)} designated pixels)")
-    if len(task.objects) != len(designated):
-        raise ConfigError("task.objects", f"needs one object per designated pixel (got {len(task.objects)} "
-                                          f"for {len(designated)})")
-    if np.all(designated == goals):
-        raise ConfigError("task.goals", "every goal equals its start: at least one pixel must move")
+def validate(env, task: Task | None, mpc: MpcConfig, predictor=None, sampler=None, cost=None,
+             optimizer=None) -> None:
+    """Check that the components and the task agree, before any simulation. Raises ConfigError (one line).
+    task None: the component checks only (`vmpc validate` of a suite task, which needs the simulator)."""
+    if task is not None:
+        designated, goals = np.asarray(task.designated), np.asarray(task.goals)
+        if designated.ndim != 2 or designated.shape[-1] != 2 or len(designated) == 0:
+            raise ConfigError("task.designated", f"must be a non-empty list of [row, col] (got shape "
+                                                 f"{designated.shape})")
+        if goals.shape != designated.shape:
+            raise ConfigError("task.goals", f"needs one [row, col] per designated pixel (got {len(goals)} "
+                                            f"goals for {len(designated)} designated pixels)")
+        if len(task.objects) != len(designated):
+            raise ConfigError("task.objects", f"needs one object per designated pixel (got "
+                                              f"{len(task.objects)} for {len(designated)})")
+        if np.all(designated == goals):
+            raise ConfigError("task.goals", "every goal equals its start: at least one pixel must move")
     if sampler is None:
         raise ConfigError("sampler", "missing: both policies draw actions from a sampler")
     if mpc.policy == "plan":
@@ -219,7 +222,7 @@ def validate(env, task: Task, mpc: MpcConfig, predictor=None, sampler=None, cost
         raise ConfigError("env.image_size", f"is {env_size} but the predictor works on {model_size}x{model_size}"
                                             f" images")
     size = env_size if env_size is not None else model_size
-    if size is not None:
+    if size is not None and task is not None:
         for key, pixels in (("task.designated", designated), ("task.goals", goals)):
             outside = [p.tolist() for p in pixels if not (0 <= p[0] < size and 0 <= p[1] < size)]
             if outside:
@@ -234,6 +237,45 @@ def validate(env, task: Task, mpc: MpcConfig, predictor=None, sampler=None, cost
     env_lifts, sampler_lifts = _attr(env, "lift_values"), _attr(sampler, "lift_values")
     if env_lifts is not None and sampler_lifts is not None and int(sampler_lifts) > int(env_lifts):
         raise ConfigError("sampler.lift_values", f"is {sampler_lifts} but the env has only {env_lifts} lift values")
+
+
+class _ConfigOnly:
+    """A component not built, known by its validated config (what `validate` reads through `_attr`)."""
+
+    def __init__(self, config):
+        self.config = config
+
+
+def check_recipe(recipe) -> None:
+    """`vmpc validate` of a run recipe: the cross-component checks of `vmpc run` that need no simulator and
+    no model weights (the env and the predictor are judged by their configs; with a checkpoint, by the
+    architecture it stores). Raises RecipeError naming the file and key."""
+    from vmpc import checkpoint
+
+    mpc: MpcConfig = recipe.config("mpc")
+    task_config: TaskConfig = recipe.config("task")
+    planning = mpc.policy == "plan"
+    try:
+        task = resolve_task(task_config, None) if task_config.suite is None else None
+        if "sampler" not in recipe.data:
+            raise ConfigError("sampler", "missing: both policies draw actions from a sampler")
+        parts = {"sampler": recipe.build("sampler")}
+        predictor = None
+        if planning:
+            for section in ("predictor", "cost", "optimizer"):
+                if section not in recipe.data:
+                    raise ConfigError(section, "missing: policy 'plan' needs a predictor, a cost and an "
+                                               "optimizer")
+            parts.update(cost=recipe.build("cost"), optimizer=recipe.build("optimizer"))
+            config = recipe.config("predictor")
+            if getattr(config, "checkpoint", None):
+                stored = checkpoint.read(config.checkpoint)["config"]
+                config = type("Stored", (), stored)()  # attribute access, as `_attr` reads it
+            predictor = _ConfigOnly(config)
+        env = _ConfigOnly(recipe.config("env")) if "env" in recipe.data else None
+        validate(env, task, mpc, predictor=predictor, **parts)
+    except ConfigError as exc:
+        raise _prefixed(recipe, exc) from None
 
 
 def _check_observation(obs, task: Task, predictor, key="env"):

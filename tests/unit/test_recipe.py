@@ -145,3 +145,19 @@ def test_run_folder_recipe_keeps_a_checkpoint_predictor_to_what_was_set(root, tm
     again = load_recipe(recipe.run_dir(tmp_path / "run") / "recipe.yaml")
     assert again.data["predictor"] == recipe.data["predictor"]
     assert "widths" in load_recipe(root / "recipes" / "train_sna.yaml").data["predictor"]  # no checkpoint: all
+
+
+@pytest.mark.parametrize(("override", "message"), [
+    ("mpc.horizon=14", "sampler.repeat: must divide the planning horizon (got repeat 3, horizon 14)"),
+    ("sampler.lift_values=6", "sampler.lift_values: is 6 but the env has only 4 lift values"),
+    ("env.image_size=48", "env.image_size: is 48 but the predictor works on 64x64 images"),
+    ("task={seed: 1, designated: [[70, 3]], goals: [[10, 10]], objects: [cube]}",
+     "task.designated: pixel [70.0, 3.0] is outside the 64x64 image"),
+])
+def test_validate_checks_that_components_agree(root, vmpc_cli, override, message):
+    """`vmpc validate` runs `vmpc run`'s cross-component checks (the predictor judged by its checkpoint's
+    stored architecture), without a simulator: one line, exit 2."""
+    path = root / "recipes" / "sna_expdist.yaml"
+    res = vmpc_cli("validate", path, "--set", override)
+    assert res.returncode == 2, res.stderr
+    assert res.stderr.strip() == f"vmpc: error: {path}: {message}"
