@@ -138,8 +138,9 @@ class MethodRunner:
 _RUNNERS: dict = {}
 
 
-def run_job(job: dict) -> dict:
-    """One (method, task) episode in this process; writes its JSON and returns the record."""
+def run_job(job: dict, write: bool = True) -> dict:
+    """One (method, task) episode in this process; writes its JSON (unless `write` is False: the caller
+    does) and returns the record."""
     key = (job["recipe"], tuple(job["overrides"]))
     if key not in _RUNNERS:
         _RUNNERS[key] = MethodRunner(job["recipe"], job["overrides"])
@@ -148,7 +149,8 @@ def run_job(job: dict) -> dict:
     start = time.perf_counter()
     record = _RUNNERS[key].run(job["suite"], job["index"], media)
     record.update(method=job["method"], recipe_sha256=job["fingerprint"], wall_s=time.perf_counter() - start)
-    write_json_atomic(episode_path(out, job["method"], job["index"]), record)
+    if write:
+        write_json_atomic(episode_path(out, job["method"], job["index"]), record)
     return record
 
 
@@ -168,24 +170,38 @@ def _run_ray_job(job: dict, threads: int) -> dict:
     import torch
 
     torch.set_num_threads(threads)
-    return run_job(job)  # Ray reuses its worker processes, so the method's models stay built between tasks
+    # Ray reuses its worker processes, so the method's models stay built between tasks. The record goes back
+    # to the driver, which writes it: on a cluster the worker's disk is not the driver's.
+    return run_job(job, write=False)
 
 
-def run_ray_jobs(jobs: list[dict], workers: int, threads: int):
-    """Ray tasks, at most `workers` in flight, each reserving `threads` CPUs; completion order."""
+def run_ray_jobs(jobs: list[dict], workers: int):
+    """Ray tasks, at most `workers` in flight, each reserving an equal share of the cluster's CPUs (at
+    least one); completion order. Recipes, checkpoints (and `media`) must be at the same paths on every
+    node: a local instance, or a cluster on a shared file system."""
     from vmpc.collect import _require_ray
 
     ray = _require_ray("bench.executor")
     if not ray.is_initialized():
         ray.init()  # RAY_ADDRESS (or `ray start`) selects a cluster; otherwise a local one
+    threads = max(1, int(ray.cluster_resources().get("CPU", 1)) // workers)
     remote = ray.remote(num_cpus=threads)(_run_ray_job)
-    queue, pending = list(jobs), []
+    queue, pending = list(jobs), {}  # pending: object ref -> job
     try:
         while queue or pending:
             while queue and len(pending) < workers:
-                pending.append(remote.remote(queue.pop(0), threads))
-            done, pending = ray.wait(pending, num_returns=1)
-            yield ray.get(done[0])
+                job = queue.pop(0)
+                pending[remote.remote(job, threads)] = job
+            (ref,), _ = ray.wait(list(pending), num_returns=1)
+            job = pending.pop(ref)
+            try:
+                record = ray.get(ref)
+            except ray.exceptions.RayTaskError as exc:  # a worker's VmpcError stays a one-line error
+                if isinstance(getattr(exc, "cause", None), VmpcError):
+                    raise exc.cause from None
+                raise
+            write_json_atomic(episode_path(Path(job["out"]), job["method"], job["index"]), record)
+            yield record
     finally:
         for ref in pending:
             ray.cancel(ref, force=True)
@@ -195,8 +211,10 @@ def run_jobs(jobs: list[dict], workers: int, executor: str = "multiprocessing"):
     """Yield finished records in completion order: in this process for one worker, else a spawned pool
     (spawn, not fork: the parent has built a simulator to count the tasks, and CUDA does not survive fork),
     or Ray tasks."""
+    if not jobs:
+        return
     if executor == "ray":
-        yield from run_ray_jobs(jobs, workers, threads=max(1, (os.cpu_count() or 1) // workers))
+        yield from run_ray_jobs(jobs, workers)
         return
     if workers == 1:
         yield from (run_job(job) for job in jobs)
@@ -305,7 +323,8 @@ def write_results(out: Path, suite: str, records: dict) -> dict:
 def _method_recipes(recipe, config: BenchConfig) -> dict:
     """{method: (resolved recipe path, overrides, fingerprint)}, each loaded once here so that a broken method
     recipe (or a missing checkpoint) fails before any episode runs. The fingerprint is the sha256 of the
-    method's validated recipe, kept in every episode record so a resumed bench cannot mix two setups."""
+    method's validated recipe (and of its checkpoint file), kept in every episode record so a resumed bench
+    cannot mix two setups."""
     import hashlib
 
     from vmpc.recipe import load_recipe, resolve_path
@@ -320,7 +339,11 @@ def _method_recipes(recipe, config: BenchConfig) -> dict:
             missing += [s for s in ("predictor", "cost", "optimizer") if s not in loaded.data]
         if missing:
             raise RecipeError(f"{path}: {missing[0]}: section missing (bench method '{name}')")
-        digest = hashlib.sha256(json.dumps(loaded.data, sort_keys=True).encode()).hexdigest()
+        identity = {"recipe": loaded.data}
+        weights = (loaded.data.get("predictor") or {}).get("checkpoint")
+        if weights:  # retrained weights at the same path are another setup too
+            identity["checkpoint_sha256"] = hashlib.sha256(Path(weights).read_bytes()).hexdigest()
+        digest = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()
         methods[name] = (str(path), overrides, digest)
     return methods
 

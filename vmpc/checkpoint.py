@@ -103,7 +103,10 @@ def load(path, device=None, expect_name: str | None = None, overrides: dict | No
     from vmpc import registry
 
     ckpt = read(path, expect_name)
-    config = dict(ckpt["config"])
+    try:
+        config = with_added_fields(registry.get_class("predictor", ckpt["name"]).Config, ckpt["config"])
+    except PluginError as exc:
+        raise CheckpointError(f"{path}: cannot build predictor '{ckpt['name']}': {exc}") from None
     overrides = dict(overrides or {})
     if device is not None:
         overrides["device"] = str(device)
@@ -133,10 +136,16 @@ def load_weights(predictor, ckpt: dict, path) -> None:
                               f"({' '.join(first[:2])[:200]})") from None
 
 
+def with_added_fields(config_cls, stored: dict) -> dict:
+    """A stored config completed with the fields its Config gained since (`added_fields`: name -> the value
+    that reproduces the behaviour from before the field existed), so old files keep meaning what they meant."""
+    return {**getattr(config_cls, "added_fields", {}), **stored}
+
+
 def resolve_config(config_cls, config, ckpt: dict, path):
     """The config a predictor built from a recipe `checkpoint:` runs with: the checkpoint's architecture,
     the recipe's runtime fields. A recipe that sets an architecture field differently is an error."""
-    stored = dict(ckpt["config"])
+    stored = with_added_fields(config_cls, ckpt["config"])
     given = config.model_dump(mode="json")
     for key in sorted(config.model_fields_set - {"checkpoint", *RUNTIME_FIELDS}):
         if key in stored and given[key] != stored[key]:

@@ -31,7 +31,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, field_validator, model_validator
 
-from vmpc.errors import ConfigError, RecipeError
+from vmpc.errors import CheckpointError, ConfigError, RecipeError
 from vmpc.interfaces import ComponentConfig, Task
 
 TIMING_KEYS = ("predictor_s", "cost_s", "optimizer_s", "env_s")
@@ -268,9 +268,12 @@ def check_recipe(recipe) -> None:
                                                "optimizer")
             parts.update(cost=recipe.build("cost"), optimizer=recipe.build("optimizer"))
             config = recipe.config("predictor")
-            if getattr(config, "checkpoint", None):
-                stored = checkpoint.read(config.checkpoint)["config"]
-                config = type("Stored", (), stored)()  # attribute access, as `_attr` reads it
+            if getattr(config, "checkpoint", None):  # the file's architecture, refusing a recipe that differs
+                ckpt = checkpoint.read(config.checkpoint, expect_name=recipe.data["predictor"]["type"])
+                try:
+                    config = checkpoint.resolve_config(type(config), config, ckpt, config.checkpoint)
+                except CheckpointError as exc:
+                    raise ConfigError("predictor.checkpoint", str(exc)) from None
             predictor = _ConfigOnly(config)
         env = _ConfigOnly(recipe.config("env")) if "env" in recipe.data else None
         validate(env, task, mpc, predictor=predictor, **parts)

@@ -41,7 +41,9 @@ def _record(env, obs, obj, start_pixel, episode):
     states.append(np.asarray(obs.state, dtype=np.float32))
     pixels.append(np.asarray(env.project(obs.objects[obj]), dtype=np.float64))
     row, col = start_pixel if start_pixel is not None else np.rint(pixels[-1]).astype(int)
-    visible.append(bool(env.object_mask()[obj][row, col]))
+    mask = env.object_mask()[obj]
+    inside = 0 <= row < mask.shape[0] and 0 <= col < mask.shape[1]
+    visible.append(bool(inside and mask[row, col]))
 
 
 def _run_script(env, obs, obj, moves):
@@ -141,32 +143,38 @@ def mass_near(maps: np.ndarray, pixel, radius: int = 1) -> np.ndarray:
     return maps[..., max(r - radius, 0):r + radius + 1, max(c - radius, 0):c + radius + 1].sum((-2, -1))
 
 
-def follow(predictor, env, episodes=8, steps=14, min_motion_px=2.0, seed=HELD_OUT_SEED, progress=None) -> dict:
+def follow(predictor, env, episodes=8, steps=14, min_motion_px=2.0, margin_px=1.0, seed=HELD_OUT_SEED,
+           progress=None) -> dict:
     """Scripted pushes; per episode the object's travel and the final-frame errors of the predicted
-    expected position and of the start pixel. Episodes where the object moved < min_motion_px are listed
-    but left out of the means (a pixel that stays put is trivially right there)."""
+    expected position and of the start pixel (the one P_0 was put on). Episodes where the object moved
+    < min_motion_px are listed but left out of the means (a pixel that stays put is trivially right there).
+    `follows`: the mean predicted error is below the mean start error by more than `margin_px`."""
     c0 = predictor.context_frames
     rows = []
     for i in range(episodes):
         episode = push_episode(env, seed + i, steps, c0)
         maps = predict_maps(predictor, episode, c0)
         start, true_final = episode.pixels[c0 - 1], episode.pixels[-1]
+        fed = np.rint(start)  # the pixel the one-hot P_0 sits on: a map left in place ends exactly there
         predicted_final = expected_position(maps[-1])
         rows.append({"seed": episode.seed, "object": episode.obj,
                      "moved_px": float(np.linalg.norm(true_final - start)),
-                     "start_error_px": float(np.linalg.norm(start - true_final)),
+                     "start_error_px": float(np.linalg.norm(fed - true_final)),
                      "predicted_error_px": float(np.linalg.norm(predicted_final - true_final)),
                      "start": start.tolist(), "true_final": true_final.tolist(),
                      "predicted_final": predicted_final.tolist()})
         if progress:
             progress(rows[-1])
     used = [r for r in rows if r["moved_px"] >= min_motion_px]
-    summary = {"episodes": rows, "used": len(used), "min_motion_px": min_motion_px, "steps": steps}
+    summary = {"episodes": rows, "used": len(used), "min_motion_px": min_motion_px, "steps": steps,
+               "margin_px": margin_px}
     if used:
         summary["mean_start_error_px"] = float(np.mean([r["start_error_px"] for r in used]))
         summary["mean_predicted_error_px"] = float(np.mean([r["predicted_error_px"] for r in used]))
         summary["closer_in"] = int(sum(r["predicted_error_px"] < r["start_error_px"] for r in used))
+        summary["follows"] = summary["mean_predicted_error_px"] < summary["mean_start_error_px"] - margin_px
     return summary
+
 
 
 def occlusion(predictor, env, episodes=4, steps=14, radius=1, seed=HELD_OUT_SEED + 500_000) -> dict:
@@ -243,9 +251,10 @@ def main_probe(args) -> int:
         for name, predictor in predictors.items():
             if args.probe == "follow":
                 res = follow(predictor, env, episodes=args.episodes, steps=args.steps)
+                verdict = "follows" if res.get("follows") else "does NOT follow"
                 print(f"{name}: predicted {res.get('mean_predicted_error_px', float('nan')):.2f} px vs start "
                       f"{res.get('mean_start_error_px', float('nan')):.2f} px from the object's final position "
-                      f"({res.get('closer_in', 0)}/{res['used']} episodes closer)")
+                      f"({res.get('closer_in', 0)}/{res['used']} episodes closer): {verdict}")
             else:
                 res = occlusion(predictor, env, episodes=args.episodes, steps=args.steps)
                 print(f"{name}: P(at start) per step " + " ".join(f"{p:.2f}" for p in res["mean_probability"]))

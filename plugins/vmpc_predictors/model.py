@@ -50,6 +50,8 @@ ADDED_FIELDS = {"dna_dilation": 1}
 
 
 class Config(ComponentConfig):
+    added_fields: ClassVar[dict] = ADDED_FIELDS  # read by vmpc.checkpoint for stored configs
+
     size: Literal["compact", "paper"] = Field("compact", description="preset for the fields left unset")
     widths: tuple[int, ...] | None = Field(
         None, description="conv-LSTM widths, encoder -> bottleneck -> decoder; odd length, each encoder "
@@ -396,8 +398,6 @@ class AdvectionPredictor(VideoPredictor):
             from vmpc import checkpoint
 
             ckpt = checkpoint.read(config.checkpoint, expect_name=self.name)
-            for key, value in ADDED_FIELDS.items():  # files written before a field existed behave as then
-                ckpt["config"].setdefault(key, value)
             config = checkpoint.resolve_config(type(self).Config, config, ckpt, config.checkpoint)
         self.config = config
         self.context_frames = config.context_frames

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from vmpc import checkpoint, probes
+from vmpc import checkpoint, probes, registry
 
 pytestmark = pytest.mark.integration
 
@@ -34,7 +34,15 @@ def test_pixel_maps_follow_a_pushed_object(env, name):
     predictor = checkpoint.load(ROOT / "checkpoints" / name)
     result = probes.follow(predictor, env, episodes=6)
     assert result["used"] >= 4, result  # the scripted push moved the object in most scenes
-    assert result["mean_predicted_error_px"] < result["mean_start_error_px"], result
+    assert result["follows"], result  # mean predicted error < mean start-pixel error - 1 px
+
+
+def test_an_untrained_predictor_does_not_follow(env):
+    """The negative control: near-identity kernels leave the map where it started, and the verdict says so."""
+    torch.manual_seed(0)
+    predictor = registry.create("predictor", "dna", {}).eval()
+    result = probes.follow(predictor, env, episodes=6)
+    assert result["used"] >= 4 and not result["follows"], result
 
 
 def test_occlusion_probe_records_a_hidden_pixel():

@@ -109,3 +109,20 @@ def test_save_replaces_atomically(tmp_path):
     checkpoint.save(trained_like(seed=1), path, {"iteration": 2})
     assert checkpoint.read(path)["metadata"] == {"iteration": 2}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["m.pt", "m.pt.json"]
+
+
+def test_a_file_from_before_dna_dilation_keeps_undilated_kernels(tmp_path):
+    """Fields added to the architecture later (`added_fields`) default to the old behaviour, the same way
+    for checkpoint.load and for a recipe's `checkpoint:` (the compact preset's dilation 2 must not leak in)."""
+    model = trained_like("dna")
+    path = checkpoint.save(model, tmp_path / "old.pt")
+    payload = torch.load(path, weights_only=True)
+    info = json.loads(payload["config_json"])
+    del info["config"]["dna_dilation"], info["config"]["size"]  # as written before the field existed
+    info["config"]["size"] = "compact"
+    payload["config_json"] = json.dumps(info)
+    torch.save(payload, path)
+    loaded = checkpoint.load(path)
+    from_recipe = registry.create("predictor", "dna", {"checkpoint": str(path)})
+    assert loaded.config.dna_dilation == from_recipe.config.dna_dilation == 1
+    assert loaded.config.model_dump(exclude={"checkpoint"}) == from_recipe.config.model_dump(exclude={"checkpoint"})
