@@ -37,15 +37,16 @@ def test_random_baseline_bench_in_two_workers(tmp_path, monkeypatch):
 
 
 def test_ray_executor_gives_the_same_episodes(tmp_path, monkeypatch):
-    """`executor: ray` on a local Ray instance: the same records as the process pool (episodes are pure
+    """`executor: ray` on a local Ray instance: the same records as a run in this process (episodes are pure
     functions of the recipes and the task index)."""
-    ray = pytest.importorskip("ray", reason="the ray extra is part of .[dev]; install it to run this test")
+    import ray
+
     monkeypatch.setenv("MUJOCO_GL", os.environ.get("MUJOCO_GL", "egl"))
     outs = {}
-    for executor in ("multiprocessing", "ray"):
+    for executor, workers in (("multiprocessing", 1), ("ray", 2)):
         suite = tmp_path / f"{executor}.yaml"
         suite.write_text(json.dumps({"vmpc": 1, "bench": {
-            "suite": "push-seen", "workers": 2, "executor": executor, "overrides": ["mpc.steps=2"],
+            "suite": "push-seen", "workers": workers, "executor": executor, "overrides": ["mpc.steps=2"],
             "methods": {"random": str(ROOT / "recipes" / "random.yaml")}}}))
         outs[executor] = tmp_path / executor
         try:

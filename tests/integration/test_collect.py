@@ -119,3 +119,18 @@ def test_sigkill_mid_collection_then_the_same_command_finishes_exactly(tmp_path)
     assert set(partial.seeds) <= set(ds.seeds)
     assert data.check_dataset(out)["episodes"] == len(ds)  # every shard verifies and decodes
     assert not list(out.glob("*.tmp"))
+
+
+def test_ray_executor_writes_the_same_episodes(small_dataset, tmp_path):
+    """`collect.executor: ray` (a local Ray instance started by the command): the same seeds give the same
+    arrays as the process-pool collection."""
+    out, _ = small_dataset
+    ray_out = tmp_path / "ray"
+    done = run_vmpc(*collect_args(ray_out, 2, 6, 2), "--set", "collect.executor=ray")
+    assert done.returncode == 0, done.stderr[-2000:]
+    pool, by_ray = data.open_dataset(out), data.open_dataset(ray_out)
+    assert by_ray.seeds and set(by_ray.seeds) <= set(pool.seeds)
+    for index, seed in enumerate(by_ray.seeds):
+        first, again = pool.read_episode(pool.seeds.index(seed)), by_ray.read_episode(index)
+        for key in ("image", "state", "actions"):
+            np.testing.assert_array_equal(again[key], first[key])
