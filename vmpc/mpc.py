@@ -400,7 +400,7 @@ def _plan(predictor, cost, optimizer, sampler, mpc, context, p0, goals, generato
         prediction = clock.timed("predictor_s", predict, actions)
         return clock.timed("cost_s", cost, prediction.pixel_dists, goals).cpu()
 
-    with torch.no_grad():
+    with torch.inference_mode():
         best = torch.as_tensor(optimizer.optimize(objective, sampler, mpc.horizon, generator),
                                dtype=torch.float32).cpu()  # (T, A)
         chosen = clock.timed("predictor_s", predict, best[None])

@@ -126,7 +126,7 @@ def predict_maps(predictor, episode: ScriptedEpisode, context_frames: int):
     actions = torch.from_numpy(episode.actions)[None]
     pixel = np.rint(episode.pixels[c0 - 1])[None]
     p0 = torch.from_numpy(one_hot_pixels(pixel, episode.frames.shape[1:3]))[None].float()
-    with torch.no_grad():
+    with torch.inference_mode():
         prediction = predictor(images, states, actions, p0)
     return prediction.pixel_dists[0, :, 0].float().numpy()  # (T - C0 + 1, H, W)
 
