@@ -118,7 +118,9 @@ def main(argv=None) -> int:
     parser.add_argument("--out", default="benchmarks/results/predictor.json")
     parser.add_argument("--quick", action="store_true", help="fewer repeats and samples (smoke test)")
     parser.add_argument("--name", default="sna")
+    parser.add_argument("--sizes", default="compact,paper", help="comma-separated presets to time")
     args = parser.parse_args(argv)
+    sizes = args.sizes.split(",")
     samples, horizon, iterations = 200, 15, 3
     repeats = 1  # after one warm-up run; a 200-sample iteration is long enough to time once
     matmul = {"float32": matmul_gflops(torch.float32), "bfloat16": matmul_gflops(torch.bfloat16)}
@@ -130,7 +132,8 @@ def main(argv=None) -> int:
         "cem_iteration": f"{samples} samples x {horizon} predicted frames, context at batch 1",
         "mpc_step": f"{iterations} CEM iterations", "configs": {},
     }
-    plans = (("compact", 8 if args.quick else samples), ("paper", 4 if args.quick else 10))
+    plans = [(size, n) for size, n in (("compact", 8 if args.quick else samples), ("paper", 4 if args.quick else 10))
+             if size in sizes]
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     for size, measured_samples in plans:
