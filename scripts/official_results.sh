@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Rebuild docs/results/: the probes, then every benchmark suite (resumable: rerun after a stop and finished
 # episodes are kept). Task counts per suite come from the environment, default: what fitted one 2-core CPU
-# session (see docs/results.md); TASKS_PUSH=20 runs the whole Table 1 suites.
+# session (see docs/results.md); TASKS_PUSH=20 TASKS_UNSEEN=20 run the whole Table 1 suites.
 #   bash scripts/official_results.sh            # everything, ~1 h on 2 idle cores
 #   SUITES="stationary-seen" bash scripts/official_results.sh
 set -euo pipefail
@@ -9,8 +9,8 @@ cd "$(dirname "$0")/.."
 export MUJOCO_GL=${MUJOCO_GL:-egl}
 VMPC=${VMPC:-.venv/bin/vmpc}
 TASKS_PUSH=${TASKS_PUSH:-8}
-TASKS_UNSEEN=${TASKS_UNSEEN:-6}
-SUITES=${SUITES:-"probes stationary-seen push-seen lift-over push-unseen stationary-unseen"}
+TASKS_UNSEEN=${TASKS_UNSEEN:-4}
+SUITES=${SUITES:-"probes stationary-seen push-seen lift-over stationary-unseen push-unseen"}
 CKPTS="checkpoints/dna-push64.pt checkpoints/sna-push64.pt"
 
 for suite in $SUITES; do
