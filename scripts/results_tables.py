@@ -47,34 +47,32 @@ def episodes(results: dict | None) -> str:
     return "/".join(map(str, counts))
 
 
-def table1() -> list[str]:
-    seen, unseen = load("push-seen"), load("push-unseen")
-    lines = [f"Tasks per method: push-seen {episodes(seen)} (of 20), push-unseen {episodes(unseen)} (of 20).", "",
-             "| method | final dist, seen | paper | improvement, seen | paper | final dist, unseen | paper | "
-             "improvement, unseen | paper |", "|---|---|---|---|---|---|---|---|---|"]
-    for method, paper in PAPER_T1.items():
+def paper_table(suites: tuple[str, str], totals: str, paper: dict, keys: tuple[str, str],
+                columns: tuple[str, str]) -> list[str]:
+    """Per method: our mean ± std of `keys` on the seen and unseen suite, each beside the paper's value."""
+    results = [load(suite) for suite in suites]
+    counts = ", ".join(f"{suite} {episodes(r)}" for suite, r in zip(suites, results, strict=True))
+    header = [f"{c}, {kind} | paper" for kind in ("seen", "unseen") for c in columns]
+    lines = [f"Tasks per method: {counts} (of {totals}).", "",
+             "| method | " + " | ".join(header) + " |", "|---" * (1 + 2 * len(header)) + "|"]
+    for method, values in paper.items():
         row = [method]
-        for suite, results in (("seen", seen), ("unseen", unseen)):
-            entry = (results or {}).get("methods", {}).get(method)
-            row += [cell(entry, "final_distance_px"), paper[suite][0], cell(entry, "improvement_px"), paper[suite][1]]
+        for kind, result in zip(("seen", "unseen"), results, strict=True):
+            entry = (result or {}).get("methods", {}).get(method)
+            for key, paper_value in zip(keys, values[kind], strict=True):
+                row += [cell(entry, key), paper_value]
         lines.append("| " + " | ".join(row) + " |")
     return lines
+
+
+def table1() -> list[str]:
+    return paper_table(("push-seen", "push-unseen"), "20", PAPER_T1, ("final_distance_px", "improvement_px"),
+                       ("final dist", "improvement"))
 
 
 def table2() -> list[str]:
-    seen, unseen = load("stationary-seen"), load("stationary-unseen")
-    lines = [f"Tasks per method: stationary-seen {episodes(seen)} (of 4), stationary-unseen {episodes(unseen)} "
-             "(of 4).", "",
-             "| method | moved, seen | paper | stationary, seen | paper | moved, unseen | paper | stationary, "
-             "unseen | paper |", "|---|---|---|---|---|---|---|---|---|"]
-    for method, paper in PAPER_T2.items():
-        row = [method]
-        for suite, results in (("seen", seen), ("unseen", unseen)):
-            entry = (results or {}).get("methods", {}).get(method)
-            row += [cell(entry, "improvement_px"), paper[suite][0], cell(entry, "stationary_improvement_px"),
-                    paper[suite][1]]
-        lines.append("| " + " | ".join(row) + " |")
-    return lines
+    return paper_table(("stationary-seen", "stationary-unseen"), "4", PAPER_T2,
+                       ("improvement_px", "stationary_improvement_px"), ("moved", "stationary"))
 
 
 def lift_table() -> list[str]:
