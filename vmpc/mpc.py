@@ -257,16 +257,11 @@ def check_recipe(recipe) -> None:
     planning = mpc.policy == "plan"
     try:
         task = resolve_task(task_config, None) if task_config.suite is None else None
-        if "sampler" not in recipe.data:
-            raise ConfigError("sampler", "missing: both policies draw actions from a sampler")
-        parts = {"sampler": recipe.build("sampler")}
+        # Sections the recipe lacks stay None: `validate` says which one is missing.
+        parts = {section: recipe.build(section) if section in recipe.data else None
+                 for section in ("sampler", "cost", "optimizer")}
         predictor = None
-        if planning:
-            for section in ("predictor", "cost", "optimizer"):
-                if section not in recipe.data:
-                    raise ConfigError(section, "missing: policy 'plan' needs a predictor, a cost and an "
-                                               "optimizer")
-            parts.update(cost=recipe.build("cost"), optimizer=recipe.build("optimizer"))
+        if planning and "predictor" in recipe.data:
             config = recipe.config("predictor")
             if getattr(config, "checkpoint", None):  # the file's architecture, refusing a recipe that differs
                 ckpt = checkpoint.read(config.checkpoint, expect_name=recipe.data["predictor"]["type"])

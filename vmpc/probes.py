@@ -21,6 +21,7 @@ from typing import NamedTuple
 import numpy as np
 
 from vmpc.errors import VmpcError
+from vmpc.report import expected_pixels
 
 HELD_OUT_SEED = 9_000_000  # follow: seeds 9,000,000 + i; occlusion: 9,500,000 + i
 
@@ -93,14 +94,14 @@ def occlusion_offset_m(env, obj_xyz) -> float:
     return float(offsets[np.argmin(np.abs(rows - env.project(obj_xyz)[0]))])
 
 
-def occlusion_episode(env, seed, steps, context_frames, step_m=0.035, margin_m=0.12, extra_offset_m=0.0):
+def occlusion_episode(env, seed, steps, context_frames, step_m=0.035, margin_m=0.12):
     """The arm is lifted and moved (unrecorded) to `margin_m` on one side of the object, on the line where the
     lifted end-effector's image covers the object's; after the context frames it passes over the object,
     still lifted, to `margin_m` on the other side and stays there. None if the layout leaves no room."""
     obs = env.reset(seed=seed)
     obj = env.scene[0]
     (x0, x1), (y0, y1) = env.workspace_xy
-    line_x = obs.objects[obj][0] + occlusion_offset_m(env, obs.objects[obj]) + extra_offset_m
+    line_x = obs.objects[obj][0] + occlusion_offset_m(env, obs.objects[obj])
     obj_y = obs.objects[obj][1]
     if not (x0 <= line_x <= x1 and y0 <= obj_y - margin_m and obj_y + margin_m <= y1):
         return None
@@ -131,12 +132,6 @@ def predict_maps(predictor, episode: ScriptedEpisode, context_frames: int):
     return prediction.pixel_dists[0, :, 0].float().numpy()  # (T - C0 + 1, H, W)
 
 
-def expected_position(maps: np.ndarray) -> np.ndarray:  # (..., H, W) -> (..., 2)
-    rows, cols = np.indices(maps.shape[-2:])
-    total = maps.sum((-2, -1))
-    return np.stack([(maps * rows).sum((-2, -1)), (maps * cols).sum((-2, -1))], -1) / total[..., None]
-
-
 def mass_near(maps: np.ndarray, pixel, radius: int = 1) -> np.ndarray:
     """(..., H, W) -> (...,): probability within `radius` px (Chebyshev) of `pixel`."""
     r, c = (int(v) for v in np.rint(pixel))
@@ -156,7 +151,7 @@ def follow(predictor, env, episodes=8, steps=14, min_motion_px=2.0, margin_px=1.
         maps = predict_maps(predictor, episode, c0)
         start, true_final = episode.pixels[c0 - 1], episode.pixels[-1]
         fed = np.rint(start)  # the pixel the one-hot P_0 sits on: a map left in place ends exactly there
-        predicted_final = expected_position(maps[-1])
+        predicted_final = expected_pixels(maps[-1][None])[0]
         rows.append({"seed": episode.seed, "object": episode.obj,
                      "moved_px": float(np.linalg.norm(true_final - start)),
                      "start_error_px": float(np.linalg.norm(fed - true_final)),
@@ -240,9 +235,7 @@ def main_probe(args) -> int:
 
     torch.set_num_threads(args.threads)
     predictors = {}
-    for path in args.checkpoints:
-        if not Path(path).is_file():
-            raise VmpcError(f"{path}: checkpoint not found")
+    for path in args.checkpoints:  # a missing or damaged file is a one-line CheckpointError
         predictors[Path(path).name] = checkpoint.load(path)
     out = Path(args.out) if args.out else None
     env = _env(args.object_set, single=args.probe == "occlusion")
