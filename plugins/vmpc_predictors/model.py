@@ -75,6 +75,8 @@ class Config(ComponentConfig):
                                                                   "(kernels, compositing and pixel maps "
                                                                   "stay float32)")
     device: str = Field("cpu", description="torch device the predictor is built on: cpu, cuda, auto")
+    inference_chunk: int = Field(50, ge=0, description="without autograd (planning), predict this many "
+                                                       "action sequences at a time (0: all at once)")
     checkpoint: str | None = path_field(None, description="trained weights (.pt from vmpc.checkpoint.save); "
                                                           "the architecture then comes from the file")
 
@@ -146,7 +148,8 @@ class ConvLSTMCell(nn.Module):
 
 class PointwiseConv(nn.Conv2d):
     """A 1x1 convolution computed as one batched matmul: on CPU 4-5x faster than oneDNN's 1x1 conv at
-    float32 for the (200, 16, 32, 32) planning batch. Same parameters (and state-dict keys) as nn.Conv2d."""
+    float32 for the (200, 16, 32, 32) planning batch (baddbmm: 2-4x faster than bmm + bias). Same parameters
+    (and state-dict keys) as nn.Conv2d."""
 
     def __init__(self, in_channels: int, out_channels: int):
         super().__init__(in_channels, out_channels, 1)
@@ -154,8 +157,9 @@ class PointwiseConv(nn.Conv2d):
     def forward(self, x: Tensor) -> Tensor:
         batch, channels, height, width = x.shape
         weight = self.weight[None, :, :, 0, 0].to(x.dtype).expand(batch, -1, -1)
-        out = torch.bmm(weight, x.reshape(batch, channels, height * width)).view(batch, -1, height, width)
-        return out + self.bias[:, None, None].to(x.dtype)
+        bias = self.bias[None, :, None].to(x.dtype)  # added inside the matmul (one pass over the output)
+        out = torch.baddbmm(bias, weight, x.reshape(batch, channels, height * width))
+        return out.view(batch, -1, height, width)
 
 
 def broadcast_batch(*tensors: Tensor) -> list[Tensor]:
@@ -346,20 +350,120 @@ def apply_image_kernels(x: Tensor, kernels: Tensor, dilation: int = 1) -> list[T
     return list(out.unbind(0))
 
 
-def composite(candidates: list[Tensor], masks: Tensor) -> Tensor:
-    """sum_i M_i * candidate_i; candidates each (B or 1, C, H, W), masks (B, M, H, W) summing to 1 over M."""
-    out = None
-    for i, candidate in enumerate(candidates):
-        if out is None:
-            out = candidate * masks[:, i:i + 1]
-        else:
-            out = out.addcmul_(candidate, masks[:, i:i + 1])  # in place: one pass fewer per candidate
+def composite(candidates: list[Tensor], masks: Tensor, out: Tensor | None = None) -> Tensor:
+    """sum_i M_i * candidate_i; candidates each (B or 1, C, ...), masks (B, M, ...) summing to 1 over M, with
+    masks[:, i:i+1] broadcasting against a candidate. `out`: where to write the sum (a view is fine)."""
+    out = torch.mul(candidates[0], masks[:, :1], out=out) if out is not None else candidates[0] * masks[:, :1]
+    for i, candidate in enumerate(candidates[1:], 1):
+        out.addcmul_(candidate, masks[:, i:i + 1])  # in place: one pass fewer per candidate
     return out
 
 
-def renormalise_(pixel_maps: Tensor) -> Tensor:
+def renormalise_(pixel_maps: Tensor, dims=(-2, -1)) -> Tensor:
     """(B, P, H, W), in place: each map divided by its sum (mass leaves at the border via zero padding)."""
-    return pixel_maps.div_(pixel_maps.sum((-2, -1), keepdim=True).clamp_min(1e-12))
+    return pixel_maps.div_(pixel_maps.sum(dims, keepdim=True).clamp_min(1e-12))
+
+
+class FullFrames:
+    """How the roll-out stores a frame: here as itself, (B, 3+P, H, W). Every operation is defined in this
+    layout; training (autograd) and configs `PhaseFrames` cannot take run in it."""
+
+    def __init__(self, config: Config):
+        self.stride, self.dilation = config.head_stride, config.dna_dilation
+
+    def frame(self, full: Tensor) -> Tensor:
+        return full
+
+    def image(self, frame: Tensor) -> Tensor:  # -> (B, 3, H, W)
+        return frame[:, :3]
+
+    def maps(self, frame: Tensor) -> Tensor:  # -> (B, P, H, W)
+        return frame[:, 3:]
+
+    def pixel_kernels(self, frame: Tensor, kernels: Tensor) -> Tensor:
+        return apply_pixel_kernels(frame, kernels, self.dilation)
+
+    def image_kernels(self, frame: Tensor, kernels: Tensor) -> list[Tensor]:
+        return apply_image_kernels(frame, kernels, self.dilation)
+
+    def composite(self, candidates: list[Tensor], masks: Tensor) -> Tensor:
+        """masks (B, M, H/s, W/s), one value per s x s block; nearest upsampling keeps the sum at 1."""
+        if self.stride > 1:
+            masks = F.interpolate(masks, scale_factor=float(self.stride), mode="nearest")
+        return composite(candidates, masks)
+
+    def renormalise_(self, frame: Tensor) -> None:
+        renormalise_(frame[:, 3:])
+
+
+class PhaseFrames(FullFrames):
+    """The planning layout (no autograd): a frame as its s x s pixel phases, each zero-padded by the kernels'
+    reach, (B, C, s*s, H/s + 2r, W/s + 2r), phase oy*s + ox holding pixels (y*s + oy, x*s + ox).
+
+    With head stride s and a tap spacing d that s divides, a tap reads the same phase d/s blocks away, and
+    kernels and masks (one value per s x s block) broadcast over the phases: each tap is one multiply-add
+    over all phases at once, the padding is never redone (composites are written into the interior of a
+    zeroed buffer) and masks are never upsampled. Same numbers as `FullFrames`, ~2x faster on CPU.
+    """
+
+    def __init__(self, config: Config):
+        super().__init__(config)
+        self.k, self.shift = config.dna_kernel, config.dna_dilation // config.head_stride
+        self.r = self.shift * (self.k // 2)
+        self.h = self.w = config.image_size // config.head_stride
+
+    @staticmethod
+    def applies(config: Config) -> bool:
+        return config.dna_dilation % config.head_stride == 0
+
+    def core(self, x: Tensor) -> Tensor:
+        """A padded frame's interior (B, C, s*s, h, w); an unpadded one (a transform) as it is."""
+        if x.shape[-1] == self.w:
+            return x
+        return x[..., self.r:self.r + self.h, self.r:self.r + self.w]
+
+    def frame(self, full: Tensor) -> Tensor:
+        batch, channels = full.shape[:2]
+        s = self.stride
+        phases = F.pixel_unshuffle(full, s).view(batch, channels, s * s, self.h, self.w)
+        return F.pad(phases, (self.r,) * 4)
+
+    def _full(self, phases: Tensor) -> Tensor:  # (B, C, s*s, h, w) -> (B, C, H, W)
+        batch, channels, s = phases.shape[0], phases.shape[1], self.stride
+        return (phases.unflatten(2, (s, s)).permute(0, 1, 4, 2, 5, 3)
+                .reshape(batch, channels, self.h * s, self.w * s))
+
+    def image(self, frame: Tensor) -> Tensor:
+        return self._full(self.core(frame)[:, :3])
+
+    def maps(self, frame: Tensor) -> Tensor:
+        return self._full(self.core(frame)[:, 3:])
+
+    def pixel_kernels(self, frame: Tensor, kernels: Tensor) -> Tensor:
+        """frame padded (Bx, C, s*s, ...), kernels (B, k*k, h, w) -> (B, C, s*s, h, w) (unpadded)."""
+        out = None
+        for tap in range(self.k * self.k):
+            qy, qx = (self.shift * i for i in divmod(tap, self.k))
+            source, weight = frame[..., qy:qy + self.h, qx:qx + self.w], kernels[:, tap, None, None]
+            out = source * weight if out is None else out.addcmul_(source, weight)
+        return out
+
+    def image_kernels(self, frame: Tensor, kernels: Tensor) -> list[Tensor]:
+        core = self.core(frame)
+        batch, channels, phases = core.shape[:3]
+        # a whole-image shift of d px is a shift of d/s blocks within every phase
+        out = apply_image_kernels(core.reshape(batch, channels * phases, self.h, self.w), kernels, self.shift)
+        return [o.view(o.shape[0], channels, phases, self.h, self.w) for o in out]
+
+    def composite(self, candidates: list[Tensor], masks: Tensor) -> Tensor:
+        batch = max(masks.shape[0], *(c.shape[0] for c in candidates))
+        channels, phases = candidates[0].shape[1:3]
+        out = masks.new_zeros(batch, channels, phases, self.h + 2 * self.r, self.w + 2 * self.r)
+        composite([self.core(c) for c in candidates], masks[:, :, None], out=self.core(out))
+        return out
+
+    def renormalise_(self, frame: Tensor) -> None:
+        renormalise_(self.core(frame)[:, 3:], dims=(-3, -2, -1))
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -373,7 +477,7 @@ class Rollout(NamedTuple):
 
 
 class Heads(NamedTuple):
-    masks: Tensor  # (B, M, H, W), softmax over M
+    masks: Tensor  # (B, M, H/s, W/s), softmax over M
     kernels: list  # per-pixel kernels, each (B, k*k, H/s, W/s), softmax over k*k
 
 
@@ -428,9 +532,11 @@ class AdvectionPredictor(VideoPredictor):
     def build_extra_heads(self, features: int, bottleneck: int) -> None:
         """Heads beyond the per-pixel ones (CDNA's whole-image kernels)."""
 
-    def composite(self, out: TrunkOutput, current: Tensor, anchor: Tensor, history: list[Tensor]) -> Tensor:
-        """Next frame (B, 3+P, H, W) from the trunk output, the current frame, the anchor I_0 and the
-        window of past frames (oldest first, ending with `current`), each (B or 1, 3+P, H, W)."""
+    def composite(self, out: TrunkOutput, current: Tensor, anchor: Tensor, history: list[Tensor],
+                  frames: FullFrames) -> Tensor:
+        """Next frame from the trunk output, the current frame, the anchor I_0 and the window of past frames
+        (oldest first, ending with `current`), each (B or 1, 3+P, H, W) as stored by `frames`, whose
+        methods do the transforming and compositing."""
         raise NotImplementedError
 
     # --- the per-pixel heads --------------------------------------------------------------------------------
@@ -438,9 +544,7 @@ class AdvectionPredictor(VideoPredictor):
         with torch.autocast(out.features.device.type, enabled=False):  # bf16 logits: visibly worse kernels
             logits = self.head(out.features.float())  # (B, M + K*k*k, H/s, W/s)
         batch, _, height, width = logits.shape
-        masks = torch.softmax(logits[:, :self.num_masks], dim=1, dtype=torch.float32)
-        if self.config.head_stride > 1:  # one mask value per s x s block; nearest keeps the sum at 1
-            masks = F.interpolate(masks, scale_factor=float(self.config.head_stride), mode="nearest")
+        masks = torch.softmax(logits[:, :self.num_masks], dim=1, dtype=torch.float32)  # one per s x s block
         taps = self.config.dna_kernel ** 2
         kernels = logits[:, self.num_masks:].reshape(batch, self.num_kernels, taps, height, width)
         kernels = torch.softmax(kernels, dim=2, dtype=torch.float32)  # transition probabilities
@@ -449,16 +553,33 @@ class AdvectionPredictor(VideoPredictor):
     # --- the roll-out ---------------------------------------------------------------------------------------
     def forward(self, images, states, actions, pixel_dists=None, *, ground_truth=None,
                 sampling_prob=0.0) -> Prediction:
-        rollout = self.forward_with_states(images, states, actions, pixel_dists, ground_truth=ground_truth,
-                                           sampling_prob=sampling_prob)
-        return Prediction(rollout.images, rollout.pixel_dists)
+        chunk, batch = self.config.inference_chunk, actions.shape[0]
+        if torch.is_grad_enabled() or not chunk or batch <= chunk:
+            rollout = self.forward_with_states(images, states, actions, pixel_dists, ground_truth=ground_truth,
+                                               sampling_prob=sampling_prob)
+            return Prediction(rollout.images, rollout.pixel_dists)
+        # Planning: `chunk` action sequences at a time keep each step's tensors in cache (200 at once: 1.4x
+        # slower on this CPU); every chunk writes its slice of the preallocated output.
+        steps = actions.shape[1] - self.context_frames + 1
+        maps = 0 if pixel_dists is None else pixel_dists.shape[1]
+        size = images.shape[-2:]
+        out = Rollout(images.new_empty(batch, steps, 3, *size), images.new_empty(batch, steps, maps, *size),
+                      states.new_empty(batch, steps, states.shape[-1]))
+        for start in range(0, batch, chunk):
+            part = slice(start, start + chunk)
+            inputs = [t if t is None or t.shape[0] == 1 else t[part]  # batch 1 is shared by all chunks
+                      for t in (images, states, pixel_dists, ground_truth)]
+            self.forward_with_states(inputs[0], inputs[1], actions[part], inputs[2], ground_truth=inputs[3],
+                                     sampling_prob=sampling_prob, out=Rollout(*(t[part] for t in out)))
+        return Prediction(out.images, out.pixel_dists)
 
     def forward_with_states(self, images, states, actions, pixel_dists=None, *, ground_truth=None,
-                            ground_truth_states=None, sampling_prob=0.0) -> Rollout:
+                            ground_truth_states=None, sampling_prob=0.0, out: Rollout | None = None) -> Rollout:
         """images (B|1, C0, 3, H, W); states (B|1, C0, S); actions (B, C0+T-1, A);
         pixel_dists (B|1, P, H, W) at frame C0-1 or None; ground_truth (B, >=C0+T-1, 3, H, W) true frames
         0.. and ground_truth_states (B, >=C0+T-1, S) for scheduled sampling. Images of batch 1 are
-        expanded against a batch of action sequences only where they first differ."""
+        expanded against a batch of action sequences only where they first differ. `out`: tensors of the
+        result's shapes to write it into."""
         c0 = self.context_frames
         steps = actions.shape[1]
         if images.shape[1] < c0 or states.shape[1] < c0 or steps < c0:
@@ -474,41 +595,49 @@ class AdvectionPredictor(VideoPredictor):
         use_truth = None
         if ground_truth is not None and sampling_prob > 0:
             use_truth = torch.rand(steps, batch, device=device) < sampling_prob  # per step, per sample
+        # Without autograd the frames are stored as pixel phases (same numbers, about 2x faster).
+        planning = not torch.is_grad_enabled() and use_truth is None and PhaseFrames.applies(self.config)
+        frames = (PhaseFrames if planning else FullFrames)(self.config)
 
         memory, history = None, []
         anchor = None
-        frame, state = None, None
+        frame, image, state = None, None, None
         out_images, out_maps, out_states = [], [], []
         for k in range(steps):
             if k < c0:
                 image, state = images[:, k], states[:, k]
                 # Pixel maps are only known at the last context frame; earlier context frames carry the same
                 # P_0 (so that sna-general's window over them moves probability mass, not zeros).
-                frame = torch.cat(broadcast_batch(image, pixel_dists.to(image.dtype)), 1)
+                frame = frames.frame(torch.cat(broadcast_batch(image, pixel_dists.to(image.dtype)), 1))
                 anchor = frame
                 if history:  # the real context frame replaces the model's guess of it
                     history[-1] = frame
                 else:
                     history = [frame]
-            else:
+            elif use_truth is not None:
                 frame, state = self._sample(frame, state, ground_truth, ground_truth_states, use_truth, k)
+                image = frame[:, :3]
                 history[-1] = frame
             action = actions[:1, k] if shared and k < c0 - 1 else actions[:, k]
             window = ([anchor] * self.history_frames + history)[-self.history_frames:]
             with self._autocast(device):  # trunk and heads; the compositing itself runs in float32
-                out, memory = self.trunk(frame[:, :3], state, action, memory)
-                nxt = self.composite(out, frame, anchor, window)  # (B, 3+P, H, W)
-            renormalise_(nxt[:, 3:])
-            pooled = out.bottleneck.float().mean((-2, -1))
+                trunk_out, memory = self.trunk(image, state, action, memory)
+                frame = self.composite(trunk_out, frame, anchor, window, frames)  # next frame, 3+P channels
+            frames.renormalise_(frame)
+            pooled = trunk_out.bottleneck.float().mean((-2, -1))
             state_in = torch.cat(broadcast_batch(state.float(), action.float(), pooled), 1)
             state = broadcast_batch(state, state_in)[0] + self.state_head(state_in)  # residual next state
-            frame = nxt
+            image = frames.image(frame)
             history = (history + [frame])[-self.history_frames:]
             if k >= c0 - 1:
-                out_images.append(frame[:, :3])
-                out_maps.append(frame[:, 3:])
+                out_images.append(image)
+                out_maps.append(frames.maps(frame))
                 out_states.append(state)
-        return Rollout(torch.stack(out_images, 1), torch.stack(out_maps, 1), torch.stack(out_states, 1))
+        if out is None:
+            return Rollout(torch.stack(out_images, 1), torch.stack(out_maps, 1), torch.stack(out_states, 1))
+        for result, parts in zip(out, (out_images, out_maps, out_states), strict=True):
+            torch.stack(parts, 1, out=result)
+        return out
 
     def _sample(self, frame, state, ground_truth, ground_truth_states, use_truth, k):
         """Scheduled sampling: per sample, the true frame (and state) instead of the model's own."""
@@ -545,14 +674,14 @@ class DNA(AdvectionPredictor):
     def head_sizes(self, config):
         return config.num_masks, config.num_masks - 1
 
-    def composite(self, out, current, anchor, history):
+    def composite(self, out, current, anchor, history, frames):
         masks, kernels = self.heads(out)
-        return composite(transformed(current, kernels, self.config.dna_dilation), masks)
+        return frames.composite(transformed(current, kernels, frames), masks)
 
 
-def transformed(frame: Tensor, kernels: list[Tensor], dilation: int) -> list[Tensor]:
+def transformed(frame: Tensor, kernels: list[Tensor], frames: FullFrames) -> list[Tensor]:
     """A frame's DNA candidates: itself, then one per-pixel-kernel transform per kernel."""
-    return [frame] + [apply_pixel_kernels(frame, kernel, dilation) for kernel in kernels]
+    return [frame] + [frames.pixel_kernels(frame, kernel) for kernel in kernels]
 
 
 class CDNAConfig(Config):
@@ -574,12 +703,12 @@ class CDNA(AdvectionPredictor):
         self.image_kernel_head = nn.Linear(bottleneck * side * side, n * taps)
         init_identity(self.image_kernel_head.bias.data.view(n, taps), self.config.dna_kernel)
 
-    def composite(self, out, current, anchor, history):
+    def composite(self, out, current, anchor, history, frames):
         k, n = self.config.dna_kernel, self.config.num_masks
         with torch.autocast(out.bottleneck.device.type, enabled=False):
             logits = self.image_kernel_head(out.bottleneck.float().flatten(1)).view(-1, n, k * k)
         kernels = torch.softmax(logits, -1, dtype=torch.float32).view(-1, n, k, k)  # each sums to 1
-        return composite(apply_image_kernels(current, kernels, self.config.dna_dilation), self.heads(out).masks)
+        return frames.composite(frames.image_kernels(current, kernels), self.heads(out).masks)
 
 
 class SNA(AdvectionPredictor):
@@ -591,9 +720,9 @@ class SNA(AdvectionPredictor):
     def head_sizes(self, config):
         return config.num_masks + 1, config.num_masks - 1
 
-    def composite(self, out, current, anchor, history):
+    def composite(self, out, current, anchor, history, frames):
         masks, kernels = self.heads(out)
-        return composite(transformed(current, kernels, self.config.dna_dilation) + [anchor], masks)
+        return frames.composite(transformed(current, kernels, frames) + [anchor], masks)
 
 
 class SNATransformed(AdvectionPredictor):
@@ -604,10 +733,10 @@ class SNATransformed(AdvectionPredictor):
     def head_sizes(self, config):
         return config.num_masks + 1, config.num_masks  # the last kernel moves I_0
 
-    def composite(self, out, current, anchor, history):
+    def composite(self, out, current, anchor, history, frames):
         masks, kernels = self.heads(out)
-        skip = apply_pixel_kernels(anchor, kernels[-1], self.config.dna_dilation)
-        return composite(transformed(current, kernels[:-1], self.config.dna_dilation) + [skip], masks)
+        skip = frames.pixel_kernels(anchor, kernels[-1])
+        return frames.composite(transformed(current, kernels[:-1], frames) + [skip], masks)
 
 
 class SNAGeneralConfig(Config):
@@ -628,11 +757,10 @@ class SNAGeneral(AdvectionPredictor):
     def head_sizes(self, config):
         return config.num_masks * config.window, (config.num_masks - 1) * config.window
 
-    def composite(self, out, current, anchor, history):
+    def composite(self, out, current, anchor, history, frames):
         masks, kernels = self.heads(out)
         per_frame = len(kernels) // len(history)
         candidates = []
         for j, frame in enumerate(history):  # oldest first
-            candidates += transformed(frame, kernels[j * per_frame:(j + 1) * per_frame],
-                                      self.config.dna_dilation)
-        return composite(candidates, masks)
+            candidates += transformed(frame, kernels[j * per_frame:(j + 1) * per_frame], frames)
+        return frames.composite(candidates, masks)

@@ -36,12 +36,12 @@ def inputs(batch=2, frames=3, size=16, points=2, seed=0):
     return images, states, actions, maps
 
 
-def randomise(model, seed=1):
+def randomise(model, seed=1, scale=0.5):
     """Perturb every parameter so that kernels and masks are far from their near-identity start."""
     g = torch.Generator().manual_seed(seed)
     with torch.no_grad():
         for p in model.parameters():
-            p.add_(torch.randn(p.shape, generator=g) * 0.5)
+            p.add_(torch.randn(p.shape, generator=g) * scale)
     return model
 
 
@@ -205,16 +205,17 @@ def test_scheduled_sampling_feeds_true_frames():
 
 @pytest.mark.parametrize("name", ["sna", "cdna"])
 def test_batch_one_context_matches_an_expanded_batch(name):
-    model = randomise(registry.create("predictor", name, SMALL))
+    # Weights perturbed less than elsewhere: at 0.5 this roll-out amplifies float rounding (which depends on
+    # the batch size and on memory alignment) to ~4e-3 in 3 steps, at 0.25 it stays ~1e-6.
+    model = randomise(registry.create("predictor", name, SMALL), scale=0.25)
     images, states, actions, maps = inputs(batch=4, frames=3)
     actions[:, :C0 - 1] = actions[:1, :C0 - 1]  # the same past, different plans
     with torch.no_grad():
         shared = model(images[:1], states[:1], actions, maps[:1])
         expanded = model(images[:1].expand(4, -1, -1, -1, -1), states[:1].expand(4, -1, -1), actions,
                          maps[:1].expand(4, -1, -1, -1))
-    # Only float rounding differs (the conv algorithms depend on the batch size).
-    assert torch.allclose(shared.images, expanded.images, atol=2e-3)
-    assert torch.allclose(shared.pixel_dists, expanded.pixel_dists, atol=2e-3)
+    assert torch.allclose(shared.images, expanded.images, atol=1e-4)
+    assert torch.allclose(shared.pixel_dists, expanded.pixel_dists, atol=1e-4)
     assert (shared.images[0] - shared.images[1]).abs().max() > 1e-2  # the plans do differ
 
 
@@ -260,3 +261,53 @@ def test_overfits_a_tiny_batch(name):
         optimizer.step()
         losses.append(loss.item())
     assert min(losses[-5:]) < losses[0] / 10
+
+
+@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("params", [
+    {**SMALL, "head_stride": 2, "dna_dilation": 2},  # phases with taps 1 block apart
+    {**SMALL, "lstm_stride": 4, "head_stride": 4, "dna_dilation": 4, "image_size": 32},
+    {**SMALL, "dna_dilation": 3},  # stride 1: a single phase
+    {"autocast": "none"},  # the compact preset
+], ids=["s2-d2", "s4-d4", "s1-d3", "compact"])
+def test_planning_layout_matches_the_reference(name, params):
+    """Without autograd frames are stored as padded pixel phases: the numbers must be those of the
+    full-frame roll-out that training differentiates."""
+    model = randomise(registry.create("predictor", name, {**params, "inference_chunk": 0}), scale=0.25)
+    size = model.config.image_size
+    images, states, actions, maps = inputs(batch=3, frames=4, size=size, points=2)
+    images, states, maps = images[:1], states[:1], maps[:1]  # the planner's batch-1 context
+    actions[:, :C0 - 1] = actions[:1, :C0 - 1]
+    with torch.enable_grad():  # the reference: full frames
+        reference = model(images, states, actions, maps)
+    with torch.inference_mode():
+        planned = model(images, states, actions, maps)
+    assert planned.images.shape == reference.images.shape == (3, 4, 3, size, size)
+    torch.testing.assert_close(planned.images, reference.images.detach(), atol=1e-5, rtol=1e-5)
+    torch.testing.assert_close(planned.pixel_dists, reference.pixel_dists.detach(), atol=1e-6, rtol=1e-4)
+
+
+def test_planning_chunks_are_separate_predictions():
+    """inference_chunk 2 over 5 sequences: each slice of the output is that chunk predicted on its own."""
+    model = randomise(registry.create("predictor", "sna", {"autocast": "none", "inference_chunk": 2}))
+    images, states, actions, maps = inputs(batch=5, frames=3, size=64, points=2)
+    images, states, maps = images[:1], states[:1], maps[:1]
+    actions[:, :C0 - 1] = actions[:1, :C0 - 1]
+    with torch.inference_mode():
+        chunked = model(images, states, actions, maps)
+        model.config.inference_chunk = 0
+        parts = [model(images, states, actions[lo:lo + 2], maps) for lo in (0, 2, 4)]
+    assert chunked.pixel_dists.shape == (5, 3, 2, 64, 64)
+    torch.testing.assert_close(chunked.images, torch.cat([p.images for p in parts]), atol=0, rtol=0)
+    torch.testing.assert_close(chunked.pixel_dists, torch.cat([p.pixel_dists for p in parts]), atol=0, rtol=0)
+
+
+def test_stride_not_dividing_the_dilation_plans_on_full_frames():
+    """head_stride 2 with undilated taps: a tap crosses phases, so planning keeps the reference layout."""
+    model = randomise(registry.create("predictor", "sna", {**SMALL, "head_stride": 2, "inference_chunk": 0}))
+    images, states, actions, maps = inputs(batch=3, frames=3)
+    with torch.enable_grad():
+        reference = model(images, states, actions, maps)
+    with torch.inference_mode():
+        planned = model(images, states, actions, maps)
+    torch.testing.assert_close(planned.pixel_dists, reference.pixel_dists.detach(), atol=1e-6, rtol=1e-4)
