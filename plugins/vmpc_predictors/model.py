@@ -138,7 +138,11 @@ class ConvLSTMCell(nn.Module):
             state = (zeros, zeros)
         h, c = state
         x, h, c = broadcast_batch(x, h, c)  # planning: B=1 context states meet B samples
-        gates = self.gates(torch.cat([x, h.to(x.dtype)], 1))  # (B, 4C, H, W): input, forget, output, cell
+        # Under autocast the conv would cast its input to bf16 anyway: concatenating in bf16 writes half the
+        # bytes and saves that cast (same numbers).
+        device = x.device.type
+        dtype = torch.get_autocast_dtype(device) if torch.is_autocast_enabled(device) else x.dtype
+        gates = self.gates(torch.cat([x.to(dtype), h.to(dtype)], 1))  # (B, 4C, H, W): input, forget, output, cell
         ifo = torch.sigmoid(gates[:, :3 * self.hidden])
         i, f, o = ifo.chunk(3, 1)
         c = torch.addcmul(f * c, i, torch.tanh(gates[:, 3 * self.hidden:]))
@@ -374,11 +378,11 @@ class FullFrames:
     def frame(self, full: Tensor) -> Tensor:
         return full
 
-    def image(self, frame: Tensor) -> Tensor:  # -> (B, 3, H, W)
-        return frame[:, :3]
+    def image(self, frame: Tensor, out: Tensor | None = None) -> Tensor:  # -> (B, 3, H, W)
+        return frame[:, :3] if out is None else out.copy_(frame[:, :3])
 
-    def maps(self, frame: Tensor) -> Tensor:  # -> (B, P, H, W)
-        return frame[:, 3:]
+    def maps(self, frame: Tensor, out: Tensor | None = None) -> Tensor:  # -> (B, P, H, W)
+        return frame[:, 3:] if out is None else out.copy_(frame[:, 3:])
 
     def pixel_kernels(self, frame: Tensor, kernels: Tensor) -> Tensor:
         return apply_pixel_kernels(frame, kernels, self.dilation)
@@ -428,16 +432,19 @@ class PhaseFrames(FullFrames):
         phases = F.pixel_unshuffle(full, s).view(batch, channels, s * s, self.h, self.w)
         return F.pad(phases, (self.r,) * 4)
 
-    def _full(self, phases: Tensor) -> Tensor:  # (B, C, s*s, h, w) -> (B, C, H, W)
+    def _full(self, phases: Tensor, out: Tensor | None) -> Tensor:  # (B, C, s*s, h, w) -> (B, C, H, W)
         batch, channels, s = phases.shape[0], phases.shape[1], self.stride
-        return (phases.unflatten(2, (s, s)).permute(0, 1, 4, 2, 5, 3)
-                .reshape(batch, channels, self.h * s, self.w * s))
+        pixels = phases.unflatten(2, (s, s)).permute(0, 1, 4, 2, 5, 3)  # (B, C, h, s, w, s)
+        if out is None:
+            return pixels.reshape(batch, channels, self.h * s, self.w * s)
+        out.view(pixels.shape).copy_(pixels)
+        return out
 
-    def image(self, frame: Tensor) -> Tensor:
-        return self._full(self.core(frame)[:, :3])
+    def image(self, frame: Tensor, out: Tensor | None = None) -> Tensor:
+        return self._full(self.core(frame)[:, :3], out)
 
-    def maps(self, frame: Tensor) -> Tensor:
-        return self._full(self.core(frame)[:, 3:])
+    def maps(self, frame: Tensor, out: Tensor | None = None) -> Tensor:
+        return self._full(self.core(frame)[:, 3:], out)
 
     def pixel_kernels(self, frame: Tensor, kernels: Tensor) -> Tensor:
         """frame padded (Bx, C, s*s, ...), kernels (B, k*k, h, w) -> (B, C, s*s, h, w) (unpadded)."""
@@ -560,11 +567,7 @@ class AdvectionPredictor(VideoPredictor):
             return Prediction(rollout.images, rollout.pixel_dists)
         # Planning: `chunk` action sequences at a time keep each step's tensors in cache (200 at once: 1.4x
         # slower on this CPU); every chunk writes its slice of the preallocated output.
-        steps = actions.shape[1] - self.context_frames + 1
-        maps = 0 if pixel_dists is None else pixel_dists.shape[1]
-        size = images.shape[-2:]
-        out = Rollout(images.new_empty(batch, steps, 3, *size), images.new_empty(batch, steps, maps, *size),
-                      states.new_empty(batch, steps, states.shape[-1]))
+        out = self._empty_rollout(images, states, actions, pixel_dists)
         for start in range(0, batch, chunk):
             part = slice(start, start + chunk)
             inputs = [t if t is None or t.shape[0] == 1 else t[part]  # batch 1 is shared by all chunks
@@ -572,6 +575,13 @@ class AdvectionPredictor(VideoPredictor):
             self.forward_with_states(inputs[0], inputs[1], actions[part], inputs[2], ground_truth=inputs[3],
                                      sampling_prob=sampling_prob, out=Rollout(*(t[part] for t in out)))
         return Prediction(out.images, out.pixel_dists)
+
+    def _empty_rollout(self, images, states, actions, pixel_dists) -> Rollout:
+        batch, steps = actions.shape[0], actions.shape[1] - self.context_frames + 1
+        maps = 0 if pixel_dists is None else pixel_dists.shape[1]
+        size = images.shape[-2:]
+        return Rollout(images.new_empty(batch, steps, 3, *size), images.new_empty(batch, steps, maps, *size),
+                       states.new_empty(batch, steps, states.shape[-1]))
 
     def forward_with_states(self, images, states, actions, pixel_dists=None, *, ground_truth=None,
                             ground_truth_states=None, sampling_prob=0.0, out: Rollout | None = None) -> Rollout:
@@ -598,11 +608,14 @@ class AdvectionPredictor(VideoPredictor):
         # Without autograd the frames are stored as pixel phases (same numbers, about 2x faster).
         planning = not torch.is_grad_enabled() and use_truth is None and PhaseFrames.applies(self.config)
         frames = (PhaseFrames if planning else FullFrames)(self.config)
+        if planning:  # each step writes its frame into the result (autograd needs the list and a stack)
+            out = out if out is not None else self._empty_rollout(images, states, actions, pixel_dists)
+        else:
+            out_images, out_maps, out_states = [], [], []
 
         memory, history = None, []
         anchor = None
         frame, image, state = None, None, None
-        out_images, out_maps, out_states = [], [], []
         for k in range(steps):
             if k < c0:
                 image, state = images[:, k], states[:, k]
@@ -627,16 +640,26 @@ class AdvectionPredictor(VideoPredictor):
             pooled = trunk_out.bottleneck.float().mean((-2, -1))
             state_in = torch.cat(broadcast_batch(state.float(), action.float(), pooled), 1)
             state = broadcast_batch(state, state_in)[0] + self.state_head(state_in)  # residual next state
-            image = frames.image(frame)
             history = (history + [frame])[-self.history_frames:]
-            if k >= c0 - 1:
+            t = k - (c0 - 1)  # index of the predicted frame; < 0: a context frame's own prediction
+            if planning:
+                image = frames.image(frame, out=out.images[:, t] if t >= 0 else None)
+                if t >= 0:
+                    frames.maps(frame, out=out.pixel_dists[:, t])
+                    out.states[:, t] = state
+                continue
+            image = frames.image(frame)
+            if t >= 0:
                 out_images.append(image)
                 out_maps.append(frames.maps(frame))
                 out_states.append(state)
+        if planning:
+            return out
+        rollout = Rollout(torch.stack(out_images, 1), torch.stack(out_maps, 1), torch.stack(out_states, 1))
         if out is None:
-            return Rollout(torch.stack(out_images, 1), torch.stack(out_maps, 1), torch.stack(out_states, 1))
-        for result, parts in zip(out, (out_images, out_maps, out_states), strict=True):
-            torch.stack(parts, 1, out=result)
+            return rollout
+        for result, part in zip(out, rollout, strict=True):
+            result.copy_(part)
         return out
 
     def _sample(self, frame, state, ground_truth, ground_truth_states, use_truth, k):
