@@ -76,7 +76,8 @@ class Config(ComponentConfig):
                                                                   "stay float32)")
     device: str = Field("cpu", description="torch device the predictor is built on: cpu, cuda, auto")
     inference_chunk: int = Field(50, ge=0, description="without autograd (planning), predict this many "
-                                                       "action sequences at a time (0: all at once)")
+                                                       "action sequences at a time, to bound memory (0: all "
+                                                       "at once)")
     checkpoint: str | None = path_field(None, description="trained weights (.pt from vmpc.checkpoint.save); "
                                                           "the architecture then comes from the file")
 
@@ -407,7 +408,8 @@ class PhaseFrames(FullFrames):
     With head stride s and a tap spacing d that s divides, a tap reads the same phase d/s blocks away, and
     kernels and masks (one value per s x s block) broadcast over the phases: each tap is one multiply-add
     over all phases at once, the padding is never redone (composites are written into the interior of a
-    zeroed buffer) and masks are never upsampled. Same numbers as `FullFrames`, ~2x faster on CPU.
+    zeroed buffer) and masks are never upsampled. Same numbers as `FullFrames` (tested); see
+    docs/predictors.md for the timings.
     """
 
     def __init__(self, config: Config):
@@ -565,8 +567,8 @@ class AdvectionPredictor(VideoPredictor):
             rollout = self.forward_with_states(images, states, actions, pixel_dists, ground_truth=ground_truth,
                                                sampling_prob=sampling_prob)
             return Prediction(rollout.images, rollout.pixel_dists)
-        # Planning: `chunk` action sequences at a time keep each step's tensors in cache (200 at once: 1.4x
-        # slower on this CPU); every chunk writes its slice of the preallocated output.
+        # Planning: `chunk` action sequences at a time bound the memory of a step; every chunk writes its
+        # slice of the preallocated output.
         out = self._empty_rollout(images, states, actions, pixel_dists)
         for start in range(0, batch, chunk):
             part = slice(start, start + chunk)
@@ -605,7 +607,7 @@ class AdvectionPredictor(VideoPredictor):
         use_truth = None
         if ground_truth is not None and sampling_prob > 0:
             use_truth = torch.rand(steps, batch, device=device) < sampling_prob  # per step, per sample
-        # Without autograd the frames are stored as pixel phases (same numbers, about 2x faster).
+        # Without autograd the frames are stored as pixel phases (same numbers, fewer copies).
         planning = not torch.is_grad_enabled() and use_truth is None and PhaseFrames.applies(self.config)
         frames = (PhaseFrames if planning else FullFrames)(self.config)
         if planning:  # each step writes its frame into the result (autograd needs the list and a stack)
