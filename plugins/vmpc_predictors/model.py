@@ -373,7 +373,7 @@ class FullFrames:
     """How the roll-out stores a frame: here as itself, (B, 3+P, H, W). Every operation is defined in this
     layout; training (autograd) and configs `PhaseFrames` cannot take run in it."""
 
-    def __init__(self, config: Config):
+    def __init__(self, config: Config, height: int, width: int):
         self.stride, self.dilation = config.head_stride, config.dna_dilation
 
     def frame(self, full: Tensor) -> Tensor:
@@ -412,11 +412,11 @@ class PhaseFrames(FullFrames):
     docs/predictors.md for the timings.
     """
 
-    def __init__(self, config: Config):
-        super().__init__(config)
+    def __init__(self, config: Config, height: int, width: int):
+        super().__init__(config, height, width)
         self.k, self.shift = config.dna_kernel, config.dna_dilation // config.head_stride
         self.r = self.shift * (self.k // 2)
-        self.h = self.w = config.image_size // config.head_stride
+        self.h, self.w = height // self.stride, width // self.stride
 
     @staticmethod
     def applies(config: Config) -> bool:
@@ -439,7 +439,7 @@ class PhaseFrames(FullFrames):
         pixels = phases.unflatten(2, (s, s)).permute(0, 1, 4, 2, 5, 3)  # (B, C, h, s, w, s)
         if out is None:
             return pixels.reshape(batch, channels, self.h * s, self.w * s)
-        out.view(pixels.shape).copy_(pixels)
+        out.view(out.shape[0], channels, self.h, s, self.w, s).copy_(pixels)
         return out
 
     def image(self, frame: Tensor, out: Tensor | None = None) -> Tensor:
@@ -562,6 +562,7 @@ class AdvectionPredictor(VideoPredictor):
     # --- the roll-out ---------------------------------------------------------------------------------------
     def forward(self, images, states, actions, pixel_dists=None, *, ground_truth=None,
                 sampling_prob=0.0) -> Prediction:
+        self._check_lengths(images, states, actions)
         chunk, batch = self.config.inference_chunk, actions.shape[0]
         if torch.is_grad_enabled() or not chunk or batch <= chunk:
             rollout = self.forward_with_states(images, states, actions, pixel_dists, ground_truth=ground_truth,
@@ -578,12 +579,20 @@ class AdvectionPredictor(VideoPredictor):
                                      sampling_prob=sampling_prob, out=Rollout(*(t[part] for t in out)))
         return Prediction(out.images, out.pixel_dists)
 
+    def _check_lengths(self, images, states, actions) -> None:
+        c0 = self.context_frames
+        if images.shape[1] < c0 or states.shape[1] < c0 or actions.shape[1] < c0:
+            raise ValueError(f"need {c0} context frames and states and >= {c0} actions (got "
+                             f"{images.shape[1]}, {states.shape[1]}, {actions.shape[1]})")
+
     def _empty_rollout(self, images, states, actions, pixel_dists) -> Rollout:
         batch, steps = actions.shape[0], actions.shape[1] - self.context_frames + 1
         maps = 0 if pixel_dists is None else pixel_dists.shape[1]
         size = images.shape[-2:]
-        return Rollout(images.new_empty(batch, steps, 3, *size), images.new_empty(batch, steps, maps, *size),
-                       states.new_empty(batch, steps, states.shape[-1]))
+        dtype = torch.promote_types(images.dtype, torch.float32)  # what the float32 compositing returns
+        return Rollout(images.new_empty(batch, steps, 3, *size, dtype=dtype),
+                       images.new_empty(batch, steps, maps, *size, dtype=dtype),
+                       states.new_empty(batch, steps, states.shape[-1], dtype=torch.float32))
 
     def forward_with_states(self, images, states, actions, pixel_dists=None, *, ground_truth=None,
                             ground_truth_states=None, sampling_prob=0.0, out: Rollout | None = None) -> Rollout:
@@ -592,11 +601,9 @@ class AdvectionPredictor(VideoPredictor):
         0.. and ground_truth_states (B, >=C0+T-1, S) for scheduled sampling. Images of batch 1 are
         expanded against a batch of action sequences only where they first differ. `out`: tensors of the
         result's shapes to write it into."""
+        self._check_lengths(images, states, actions)
         c0 = self.context_frames
         steps = actions.shape[1]
-        if images.shape[1] < c0 or states.shape[1] < c0 or steps < c0:
-            raise ValueError(f"need {c0} context frames and states and >= {c0} actions (got "
-                             f"{images.shape[1]}, {states.shape[1]}, {steps})")
         batch = actions.shape[0]
         height, width = images.shape[-2:]
         device = actions.device
@@ -609,7 +616,7 @@ class AdvectionPredictor(VideoPredictor):
             use_truth = torch.rand(steps, batch, device=device) < sampling_prob  # per step, per sample
         # Without autograd the frames are stored as pixel phases (same numbers, fewer copies).
         planning = not torch.is_grad_enabled() and use_truth is None and PhaseFrames.applies(self.config)
-        frames = (PhaseFrames if planning else FullFrames)(self.config)
+        frames = (PhaseFrames if planning else FullFrames)(self.config, height, width)
         if planning:  # each step writes its frame into the result (autograd needs the list and a stack)
             out = out if out is not None else self._empty_rollout(images, states, actions, pixel_dists)
         else:
@@ -645,8 +652,8 @@ class AdvectionPredictor(VideoPredictor):
             history = (history + [frame])[-self.history_frames:]
             t = k - (c0 - 1)  # index of the predicted frame; < 0: a context frame's own prediction
             if planning:
-                image = frames.image(frame, out=out.images[:, t] if t >= 0 else None)
-                if t >= 0:
+                if t >= 0:  # (a context frame's own prediction is not used: the next step reads the real one)
+                    image = frames.image(frame, out=out.images[:, t])
                     frames.maps(frame, out=out.pixel_dists[:, t])
                     out.states[:, t] = state
                 continue

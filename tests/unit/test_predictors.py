@@ -3,7 +3,7 @@
 import pytest
 import torch
 from torch.utils.flop_counter import FlopCounterMode
-from vmpc_predictors.model import apply_image_kernels, apply_pixel_kernels
+from vmpc_predictors.model import FullFrames, PhaseFrames, apply_image_kernels, apply_pixel_kernels
 
 from vmpc import registry
 from vmpc.interfaces import Prediction
@@ -270,7 +270,7 @@ def test_overfits_a_tiny_batch(name):
     {**SMALL, "dna_dilation": 3},  # stride 1: a single phase
     {"autocast": "none"},  # the compact preset
 ], ids=["s2-d2", "s4-d4", "s1-d3", "compact"])
-def test_planning_layout_matches_the_reference(name, params):
+def test_planning_layout_matches_the_reference(name, params, monkeypatch):
     """Without autograd frames are stored as padded pixel phases: the numbers must be those of the
     full-frame roll-out that training differentiates."""
     model = randomise(registry.create("predictor", name, {**params, "inference_chunk": 0}), scale=0.25)
@@ -278,13 +278,28 @@ def test_planning_layout_matches_the_reference(name, params):
     images, states, actions, maps = inputs(batch=3, frames=4, size=size, points=2)
     images, states, maps = images[:1], states[:1], maps[:1]  # the planner's batch-1 context
     actions[:, :C0 - 1] = actions[:1, :C0 - 1]
+    phase_steps = count_calls(monkeypatch, PhaseFrames, "composite")
     with torch.enable_grad():  # the reference: full frames
-        reference = model(images, states, actions, maps)
+        reference = model.forward_with_states(images, states, actions, maps)
+    assert phase_steps == []
     with torch.inference_mode():
-        planned = model(images, states, actions, maps)
+        planned = model.forward_with_states(images, states, actions, maps)
+    assert len(phase_steps) == actions.shape[1]  # every step ran in the phase layout
     assert planned.images.shape == reference.images.shape == (3, 4, 3, size, size)
     torch.testing.assert_close(planned.images, reference.images.detach(), atol=1e-5, rtol=1e-5)
     torch.testing.assert_close(planned.pixel_dists, reference.pixel_dists.detach(), atol=1e-6, rtol=1e-4)
+    torch.testing.assert_close(planned.states, reference.states.detach(), atol=1e-5, rtol=1e-5)
+
+
+def count_calls(monkeypatch, cls, method) -> list:
+    calls, original = [], getattr(cls, method)
+
+    def counted(self, *args, **kwargs):
+        calls.append(type(self))
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(cls, method, counted)
+    return calls
 
 
 def test_planning_chunks_are_separate_predictions():
@@ -302,12 +317,15 @@ def test_planning_chunks_are_separate_predictions():
     torch.testing.assert_close(chunked.pixel_dists, torch.cat([p.pixel_dists for p in parts]), atol=0, rtol=0)
 
 
-def test_stride_not_dividing_the_dilation_plans_on_full_frames():
+def test_stride_not_dividing_the_dilation_plans_on_full_frames(monkeypatch):
     """head_stride 2 with undilated taps: a tap crosses phases, so planning keeps the reference layout."""
-    model = randomise(registry.create("predictor", "sna", {**SMALL, "head_stride": 2, "inference_chunk": 0}))
+    model = randomise(registry.create("predictor", "sna", {**SMALL, "head_stride": 2, "dna_dilation": 1,
+                                                           "inference_chunk": 0}))
     images, states, actions, maps = inputs(batch=3, frames=3)
     with torch.enable_grad():
         reference = model(images, states, actions, maps)
+    steps = count_calls(monkeypatch, FullFrames, "composite")
     with torch.inference_mode():
         planned = model(images, states, actions, maps)
+    assert steps and set(steps) == {FullFrames}
     torch.testing.assert_close(planned.pixel_dists, reference.pixel_dists.detach(), atol=1e-6, rtol=1e-4)
