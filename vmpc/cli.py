@@ -63,6 +63,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("run", help="run visual MPC on one task and write a run folder with a report")
     _recipe_args(p)
+    p.add_argument("--threads", type=int, default=None,
+                   help="torch CPU threads (default: torch's; use 1 when other jobs share the cores)")
     p.set_defaults(func="vmpc.mpc:main_run", needs_recipe=True)
 
     p = sub.add_parser("bench", help="run a benchmark suite for several methods (resumable)")

@@ -539,6 +539,13 @@ def main_run(recipe, args) -> int:
     mpc: MpcConfig = recipe.config("mpc")
     task_config: TaskConfig = recipe.config("task")
     planning = mpc.policy == "plan"
+    threads = getattr(args, "threads", None)
+    if threads is not None:
+        if threads < 1:
+            raise ConfigError("--threads", f"must be >= 1 (got {threads})")
+        import torch
+
+        torch.set_num_threads(threads)
     predictor = build_predictor(recipe) if planning else None
     parts = {"sampler": recipe.build("sampler")}
     if planning:

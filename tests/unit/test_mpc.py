@@ -336,6 +336,26 @@ def test_main_run_writes_a_run_folder(tmp_path, capsys):
     assert "report:" in capsys.readouterr().out
 
 
+def test_main_run_threads_option(tmp_path):
+    import torch
+
+    from vmpc.cli import build_parser
+
+    assert build_parser().parse_args(["run", "r.yaml", "--threads", "1"]).threads == 1
+    before = torch.get_num_threads()
+    env = FakeEnv()
+    recipe = FakeRecipe(tmp_path, dict(components(), env=env, mpc=MpcConfig(horizon=3, steps=1),
+                                       task=TaskConfig(suite="push-seen", index=1)))
+    try:
+        with pytest.raises(ConfigError, match=r"^--threads: must be >= 1"):
+            main_run(recipe, SimpleNamespace(out="out", threads=0))
+        assert env.resets == 0 and torch.get_num_threads() == before
+        assert main_run(recipe, SimpleNamespace(out="out", threads=1)) == 0
+        assert torch.get_num_threads() == 1
+    finally:
+        torch.set_num_threads(before)
+
+
 def test_horizon_the_sampler_repeat_does_not_divide_is_a_sampler_error():
     env, parts = FakeEnv(), components()
     parts["sampler"] = registry.create("sampler", "continuous", {"repeat": 2})
