@@ -371,7 +371,8 @@ def renormalise_(pixel_maps: Tensor, dims=(-2, -1)) -> Tensor:
 
 class FullFrames:
     """How the roll-out stores a frame: here as itself, (B, 3+P, H, W). Every operation is defined in this
-    layout; training (autograd) and configs `PhaseFrames` cannot take run in it."""
+    layout; training (autograd) runs in it, and so does planning with a config `PhaseFrames` does not
+    apply to."""
 
     def __init__(self, config: Config, height: int, width: int):
         self.stride, self.dilation = config.head_stride, config.dna_dilation
@@ -673,8 +674,6 @@ class AdvectionPredictor(VideoPredictor):
 
     def _sample(self, frame, state, ground_truth, ground_truth_states, use_truth, k):
         """Scheduled sampling: per sample, the true frame (and state) instead of the model's own."""
-        if use_truth is None:
-            return frame, state
         pick = use_truth[k][:, None]
         image = torch.where(pick[:, :, None, None], ground_truth[:, k].to(frame.dtype), frame[:, :3])
         frame = torch.cat([image, frame[:, 3:]], 1)
