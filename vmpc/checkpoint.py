@@ -21,7 +21,7 @@ from vmpc.errors import CheckpointError, ConfigError, PluginError
 
 FORMAT = "vmpc-predictor"
 # Config fields that say how to run a model, not what it is: a recipe may change them for a checkpoint.
-RUNTIME_FIELDS = ("autocast", "device", "inference_chunk")
+RUNTIME_FIELDS = ("autocast", "device", "inference_chunk", "compile")
 
 
 def sidecar_path(path) -> Path:

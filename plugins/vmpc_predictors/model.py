@@ -18,6 +18,7 @@ renormalised to sum to 1. Kernels are gathering: out(p) = sum_o K(o) x(p + o), t
 from __future__ import annotations
 
 import contextlib
+import warnings
 from typing import ClassVar, Literal, NamedTuple
 
 import torch
@@ -43,6 +44,19 @@ PRESETS = {
     "paper": dict(widths=(16, 32, 64, 32, 16), kernel_size=5, dna_kernel=9, dna_dilation=1, num_masks=2,
                   lstm_stride=2, head_stride=1),
 }
+
+# Planning chunks smaller than this run eager: compiling (once per shape) would cost more than it saves.
+COMPILE_MIN_BATCH = 8
+_COMPILE_FAILED = False  # set once torch.compile has failed in this process
+
+
+def _inductor_options() -> dict:
+    """Inductor's default inlines a cheap pointwise result into each of its readers; here that recomputes
+    every softmax'd kernel tap once per channel and phase (measured: the softmax + taps kernel 4.5 -> 2.1 ms
+    stored once; see docs/predictors.md). Only passed where this torch has the option."""
+    from torch._inductor import config as inductor_config
+
+    return {"realize_reads_threshold": 1} if hasattr(inductor_config, "realize_reads_threshold") else {}
 
 # Architecture fields added after checkpoint API version 1 was fixed, with the value that reproduces the older
 # behaviour for checkpoints whose stored config lacks them.
@@ -78,6 +92,10 @@ class Config(ComponentConfig):
     inference_chunk: int = Field(50, ge=0, description="without autograd (planning), predict this many "
                                                        "action sequences at a time, to bound memory (0: all "
                                                        "at once)")
+    compile: bool = Field(True, description="planning (no autograd, >= 8 action sequences a chunk): run the "
+                                            "predicted steps through torch.compile, which fuses the kernel "
+                                            "taps and compositing (tens of seconds to compile once per "
+                                            "shape; eager if compiling fails)")
     checkpoint: str | None = path_field(None, description="trained weights (.pt from vmpc.checkpoint.save); "
                                                           "the architecture then comes from the file")
 
@@ -162,8 +180,11 @@ class PointwiseConv(nn.Conv2d):
     def forward(self, x: Tensor) -> Tensor:
         batch, channels, height, width = x.shape
         weight = self.weight[None, :, :, 0, 0].to(x.dtype).expand(batch, -1, -1)
-        bias = self.bias[None, :, None].to(x.dtype)  # added inside the matmul (one pass over the output)
-        out = torch.baddbmm(bias, weight, x.reshape(batch, channels, height * width))
+        bias = self.bias[None, :, None].to(x.dtype)
+        x = x.reshape(batch, channels, height * width)
+        if torch.compiler.is_compiling():  # the compiler adds the bias in the consumer's pass (the softmax)
+            return (torch.bmm(weight, x) + bias).view(batch, -1, height, width)
+        out = torch.baddbmm(bias, weight, x)  # eager: the bias added inside the matmul (one pass fewer)
         return out.view(batch, -1, height, width)
 
 
@@ -468,8 +489,11 @@ class PhaseFrames(FullFrames):
     def composite(self, candidates: list[Tensor], masks: Tensor) -> Tensor:
         batch = max(masks.shape[0], *(c.shape[0] for c in candidates))
         channels, phases = candidates[0].shape[1:3]
+        cores = [self.core(c) for c in candidates]
+        if torch.compiler.is_compiling():  # functional: the compiler fuses the sum and the padding
+            return F.pad(composite(cores, masks[:, :, None]), (self.r,) * 4)
         out = masks.new_zeros(batch, channels, phases, self.h + 2 * self.r, self.w + 2 * self.r)
-        composite([self.core(c) for c in candidates], masks[:, :, None], out=self.core(out))
+        composite(cores, masks[:, :, None], out=self.core(out))
         return out
 
     def renormalise_(self, frame: Tensor) -> None:
@@ -529,6 +553,7 @@ class AdvectionPredictor(VideoPredictor):
         if device == "auto":
             device = "cuda" if torch.cuda.is_available() else "cpu"
         self.to(device)
+        self._compiled = None  # torch.compile of `_planning_step`, made on first use
         self.checkpoint_metadata = {}
         if ckpt is not None:
             checkpoint.load_weights(self, ckpt, config.checkpoint)
@@ -643,15 +668,18 @@ class AdvectionPredictor(VideoPredictor):
                 history[-1] = frame
             action = actions[:1, k] if shared and k < c0 - 1 else actions[:, k]
             window = ([anchor] * self.history_frames + history)[-self.history_frames:]
-            with self._autocast(device):  # trunk and heads; the compositing itself runs in float32
-                trunk_out, memory = self.trunk(image, state, action, memory)
-                frame = self.composite(trunk_out, frame, anchor, window, frames)  # next frame, 3+P channels
-            frames.renormalise_(frame)
-            pooled = trunk_out.bottleneck.float().mean((-2, -1))
-            state_in = torch.cat(broadcast_batch(state.float(), action.float(), pooled), 1)
-            state = broadcast_batch(state, state_in)[0] + self.state_head(state_in)  # residual next state
-            history = (history + [frame])[-self.history_frames:]
             t = k - (c0 - 1)  # index of the predicted frame; < 0: a context frame's own prediction
+            # Once the context is read, every planning step has the same shapes: one compiled graph, which
+            # also unpacks the frame's pixel phases into full images.
+            compiled = self._compiled_step() if planning and k >= c0 and batch >= COMPILE_MIN_BATCH else None
+            if compiled is not None:
+                frame, state, memory, image, maps = compiled(image, state, action, memory, frame, anchor,
+                                                             window, frames)
+                history = (history + [frame])[-self.history_frames:]
+                out.images[:, t], out.pixel_dists[:, t], out.states[:, t] = image, maps, state
+                continue
+            frame, state, memory = self._step(image, state, action, memory, frame, anchor, window, frames)
+            history = (history + [frame])[-self.history_frames:]
             if planning:
                 if t >= 0:  # (a context frame's own prediction is not used: the next step reads the real one)
                     image = frames.image(frame, out=out.images[:, t])
@@ -671,6 +699,43 @@ class AdvectionPredictor(VideoPredictor):
         for result, part in zip(out, rollout, strict=True):
             result.copy_(part)
         return out
+
+    def _step(self, image, state, action, memory, frame, anchor, window, frames):
+        """One step of the roll-out: frame k, state k, action k -> frame k+1, state k+1, new memory."""
+        with self._autocast(action.device):  # trunk and heads; the compositing itself runs in float32
+            trunk_out, memory = self.trunk(image, state, action, memory)
+            frame = self.composite(trunk_out, frame, anchor, window, frames)  # next frame, 3+P channels
+        frames.renormalise_(frame)
+        pooled = trunk_out.bottleneck.float().mean((-2, -1))
+        state_in = torch.cat(broadcast_batch(state.float(), action.float(), pooled), 1)
+        state = broadcast_batch(state, state_in)[0] + self.state_head(state_in)  # residual next state
+        return frame, state, memory
+
+    def _planning_step(self, *args):
+        """`_step`, then the new frame's image and pixel maps as full (B, 3|P, H, W) tensors."""
+        frame, state, memory = self._step(*args)
+        frames = args[-1]
+        return frame, state, memory, frames.image(frame), frames.maps(frame)
+
+    def _compiled_step(self):
+        """`_step` through torch.compile (config `compile`), or None: not asked for, or compiling failed
+        once in this process (then planning stays eager, with one warning)."""
+        if not self.config.compile or _COMPILE_FAILED:
+            return None
+        if self._compiled is None:
+            self._compiled = torch.compile(self._planning_step, dynamic=False, options=_inductor_options())
+        return self._guarded_compiled
+
+    def _guarded_compiled(self, *args):
+        global _COMPILE_FAILED
+        try:
+            return self._compiled(*args)
+        except Exception as error:  # a missing C++ compiler, an unsupported backend: eager is correct
+            _COMPILE_FAILED = True
+            warnings.warn(f"torch.compile of the planning step failed ({type(error).__name__}: "
+                          f"{str(error).splitlines()[0] if str(error) else ''}); planning runs eager",
+                          stacklevel=2)
+            return self._planning_step(*args)
 
     def _sample(self, frame, state, ground_truth, ground_truth_states, use_truth, k):
         """Scheduled sampling: per sample, the true frame (and state) instead of the model's own."""

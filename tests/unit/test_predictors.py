@@ -2,6 +2,7 @@
 
 import pytest
 import torch
+import vmpc_predictors.model as model_module
 from torch.utils.flop_counter import FlopCounterMode
 from vmpc_predictors.model import FullFrames, PhaseFrames, apply_image_kernels, apply_pixel_kernels
 
@@ -329,3 +330,58 @@ def test_stride_not_dividing_the_dilation_plans_on_full_frames(monkeypatch):
         planned = model(images, states, actions, maps)
     assert steps and set(steps) == {FullFrames}
     torch.testing.assert_close(planned.pixel_dists, reference.pixel_dists.detach(), atol=1e-6, rtol=1e-4)
+
+
+def compiled_counts():
+    from torch._dynamo.utils import counters
+
+    return counters["stats"]["unique_graphs"]
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_compiled_planning_steps_equal_eager(name, monkeypatch):
+    """Chunks of >= COMPILE_MIN_BATCH sequences run their predicted steps through torch.compile (inductor):
+    the numbers are the eager ones, the compiled graph really ran, and smaller chunks stay eager."""
+    torch._dynamo.reset()  # a fresh cache: no earlier test's graphs, no recompile limit reached
+    model = randomise(registry.create("predictor", name, {**SMALL, "head_stride": 2, "dna_dilation": 2,
+                                                          "inference_chunk": 0}), scale=0.25)
+    images, states, actions, maps = inputs(batch=model_module.COMPILE_MIN_BATCH, frames=4, points=2)
+    images, states, maps = images[:1], states[:1], maps[:1]
+    actions[:, :C0 - 1] = actions[:1, :C0 - 1]
+    steps = count_calls(monkeypatch, type(model), "_guarded_compiled")
+    with torch.inference_mode():
+        model.config.compile = False
+        eager = model.forward_with_states(images, states, actions, maps)
+        assert steps == []
+        model.config.compile = True
+        model.forward_with_states(images, states, actions[:-1], maps)  # batch 7: below the minimum
+        assert steps == []
+        graphs = compiled_counts()
+        compiled = model.forward_with_states(images, states, actions, maps)
+    assert len(steps) == 4 - 1  # every predicted step after the first (the one that reads the context)
+    assert compiled_counts() > graphs and not model_module._COMPILE_FAILED
+    torch.testing.assert_close(compiled.images, eager.images, atol=1e-5, rtol=1e-5)
+    torch.testing.assert_close(compiled.pixel_dists, eager.pixel_dists, atol=1e-6, rtol=1e-4)
+    torch.testing.assert_close(compiled.states, eager.states, atol=1e-5, rtol=1e-5)
+
+
+def test_planning_stays_eager_when_compiling_fails(monkeypatch):
+    """No C++ compiler, an unsupported backend: one warning, eager numbers, no second try."""
+    monkeypatch.setattr(model_module, "_COMPILE_FAILED", False)
+
+    def broken_compile(fn, **kwargs):
+        def run(*args):
+            raise RuntimeError("no compiler here\nsecond line")
+        return run
+
+    monkeypatch.setattr(model_module.torch, "compile", broken_compile)
+    model = randomise(registry.create("predictor", "sna", {**SMALL, "head_stride": 2, "dna_dilation": 2,
+                                                           "inference_chunk": 0}), scale=0.25)
+    images, states, actions, maps = inputs(batch=model_module.COMPILE_MIN_BATCH, frames=3, points=2)
+    with torch.inference_mode():
+        with pytest.warns(UserWarning, match="torch.compile of the planning step failed .*no compiler here"):
+            planned = model(images, states, actions, maps)
+        model.config.compile = False
+        eager = model(images, states, actions, maps)
+    assert model_module._COMPILE_FAILED and model._compiled_step() is None
+    torch.testing.assert_close(planned.pixel_dists, eager.pixel_dists, atol=0, rtol=0)
