@@ -14,6 +14,7 @@ import argparse
 import json
 import os
 import platform
+import statistics
 import time
 from pathlib import Path
 
@@ -70,20 +71,39 @@ def flops_per_frame(model, horizon) -> float:
 
 
 def bench_planning(name, params, samples, horizon, repeats):
+    """Eager fp32, eager bf16 and compiled bf16 (the default), the last two alternated `repeats` times
+    (medians): this machine's speed drifts by +-20 % within minutes, so back-to-back pairs compare."""
     out = {}
     predictions = {}
     for autocast in ("none", "bf16"):
         torch.manual_seed(0)  # the same weights for both precisions
         model = registry.create("predictor", name, {**params, "autocast": autocast}).eval()
         images, states, actions, maps = planning_inputs(samples, horizon)
+        variants = [(autocast, False)] + ([("bf16+compile", True)] if autocast == "bf16" else [])
         with torch.inference_mode():
             def run():
                 return model(images, states, actions, maps)  # noqa: B023
-            seconds = best_of(run, repeats)
-            cpu = single_thread_cpu_s(run)
+            times = {key: [] for key, _ in variants}
+            first = {}
+            for key, compiled in variants:  # first calls: warm-up, and for the compiled one its compiling
+                model.config.compile = compiled
+                start = time.perf_counter()
+                run()
+                first[key] = time.perf_counter() - start
+            for _ in range(repeats):
+                for key, compiled in variants:
+                    model.config.compile = compiled
+                    times[key].append(best_of(run, 1, warm_up=False))
+            for key, compiled in variants:
+                model.config.compile = compiled
+                out[key] = {"measured_samples": samples, "measured_iteration_s": statistics.median(times[key]),
+                            "repeats": repeats, "all_s": times[key],
+                            # a compiled graph is built for one thread count: not re-timed at 1 thread
+                            "measured_single_thread_cpu_s": None if compiled else single_thread_cpu_s(run)}
+                if compiled:
+                    out[key]["first_call_s"] = first[key]  # includes compiling (or loading it from cache)
+            model.config.compile = False
             predictions[autocast] = model(images, states, actions[:8], maps)
-        out[autocast] = {"measured_samples": samples, "measured_iteration_s": seconds,
-                         "measured_single_thread_cpu_s": cpu}
     return out, predictions
 
 
@@ -119,10 +139,11 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="fewer repeats and samples (smoke test)")
     parser.add_argument("--name", default="sna")
     parser.add_argument("--sizes", default="compact,paper", help="comma-separated presets to time")
+    parser.add_argument("--repeats", type=int, default=5, help="alternated planning runs per variant (median)")
     args = parser.parse_args(argv)
     sizes = args.sizes.split(",")
     samples, horizon, iterations = 200, 15, 3
-    repeats = 1  # after one warm-up run; a 200-sample iteration is long enough to time once
+    repeats = 1 if args.quick else args.repeats
     matmul = {"float32": matmul_gflops(torch.float32), "bfloat16": matmul_gflops(torch.bfloat16)}
     print(f"matmul 2048^2: fp32 {matmul['float32']:.0f} GFLOP/s, bf16 {matmul['bfloat16']:.0f} GFLOP/s")
     result = {
@@ -132,7 +153,7 @@ def main(argv=None) -> int:
         "cem_iteration": f"{samples} samples x {horizon} predicted frames, context at batch 1",
         "mpc_step": f"{iterations} CEM iterations", "configs": {},
     }
-    plans = [(size, n) for size, n in (("compact", 8 if args.quick else samples), ("paper", 4 if args.quick else 10))
+    plans = [(size, n) for size, n in (("compact", 8 if args.quick else samples), ("paper", 8 if args.quick else 10))
              if size in sizes]
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -145,17 +166,24 @@ def main(argv=None) -> int:
         for autocast, t in timing.items():
             scale = samples / measured_samples
             iteration_s = t["measured_iteration_s"] * scale
+            cpu = t["measured_single_thread_cpu_s"]
             achieved = flops * samples * horizon / iteration_s / 1e9
-            peak = matmul["bfloat16" if autocast == "bf16" else "float32"]
+            peak = matmul["bfloat16" if autocast.startswith("bf16") else "float32"]
             entry["planning"][autocast] = {
                 **t, "cem_iteration_s": iteration_s, "mpc_step_s": iteration_s * iterations,
-                "cem_iteration_single_thread_cpu_s": t["measured_single_thread_cpu_s"] * scale,
+                "cem_iteration_single_thread_cpu_s": None if cpu is None else cpu * scale,
                 "extrapolated_from_samples": measured_samples if scale != 1 else None,
                 "model_gflops": achieved, "fraction_of_matmul": achieved / peak}
-            print(f"{size:8s} {autocast:5s} CEM iteration {iteration_s:7.2f} s (1-thread CPU "
-                  f"{t['measured_single_thread_cpu_s'] * scale:6.2f} s)  MPC step "
+            cpu_text = "   n/a" if cpu is None else f"{cpu * scale:6.2f}"
+            print(f"{size:8s} {autocast:12s} CEM iteration {iteration_s:7.2f} s (1-thread CPU {cpu_text} s)  MPC step "
                   f"{iteration_s * iterations:7.2f} s  ({achieved:.1f} GFLOP/s, {achieved / peak:.1%} of "
                   "matmul)" + (f"  [measured on {measured_samples} samples, x{scale:.0f}]" * (scale != 1)))
+        default = entry["planning"]["bf16+compile"]
+        entry["mpc_step_target_s"] = 3.0
+        entry["mpc_step_target_met"] = default["mpc_step_s"] <= 3.0
+        print(f"{size:8s} default (bf16+compile): MPC step {default['mpc_step_s']:.2f} s vs target <= 3 s: "
+              f"{'met' if entry['mpc_step_target_met'] else 'NOT met'}; first call "
+              f"{default['first_call_s']:.1f} s (compiling, at {measured_samples} samples)")
         diff_images = (predictions["none"].images - predictions["bf16"].images).abs().max().item()
         diff_maps = (predictions["none"].pixel_dists - predictions["bf16"].pixel_dists).abs().max().item()
         entry["bf16_vs_fp32_max_abs_diff"] = {"images": diff_images, "pixel_dists": diff_maps,

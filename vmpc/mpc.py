@@ -488,7 +488,10 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
 def timing_summary(timing: list) -> dict:
     totals = {k: float(sum(t[k] for t in timing)) for k in TIMING_KEYS}
     return {"steps": timing, "total": totals,
-            "mean_per_step": {k: v / max(1, len(timing)) for k, v in totals.items()}}
+            "mean_per_step": {k: v / max(1, len(timing)) for k, v in totals.items()},
+            # the first step also pays for set-up (env reset, a compiled predictor's compiling)
+            "median_per_step": {k: float(np.median([t[k] for t in timing])) if timing else 0.0
+                                for k in TIMING_KEYS}}
 
 
 def save_episode(episode: Episode, run_dir) -> None:

@@ -240,7 +240,9 @@ def build_run_report(run_dir) -> Path:
         keys = list(timing["total"])
         parts += ["<h2>Timing</h2>",
                   _table(["", *keys], [["total s", *(timing["total"][k] for k in keys)],
-                                       ["mean s / step", *(timing["mean_per_step"][k] for k in keys)]])]
+                                       ["mean s / step", *(timing["mean_per_step"][k] for k in keys)]]
+                                 + ([["median s / step", *(timing["median_per_step"][k] for k in keys)]]
+                                    if "median_per_step" in timing else []))]
     if plan_files:
         costs = run.get("plan_costs")
         parts.append("<h2>Plans</h2><p>Top: the real frame the plan started from, then the predicted frames of "

@@ -188,6 +188,11 @@ class PointwiseConv(nn.Conv2d):
         return out.view(batch, -1, height, width)
 
 
+def full_batch(t: Tensor, batch: int) -> Tensor:
+    """`t` as a contiguous tensor of `batch` rows (a batch-1 tensor copied out)."""
+    return t.expand(batch, *t.shape[1:]).contiguous()
+
+
 def broadcast_batch(*tensors: Tensor) -> list[Tensor]:
     """Expand batch-1 tensors to the largest batch (planning runs the shared context once, at B=1)."""
     batch = max(t.shape[0] for t in tensors)
@@ -673,8 +678,12 @@ class AdvectionPredictor(VideoPredictor):
             # also unpacks the frame's pixel phases into full images.
             compiled = self._compiled_step() if planning and k >= c0 and batch >= COMPILE_MIN_BATCH else None
             if compiled is not None:
-                frame, state, memory, image, maps = compiled(image, state, action, memory, frame, anchor,
-                                                             window, frames)
+                # A graph is compiled for one set of shapes and strides: the first compiled step's image is a
+                # view into the result, and its first-layer memory and window may still be at batch 1.
+                memory = [(full_batch(h, batch), full_batch(c, batch)) for h, c in memory]
+                window = [full_batch(f, batch) for f in window]
+                frame, state, memory, image, maps = compiled(image.contiguous(), state, action, memory, frame,
+                                                             anchor, window, frames)
                 history = (history + [frame])[-self.history_frames:]
                 out.images[:, t], out.pixel_dists[:, t], out.states[:, t] = image, maps, state
                 continue

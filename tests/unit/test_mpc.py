@@ -405,3 +405,15 @@ def test_missing_checkpoint_is_a_one_line_recipe_error(tmp_path):
 def test_validate_accepts_a_consistent_setup():
     env = FakeEnv()
     validate(env, env.tasks("push-seen")[1], MpcConfig(), **components())
+
+
+def test_timing_summary_has_the_median_step_beside_the_mean():
+    """The first step also pays for set-up (and compiling): the median says what a step costs."""
+    from vmpc.mpc import TIMING_KEYS, timing_summary
+
+    steps = [{k: 1.0 for k in TIMING_KEYS} for _ in range(3)]
+    steps[0]["predictor_s"] = 31.0
+    summary = timing_summary(steps)
+    assert summary["mean_per_step"]["predictor_s"] == pytest.approx(11.0)
+    assert summary["median_per_step"]["predictor_s"] == pytest.approx(1.0)
+    assert summary["total"]["predictor_s"] == pytest.approx(33.0)
