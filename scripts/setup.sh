@@ -5,13 +5,16 @@ cd "$(dirname "$0")/.."
 VENV=${VENV:-.venv}
 PYTHON=${PYTHON:-python3}
 
-# Offscreen rendering (MUJOCO_GL=egl) needs Mesa's EGL and GL drivers.
+# Offscreen rendering (MUJOCO_GL=egl) needs Mesa's EGL and GL drivers; torch.compile's CPU backend (the
+# compiled planning steps) needs a C++ compiler and the Python headers.
 missing=()
-for pkg in libegl1 libegl-mesa0 libgl1-mesa-dri libgles2; do
+for pkg in libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 g++; do
     dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
 done
+include=$("$PYTHON" -c "import sysconfig; print(sysconfig.get_paths()['include'])")
+[ -f "$include/Python.h" ] || missing+=(python3-dev)
 if [ ${#missing[@]} -gt 0 ]; then
-    echo "installing offscreen-rendering packages: ${missing[*]}"
+    echo "installing system packages: ${missing[*]}"
     SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
     $SUDO apt-get update -qq && $SUDO apt-get install -y -qq "${missing[@]}"
 fi

@@ -674,16 +674,18 @@ class AdvectionPredictor(VideoPredictor):
             action = actions[:1, k] if shared and k < c0 - 1 else actions[:, k]
             window = ([anchor] * self.history_frames + history)[-self.history_frames:]
             t = k - (c0 - 1)  # index of the predicted frame; < 0: a context frame's own prediction
-            # Once the context is read, every planning step has the same shapes: one compiled graph, which
-            # also unpacks the frame's pixel phases into full images.
-            compiled = self._compiled_step() if planning and k >= c0 and batch >= COMPILE_MIN_BATCH else None
+            # From the last context frame on, every planning step is one compiled graph (which also unpacks
+            # the frame's pixel phases into full images). A graph is compiled for one set of shapes and
+            # strides, so its inputs come at the full batch and contiguous: at the last context frame the
+            # image, state, frame and first-layer memory are still the shared batch-1 context.
+            compiled = (self._compiled_step() if planning and k >= c0 - 1 and memory is not None
+                        and batch >= COMPILE_MIN_BATCH else None)
             if compiled is not None:
-                # A graph is compiled for one set of shapes and strides: the first compiled step's image is a
-                # view into the result, and its first-layer memory and window may still be at batch 1.
                 memory = [(full_batch(h, batch), full_batch(c, batch)) for h, c in memory]
                 window = [full_batch(f, batch) for f in window]
-                frame, state, memory, image, maps = compiled(image.contiguous(), state, action, memory, frame,
-                                                             anchor, window, frames)
+                frame, state, memory, image, maps = compiled(
+                    full_batch(image, batch), full_batch(state, batch), action, memory, full_batch(frame, batch),
+                    anchor, window, frames)
                 history = (history + [frame])[-self.history_frames:]
                 out.images[:, t], out.pixel_dists[:, t], out.states[:, t] = image, maps, state
                 continue

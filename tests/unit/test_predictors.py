@@ -358,7 +358,7 @@ def test_compiled_planning_steps_equal_eager(name, monkeypatch):
         assert steps == []
         graphs = compiled_counts()
         compiled = model.forward_with_states(images, states, actions, maps)
-    assert len(steps) == 4 - 1  # every predicted step after the first (the one that reads the context)
+    assert len(steps) == 4  # every step that predicts a frame
     assert compiled_counts() > graphs and not model_module._COMPILE_FAILED
     torch.testing.assert_close(compiled.images, eager.images, atol=1e-5, rtol=1e-5)
     torch.testing.assert_close(compiled.pixel_dists, eager.pixel_dists, atol=1e-6, rtol=1e-4)
