@@ -192,8 +192,10 @@ def main(argv=None) -> int:
               f"maps {diff_maps:.2e}")
         # The paper model trains on a batch of 4, scaled linearly to 32 (said in the JSON).
         batch = 4 if args.quick or size == "paper" else 32
+        train_repeats = 1 if args.quick else 3
         entry["training"] = {"batch": 32, "measured_batch": batch, "window_frames": horizon,
-                             **bench_training(args.name, params, batch, horizon, 1)}
+                             "timed": f"best of {train_repeats} steps after a warm-up step",
+                             **bench_training(args.name, params, batch, horizon, train_repeats)}
         for autocast in ("none", "bf16"):
             timing = entry["training"][autocast]
             timing["iteration_s"] *= 32 / batch
