@@ -11,12 +11,19 @@ missing=()
 for pkg in libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 g++; do
     dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
 done
-include=$("$PYTHON" -c "import sysconfig; print(sysconfig.get_paths()['include'])")
-[ -f "$include/Python.h" ] || missing+=(python3-dev)
+SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
 if [ ${#missing[@]} -gt 0 ]; then
     echo "installing system packages: ${missing[*]}"
-    SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
     $SUDO apt-get update -qq && $SUDO apt-get install -y -qq "${missing[@]}"
+fi
+# The headers of this very Python (an interpreter apt does not manage has its own; if they cannot be
+# installed, planning still works: torch.compile then warns once and the predictor runs eager).
+include=$("$PYTHON" -c "import sysconfig; print(sysconfig.get_paths()['include'])")
+if [ ! -f "$include/Python.h" ]; then
+    headers=$("$PYTHON" -c "import sys; print(f'python{sys.version_info[0]}.{sys.version_info[1]}-dev')")
+    echo "installing $headers (Python.h, for torch.compile)"
+    { $SUDO apt-get update -qq && $SUDO apt-get install -y -qq "$headers"; } \
+        || echo "warning: could not install $headers; compiled planning will fall back to eager"
 fi
 
 [ -x "$VENV/bin/python" ] || "$PYTHON" -m venv "$VENV"

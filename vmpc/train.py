@@ -22,13 +22,14 @@ import numpy as np
 import torch
 from pydantic import Field, field_validator
 
+from vmpc.checkpoint import RUNTIME_FIELDS
 from vmpc.errors import CheckpointError, ConfigError, DataError, RecipeError, VmpcError
 from vmpc.interfaces import ComponentConfig, path_field
 
 STATE_FILE = "train_state.pt"
 STATE_FORMAT = "vmpc-train-state-1"
 # Predictor options that may change between a run and its resumption (they do not shape the weights).
-RUNTIME_PARAMS = {"device", "autocast", "checkpoint"}
+RUNTIME_PARAMS = {*RUNTIME_FIELDS, "checkpoint"}
 
 
 class TrainConfig(ComponentConfig):

@@ -50,6 +50,17 @@ COMPILE_MIN_BATCH = 8
 _COMPILE_FAILED = False  # set once torch.compile has failed in this process
 
 
+def _raise_recompile_limit(at_least: int = 64) -> None:
+    """Every predictor instance, class and chunk shape is one entry in dynamo's cache of the shared
+    `_planning_step` code (default limit 8, past which it silently runs eager): a benchmark suite with
+    several methods needs more."""
+    config = torch._dynamo.config
+    for name in ("recompile_limit", "cache_size_limit"):
+        if hasattr(config, name) and getattr(config, name) < at_least:
+            setattr(config, name, at_least)
+            return
+
+
 def _inductor_options() -> dict:
     """Inductor's default inlines a cheap pointwise result into each of its readers; here that recomputes
     every softmax'd kernel tap once per channel and phase (measured: the softmax + taps kernel 4.5 -> 2.1 ms
@@ -729,11 +740,12 @@ class AdvectionPredictor(VideoPredictor):
         return frame, state, memory, frames.image(frame), frames.maps(frame)
 
     def _compiled_step(self):
-        """`_step` through torch.compile (config `compile`), or None: not asked for, or compiling failed
-        once in this process (then planning stays eager, with one warning)."""
+        """`_planning_step` through torch.compile (config `compile`), or None: not asked for, or compiling
+        failed once in this process (then roll-outs stay eager, with one warning)."""
         if not self.config.compile or _COMPILE_FAILED:
             return None
         if self._compiled is None:
+            _raise_recompile_limit()
             self._compiled = torch.compile(self._planning_step, dynamic=False, options=_inductor_options())
         return self._guarded_compiled
 
@@ -741,12 +753,15 @@ class AdvectionPredictor(VideoPredictor):
         global _COMPILE_FAILED
         try:
             return self._compiled(*args)
+        except torch.OutOfMemoryError:
+            raise
         except Exception as error:  # a missing C++ compiler, an unsupported backend: eager is correct
+            result = self._planning_step(*args)  # a genuine error (bad input) raises here, as it would eager
             _COMPILE_FAILED = True
-            warnings.warn(f"torch.compile of the planning step failed ({type(error).__name__}: "
-                          f"{str(error).splitlines()[0] if str(error) else ''}); planning runs eager",
-                          stacklevel=2)
-            return self._planning_step(*args)
+            first_line = str(error).splitlines()[0] if str(error) else ""
+            warnings.warn(f"torch.compile of the planning step failed ({type(error).__name__}: {first_line}); "
+                          "planning runs eager", stacklevel=2)
+            return result
 
     def _sample(self, frame, state, ground_truth, ground_truth_states, use_truth, k):
         """Scheduled sampling: per sample, the true frame (and state) instead of the model's own."""

@@ -338,13 +338,19 @@ def compiled_counts():
     return counters["stats"]["unique_graphs"]
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_compiled_planning_steps_equal_eager(name, monkeypatch):
+@pytest.mark.parametrize(("name", "autocast"), [(name, "none") for name in NAMES] + [("sna", "bf16")])
+def test_compiled_planning_steps_equal_eager(name, autocast, monkeypatch):
     """Chunks of >= COMPILE_MIN_BATCH sequences run their predicted steps through torch.compile (inductor):
-    the numbers are the eager ones, the compiled graph really ran, and smaller chunks stay eager."""
+    the numbers are the eager ones (bf16: to its rounding), every step ran in one compiled graph without
+    graph breaks, and smaller chunks stay eager."""
+    from torch._dynamo.utils import counters
+
     torch._dynamo.reset()  # a fresh cache: no earlier test's graphs, no recompile limit reached
+    counters.clear()
+    monkeypatch.setattr(model_module, "_COMPILE_FAILED", False)
     model = randomise(registry.create("predictor", name, {**SMALL, "head_stride": 2, "dna_dilation": 2,
-                                                          "inference_chunk": 0}), scale=0.25)
+                                                          "inference_chunk": 0, "autocast": autocast}),
+                      scale=0.25)
     images, states, actions, maps = inputs(batch=model_module.COMPILE_MIN_BATCH, frames=4, points=2)
     images, states, maps = images[:1], states[:1], maps[:1]
     actions[:, :C0 - 1] = actions[:1, :C0 - 1]
@@ -359,10 +365,14 @@ def test_compiled_planning_steps_equal_eager(name, monkeypatch):
         graphs = compiled_counts()
         compiled = model.forward_with_states(images, states, actions, maps)
     assert len(steps) == 4  # every step that predicts a frame
-    assert compiled_counts() > graphs and not model_module._COMPILE_FAILED
-    torch.testing.assert_close(compiled.images, eager.images, atol=1e-5, rtol=1e-5)
-    torch.testing.assert_close(compiled.pixel_dists, eager.pixel_dists, atol=1e-6, rtol=1e-4)
-    torch.testing.assert_close(compiled.states, eager.states, atol=1e-5, rtol=1e-5)
+    assert compiled_counts() == graphs + 1 and not counters["graph_break"]  # one graph for all of them
+    assert not model_module._COMPILE_FAILED
+    exact = autocast == "none"
+    torch.testing.assert_close(compiled.images, eager.images, atol=1e-5 if exact else 1e-2, rtol=1e-5)
+    torch.testing.assert_close(compiled.pixel_dists, eager.pixel_dists, atol=1e-6 if exact else 2e-3, rtol=1e-4)
+    # bf16: the compiled graph skips some intermediate bf16 roundings; random weights amplify that in the
+    # state (here up to 0.09 of ~0.8; the trained sna checkpoint: 0.004, pixel expectations 0.1 px)
+    torch.testing.assert_close(compiled.states, eager.states, atol=1e-5 if exact else 0.15, rtol=1e-5)
 
 
 def test_planning_stays_eager_when_compiling_fails(monkeypatch):
