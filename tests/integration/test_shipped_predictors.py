@@ -29,7 +29,7 @@ def env():
 
 
 @pytest.mark.parametrize("name", ["sna-push64.pt", "dna-push64.pt", "cdna-push64.pt",
-                                  "sna-transformed-push64.pt"])
+                                  "sna-transformed-push64.pt", "sna-general-push64.pt"])
 def test_pixel_maps_follow_a_pushed_object(env, name):
     torch.set_num_threads(1)
     predictor = checkpoint.load(ROOT / "checkpoints" / name)

@@ -113,7 +113,8 @@ def test_relative_paths_resolve_against_recipe_folder_then_repo_root(tmp_path, r
 
 
 # Checkpoints committed under checkpoints/ (the other predictors' recipes point at files training will add).
-SHIPPED_CHECKPOINTS = ["sna-push64.pt", "dna-push64.pt", "cdna-push64.pt", "sna-transformed-push64.pt"]
+SHIPPED_CHECKPOINTS = ["sna-push64.pt", "dna-push64.pt", "cdna-push64.pt", "sna-transformed-push64.pt",
+                       "sna-general-push64.pt"]
 
 
 def test_shipped_checkpoints_are_there(root):
