@@ -733,10 +733,9 @@ class AdvectionPredictor(VideoPredictor):
         state = broadcast_batch(state, state_in)[0] + self.state_head(state_in)  # residual next state
         return frame, state, memory
 
-    def _planning_step(self, *args):
+    def _planning_step(self, image, state, action, memory, frame, anchor, window, frames):
         """`_step`, then the new frame's image and pixel maps as full (B, 3|P, H, W) tensors."""
-        frame, state, memory = self._step(*args)
-        frames = args[-1]
+        frame, state, memory = self._step(image, state, action, memory, frame, anchor, window, frames)
         return frame, state, memory, frames.image(frame), frames.maps(frame)
 
     def _compiled_step(self):
