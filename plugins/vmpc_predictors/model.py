@@ -506,8 +506,8 @@ class PhaseFrames(FullFrames):
         batch = max(masks.shape[0], *(c.shape[0] for c in candidates))
         channels, phases = candidates[0].shape[1:3]
         cores = [self.core(c) for c in candidates]
-        if torch.compiler.is_compiling():  # functional: the compiler fuses the sum and the padding
-            return F.pad(composite(cores, masks[:, :, None]), (self.r,) * 4)
+        if torch.compiler.is_compiling():  # the interior only: `_planning_step` writes it into a padded buffer
+            return composite(cores, masks[:, :, None])
         out = masks.new_zeros(batch, channels, phases, self.h + 2 * self.r, self.w + 2 * self.r)
         composite(cores, masks[:, :, None], out=self.core(out))
         return out
@@ -524,6 +524,14 @@ class Rollout(NamedTuple):
     images: Tensor  # (B, T, 3, H, W) predicted frames C0 .. C0+T-1
     pixel_dists: Tensor  # (B, T, P, H, W)
     states: Tensor  # (B, T, S) predicted states at the same frames (for the training state loss)
+
+
+class StepOutputs(NamedTuple):
+    """Where a compiled planning step writes its results (see `_planning_step`)."""
+
+    frame: Tensor  # (B, 3+P, s*s, h+2r, w+2r) a zero-bordered phase frame; the step writes its interior
+    image: Tensor  # (B, 3, H, W)
+    maps: Tensor  # (B, P, H, W)
 
 
 class Heads(NamedTuple):
@@ -665,7 +673,7 @@ class AdvectionPredictor(VideoPredictor):
             out_images, out_maps, out_states = [], [], []
 
         memory, history = None, []
-        anchor = None
+        anchor, buffers = None, None
         frame, image, state = None, None, None
         for k in range(steps):
             if k < c0:
@@ -693,12 +701,18 @@ class AdvectionPredictor(VideoPredictor):
                         and batch >= COMPILE_MIN_BATCH else None)
             if compiled is not None:
                 memory = [(full_batch(h, batch), full_batch(c, batch)) for h, c in memory]
-                window = [full_batch(f, batch) for f in window]
-                frame, state, memory, image, maps = compiled(
-                    full_batch(image, batch), full_batch(state, batch), action, memory, full_batch(frame, batch),
-                    anchor, window, frames)
+                window = [full_batch(f, batch) for f in window]  # (no copy once a frame is the model's own)
+                if buffers is None:
+                    # Frames rotate through zero-bordered buffers that the compiled step writes the interior
+                    # of; one more than the window, so that no buffer is written while a step still reads it.
+                    buffers = [torch.zeros_like(window[-1]) for _ in range(self.history_frames + 1)]
+                frame = buffers[t % len(buffers)]
+                into = StepOutputs(frame, out.images[:, t], out.pixel_dists[:, t])
+                # (window[-1] is the current frame)
+                state, memory = compiled(full_batch(state, batch), action, memory, window[-1], anchor, window,
+                                         frames, into)
                 history = (history + [frame])[-self.history_frames:]
-                out.images[:, t], out.pixel_dists[:, t], out.states[:, t] = image, maps, state
+                image, out.states[:, t] = into.image, state  # (the image for an eager step after a fallback)
                 continue
             frame, state, memory = self._step(image, state, action, memory, frame, anchor, window, frames)
             history = (history + [frame])[-self.history_frames:]
@@ -733,10 +747,17 @@ class AdvectionPredictor(VideoPredictor):
         state = broadcast_batch(state, state_in)[0] + self.state_head(state_in)  # residual next state
         return frame, state, memory
 
-    def _planning_step(self, image, state, action, memory, frame, anchor, window, frames):
-        """`_step`, then the new frame's image and pixel maps as full (B, 3|P, H, W) tensors."""
+    def _planning_step(self, state, action, memory, frame, anchor, window, frames, into: StepOutputs):
+        """`_step` from a padded phase frame, writing in place: the new frame into the interior of the
+        zero-bordered `into.frame`, its image and pixel maps as full frames into `into.image` and `into.maps`
+        (views of the result); -> (state, memory). Writing into the result (not returning tensors to copy
+        there) and leaving the border alone (not padding again) each save a pass over the frame."""
+        image = frames.image(frame)  # the trunk's input, unpacked from the phases
         frame, state, memory = self._step(image, state, action, memory, frame, anchor, window, frames)
-        return frame, state, memory, frames.image(frame), frames.maps(frame)
+        frames.core(into.frame).copy_(frames.core(frame))
+        frames.image(frame, out=into.image)
+        frames.maps(frame, out=into.maps)
+        return state, memory
 
     def _compiled_step(self):
         """`_planning_step` through torch.compile (config `compile`), or None: not asked for, or compiling

@@ -4,7 +4,7 @@ import pytest
 import torch
 import vmpc_predictors.model as model_module
 from torch.utils.flop_counter import FlopCounterMode
-from vmpc_predictors.model import FullFrames, PhaseFrames, apply_image_kernels, apply_pixel_kernels
+from vmpc_predictors.model import FullFrames, PhaseFrames, Rollout, apply_image_kernels, apply_pixel_kernels
 
 from vmpc import registry
 from vmpc.interfaces import Prediction
@@ -367,12 +367,21 @@ def test_compiled_planning_steps_equal_eager(name, autocast, monkeypatch):
     assert len(steps) == 4  # every step that predicts a frame
     assert compiled_counts() == graphs + 1 and not counters["graph_break"]  # one graph for all of them
     assert not model_module._COMPILE_FAILED
-    exact = autocast == "none"
-    torch.testing.assert_close(compiled.images, eager.images, atol=1e-5 if exact else 1e-2, rtol=1e-5)
-    torch.testing.assert_close(compiled.pixel_dists, eager.pixel_dists, atol=1e-6 if exact else 2e-3, rtol=1e-4)
-    # bf16: the compiled graph skips some intermediate bf16 roundings; random weights amplify that in the
-    # state (here up to 0.09 of ~0.8; the trained sna checkpoint: 0.004, pixel expectations 0.1 px)
-    torch.testing.assert_close(compiled.states, eager.states, atol=1e-5 if exact else 0.15, rtol=1e-5)
+    if autocast == "none":
+        torch.testing.assert_close(compiled.images, eager.images, atol=1e-5, rtol=1e-5)
+        torch.testing.assert_close(compiled.pixel_dists, eager.pixel_dists, atol=1e-6, rtol=1e-4)
+        torch.testing.assert_close(compiled.states, eager.states, atol=1e-5, rtol=1e-5)
+        return
+    # bf16: the compiled graph rounds to bf16 in other places than eager does, so neither equals the other;
+    # it must be as close to the float32 numbers as eager bf16 is (random weights amplify rounding: eager
+    # bf16 is 0.008-0.05 off in the images here; the trained sna checkpoint: pixel expectations 0.1 px)
+    with torch.inference_mode():
+        model.config.compile, model.config.autocast = False, "none"
+        exact = model.forward_with_states(images, states, actions, maps)
+    for field in Rollout._fields:
+        error = {name: (getattr(result, field) - getattr(exact, field)).abs().max().item()
+                 for name, result in (("compiled", compiled), ("eager", eager))}
+        assert 0 < error["compiled"] <= 2 * error["eager"] + 1e-3, (field, error)
 
 
 def test_planning_stays_eager_when_compiling_fails(monkeypatch):
