@@ -100,6 +100,9 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return EXIT_USER_ERROR if args.command else 0
+    from vmpc.malloc import keep_freed_memory
+
+    keep_freed_memory()  # planning, training and collection reuse their freed buffers (see vmpc/malloc.py)
     try:
         func = _resolve(args.func)
         if getattr(args, "needs_recipe", False):

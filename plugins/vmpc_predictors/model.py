@@ -27,6 +27,7 @@ from pydantic import Field, field_validator, model_validator
 from torch import Tensor, nn
 
 from vmpc.interfaces import ComponentConfig, Prediction, VideoPredictor, path_field
+from vmpc.malloc import keep_freed_memory
 
 # ----------------------------------------------------------------------------------------------------------
 # 1. Config
@@ -555,6 +556,7 @@ class AdvectionPredictor(VideoPredictor):
 
     def __init__(self, config: Config):
         super().__init__()
+        keep_freed_memory()  # a step's buffers are reused, not page-faulted in again (vmpc/malloc.py)
         ckpt = None
         if config.checkpoint is not None:
             from vmpc import checkpoint
