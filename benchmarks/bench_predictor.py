@@ -3,7 +3,8 @@
     .venv/bin/python benchmarks/bench_predictor.py [--quick] [--out benchmarks/results/predictor.json]
 
 A CEM iteration is one forward pass over `samples` action sequences of `horizon` predicted frames from one
-shared context (images at batch 1, as the planner passes them); an MPC step is `iterations` of those. The
+shared context (images at batch 1, as the planner passes them), pixel maps only (the planner's candidates
+are predicted with `with_images=False`); an MPC step is `iterations` of those. The
 paper-size model is timed on fewer samples and scaled linearly to 200 (it says so in the JSON). Training is
 forward + backward + Adam on random data. The machine is shared; the load average is recorded.
 """
@@ -82,8 +83,8 @@ def bench_planning(name, params, samples, horizon, repeats):
         images, states, actions, maps = planning_inputs(samples, horizon)
         variants = [(autocast, False)] + ([("bf16+compile", True)] if autocast == "bf16" else [])
         with torch.inference_mode():
-            def run():
-                return model(images, states, actions, maps)  # noqa: B023
+            def run():  # as the planner asks for its candidates: pixel maps only
+                return model(images, states, actions, maps, with_images=False)  # noqa: B023
             times = {key: [] for key, _ in variants}
             first = {}
             for key, compiled in variants:  # first calls: warm-up, and for the compiled one its compiling
@@ -153,7 +154,8 @@ def main(argv=None) -> int:
         "predictor": args.name, "torch": torch.__version__, "threads": torch.get_num_threads(),
         "cpu": platform.processor() or platform.machine(), "load_average_before": os.getloadavg(),
         "matmul_2048_gflops": matmul,
-        "cem_iteration": f"{samples} samples x {horizon} predicted frames, context at batch 1",
+        "cem_iteration": f"{samples} samples x {horizon} predicted frames, context at batch 1, pixel maps "
+                         "only (with_images=False, as the planner asks for its candidates)",
         "mpc_step": f"{iterations} CEM iterations", "configs": {},
     }
     plans = [(size, n) for size, n in (("compact", 8 if args.quick else samples), ("paper", 8 if args.quick else 10))

@@ -23,7 +23,7 @@ except ImportError:  # pragma: no cover
 
 
 class Prediction(NamedTuple):
-    images: Tensor  # (B, T, 3, H, W) predicted frames t+1..t+T
+    images: Tensor | None  # (B, T, 3, H, W) predicted frames t+1..t+T (None if asked for with_images=False)
     pixel_dists: Tensor  # (B, T, P, H, W) propagated designated-pixel distributions
 
 
@@ -39,6 +39,9 @@ class VideoPredictor(_Module):  # kind "predictor"
     # Optional: True if forward() also takes images/states/pixel_dists of batch 1 against B action sequences
     # (the planner then passes the shared context once instead of B copies).
     batch_one_context: ClassVar[bool] = False
+    # Optional: True if forward() takes `with_images=False` and then returns Prediction(None, pixel_dists):
+    # costs read only the pixel maps, so the planner's candidate roll-outs need not store predicted frames.
+    can_skip_images: ClassVar[bool] = False
 
     def forward(self, images, states, actions, pixel_dists=None, *, ground_truth=None,
                 sampling_prob=0.0) -> Prediction:

@@ -382,17 +382,19 @@ def _plan(predictor, cost, optimizer, sampler, mpc, context, p0, goals, generato
     device = p0.device
     images, states, history = (t.to(device) for t in context)  # (C0, 3, H, W), (C0, S), (C0-1, A)
 
-    def predict(actions):  # (n, T, A) -> Prediction with (n, T, ...) tensors
+    def predict(actions, with_images=True):  # (n, T, A) -> Prediction with (n, T, ...) tensors
         n = actions.shape[0]
         actions = actions.to(device=device, dtype=torch.float32)
         full = torch.cat([history.expand(n, *history.shape), actions], 1) if history.numel() else actions
+        # the candidates' costs read only pixel maps: a predictor that can skips storing their frames
+        kwargs = {} if with_images or not getattr(predictor, "can_skip_images", False) else {"with_images": False}
         if getattr(predictor, "batch_one_context", False):  # it runs the shared warm-up once
-            return predictor(images[None], states[None], full, p0[None])  # full: (n, C0-1+T, A)
+            return predictor(images[None], states[None], full, p0[None], **kwargs)  # full: (n, C0-1+T, A)
         return predictor(images.expand(n, *images.shape), states.expand(n, *states.shape), full,
-                         p0.expand(n, *p0.shape))
+                         p0.expand(n, *p0.shape), **kwargs)
 
     def objective(actions):  # (n, T, A) -> (n,)
-        prediction = clock.timed("predictor_s", predict, actions)
+        prediction = clock.timed("predictor_s", predict, actions, False)
         return clock.timed("cost_s", cost, prediction.pixel_dists, goals).cpu()
 
     with torch.inference_mode():

@@ -531,7 +531,7 @@ class StepOutputs(NamedTuple):
     """Where a compiled planning step writes its results (see `_planning_step`)."""
 
     frame: Tensor  # (B, 3+P, s*s, h+2r, w+2r) a zero-bordered phase frame; the step writes its interior
-    image: Tensor  # (B, 3, H, W)
+    image: Tensor | None  # (B, 3, H, W); None: not stored
     maps: Tensor  # (B, P, H, W)
 
 
@@ -552,6 +552,7 @@ class AdvectionPredictor(VideoPredictor):
 
     Config: ClassVar[type[Config]] = Config
     batch_one_context: ClassVar[bool] = True
+    can_skip_images: ClassVar[bool] = True
     history_frames: ClassVar[int] = 1  # past frames the compositing looks at (sna-general: its window)
 
     def __init__(self, config: Config):
@@ -613,22 +614,25 @@ class AdvectionPredictor(VideoPredictor):
 
     # --- the roll-out ---------------------------------------------------------------------------------------
     def forward(self, images, states, actions, pixel_dists=None, *, ground_truth=None,
-                sampling_prob=0.0) -> Prediction:
+                sampling_prob=0.0, with_images=True) -> Prediction:
+        """`with_images=False`: Prediction(None, pixel_dists); without autograd the roll-out then stores no
+        predicted frames (the planner's candidates: their costs read only the pixel maps)."""
         self._check_lengths(images, states, actions)
         chunk, batch = self.config.inference_chunk, actions.shape[0]
         if torch.is_grad_enabled() or not chunk or batch <= chunk:
             rollout = self.forward_with_states(images, states, actions, pixel_dists, ground_truth=ground_truth,
-                                               sampling_prob=sampling_prob)
-            return Prediction(rollout.images, rollout.pixel_dists)
+                                               sampling_prob=sampling_prob, with_images=with_images)
+            return Prediction(rollout.images if with_images else None, rollout.pixel_dists)
         # Planning: `chunk` action sequences at a time bound the memory of a step; every chunk writes its
         # slice of the preallocated output.
-        out = self._empty_rollout(images, states, actions, pixel_dists)
+        out = self._empty_rollout(images, states, actions, pixel_dists, with_images)
         for start in range(0, batch, chunk):
             part = slice(start, start + chunk)
             inputs = [t if t is None or t.shape[0] == 1 else t[part]  # batch 1 is shared by all chunks
                       for t in (images, states, pixel_dists, ground_truth)]
             self.forward_with_states(inputs[0], inputs[1], actions[part], inputs[2], ground_truth=inputs[3],
-                                     sampling_prob=sampling_prob, out=Rollout(*(t[part] for t in out)))
+                                     sampling_prob=sampling_prob, with_images=with_images,
+                                     out=Rollout(*(None if t is None else t[part] for t in out)))
         return Prediction(out.images, out.pixel_dists)
 
     def _check_lengths(self, images, states, actions) -> None:
@@ -637,22 +641,24 @@ class AdvectionPredictor(VideoPredictor):
             raise ValueError(f"need {c0} context frames and states and >= {c0} actions (got "
                              f"{images.shape[1]}, {states.shape[1]}, {actions.shape[1]})")
 
-    def _empty_rollout(self, images, states, actions, pixel_dists) -> Rollout:
+    def _empty_rollout(self, images, states, actions, pixel_dists, with_images=True) -> Rollout:
         batch, steps = actions.shape[0], actions.shape[1] - self.context_frames + 1
         maps = 0 if pixel_dists is None else pixel_dists.shape[1]
         size = images.shape[-2:]
         dtype = torch.promote_types(images.dtype, torch.float32)  # what the float32 compositing returns
-        return Rollout(images.new_empty(batch, steps, 3, *size, dtype=dtype),
+        return Rollout(images.new_empty(batch, steps, 3, *size, dtype=dtype) if with_images else None,
                        images.new_empty(batch, steps, maps, *size, dtype=dtype),
                        states.new_empty(batch, steps, states.shape[-1], dtype=torch.float32))
 
     def forward_with_states(self, images, states, actions, pixel_dists=None, *, ground_truth=None,
-                            ground_truth_states=None, sampling_prob=0.0, out: Rollout | None = None) -> Rollout:
+                            ground_truth_states=None, sampling_prob=0.0, out: Rollout | None = None,
+                            with_images=True) -> Rollout:
         """images (B|1, C0, 3, H, W); states (B|1, C0, S); actions (B, C0+T-1, A);
         pixel_dists (B|1, P, H, W) at frame C0-1 or None; ground_truth (B, >=C0+T-1, 3, H, W) true frames
         0.. and ground_truth_states (B, >=C0+T-1, S) for scheduled sampling. Images of batch 1 are
         expanded against a batch of action sequences only where they first differ. `out`: tensors of the
-        result's shapes to write it into."""
+        result's shapes to write it into. `with_images=False`: planning stores no predicted frames (the
+        result's images are None; with autograd they are kept regardless)."""
         self._check_lengths(images, states, actions)
         c0 = self.context_frames
         steps = actions.shape[1]
@@ -670,7 +676,8 @@ class AdvectionPredictor(VideoPredictor):
         planning = not torch.is_grad_enabled() and use_truth is None and PhaseFrames.applies(self.config)
         frames = (PhaseFrames if planning else FullFrames)(self.config, height, width)
         if planning:  # each step writes its frame into the result (autograd needs the list and a stack)
-            out = out if out is not None else self._empty_rollout(images, states, actions, pixel_dists)
+            out = out if out is not None else self._empty_rollout(images, states, actions, pixel_dists,
+                                                                   with_images)
         else:
             out_images, out_maps, out_states = [], [], []
 
@@ -709,18 +716,20 @@ class AdvectionPredictor(VideoPredictor):
                     # of; one more than the window, so that no buffer is written while a step still reads it.
                     buffers = [torch.zeros_like(window[-1]) for _ in range(self.history_frames + 1)]
                 frame = buffers[t % len(buffers)]
-                into = StepOutputs(frame, out.images[:, t], out.pixel_dists[:, t])
+                into = StepOutputs(frame, None if out.images is None else out.images[:, t], out.pixel_dists[:, t])
                 # (window[-1] is the current frame)
                 state, memory = compiled(full_batch(state, batch), action, memory, window[-1], anchor, window,
                                          frames, into)
                 history = (history + [frame])[-self.history_frames:]
                 image, out.states[:, t] = into.image, state  # (the image for an eager step after a fallback)
                 continue
+            if image is None:  # after a compiled step that stored no image
+                image = frames.image(frame)
             frame, state, memory = self._step(image, state, action, memory, frame, anchor, window, frames)
             history = (history + [frame])[-self.history_frames:]
             if planning:
                 if t >= 0:  # (a context frame's own prediction is not used: the next step reads the real one)
-                    image = frames.image(frame, out=out.images[:, t])
+                    image = frames.image(frame, out=None if out.images is None else out.images[:, t])
                     frames.maps(frame, out=out.pixel_dists[:, t])
                     out.states[:, t] = state
                 continue
@@ -757,7 +766,8 @@ class AdvectionPredictor(VideoPredictor):
         image = frames.image(frame)  # the trunk's input, unpacked from the phases
         frame, state, memory = self._step(image, state, action, memory, frame, anchor, window, frames)
         frames.core(into.frame).copy_(frames.core(frame))
-        frames.image(frame, out=into.image)
+        if into.image is not None:
+            frames.image(frame, out=into.image)
         frames.maps(frame, out=into.maps)
         return state, memory
 

@@ -417,3 +417,26 @@ def test_timing_summary_has_the_median_step_beside_the_mean():
     assert summary["mean_per_step"]["predictor_s"] == pytest.approx(11.0)
     assert summary["median_per_step"]["predictor_s"] == pytest.approx(1.0)
     assert summary["total"]["predictor_s"] == pytest.approx(33.0)
+
+
+class ImageSkippingPredictor(AnalyticPredictor):
+    can_skip_images = True
+
+    def __init__(self):
+        super().__init__()
+        self.with_images = []
+
+    def forward(self, images, states, actions, pixel_dists=None, *, with_images=True, **kwargs):
+        self.with_images.append(with_images)
+        prediction = super().forward(images, states, actions, pixel_dists, **kwargs)
+        return prediction if with_images else Prediction(None, prediction.pixel_dists)
+
+
+def test_candidates_are_predicted_without_images_and_the_chosen_plan_with_them():
+    env, parts = FakeEnv(), {**components(), "predictor": ImageSkippingPredictor()}
+    task = env.tasks("push-seen")[1]
+    episode = run_episode(env, task, MpcConfig(horizon=3, steps=2), seed=0, progress=False, **parts)
+    calls = parts["predictor"].with_images
+    assert calls == [False, False, True] * 2  # per step: 2 CEM iterations, then the chosen plan once more
+    assert all(plan.images is not None and plan.images.shape == (3, SIZE, SIZE, 3) for plan in episode.plans)
+    assert episode.metrics["final_distance_px"] < episode.metrics["initial_distance_px"]

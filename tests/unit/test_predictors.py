@@ -1,5 +1,7 @@
 """The five built-in predictors: shapes, normalised pixel maps, identity and skip behaviour, learning."""
 
+import warnings
+
 import pytest
 import torch
 import vmpc_predictors.model as model_module
@@ -404,3 +406,36 @@ def test_planning_stays_eager_when_compiling_fails(monkeypatch):
         eager = model(images, states, actions, maps)
     assert model_module._COMPILE_FAILED and model._compiled_step() is None
     torch.testing.assert_close(planned.pixel_dists, eager.pixel_dists, atol=0, rtol=0)
+
+
+@pytest.mark.parametrize("name", ["sna", "sna-general"])
+@pytest.mark.parametrize("mode", ["eager", "compiled", "fallback"])
+def test_with_images_false_gives_the_same_pixel_maps_and_no_images(name, mode, monkeypatch):
+    """The planner's candidates: no predicted frames stored, the pixel maps unchanged - eager, compiled, and
+    eager again after a compile failure (whose later steps need the image the compiled step did not store)."""
+    torch._dynamo.reset()
+    monkeypatch.setattr(model_module, "_COMPILE_FAILED", False)
+    if mode == "fallback":
+        def broken_compile(fn, **kwargs):
+            def run(*args):
+                raise RuntimeError("no compiler here")
+            return run
+
+        monkeypatch.setattr(model_module.torch, "compile", broken_compile)
+    model = randomise(registry.create("predictor", name, {**SMALL, "head_stride": 2, "dna_dilation": 2,
+                                                          "inference_chunk": 8}), scale=0.25)
+    images, states, actions, maps = inputs(batch=16, frames=4, points=2)  # two chunks of 8
+    images, states, maps = images[:1], states[:1], maps[:1]
+    actions[:, :C0 - 1] = actions[:1, :C0 - 1]
+    with torch.inference_mode(), warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the fallback's one warning
+        model.config.compile = False
+        reference = model(images, states, actions, maps)
+        model.config.compile = mode != "eager"
+        maps_only = model(images, states, actions, maps, with_images=False)
+        full = model(images, states, actions, maps)
+    assert maps_only.images is None and full.images is not None
+    assert model_module._COMPILE_FAILED == (mode == "fallback")
+    torch.testing.assert_close(maps_only.pixel_dists, full.pixel_dists, atol=1e-6, rtol=1e-5)
+    torch.testing.assert_close(maps_only.pixel_dists, reference.pixel_dists, atol=1e-6, rtol=1e-4)
+    torch.testing.assert_close(full.images, reference.images, atol=1e-5, rtol=1e-5)
