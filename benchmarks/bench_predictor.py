@@ -184,10 +184,13 @@ def main(argv=None) -> int:
                   f"{iteration_s * iterations:7.2f} s  ({achieved:.1f} GFLOP/s, {achieved / peak:.1%} of "
                   "matmul)" + (f"  [measured on {measured_samples} samples, x{scale:.0f}]" * (scale != 1)))
         default = entry["planning"]["bf16+compile"]
-        entry["mpc_step_target_s"] = 3.0
-        entry["mpc_step_target_met"] = default["mpc_step_s"] <= 3.0
-        print(f"{size:8s} default (bf16+compile): MPC step {default['mpc_step_s']:.2f} s vs target <= 3 s: "
-              f"{'met' if entry['mpc_step_target_met'] else 'NOT met'}; first call "
+        if size == "compact":  # the target is for the compact default on this CPU
+            entry["mpc_step_target_s"] = 3.0
+            entry["mpc_step_target_met"] = default["mpc_step_s"] <= 3.0
+            verdict = f"vs target <= 3 s: {'met' if entry['mpc_step_target_met'] else 'NOT met'}"
+        else:
+            verdict = "(the 3 s target is for the compact default; this size is for GPUs)"
+        print(f"{size:8s} default (bf16+compile): MPC step {default['mpc_step_s']:.2f} s {verdict}; first call "
               f"{default['first_call_s']:.1f} s (compiling, at {measured_samples} samples)")
         diff_images = (predictions["none"].images - predictions["bf16"].images).abs().max().item()
         diff_maps = (predictions["none"].pixel_dists - predictions["bf16"].pixel_dists).abs().max().item()
