@@ -234,9 +234,11 @@ def main_probe(args) -> int:
     from vmpc import checkpoint
 
     torch.set_num_threads(args.threads)
+    names = [Path(path).name for path in args.checkpoints]
     predictors = {}
-    for path in args.checkpoints:  # a missing or damaged file is a one-line CheckpointError
-        predictors[Path(path).name] = checkpoint.load(path)
+    for path, name in zip(args.checkpoints, names, strict=True):  # a missing or damaged file: CheckpointError
+        # results are keyed by file name, or by the path where two files share one
+        predictors[name if names.count(name) == 1 else str(path)] = checkpoint.load(path)
     out = Path(args.out) if args.out else None
     env = _env(args.object_set, single=args.probe == "occlusion")
     results = {}

@@ -58,3 +58,22 @@ def test_occlusion_probe_records_a_hidden_pixel():
     assert not all(episode["visible"]) and episode["object_moved_px"] < 1.0
     assert len(episode["probability"]) == len(episode["visible"]) == result["steps"] - 1
     assert all(0.0 <= p <= 1.0 + 1e-5 for p in episode["probability"])
+
+
+def test_probe_keeps_two_checkpoints_that_share_a_file_name(tmp_path):
+    """An old and a retrained `cdna-push64.pt` side by side: one result each, keyed by path."""
+    import json
+    import shutil
+
+    from vmpc.cli import main
+
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    paths = []
+    for folder in ("old", "new"):
+        (tmp_path / folder).mkdir()
+        paths.append(tmp_path / folder / "cdna-push64.pt")
+        shutil.copy(ROOT / "checkpoints" / "cdna-push64.pt", paths[-1])
+    assert main(["probe", "follow", *map(str, paths), "--episodes", "1", "--out", str(tmp_path / "out")]) == 0
+    results = json.loads((tmp_path / "out" / "follow.json").read_text())
+    assert sorted(results) == sorted(map(str, paths))
+    assert results[str(paths[0])]["episodes"] == results[str(paths[1])]["episodes"]  # the same weights
