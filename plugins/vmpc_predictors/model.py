@@ -705,7 +705,7 @@ class AdvectionPredictor(VideoPredictor):
             # From the last context frame on, every planning step is one compiled graph (which also unpacks
             # the frame's pixel phases into full images). A graph is compiled for one set of shapes and
             # strides, so its inputs come at the full batch and contiguous: at the last context frame the
-            # image, state, frame and first-layer memory are still the shared batch-1 context.
+            # state, frame window and first-layer memory are still the shared batch-1 context.
             compiled = (self._compiled_step() if planning and k >= c0 - 1 and memory is not None
                         and batch >= COMPILE_MIN_BATCH else None)
             if compiled is not None:
