@@ -9,8 +9,10 @@ depended on which blocks it happened to free first.
 
 `keep_freed_memory()` fixes both thresholds: blocks up to 32 MiB (glibc's largest allowed mmap threshold on
 64-bit) come from the heap, and up to 1 GiB of free heap stays mapped for reuse. The cost is that the
-process keeps its peak heap (a few hundred MB when planning). It does nothing on other C libraries, when
-the user set MALLOC_MMAP_THRESHOLD_ / MALLOC_TRIM_THRESHOLD_ themselves, or with VMPC_MALLOC_TUNING=0.
+process keeps its peak heap (a few hundred MB when planning). The setting is process-wide and forked
+children (DataLoader and collection workers) inherit it. It does nothing on other C libraries, when the
+user set MALLOC_MMAP_THRESHOLD_ / MALLOC_TRIM_THRESHOLD_ or glibc.malloc.* GLIBC_TUNABLES themselves, or
+with VMPC_MALLOC_TUNING=0.
 """
 
 from __future__ import annotations
@@ -43,7 +45,8 @@ def keep_freed_memory() -> bool:
     global _tuned
     if _tuned:
         return True
-    if os.environ.get(OPT_OUT, "1") == "0" or any(name in os.environ for name in USER_SETTINGS):
+    if (os.environ.get(OPT_OUT, "1") == "0" or any(name in os.environ for name in USER_SETTINGS)
+            or "glibc.malloc." in os.environ.get("GLIBC_TUNABLES", "")):
         return False
     libc = glibc()
     if libc is None:

@@ -714,7 +714,8 @@ class AdvectionPredictor(VideoPredictor):
                 if buffers is None:
                     # Frames rotate through zero-bordered buffers that the compiled step writes the interior
                     # of; one more than the window, so that no buffer is written while a step still reads it.
-                    buffers = [torch.zeros_like(window[-1]) for _ in range(self.history_frames + 1)]
+                    buffers = [torch.zeros_like(window[-1], dtype=out.pixel_dists.dtype)  # float32, as eager
+                               for _ in range(self.history_frames + 1)]
                 frame = buffers[t % len(buffers)]
                 into = StepOutputs(frame, None if out.images is None else out.images[:, t], out.pixel_dists[:, t])
                 # (window[-1] is the current frame)
@@ -744,7 +745,8 @@ class AdvectionPredictor(VideoPredictor):
         if out is None:
             return rollout
         for result, part in zip(out, rollout, strict=True):
-            result.copy_(part)
+            if result is not None:  # (no images with_images=False)
+                result.copy_(part)
         return out
 
     def _step(self, image, state, action, memory, frame, anchor, window, frames):

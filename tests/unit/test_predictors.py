@@ -409,10 +409,12 @@ def test_planning_stays_eager_when_compiling_fails(monkeypatch):
 
 
 @pytest.mark.parametrize("name", ["sna", "sna-general"])
-@pytest.mark.parametrize("mode", ["eager", "compiled", "fallback"])
+@pytest.mark.parametrize("mode", ["eager", "compiled", "fallback", "full-frames"])
 def test_with_images_false_gives_the_same_pixel_maps_and_no_images(name, mode, monkeypatch):
-    """The planner's candidates: no predicted frames stored, the pixel maps unchanged - eager, compiled, and
-    eager again after a compile failure (whose later steps need the image the compiled step did not store)."""
+    """The planner's candidates: no predicted frames stored, the pixel maps unchanged - eager, compiled,
+    eager again after a compile failure (whose later steps need the image the compiled step did not store),
+    and on full frames (a stride that does not divide the dilation). 9 frames: sna-general's 4 rotating
+    buffers are each reused."""
     torch._dynamo.reset()
     monkeypatch.setattr(model_module, "_COMPILE_FAILED", False)
     if mode == "fallback":
@@ -422,16 +424,17 @@ def test_with_images_false_gives_the_same_pixel_maps_and_no_images(name, mode, m
             return run
 
         monkeypatch.setattr(model_module.torch, "compile", broken_compile)
-    model = randomise(registry.create("predictor", name, {**SMALL, "head_stride": 2, "dna_dilation": 2,
+    dilation = 1 if mode == "full-frames" else 2
+    model = randomise(registry.create("predictor", name, {**SMALL, "head_stride": 2, "dna_dilation": dilation,
                                                           "inference_chunk": 8}), scale=0.25)
-    images, states, actions, maps = inputs(batch=16, frames=4, points=2)  # two chunks of 8
+    images, states, actions, maps = inputs(batch=16, frames=9, points=2)  # two chunks of 8
     images, states, maps = images[:1], states[:1], maps[:1]
     actions[:, :C0 - 1] = actions[:1, :C0 - 1]
     with torch.inference_mode(), warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the fallback's one warning
         model.config.compile = False
         reference = model(images, states, actions, maps)
-        model.config.compile = mode != "eager"
+        model.config.compile = mode in ("compiled", "fallback")
         maps_only = model(images, states, actions, maps, with_images=False)
         full = model(images, states, actions, maps)
     assert maps_only.images is None and full.images is not None
