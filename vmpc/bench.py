@@ -33,6 +33,13 @@ from vmpc.errors import ConfigError, RecipeError, VmpcError
 from vmpc.interfaces import ComponentConfig, path_field
 
 METRICS = ("final_distance_px", "improvement_px", "stationary_improvement_px")
+GAP = "final_pixel_gap_px"  # per method: mean over episodes of the exploitation gap (episodes that measured it)
+
+
+def _gap(record: dict) -> float | None:
+    """An episode's mean |predicted - true| final designated pixel over its plans (None if not measured)."""
+    gap = record["metrics"].get("exploitation")
+    return None if not gap else gap["mean_final_pixel_gap_px"]
 
 
 class MethodConfig(ComponentConfig):
@@ -239,6 +246,9 @@ def summarize(suite: str, records: dict) -> dict:
             values = [r["metrics"][key] for r in recs if key in r["metrics"]]
             if values:
                 entry[key] = {"mean": float(np.mean(values)), "std": float(np.std(values))}
+        gaps = [g for g in map(_gap, recs) if g is not None]
+        if gaps:
+            entry[GAP] = {"mean": float(np.mean(gaps)), "std": float(np.std(gaps))}
         entry["episodes"] = len(recs)
         methods[method] = entry
     return {"suite": suite, "methods": methods}
@@ -253,11 +263,15 @@ def results_markdown(results: dict, records: dict) -> str:
     stationary = any("stationary_improvement_px" in m for m in results["methods"].values())
     header = ["method", "final distance (px)", "improvement (px)"]
     header += ["stationary improvement (px)"] if stationary else []
+    gap = any(GAP in m for m in results["methods"].values())
+    header += ["plan gap (px)"] if gap else []
     header += ["episodes", "s / step"]
     lines = [f"# {results['suite']}", "",
              "Mean ± std (population) over the suite's tasks; distances are true (simulator) positions of the "
              "designated pixels in the 64×64 image. Stationary improvement: minus how far a pixel that had to "
-             "stay put was pushed.", "",
+             "stay put was pushed." + (" Plan gap: how far each chosen plan's predicted final designated pixel "
+                                       "was from where the simulator puts it for the same actions (the "
+                                       "exploitation gap; mean over plans, then episodes)." if gap else ""), "",
              "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
 
     def cell(entry, key):
@@ -266,6 +280,7 @@ def results_markdown(results: dict, records: dict) -> str:
     for method, entry in results["methods"].items():
         row = [method, cell(entry, "final_distance_px"), cell(entry, "improvement_px")]
         row += [cell(entry, "stationary_improvement_px")] if stationary else []
+        row += [cell(entry, GAP)] if gap else []
         row += [str(entry["episodes"]), f"{_seconds_per_step(records[method]):.2f}"]
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines) + "\n"

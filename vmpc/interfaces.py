@@ -42,6 +42,13 @@ class VideoPredictor(_Module):  # kind "predictor"
     # Optional: True if forward() takes `with_images=False` and then returns Prediction(None, pixel_dists):
     # costs read only the pixel maps, so the planner's candidate roll-outs need not store predicted frames.
     can_skip_images: ClassVar[bool] = False
+    # Optional: True for a privileged predictor that reads the simulator itself (a ground-truth oracle). The
+    # MPC loop then calls attach(env, task) after every reset, before the first forward(); such a predictor
+    # needs an env with `can_save_state`.
+    needs_env: ClassVar[bool] = False
+
+    def attach(self, env, task) -> None:
+        """Give a `needs_env` predictor the env (just reset to `task`'s scene) its forward() reads from."""
 
     def forward(self, images, states, actions, pixel_dists=None, *, ground_truth=None,
                 sampling_prob=0.0) -> Prediction:
@@ -124,4 +131,28 @@ class Env:  # kind "env"; wraps robosuite
     def close(self) -> None:
         pass
 
+    def feasible_actions(self, actions, state):  # (n, T, A) -> (n, T, A), same type (tensor or array)
+        """Optional: `actions` as the env would really execute them from `state` (the observation's state
+        where the sequences start), e.g. with the clipping step() applies silently. The planner scores and
+        executes the projected sequences, so a predictor is never asked about actions the env would not
+        perform. The default executes every action as given."""
+        return actions
 
+    # Optional capability: the whole simulator state can be saved and restored. Privileged predictors
+    # (`sim-oracle`) and the MPC loop's exploitation gap (a chosen plan rolled out in the real simulator)
+    # need it.
+    can_save_state: ClassVar[bool] = False
+
+    def save_state(self):
+        """A picklable snapshot of everything step() depends on (physics, controller, the env's own
+        counters, the scene), to restore in this env or in another built from the same config."""
+        raise NotImplementedError
+
+    def restore_state(self, state) -> None:
+        raise NotImplementedError
+
+    def rollout(self, actions) -> dict:  # actions (T, A) -> object name -> (T+1, 3) world positions
+        """Where every scene object is now (row 0) and after each action of `actions`, executed from the
+        current state like step() but rendering nothing; the env is left exactly as it was (restore_state).
+        Needs `can_save_state`."""
+        raise NotImplementedError

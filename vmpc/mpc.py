@@ -11,7 +11,12 @@ One episode:
      is executed per plan), the carry-over of the paper.
   3. Plan: objective(actions (n, T, A)) -> predictor -> pixel_dists (n, T, P, H, W) -> cost(., goals) (n,).
      The optimizer returns the best sequence (T, A); `execute_steps` of it are executed (1 in the paper; set
-     it to the sampler's repeat to execute a whole repeated block), then the loop replans.
+     it to the sampler's repeat to execute a whole repeated block), then the loop replans. An env with
+     `feasible_actions` projects every candidate (and the chosen plan) onto what it would really execute
+     first, so the predictor never scores actions the env would silently clip.
+  4. Exploitation gap (env with `can_save_state`, `mpc.exploitation_gap`): before it is executed, the chosen
+     plan is also rolled out in the real simulator from the same state; its predicted final pixels and cost
+     are recorded beside the true ones.
 True final positions come from the simulator: the designated pixel moves by the projected displacement of the
 object it sits on (object rotation is ignored).
 
@@ -25,6 +30,7 @@ import json
 import sys
 import time
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Literal
 
@@ -46,6 +52,9 @@ class MpcConfig(ComponentConfig):
     execute_steps: int = Field(1, ge=1, description="actions of each plan executed before replanning")
     context: Literal["zero-actions", "repeat"] = Field(
         "zero-actions", description="how the predictor's context frames are filled at the start")
+    exploitation_gap: bool | None = Field(
+        None, description="roll every chosen plan out in the real simulator too and record where the model "
+                          "was wrong (needs an env that can save its state); None: whenever the env can")
 
     @model_validator(mode="after")
     def _execute_within_horizon(self):
@@ -122,6 +131,8 @@ class PlanRecord:
     images: np.ndarray | None = None  # (T, H, W, 3) uint8 predicted frames of the chosen plan
     pixel_dists: np.ndarray | None = None  # (T, P, H, W) predicted pixel maps of the chosen plan
     cost: float | None = None  # the cost of the chosen plan
+    true_pixels: np.ndarray | None = None  # (T, P, 2) the designated pixels when the plan runs in the simulator
+    true_cost: float | None = None  # the cost on one-hot maps at true_pixels
 
 
 @dataclass
@@ -237,13 +248,37 @@ def validate(env, task: Task | None, mpc: MpcConfig, predictor=None, sampler=Non
     env_lifts, sampler_lifts = _attr(env, "lift_values"), _attr(sampler, "lift_values")
     if env_lifts is not None and sampler_lifts is not None and int(sampler_lifts) > int(env_lifts):
         raise ConfigError("sampler.lift_values", f"is {sampler_lifts} but the env has only {env_lifts} lift values")
+    saves_state = bool(_attr(env, "can_save_state"))
+    if env is not None and not saves_state:
+        if mpc.policy == "plan" and _attr(predictor, "needs_env"):
+            raise ConfigError("env.type", f"env '{_attr(env, 'name') or type(env).__name__}' cannot save and "
+                                          f"restore its simulator state, which predictor "
+                                          f"'{_attr(predictor, 'name')}' needs (it rolls plans out in the "
+                                          f"simulator)")
+        if mpc.exploitation_gap:
+            raise ConfigError("mpc.exploitation_gap", f"needs an env that can save and restore its simulator "
+                                                      f"state ('{_attr(env, 'name') or type(env).__name__}' "
+                                                      f"cannot); leave it unset or false")
+
+
+def _gap_enabled(env, mpc: MpcConfig) -> bool:
+    """Whether the exploitation gap is measured: asked for, or left unset with an env that can (a plan needs
+    predicted maps, so never for the random policy)."""
+    wanted = mpc.exploitation_gap if mpc.exploitation_gap is not None else True
+    return wanted and mpc.policy == "plan" and bool(getattr(env, "can_save_state", False))
 
 
 class _ConfigOnly:
-    """A component not built, known by its validated config (what `validate` reads through `_attr`)."""
+    """A component not built, known by its validated config and its class's capability flags (what
+    `validate` reads through `_attr`)."""
 
-    def __init__(self, config):
+    _FLAGS = ("name", "needs_env", "can_save_state")
+
+    def __init__(self, config, cls=None):
         self.config = config
+        for flag in self._FLAGS:
+            if cls is not None and hasattr(cls, flag):
+                setattr(self, flag, getattr(cls, flag))
 
 
 def check_recipe(recipe) -> None:
@@ -269,11 +304,17 @@ def check_recipe(recipe) -> None:
                     config = checkpoint.resolve_config(type(config), config, ckpt, config.checkpoint)
                 except CheckpointError as exc:
                     raise ConfigError("predictor.checkpoint", str(exc)) from None
-            predictor = _ConfigOnly(config)
-        env = _ConfigOnly(recipe.config("env")) if "env" in recipe.data else None
+            predictor = _ConfigOnly(config, _section_class(recipe, "predictor"))
+        env = _ConfigOnly(recipe.config("env"), _section_class(recipe, "env")) if "env" in recipe.data else None
         validate(env, task, mpc, predictor=predictor, **parts)
     except ConfigError as exc:
         raise _prefixed(recipe, exc) from None
+
+
+def _section_class(recipe, section):
+    from vmpc import registry
+
+    return registry.get_class(section, recipe.data[section]["type"])
 
 
 def _check_observation(obs, task: Task, predictor, key="env"):
@@ -304,6 +345,39 @@ def one_hot_pixels(designated, size_hw) -> np.ndarray:
     for p, (row, col) in enumerate(np.asarray(designated)):
         maps[p, int(np.clip(round(row), 0, h - 1)), int(np.clip(round(col), 0, w - 1))] = 1.0
     return maps
+
+
+def point_maps(pixels, size_hw, sigma_px: float = 0.0):
+    """Pixel maps (..., H, W) that sum to 1, centred on float `pixels` (..., 2) (row, col), a torch tensor.
+
+    sigma_px 0: one-hot, split bilinearly over the 4 nearest pixels, so the expected position is the pixel
+    itself; sigma_px > 0: a Gaussian of that std. Centres are clamped into the image first, so every map
+    keeps its mass."""
+    import torch
+
+    h, w = size_hw
+    pixels = pixels.to(torch.float32)
+    row = pixels[..., 0].clamp(0, h - 1)[..., None, None]  # (..., 1, 1)
+    col = pixels[..., 1].clamp(0, w - 1)[..., None, None]
+    rows = torch.arange(h, dtype=torch.float32, device=pixels.device)[:, None]  # (H, 1)
+    cols = torch.arange(w, dtype=torch.float32, device=pixels.device)[None, :]  # (1, W)
+    if sigma_px > 0:
+        maps = torch.exp(-((rows - row) ** 2 + (cols - col) ** 2) / (2 * sigma_px**2))
+    else:  # tent weights: 1 - distance along each axis, zero beyond one pixel
+        maps = (1 - (rows - row).abs()).clamp_min(0) * (1 - (cols - col).abs()).clamp_min(0)
+    return maps / maps.sum(dim=(-2, -1), keepdim=True)  # (..., H, W)
+
+
+def expected_positions(maps):
+    """(..., H, W) maps -> (..., 2) expected (row, col) under each map (torch)."""
+    import torch
+
+    h, w = maps.shape[-2:]
+    maps = maps.float()
+    mass = maps.sum(dim=(-2, -1)).clamp_min(1e-12)
+    rows = torch.arange(h, dtype=torch.float32, device=maps.device)
+    cols = torch.arange(w, dtype=torch.float32, device=maps.device)
+    return torch.stack([(maps.sum(-1) * rows).sum(-1) / mass, (maps.sum(-2) * cols).sum(-1) / mass], -1)
 
 
 def _module_device(module):
@@ -352,11 +426,17 @@ class _Tracker:
         self.states.append(np.asarray(obs.state, dtype=np.float32))
         for name in self.objects:
             self.objects[name].append(np.asarray(obs.objects[name], dtype=np.float64))
-        projected = np.stack([np.asarray(self.env.project(obs.objects[name]), dtype=np.float64)
-                              for name in self.task.objects])  # (P, 2)
         if self._start_px is None:  # the designated pixels are given in the reset image
-            self._start_px = projected
-        self.true_pixels.append(self.designated + projected - self._start_px)
+            self._start_px = self._projected(obs.objects)
+        self.true_pixels.append(self.pixels_of(obs.objects))
+
+    def _projected(self, objects) -> np.ndarray:  # (P, 2) projection of each designated pixel's object
+        return np.stack([np.asarray(self.env.project(objects[name]), dtype=np.float64)
+                         for name in self.task.objects])
+
+    def pixels_of(self, objects) -> np.ndarray:  # object name -> (3,) world position; -> (P, 2)
+        """Where the designated pixels are with the objects at `objects`."""
+        return self.designated + self._projected(objects) - self._start_px
 
     def context(self, frames: int):
         """The last `frames` frames (C0, 3, H, W) in [0, 1], states (C0, S), and the C0-1 actions between."""
@@ -374,10 +454,14 @@ def _to_uint8_frames(images) -> np.ndarray:  # (T, 3, H, W) float in [0, 1] -> (
     return frames.permute(0, 2, 3, 1).cpu().numpy()
 
 
-def _plan(predictor, cost, optimizer, sampler, mpc, context, p0, goals, generator, clock) -> PlanRecord:
+def _plan(predictor, cost, optimizer, sampler, mpc, context, p0, goals, generator, clock,
+          feasible=None) -> PlanRecord:
     """One replanning: optimise the action sequence, then predict the chosen plan once more (its pixel maps
-    carry over to the next step, its frames go to the report)."""
+    carry over to the next step, its frames go to the report). `feasible` ((n, T, A) -> (n, T, A)) projects
+    sequences onto what the env would execute: candidates are scored, and the plan returned, projected."""
     import torch
+
+    feasible = feasible or (lambda actions: actions)
 
     device = p0.device
     images, states, history = (t.to(device) for t in context)  # (C0, 3, H, W), (C0, S), (C0-1, A)
@@ -394,16 +478,64 @@ def _plan(predictor, cost, optimizer, sampler, mpc, context, p0, goals, generato
                          p0.expand(n, *p0.shape), **kwargs)
 
     def objective(actions):  # (n, T, A) -> (n,)
-        prediction = clock.timed("predictor_s", predict, actions, False)
+        prediction = clock.timed("predictor_s", predict, feasible(actions), False)
         return clock.timed("cost_s", cost, prediction.pixel_dists, goals).cpu()
 
     with torch.inference_mode():
         best = torch.as_tensor(optimizer.optimize(objective, sampler, mpc.horizon, generator),
                                dtype=torch.float32).cpu()  # (T, A)
+        best = torch.as_tensor(feasible(best[None]), dtype=torch.float32)[0]  # what will really be executed
         chosen = clock.timed("predictor_s", predict, best[None])
         chosen_cost = float(clock.timed("cost_s", cost, chosen.pixel_dists, goals)[0])
     return PlanRecord(step=0, actions=best.numpy(), p0=p0.cpu().numpy(), images=_to_uint8_frames(chosen.images[0]),
                       pixel_dists=chosen.pixel_dists[0].float().cpu().numpy(), cost=chosen_cost)
+
+
+class _GapRecorder:
+    """The exploitation gap: each chosen plan's prediction against the real simulator for the same actions.
+
+    The plan is rolled out from the env's current state (env.rollout restores it afterwards); the true
+    designated pixels follow their objects as in `_Tracker`, and the true cost is the recipe's cost on
+    one-hot maps at those pixels. Per plan: predicted and true pixels at the first executed step reached
+    (`executed`) and at the last predicted step, their gaps (mean over designated pixels), both costs."""
+
+    def __init__(self, env, track: _Tracker, cost, goals, size_hw):
+        self.env, self.track, self.cost, self.goals, self.size_hw = env, track, cost, goals, size_hw
+        self.per_plan: list[dict] = []
+        self.seconds = 0.0
+
+    def record(self, plan: PlanRecord, executed: int) -> None:
+        import torch
+
+        start = time.perf_counter()
+        objects = self.env.rollout(plan.actions)  # name -> (T+1, 3), row 0 = now
+        true_px = np.stack([self.track.pixels_of({name: positions[t] for name, positions in objects.items()})
+                            for t in range(1, len(plan.actions) + 1)])  # (T, P, 2)
+        maps = point_maps(torch.from_numpy(true_px), self.size_hw).to(self.goals.device)  # (T, P, H, W)
+        with torch.inference_mode():
+            true_cost = float(self.cost(maps[None], self.goals)[0])
+        predicted_px = expected_positions(torch.from_numpy(plan.pixel_dists)).double().numpy()  # (T, P, 2)
+        plan.true_pixels = true_px
+        plan.true_cost = true_cost
+
+        def gap(t):
+            return float(np.linalg.norm(predicted_px[t] - true_px[t], axis=-1).mean())
+
+        self.per_plan.append({
+            "step": int(plan.step), "executed_step": executed,
+            "predicted_executed_px": predicted_px[executed - 1].tolist(), "true_executed_px":
+                true_px[executed - 1].tolist(), "executed_pixel_gap_px": gap(executed - 1),
+            "predicted_final_px": predicted_px[-1].tolist(), "true_final_px": true_px[-1].tolist(),
+            "final_pixel_gap_px": gap(-1), "predicted_cost": plan.cost, "true_cost": true_cost})
+        self.seconds += time.perf_counter() - start
+
+    def summary(self) -> dict:
+        plans = self.per_plan
+        return {"mean_final_pixel_gap_px": float(np.mean([p["final_pixel_gap_px"] for p in plans])),
+                "mean_executed_pixel_gap_px": float(np.mean([p["executed_pixel_gap_px"] for p in plans])),
+                # negative: the model promised a lower cost than the simulator delivers (an exploited error)
+                "mean_cost_gap": float(np.mean([p["predicted_cost"] - p["true_cost"] for p in plans])),
+                "plans": len(plans), "seconds": self.seconds, "per_plan": plans}
 
 
 def _random_plan(sampler, horizon, generator) -> PlanRecord:
@@ -431,6 +563,8 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
     _check_observation(obs, task, predictor if planning else None)
     if planning:
         predictor.eval()
+        if getattr(predictor, "needs_env", False):
+            predictor.attach(env, task)
     track = _Tracker(env, task, obs)
     for _ in range(context_frames - 1):
         if mpc.context == "zero-actions":
@@ -443,6 +577,8 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
     p0 = torch.from_numpy(one_hot_pixels(task.designated, obs.image.shape[:2])).to(device)  # (P, H, W)
     moving = ~task.stationary
     plans, timing = [], []
+    gap = _GapRecorder(env, track, cost, goals, obs.image.shape[:2]) if _gap_enabled(env, mpc) else None
+    project = getattr(env, "feasible_actions", None)
     bar = tqdm(total=mpc.steps, desc=f"{task.name} {mpc.policy}", unit="step", disable=not progress,
                file=sys.stderr)
     step = 0
@@ -450,8 +586,10 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
         clock = _Clock(device)
         plan_start = time.perf_counter()
         if planning:
+            # projected from where the plan starts: the last real observation's state
+            feasible = partial(project, state=track.states[-1]) if project is not None else None
             plan = _plan(predictor, cost, optimizer, sampler, mpc, track.context(context_frames), p0, goals,
-                         generator, clock)
+                         generator, clock, feasible=feasible)
         else:
             plan = _random_plan(sampler, mpc.horizon, generator)
         plan.step = step
@@ -460,6 +598,8 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
         plans.append(plan)
 
         executed = min(mpc.execute_steps, mpc.steps - step)
+        if gap is not None:  # from the state the plan starts in, before anything of it is executed
+            gap.record(plan, executed)
         env_start = time.perf_counter()
         for action in plan.actions[:executed]:
             track.add(env.step(action), action)
@@ -481,6 +621,8 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
                       objects={k: np.stack(v) for k, v in track.objects.items()}, true_pixels=true_pixels,
                       plans=plans, timing=timing, policy=mpc.policy)
     episode.metrics = episode_metrics(task.designated, task.goals, true_pixels[-1])
+    if gap is not None:
+        episode.metrics["exploitation"] = gap.summary()
     return episode
 
 
@@ -516,6 +658,9 @@ def save_episode(episode: Episode, run_dir) -> None:
                       plan_pixel_dists=np.stack([p.pixel_dists for p in episode.plans]).astype(np.float16),
                       plan_p0=np.stack([p.p0 for p in episode.plans]).astype(np.float16),
                       plan_costs=np.array([p.cost for p in episode.plans], np.float64))
+    if episode.plans and episode.plans[0].true_pixels is not None:  # the exploitation gap
+        arrays.update(plan_true_pixels=np.stack([p.true_pixels for p in episode.plans]),  # (K, T, P, 2)
+                      plan_true_costs=np.array([p.true_cost for p in episode.plans], np.float64))
     np.savez_compressed(run_dir / "episode.npz", **arrays)
 
 

@@ -190,6 +190,33 @@ def distance_plot(run: dict, path) -> None:
     plt.close(fig)
 
 
+def exploitation_plot(gap: dict, path) -> None:
+    """Per replanning: how far the chosen plan's predicted pixels were from where the simulator puts them
+    (left), and its predicted cost beside the true one (right)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plans = gap["per_plan"]
+    steps = [p["step"] for p in plans]
+    fig, (left, right) = plt.subplots(1, 2, figsize=(9, 3), dpi=100)
+    left.plot(steps, [p["final_pixel_gap_px"] for p in plans], marker="o", ms=3, label="last predicted step")
+    left.plot(steps, [p["executed_pixel_gap_px"] for p in plans], marker="s", ms=3, label="executed step")
+    left.set_ylabel("|predicted - true| pixel (px)")
+    left.set_ylim(bottom=0)
+    right.plot(steps, [p["predicted_cost"] for p in plans], marker="o", ms=3, label="predicted")
+    right.plot(steps, [p["true_cost"] for p in plans], marker="s", ms=3, label="true (simulator)")
+    right.set_ylabel("cost of the chosen plan")
+    for ax in (left, right):
+        ax.set_xlabel("step the plan started at")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
 def _table(header: list[str], rows: list[list]) -> str:
     def cell(v):
         return f"{v:.2f}" if isinstance(v, float) else html.escape(str(v))
@@ -236,6 +263,18 @@ def build_run_report(run_dir) -> Path:
              "<h2>Episode</h2><div class='row'><img src='episode.gif' alt='episode'>"
              "<img src='distance.png' alt='distance over time'></div>",
              "<p>Cross: goal · ring: start · dot: true current position (one colour per designated pixel).</p>"]
+    gap = metrics.get("exploitation")
+    if gap and gap.get("per_plan"):
+        exploitation_plot(gap, run_dir / "exploitation.png")
+        optimistic = sum(p["predicted_cost"] < p["true_cost"] for p in gap["per_plan"])
+        parts += ["<h2>Exploitation gap</h2>",
+                  f"<p>Each chosen plan also rolled out in the real simulator from the same state: mean "
+                  f"|predicted − true| designated pixel <b>{gap['mean_final_pixel_gap_px']:.2f} px</b> at the last "
+                  f"predicted step, {gap['mean_executed_pixel_gap_px']:.2f} px at the executed step; predicted "
+                  f"cost − true cost {gap['mean_cost_gap']:.3g} on average, the model more optimistic than the "
+                  f"simulator in {optimistic} of {len(gap['per_plan'])} plans. (True cost: the same cost on "
+                  f"one-hot maps at the true pixels.)</p>",
+                  "<img src='exploitation.png' alt='exploitation gap per plan'>"]
     if timing is not None:
         keys = list(timing["total"])
         parts += ["<h2>Timing</h2>",
@@ -244,12 +283,13 @@ def build_run_report(run_dir) -> Path:
                                  + ([["median s / step", *(timing["median_per_step"][k] for k in keys)]]
                                     if "median_per_step" in timing else []))]
     if plan_files:
-        costs = run.get("plan_costs")
+        costs, true_costs = run.get("plan_costs"), run.get("plan_true_costs")
         parts.append("<h2>Plans</h2><p>Top: the real frame the plan started from, then the predicted frames of "
                      "the chosen action sequence. Bottom: the designated-pixel distributions (each map scaled to "
                      "its own maximum).</p>")
         for k, name in plan_files:
             cost = f", cost {costs[k]:.3g}" if costs is not None else ""
+            cost += f" (true {true_costs[k]:.3g})" if true_costs is not None else ""
             actions = "; ".join(_fmt_pixel(a) for a in run["plan_actions"][k][:3])
             parts.append(f"<h3>step {int(run['plan_steps'][k])}{cost}</h3><p class='small'>first actions: "
                          f"{html.escape(actions)} …</p><div class='strip'><img src='{name}' alt='plan {k}'></div>")

@@ -36,6 +36,7 @@ def _check_object_names(names) -> None:
 
 class SawyerPushEnv(Env):
     name = "sawyer-push"
+    can_save_state = True  # save_state / restore_state / rollout (sim-oracle, the exploitation gap)
 
     class Config(ComponentConfig):
         image_size: int = Field(64, ge=16, le=256, description="square camera image side in pixels")
@@ -152,6 +153,11 @@ class SawyerPushEnv(Env):
         return self.observe()
 
     def step(self, action) -> Observation:
+        self.advance(action)
+        return self.observe()
+
+    def advance(self, action) -> None:
+        """step() without the observation (nothing is rendered): what roll-outs of candidate plans run."""
         if not self._scene:
             raise RuntimeError("call reset() before step()")
         action = np.asarray(action, dtype=float).reshape(-1)
@@ -167,7 +173,67 @@ class SawyerPushEnv(Env):
         # wind up a distant target.
         target_xy = np.clip(self.ee_position()[:2] + delta_xy, (x0, y0), (x1, y1))
         self._command(target_xy, lifted)
-        return self.observe()
+
+    def feasible_actions(self, actions, state):  # (n, T, A) -> (n, T, A), tensor or array like `actions`
+        """The (dx, dy) step() would really command from end-effector position `state` (S,): each clipped to
+        +-max_step_m, then cut where the path p_t+1 = clip(p_t + d_t, workspace) meets the workspace edge, so
+        projected d_t = p_t+1 - p_t. Actions already in range come back unchanged; lift passes through."""
+        import torch
+
+        out = torch.as_tensor(actions).clone()  # (n, T, A)
+        (x0, x1), (y0, y1) = self.workspace_xy
+        lo = out.new_tensor([x0, y0])
+        hi = out.new_tensor([x1, y1])
+        position = torch.as_tensor(np.asarray(state)[:2], dtype=out.dtype).expand(out.shape[0], 2).clone()
+        for t in range(out.shape[1]):
+            step = out[:, t, :2].clamp(-self.max_step_m, self.max_step_m)  # (n, 2)
+            step = torch.minimum(torch.maximum(step, lo - position), hi - position)  # stays in the workspace
+            out[:, t, :2] = step
+            position = position + step
+        return out if isinstance(actions, torch.Tensor) else out.numpy()
+
+    def save_state(self) -> dict:
+        """Physics (MuJoCo's full integration state), the controllers' goals, the robosuite step counters, the
+        lift countdown and the scene: restored in this env, or in another built from the same config."""
+        import mujoco
+
+        sim = self.sim_env.sim
+        model, data = sim.model._model, sim.data._data
+        physics = np.empty(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_INTEGRATION))
+        mujoco.mj_getState(model, data, physics, mujoco.mjtState.mjSTATE_INTEGRATION)
+        goals = [{k: (None if v is None else np.array(v)) for k, v in vars(controller).items()
+                  if k.startswith("goal_")}
+                 for robot in self._sim.robots for controller in robot.part_controllers.values()]
+        return {"physics": physics, "goals": goals, "timestep": self._sim.timestep, "cur_time": self._sim.cur_time,
+                "lift_steps_left": self._lift_steps_left, "scene": list(self._scene)}
+
+    def restore_state(self, state: dict) -> None:
+        import mujoco
+
+        sim = self.sim_env.sim
+        mujoco.mj_setState(sim.model._model, sim.data._data, state["physics"], mujoco.mjtState.mjSTATE_INTEGRATION)
+        controllers = [c for robot in self._sim.robots for c in robot.part_controllers.values()]
+        for controller, goals in zip(controllers, state["goals"], strict=True):
+            for key, value in goals.items():
+                setattr(controller, key, None if value is None else np.array(value))
+        self._sim.timestep, self._sim.cur_time = state["timestep"], state["cur_time"]
+        self._lift_steps_left = state["lift_steps_left"]
+        self._scene = list(state["scene"])
+        sim.forward()  # positions derived from the state (site_xpos, body_xpos) are current again
+
+    def rollout(self, actions) -> dict:  # (T, A) -> object name -> (T+1, 3), row 0 = now
+        """Object positions now and after each action of `actions` from the current state, nothing rendered;
+        the env is left as it was."""
+        state = self.save_state()
+        try:
+            steps = [[self._sim.object_position(name) for name in self._scene]]
+            for action in np.asarray(actions, dtype=float):
+                self.advance(action)
+                steps.append([self._sim.object_position(name) for name in self._scene])
+        finally:
+            self.restore_state(state)
+        positions = np.asarray(steps, dtype=np.float64).reshape(len(steps), len(self._scene), 3)
+        return {name: positions[:, i] for i, name in enumerate(self._scene)}
 
     def observe(self) -> Observation:
         return Observation(image=self.render(), state=self.ee_position(),

@@ -382,12 +382,13 @@ def test_shipped_recipes_validate(path, tmp_path):
     stand_in = tmp_path / "weights.pt"
     stand_in.write_bytes(b"")
     has_predictor = "predictor:" in path.read_text()
-    recipe = load_recipe(path, [f"predictor.checkpoint={stand_in}"] if has_predictor else [])
+    trained = "checkpoint:" in path.read_text()  # a predictor with weights (not the simulator oracle)
+    recipe = load_recipe(path, [f"predictor.checkpoint={stand_in}"] if trained else [])
     mpc, task = recipe.config("mpc"), recipe.config("task")
     assert isinstance(mpc, MpcConfig) and isinstance(task, TaskConfig)
     assert (mpc.horizon, mpc.steps, task.suite) == (15, 15, "push-seen")
     assert (mpc.policy == "plan") == has_predictor
-    if has_predictor:
+    if trained:
         name = recipe.data["predictor"]["type"]
         assert Path(yaml.safe_load(path.read_text())["predictor"]["checkpoint"]).name == f"{name}-push64.pt"
 
@@ -440,3 +441,187 @@ def test_candidates_are_predicted_without_images_and_the_chosen_plan_with_them()
     assert calls == [False, False, True] * 2  # per step: 2 CEM iterations, then the chosen plan once more
     assert all(plan.images is not None and plan.images.shape == (3, SIZE, SIZE, 3) for plan in episode.plans)
     assert episode.metrics["final_distance_px"] < episode.metrics["initial_distance_px"]
+
+
+# --- action projection, the exploitation gap, privileged predictors --------------------------------------
+
+
+class SimFakeEnv(FakeEnv):
+    """FakeEnv whose state can be saved and restored, with a wall: the cube's x cannot pass X_MAX_M (step()
+    clips there silently, like the real env's workspace), and feasible_actions says so."""
+
+    name = "sim-fake"
+    can_save_state = True
+    X_MAX_M = 0.05
+
+    def step(self, action):
+        action = np.asarray(action, dtype=np.float64)
+        self.actions.append(action)
+        move = np.clip(action[:2], -self.max_step_m, self.max_step_m)
+        self.cube[0] = min(self.cube[0] + move[0], self.X_MAX_M)
+        self.cube[1] += move[1]
+        return self._observe()
+
+    def feasible_actions(self, actions, state):  # the cube is the end-effector here: state = its position
+        out = torch.as_tensor(actions).clone()
+        x = torch.full((out.shape[0],), float(state[0]), dtype=out.dtype)
+        for t in range(out.shape[1]):
+            dx = torch.minimum(out[:, t, 0].clamp(-self.max_step_m, self.max_step_m), self.X_MAX_M - x)
+            out[:, t, 0] = dx
+            x = x + dx
+        return out
+
+    def project(self, world_xyz):  # (..., 3) -> (..., 2)
+        xyz = np.asarray(world_xyz, dtype=np.float64)
+        return np.stack([32.0 - PX_PER_M * xyz[..., 1], 32.0 + PX_PER_M * xyz[..., 0]], -1)
+
+    def save_state(self):
+        return {"cube": self.cube.copy(), "post": self.post.copy(), "actions": len(self.actions)}
+
+    def restore_state(self, state):
+        self.cube, self.post = state["cube"].copy(), state["post"].copy()
+        del self.actions[state["actions"]:]
+
+    def rollout(self, actions):
+        state = self.save_state()
+        try:
+            steps = [self._observe().objects] + [self.step(a).objects for a in actions]
+        finally:
+            self.restore_state(state)
+        return {name: np.stack([s[name] for s in steps]) for name in ("cube", "post")}
+
+
+def wall_task():  # the goal lies beyond the wall, so unprojected plans would push into it
+    return Task("wall", 7, np.array([[32.0, 30.0]]), np.array([[32.0, 50.0]]), ["cube"])
+
+
+def test_planner_scores_and_executes_only_projected_actions():
+    env, parts = SimFakeEnv(), components(samples=50)
+    mpc = MpcConfig(horizon=4, steps=4, exploitation_gap=False)
+    episode = run_episode(env, wall_task(), mpc, seed=0, progress=False, **parts)
+    calls = parts["predictor"].calls
+    per_plan = len(calls) // len(episode.plans)  # CEM iterations, then the chosen plan
+    crossing = 0
+    for i, (_, _, actions, _) in enumerate(calls):
+        plan = episode.plans[i // per_plan]
+        start = episode.states[episode.first_step + plan.step]
+        seen = actions[:, 1:]  # after the one history action
+        # every sequence the predictor saw is already feasible from where its plan started ...
+        torch.testing.assert_close(env.feasible_actions(seen, start), seen, atol=1e-7, rtol=0)
+        crossing += int((start[0] + seen[..., 0].cumsum(1) >= SimFakeEnv.X_MAX_M - 1e-6).any())
+    assert crossing > 0  # ... and some ran up against the wall, so the projection did something
+    for k, plan in enumerate(episode.plans):  # what ran is what was predicted: step() had nothing to clip
+        np.testing.assert_array_equal(plan.actions, calls[(k + 1) * per_plan - 1][2][0, 1:])
+    np.testing.assert_allclose(episode.actions[episode.first_step:], np.stack([p.actions[0] for p in episode.plans]))
+
+    # the same planner without the projection: the predictor is asked about pushes through the wall
+    class Unprojected(SimFakeEnv):
+        def feasible_actions(self, actions, state):
+            return actions
+
+    parts = components(samples=50)
+    run_episode(Unprojected(), wall_task(), mpc, seed=0, progress=False, **parts)
+    start_x = (30.0 - 32.0) / PX_PER_M
+    assert max(float((start_x + a[:, 1:, 0].cumsum(1)).max()) for _, _, a, _ in parts["predictor"].calls) \
+        > SimFakeEnv.X_MAX_M + 0.01
+
+
+def test_exploitation_gap_is_zero_for_an_exact_model_and_large_for_a_wrong_one(tmp_path):
+    from vmpc.mpc import save_episode
+    from vmpc.report import build_run_report
+
+    env = SimFakeEnv()
+    task = env.tasks("push-seen")[0]
+    exact = run_episode(env, task, MpcConfig(horizon=3, steps=3), seed=0, progress=False, **components())
+    gap = exact.metrics["exploitation"]
+    assert gap["plans"] == 3 and len(gap["per_plan"]) == 3
+    assert gap["mean_final_pixel_gap_px"] < 0.2  # bilinear shifts of a one-hot map: its mean moves exactly
+    for entry, plan in zip(gap["per_plan"], exact.plans, strict=True):
+        # true pixels: the simulator's, for the same actions, from the same state
+        assert entry["step"] == plan.step and entry["predicted_cost"] == plan.cost
+        np.testing.assert_allclose(entry["true_executed_px"], exact.true_pixels[exact.first_step + plan.step + 1],
+                                   atol=1e-9)
+    # the roll-outs left no trace: the same episode without measuring the gap is identical
+    plain = run_episode(SimFakeEnv(), task, MpcConfig(horizon=3, steps=3, exploitation_gap=False), seed=0,
+                        progress=False, **components())
+    assert "exploitation" not in plain.metrics
+    np.testing.assert_array_equal(plain.frames, exact.frames)
+    np.testing.assert_array_equal(plain.actions, exact.actions)
+
+    wrong = components()
+    wrong["predictor"].moves = torch.tensor([False, False])  # predicts that nothing ever moves
+    episode = run_episode(SimFakeEnv(), task, MpcConfig(horizon=3, steps=3), seed=0, progress=False, **wrong)
+    per_plan = episode.metrics["exploitation"]["per_plan"]
+    np.testing.assert_allclose(per_plan[0]["predicted_final_px"], task.designated, atol=1e-5)  # never moves
+    for entry in per_plan:
+        moved = np.linalg.norm(np.subtract(entry["true_final_px"], entry["predicted_final_px"]))
+        assert entry["final_pixel_gap_px"] == pytest.approx(moved)
+    assert episode.metrics["exploitation"]["mean_final_pixel_gap_px"] > 2.0
+
+    save_episode(exact, tmp_path)
+    with np.load(tmp_path / "episode.npz") as data:
+        assert data["plan_true_pixels"].shape == (3, 3, 1, 2) and data["plan_true_costs"].shape == (3,)
+    assert json.loads((tmp_path / "metrics.json").read_text())["exploitation"]["plans"] == 3
+    page = build_run_report(tmp_path).read_text()
+    assert "Exploitation gap" in page and (tmp_path / "exploitation.png").stat().st_size > 0
+
+
+class EnvReadingPredictor(AnalyticPredictor):
+    name = "env-reader"
+    needs_env = True
+
+    def attach(self, env, task):
+        self.attached = (env, task)
+
+
+def test_a_predictor_that_needs_the_simulator_is_refused_for_an_env_without_state():
+    env, parts = FakeEnv(), {**components(), "predictor": EnvReadingPredictor()}
+    with pytest.raises(ConfigError, match=r"^env\.type: env 'fake' cannot save and restore its simulator "
+                                          r"state, which predictor 'env-reader' needs") as info:
+        run_episode(env, env.tasks("push-seen")[0], MpcConfig(horizon=3, steps=2), progress=False, **parts)
+    assert "\n" not in str(info.value) and env.resets == 0
+    with pytest.raises(ConfigError, match=r"^mpc\.exploitation_gap: needs an env that can save"):
+        run_episode(env, env.tasks("push-seen")[0], MpcConfig(horizon=3, steps=2, exploitation_gap=True),
+                    progress=False, **components())
+    assert env.resets == 0
+    # with an env that can, the loop attaches it after reset
+    sim = SimFakeEnv()
+    run_episode(sim, sim.tasks("push-seen")[0], MpcConfig(horizon=3, steps=1), progress=False, **parts)
+    assert parts["predictor"].attached == (sim, sim.tasks("push-seen")[0])
+
+
+def test_sim_oracle_predicts_the_simulator_from_the_executed_history_on():
+    """The oracle through the registry, in process, on the fake simulator: it skips the history actions (they
+    already ran), so its maps sit exactly where the env then puts the pixels, at every replanning."""
+    env = SimFakeEnv()
+    oracle = registry.create("predictor", "sim-oracle", {"workers": 0, "sigma_px": 0.0})
+    assert oracle.needs_env and registry.registry().get("predictor", "sim-oracle").dist == "vmpc"
+    assert "privileged" in registry.registry().get("predictor", "sim-oracle").description
+    task = env.tasks("push-seen")[1]
+    episode = run_episode(env, task, MpcConfig(horizon=3, steps=4), seed=0, progress=False,
+                          **{**components(), "predictor": oracle})
+    assert episode.metrics["exploitation"]["mean_final_pixel_gap_px"] < 1e-4
+    assert episode.metrics["final_distance_px"] < episode.metrics["initial_distance_px"] - 10
+    for plan in episode.plans:
+        assert plan.pixel_dists.shape == (3, 2, SIZE, SIZE)
+        np.testing.assert_allclose(plan.pixel_dists.sum(axis=(-2, -1)), 1.0, atol=1e-5)
+        assert plan.images.shape == (3, SIZE, SIZE, 3)  # the chosen plan's frames are real renders
+        np.testing.assert_allclose(plan.true_pixels[0], episode.true_pixels[episode.first_step + plan.step + 1],
+                                   atol=1e-9)
+    # and the carry-over P_0 it started each plan from is the previous plan's map of the frame reached
+    for prev, plan in zip(episode.plans, episode.plans[1:], strict=False):
+        np.testing.assert_array_equal(plan.p0, prev.pixel_dists[0])
+
+
+def test_point_maps_sum_to_one_with_their_mean_at_the_pixel():
+    from vmpc.mpc import expected_positions, point_maps
+
+    pixels = torch.tensor([[10.3, 20.75], [0.0, 63.0], [31.5, 31.5]])
+    for sigma in (0.0, 1.0):
+        maps = point_maps(pixels, (SIZE, SIZE), sigma)
+        assert maps.shape == (3, SIZE, SIZE)
+        torch.testing.assert_close(maps.sum(dim=(-2, -1)), torch.ones(3))
+        torch.testing.assert_close(expected_positions(maps)[0], pixels[0], atol=1e-4, rtol=0)
+    bilinear = point_maps(pixels, (SIZE, SIZE), 0.0)
+    assert int((bilinear[0] > 0).sum()) == 4 and float(bilinear[1, 0, 63]) == 1.0
+    torch.testing.assert_close(expected_positions(bilinear), pixels, atol=1e-5, rtol=0)

@@ -1,0 +1,160 @@
+"""`sim-oracle`: a privileged ground-truth predictor that rolls every action sequence out in the real simulator.
+
+It has the VideoPredictor interface, so any recipe can swap it in for a learned model and read its results
+against an oracle: same planner, cost, sampler and optimizer, but predictions that are the simulator's own.
+Each forward() call rolls every candidate out from the env's current state (env.rollout: the state is saved,
+the sequence executed through the same SawyerPushEnv.step code path without rendering, the state restored)
+and returns, per predicted step, a narrow map at the true pixel of each designated pixel: its start (the
+expected position of the map it was given) moved by the projected displacement of the object it sits on, as
+the MPC loop tracks true pixels. Frames are rendered only when asked for (the chosen plan, for the report).
+
+Candidates are rolled out by a small pool of persistent worker processes, each with its own simulator built
+from the env's config; a job carries the saved state (physics, controller goals, lift countdown, scene) and a
+chunk of action sequences, and returns object positions per step. `workers: 0` or `1` rolls out in process.
+
+Importing this module imports neither robosuite nor mujoco (the workers' envs import them when built).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import weakref
+
+import numpy as np
+import torch
+from pydantic import Field
+
+from vmpc.errors import ConfigError
+from vmpc.interfaces import ComponentConfig, Prediction, VideoPredictor
+from vmpc.mpc import expected_positions, point_maps
+
+
+class SimOracle(VideoPredictor):
+    name = "sim-oracle"
+    needs_env = True  # the MPC loop attaches the env after reset
+    can_skip_images = True  # candidates: positions only; the chosen plan: also rendered frames
+    batch_one_context = True  # the context is read from the simulator, so one copy is enough
+
+    class Config(ComponentConfig):
+        sigma_px: float = Field(1.0, ge=0, description="std (px) of the Gaussian map at each true pixel; 0: "
+                                                       "one-hot, split bilinearly over the 4 nearest pixels")
+        workers: int = Field(2, ge=0, le=64, description="worker processes rolling candidates out, each with "
+                                                        "its own simulator; 0 or 1: in this process")
+        context_frames: int = Field(2, ge=1, description="real frames the planner passes (as for the learned "
+                                                         "predictors); only the last one's maps are used")
+
+    def __init__(self, config: SimOracle.Config):
+        super().__init__()
+        self.config = config
+        self.context_frames = config.context_frames
+        self._env = None
+        self._objects: list[str] = []  # the object each designated pixel sits on
+        self._pool = None
+        self._pool_key = None  # (env name, env config) the pool's simulators were built from
+        self.last_pixels = None  # (B, T, P, 2) float64: the true pixels of the last forward()
+
+    def attach(self, env, task) -> None:
+        if not getattr(env, "can_save_state", False):
+            raise ConfigError("env.type", f"env '{getattr(env, 'name', type(env).__name__)}' cannot save and "
+                                          f"restore its simulator state, which predictor 'sim-oracle' needs")
+        self._env, self._objects = env, list(task.objects)
+        if self.config.workers > 1:
+            self._ensure_pool(env)
+
+    def forward(self, images, states, actions, pixel_dists=None, *, ground_truth=None, sampling_prob=0.0,
+                with_images=True) -> Prediction:
+        # images (1|B, C0, 3, H, W): only their size is used; actions (B, C0-1+T, A); pixel_dists (1|B, P, H, W)
+        if self._env is None:
+            raise RuntimeError("sim-oracle: attach(env, task) before forward() (run_episode does)")
+        plans = actions[:, images.shape[1] - 1:].detach().cpu().double().numpy()  # (B, T, A): the history ran
+        size_hw = tuple(pixel_dists.shape[-2:])
+        frames = None
+        if with_images:
+            positions, frames = self._rendered_rollouts(plans)
+        else:
+            positions = self._rollouts(plans)  # (B, T+1, P, 3)
+        projected = self._env.project(positions)  # (B, T+1, P, 2)
+        start = expected_positions(pixel_dists).double().cpu().numpy()  # (1|B, P, 2)
+        pixels = start[:, None] + projected[:, 1:] - projected[:, :1]  # (B, T, P, 2)
+        self.last_pixels = pixels
+        maps = point_maps(torch.from_numpy(pixels), size_hw, self.config.sigma_px)  # (B, T, P, H, W)
+        return Prediction(frames, maps.to(pixel_dists.device))
+
+    # -- roll-outs ------------------------------------------------------------------------------------
+
+    def _designated_positions(self, objects: dict) -> np.ndarray:  # name -> (T+1, 3)  ->  (T+1, P, 3)
+        return np.stack([objects[name] for name in self._objects], axis=1)
+
+    def _rollouts(self, plans) -> np.ndarray:  # (B, T, A) -> (B, T+1, P, 3)
+        if self._pool is None or len(plans) < 2:
+            return np.stack([self._designated_positions(self._env.rollout(plan)) for plan in plans])
+        state = self._env.save_state()
+        chunks = np.array_split(plans, min(self.config.workers, len(plans)))
+        results = self._pool.map(_worker_rollouts, [(state, chunk) for chunk in chunks])
+        return np.concatenate([[self._designated_positions(objects) for objects in result]
+                               for result in results])
+
+    def _rendered_rollouts(self, plans):  # (B, T, A) -> positions (B, T+1, P, 3), frames (B, T, 3, H, W)
+        env = self._env
+        state = env.save_state()
+        now = {name: positions[0] for name, positions in env.rollout(plans[0][:0]).items()}  # no actions: now
+        positions, frames = [], []
+        try:
+            for plan in plans:
+                env.restore_state(state)
+                observations = [env.step(action) for action in plan]
+                steps = [now] + [obs.objects for obs in observations]
+                positions.append(np.stack([[np.asarray(objects[name]) for name in self._objects]
+                                           for objects in steps]))
+                frames.append(np.stack([obs.image for obs in observations]))
+        finally:
+            env.restore_state(state)
+        images = torch.from_numpy(np.stack(frames)).permute(0, 1, 4, 2, 3).float() / 255.0  # (B, T, 3, H, W)
+        return np.stack(positions), images
+
+    # -- the worker pool --------------------------------------------------------------------------------
+
+    def _ensure_pool(self, env) -> None:
+        key = (env.name, json.dumps(env.config.model_dump(mode="json"), sort_keys=True))
+        if self._pool is not None and self._pool_key == key:
+            return
+        self.close()
+        import multiprocessing
+
+        # spawn, not fork: this process holds a simulator with a GL context (and maybe CUDA)
+        ctx = multiprocessing.get_context("spawn")
+        self._pool = ctx.Pool(self.config.workers, _init_worker, (os.getpid(), env.name, key[1]))
+        self._pool_key = key
+        self._finalizer = weakref.finalize(self, self._pool.terminate)
+
+    def close(self) -> None:
+        """Stop the worker processes (a later attach() starts new ones)."""
+        if self._pool is not None:
+            self._finalizer.detach()
+            self._pool.terminate()
+            self._pool.join()
+            self._pool = self._pool_key = None
+
+
+_WORKER_ENV = None
+
+
+def _init_worker(parent_pid: int, env_name: str, config_json: str) -> None:
+    import signal
+
+    from vmpc import registry
+    from vmpc.collect import _die_with_parent
+
+    global _WORKER_ENV
+    _die_with_parent(parent_pid)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    torch.set_num_threads(1)
+    _WORKER_ENV = registry.create("env", env_name, json.loads(config_json))
+    _WORKER_ENV.reset(seed=0)  # builds the simulator; restore_state then sets the scene and everything else
+
+
+def _worker_rollouts(job) -> list[dict]:  # (state, plans (k, T, A)) -> [name -> (T+1, 3)] * k
+    state, plans = job
+    _WORKER_ENV.restore_state(state)
+    return [_WORKER_ENV.rollout(plan) for plan in plans]
