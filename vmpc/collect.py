@@ -143,10 +143,12 @@ class EpisodeRunner:
     def _simulate(self, seed: int) -> dict:
         env, steps = self.env, self.config.steps
         unstable = getattr(env, "unstable", lambda: None)
+        object_pixels = getattr(env, "object_pixels", None)  # optional: pixel labels for the tracking loss
         obs = env.reset(seed=seed)
         policy = PushPolicy(self.config.policy, env, seed)
         images, states, actions = [], [], []
         objects = {name: [] for name in obs.objects}
+        pixels = {name: [] for name in obs.objects} if object_pixels is not None else {}
         for t in range(steps):
             reason = unstable()
             if reason:
@@ -157,13 +159,17 @@ class EpisodeRunner:
             actions.append(action)
             for name, pos in obs.objects.items():
                 objects[name].append(pos)
+            if object_pixels is not None:
+                for name, label in object_pixels().items():
+                    pixels[name].append(label)
             if t < steps - 1:  # the last action is recorded with its frame; its outcome is never needed
                 obs = env.step(action)
         return {"seed": seed,
                 "image": np.stack(images).astype(np.uint8, copy=False),  # (T, H, W, 3)
                 "state": np.stack(states).astype(np.float32),  # (T, S)
                 "actions": np.stack(actions),  # (T, A)
-                "objects": {name: np.stack(pos).astype(np.float32) for name, pos in objects.items()}}
+                "objects": {name: np.stack(pos).astype(np.float32) for name, pos in objects.items()},
+                "pixels": {name: np.stack(px).astype(np.float32) for name, px in pixels.items()}}
 
     def close(self) -> None:
         self.env.close()

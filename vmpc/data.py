@@ -8,6 +8,7 @@ Layout of one shard (robomimic-style), `shard-00000.h5`:
         obs/state   (T, S) float32        end-effector position
         actions     (T, A) float32        action taken at frame t (dx_m, dy_m, lift)
         objects/<name> (T, 3) float32     object world positions
+        pixels/<name> (T, 3) float32      optional: row, col of the object top centre, 1 if visible there
 
 Every dataset carries a fletcher32 checksum per chunk, so a damaged chunk fails loudly on read. A shard is
 written under a temporary name, fsync'd and renamed, so a shard with its final name is always complete; the
@@ -171,6 +172,8 @@ def _write_episode(data: h5py.Group, ep: dict, options: dict, frames_per_chunk: 
               "actions": np.asarray(ep["actions"], dtype=np.float32)}
     arrays.update({f"objects/{name}": np.asarray(pos, dtype=np.float32)
                    for name, pos in sorted(ep["objects"].items())})
+    arrays.update({f"pixels/{name}": np.asarray(px, dtype=np.float32)  # optional: the env's pixel labels
+                   for name, px in sorted(ep.get("pixels", {}).items())})
     group = data.create_group(episode_key(int(ep["seed"])))
     group.attrs["seed"] = int(ep["seed"])
     group.attrs["num_samples"] = steps
@@ -228,17 +231,20 @@ def _check_episode(ep: dict, key: str) -> None:
         raise DataError(f"{key}: seed/num_samples attributes do not match the arrays")
     shapes = {"obs/state": ep["state"].shape, "actions": ep["actions"].shape}
     shapes.update({f"objects/{n}": a.shape for n, a in ep["objects"].items()})
+    shapes.update({f"pixels/{n}": a.shape for n, a in ep["pixels"].items()})
     for name, shape in shapes.items():
-        if len(shape) != 2 or shape[0] != steps or (name.startswith("objects") and shape[1] != 3):
+        if len(shape) != 2 or shape[0] != steps or (name.startswith(("objects", "pixels")) and shape[1] != 3):
             raise DataError(f"{key}: {name} has shape {shape}, expected ({steps}, ...)")
 
 
 def _read_group(group: h5py.Group) -> dict:
-    # ep: image (T, H, W, 3) uint8, state (T, S), actions (T, A), objects {name: (T, 3)}
+    # ep: image (T, H, W, 3) uint8, state (T, S), actions (T, A), objects {name: (T, 3)}, pixels {name: (T, 3)}
     return {"image": group["obs/image"][()],
             "state": group["obs/state"][()].astype(np.float32, copy=False),
             "actions": group["actions"][()].astype(np.float32, copy=False),
             "objects": {name: ds[()].astype(np.float32, copy=False) for name, ds in group["objects"].items()},
+            "pixels": {name: ds[()].astype(np.float32, copy=False)
+                       for name, ds in (group["pixels"].items() if "pixels" in group else ())},
             "seed": int(group.attrs["seed"]),
             "num_samples": int(group.attrs["num_samples"])}
 

@@ -48,6 +48,10 @@ class TrainConfig(ComponentConfig):
         66000, ge=1, description="rescale k so the ground-truth probability halves at the same fraction of "
                                  "the run as k does over this many iterations; null uses k as given")
     state_loss_weight: float = Field(1e-4, ge=0, description="weight of the end-effector state MSE")
+    pixel_loss_weight: float = Field(
+        0.0, ge=0, description="weight of the pixel-tracking loss: the expected distance (px) of each object's "
+                               "moved one-hot map to its true pixel (labels from the data's pixels/); 0: the "
+                               "paper's image loss only")
     val_fraction: float = Field(0.05, ge=0, lt=1, description="episodes held out for validation")
     val_windows: int = Field(256, ge=1, description="fixed validation windows evaluated each time")
     val_every: int = Field(1000, ge=1, description="validate every N iterations (and at the end)")
@@ -108,18 +112,22 @@ class WindowLoss(torch.nn.Module):
     Predicts each window from the predictor's context frames; returns the loss, the image MSE, the state
     MSE (for predictors that also predict the end-effector state) and the copy-last-frame baseline."""
 
-    def __init__(self, predictor, state_loss_weight: float = 0.0, bf16: bool = False):
+    def __init__(self, predictor, state_loss_weight: float = 0.0, bf16: bool = False,
+                 pixel_loss_weight: float = 0.0):
         super().__init__()
         self.predictor = predictor
         self.state_loss_weight = state_loss_weight
+        self.pixel_loss_weight = pixel_loss_weight
         self.bf16 = bf16
 
-    def forward(self, image, state, actions, sampling_prob: float = 0.0) -> dict:
-        # image (B, L, 3, H, W), state (B, L, S), actions (B, L, A)
+    def forward(self, image, state, actions, sampling_prob: float = 0.0, pixels=None) -> dict:
+        # image (B, L, 3, H, W), state (B, L, S), actions (B, L, A); pixels (B, L, K, 3) row, col, visible
         c0 = self.predictor.context_frames
         target = image[:, c0:]  # (B, T, 3, H, W), T = L - C0
+        track = pixels is not None and bool(pixels[:, c0 - 1, :, 2].any())
+        p0 = start_maps(pixels[:, c0 - 1], image.shape[-2:]) if track else None  # (B, K, H, W)
         # The action at the last frame moves the arm past the window: L frames need L - 1 actions.
-        inputs = (image[:, :c0], state[:, :c0], actions[:, :-1], None)
+        inputs = (image[:, :c0], state[:, :c0], actions[:, :-1], p0)
         with torch.autocast(image.device.type, dtype=torch.bfloat16, enabled=self.bf16):
             if hasattr(self.predictor, "forward_with_states"):
                 pred = self.predictor.forward_with_states(*inputs, ground_truth=image, ground_truth_states=state,
@@ -133,8 +141,43 @@ class WindowLoss(torch.nn.Module):
             state_mse = torch.mean((pred_states.float() - state[:, c0:]) ** 2)
             out["loss"] = image_mse + self.state_loss_weight * state_mse
             out["state_mse"] = state_mse.detach()
+        if track:
+            start = pixels[:, c0 - 1]  # (B, K, 3)
+            dist_px = expected_distance_px(pred.pixel_dists.float(), pixels[:, c0:, :, :2])  # (B, T, K)
+            valid = start[:, None, :, 2].expand_as(dist_px) > 0  # tracked from a visible start pixel
+            pixel_dist = dist_px[valid].mean()
+            out["pixel_dist_px"] = pixel_dist.detach()
+            # stays put: the start pixel itself, to read the loss against
+            out["copy_pixel_dist_px"] = torch.linalg.vector_norm(
+                pixels[:, c0:, :, :2] - start[:, None, :, :2], dim=-1)[valid].mean()
+            if self.pixel_loss_weight > 0:
+                out["loss"] = out["loss"] + self.pixel_loss_weight * pixel_dist
         out["copy_last_mse"] = torch.mean((image[:, c0 - 1:c0] - target) ** 2)  # last context frame held still
         return out
+
+
+def start_maps(labels, size_hw) -> torch.Tensor:
+    """(B, K, 3) row, col, visible -> (B, K, H, W) one-hot maps at the visible pixels; an invisible label
+    gets a uniform map (carried along, never scored)."""
+    h, w = size_hw
+    batch, k = labels.shape[:2]
+    maps = torch.full((batch, k, h * w), 1.0 / (h * w), device=labels.device)
+    rows = labels[..., 0].round().long().clamp(0, h - 1)
+    cols = labels[..., 1].round().long().clamp(0, w - 1)
+    visible = labels[..., 2] > 0
+    one_hot = torch.nn.functional.one_hot(rows * w + cols, h * w).float()
+    maps = torch.where(visible[..., None], one_hot, maps)
+    return maps.view(batch, k, h, w)
+
+
+def expected_distance_px(maps, targets) -> torch.Tensor:
+    """Expected Euclidean distance (px) of each map's mass to its target: maps (B, T, K, H, W),
+    targets (B, T, K, 2) row, col -> (B, T, K). The planning cost `expected-distance`, against the truth."""
+    h, w = maps.shape[-2:]
+    rows = torch.arange(h, device=maps.device, dtype=maps.dtype).view(h, 1)
+    cols = torch.arange(w, device=maps.device, dtype=maps.dtype).view(1, w)
+    d = torch.sqrt((rows - targets[..., 0, None, None]) ** 2 + (cols - targets[..., 1, None, None]) ** 2 + 1e-6)
+    return (maps * d).sum((-2, -1)) / maps.sum((-2, -1)).clamp_min(1e-12)
 
 
 @torch.no_grad()
@@ -146,14 +189,21 @@ def evaluate(objective: WindowLoss, windows: dict, batch_size: int, device) -> d
     objective.eval()
     n = windows["image"].shape[0]
     sums = {"mse": 0.0, "copy_last_mse": 0.0}
+    tracked, tracked_n = {}, {}
     for start in range(0, n, batch_size):
         chunk = to_model_batch({k: v[start:start + batch_size] for k, v in windows.items()}, device)
-        out = objective(chunk["image"], chunk["state"], chunk["actions"], 0.0)
+        out = objective(chunk["image"], chunk["state"], chunk["actions"], 0.0, chunk.get("pixels"))
         for key in sums:
             sums[key] += float(out[key]) * chunk["image"].shape[0]
+        for key in ("pixel_dist_px", "copy_pixel_dist_px"):  # (chunks without a visible label add nothing)
+            if key in out:
+                tracked[key] = tracked.get(key, 0.0) + float(out[key]) * chunk["image"].shape[0]
+                tracked_n[key] = tracked_n.get(key, 0) + chunk["image"].shape[0]
     objective.train(was_training)
     mse, copy_mse = sums["mse"] / n, sums["copy_last_mse"] / n
-    return {"mse": mse, "psnr": psnr(mse), "copy_last_mse": copy_mse, "copy_last_psnr": psnr(copy_mse)}
+    metrics = {"mse": mse, "psnr": psnr(mse), "copy_last_mse": copy_mse, "copy_last_psnr": psnr(copy_mse)}
+    metrics.update({key: value / tracked_n[key] for key, value in tracked.items()})
+    return metrics
 
 
 # ------------------------------------------------------------------------------------------------ checkpoints
@@ -468,7 +518,7 @@ def train(cfg: TrainConfig, build_model, predictor_type: str, predictor_params: 
     train_ids, val_ids = split_episodes([key for _, key in ds.episodes], cfg.val_fraction)
     run_dir = Path(run_dir() if callable(run_dir) else run_dir)
 
-    objective = WindowLoss(model, cfg.state_loss_weight, cfg.bf16)
+    objective = WindowLoss(model, cfg.state_loss_weight, cfg.bf16, cfg.pixel_loss_weight)
     optimizer = torch.optim.Adam(model.parameters(), lr=cfg.lr)
     start, val_metrics = 0, None
     if resume:
@@ -526,7 +576,7 @@ def train(cfg: TrainConfig, build_model, predictor_type: str, predictor_params: 
                 break
             batch = to_model_batch(next(batches), device)
             sampling_prob = ground_truth_probability(iteration, k)
-            out = step_objective(batch["image"], batch["state"], batch["actions"], sampling_prob)
+            out = step_objective(batch["image"], batch["state"], batch["actions"], sampling_prob, batch.get("pixels"))
             optimizer.zero_grad(set_to_none=True)
             out["loss"].backward()
             optimizer.step()
@@ -579,7 +629,7 @@ class RunningMeans:
         self.sums, self.steps, self.since = {}, 0, time.time()
 
     def add(self, out: dict) -> None:
-        for key in ("mse", "state_mse", "copy_last_mse"):
+        for key in ("mse", "state_mse", "copy_last_mse", "pixel_dist_px", "copy_pixel_dist_px"):
             if key in out:  # summed as tensors: no device sync per step
                 self.sums[key] = self.sums.get(key, 0.0) + out[key].detach().float()
         self.steps += 1

@@ -15,6 +15,8 @@ import torch
 
 from vmpc.errors import DataError
 
+MAX_OBJECTS = 3  # pixel-label slots per window; episodes with fewer objects leave the rest invisible
+
 
 def episode_group(key: str) -> str:
     """The HDF5 group path of an episode: keys may be given bare ('demo_3') or as paths ('data/demo_3')."""
@@ -112,9 +114,13 @@ class EpisodeWindows(torch.utils.data.Dataset):
         episode, start = item
         ep = self.dataset.read_episode(episode)
         stop = start + self.window
+        pixels = np.zeros((self.window, MAX_OBJECTS, 3), dtype=np.float32)  # row, col, visible; 0: no object
+        for slot, name in enumerate(sorted(ep.get("pixels", {}))[:MAX_OBJECTS]):
+            pixels[:, slot] = ep["pixels"][name][start:stop]
         return {"image": torch.from_numpy(np.ascontiguousarray(ep["image"][start:stop])),  # (L, H, W, 3) uint8
                 "state": torch.from_numpy(np.ascontiguousarray(ep["state"][start:stop])),  # (L, S)
-                "actions": torch.from_numpy(np.ascontiguousarray(ep["actions"][start:stop]))}  # (L, A)
+                "actions": torch.from_numpy(np.ascontiguousarray(ep["actions"][start:stop])),  # (L, A)
+                "pixels": torch.from_numpy(pixels)}  # (L, K, 3)
 
     def __len__(self):  # windows are drawn by WindowBatches; this is only informative
         return len(self.dataset)
@@ -127,4 +133,7 @@ class EpisodeWindows(torch.utils.data.Dataset):
 def to_model_batch(batch: dict, device) -> dict:
     """Collated uint8 windows -> float tensors on `device`: image (B, L, H, W, 3) -> (B, L, 3, H, W) in [0, 1]."""
     image = batch["image"].to(device, non_blocking=True).permute(0, 1, 4, 2, 3).float().div_(255.0)
-    return {"image": image, "state": batch["state"].to(device), "actions": batch["actions"].to(device)}
+    out = {"image": image, "state": batch["state"].to(device), "actions": batch["actions"].to(device)}
+    if "pixels" in batch:  # (B, L, K, 3) the objects' pixel labels (visible 0 where there are none)
+        out["pixels"] = batch["pixels"].to(device)
+    return out

@@ -39,7 +39,9 @@ class SawyerPush(ManipulationEnv):
     """Push primitive objects on a table with a Sawyer; the scene (which objects, where) is set per reset.
 
     Args beyond ManipulationEnv's: `object_specs` (every ObjectSpec the model holds), `camera_pos` /
-    `camera_target` / `camera_fovy` of the fixed "pushview" camera. Set `placements` (object name ->
+    `camera_target` / `camera_fovy` of the fixed "pushview" camera, `object_settle_s`: the time constant of
+    viscous damping on every object's free joint (None: MuJoCo's near-zero default), `sliding_friction`: of
+    the table and the objects. Set `placements` (object name ->
     (world xy, yaw)) before `reset()`; objects not in it are parked.
     """
 
@@ -47,8 +49,10 @@ class SawyerPush(ManipulationEnv):
 
     def __init__(self, object_specs, camera_pos, camera_target, camera_fovy,
                  robots="Sawyer", table_full_size=(0.8, 0.8, 0.05), table_friction=(1.0, 5e-3, 1e-4),
-                 **kwargs):
+                 object_settle_s=None, sliding_friction=1.0, **kwargs):
         self.object_specs = list(object_specs)
+        self.sliding_friction = sliding_friction
+        self.object_settle_s = object_settle_s
         self.camera_pos, self.camera_target, self.camera_fovy = camera_pos, camera_target, camera_fovy
         self.table_full_size = table_full_size
         self.table_friction = table_friction
@@ -62,15 +66,17 @@ class SawyerPush(ManipulationEnv):
 
     def _make_object(self, spec: ObjectSpec):
         cls = _PRIMITIVES[spec.shape]
+        mu = self.sliding_friction
         obj = cls(name=spec.name, size=list(spec.size_m), rgba=list(spec.rgba), density=spec.density,
-                  friction=[1.0, 5e-3, 1e-4] if spec.shape != "ball" else [1.0, 0.05, 0.02])
+                  friction=[mu, 5e-3, 1e-4] if spec.shape != "ball" else [mu, 0.05, 0.02])
         return obj
 
     def _load_model(self):
         super()._load_model()
         robot = self.robots[0]
         robot.robot_model.set_base_xpos(robot.robot_model.base_xpos_offset["table"](self.table_full_size[0]))
-        arena = TableArena(table_full_size=self.table_full_size, table_friction=self.table_friction,
+        table_friction = (self.sliding_friction, *self.table_friction[1:])
+        arena = TableArena(table_full_size=self.table_full_size, table_friction=table_friction,
                            table_offset=self.table_offset)
         arena.set_origin([0, 0, 0])
         arena.set_camera(self.CAMERA, self.camera_pos, look_at_quat(self.camera_pos, self.camera_target),
@@ -86,6 +92,7 @@ class SawyerPush(ManipulationEnv):
 
     def _reset_internal(self):
         super()._reset_internal()
+        self._damp_objects()
         parked = 0
         for name, obj in self.objects.items():
             rest_z = -obj.bottom_offset[2] + 0.0005  # resting on the surface, not dropped onto it
@@ -96,6 +103,20 @@ class SawyerPush(ManipulationEnv):
             else:
                 self.set_object_pose(name, (PARK_XY_M[0] + 0.3 * parked, PARK_XY_M[1], rest_z))
                 parked += 1
+
+    def _damp_objects(self) -> None:
+        """Viscous damping on each object's six free-joint DOFs, scaled by its mass and inertia so that every
+        object's velocity decays with the same time constant: a released object stops within a control step
+        instead of sliding or rolling on, as on a real table (quasi-static pushing)."""
+        if self.object_settle_s is None:
+            return
+        model = self.sim.model
+        for name, obj in self.objects.items():
+            body = self.object_body_ids[name]
+            dof = model.jnt_dofadr[model.joint_name2id(obj.joints[0])]
+            mass, inertia = float(model.body_mass[body]), float(np.mean(model.body_inertia[body]))
+            model.dof_damping[dof:dof + 3] = mass / self.object_settle_s
+            model.dof_damping[dof + 3:dof + 6] = inertia / self.object_settle_s
 
     def set_object_pose(self, name, pos, quat=(1, 0, 0, 0)):
         """Teleport one object (world xyz, wxyz quaternion) at rest."""
