@@ -204,7 +204,12 @@ class SawyerPushEnv(Env):
         goals = [{k: (None if v is None else np.array(v)) for k, v in vars(controller).items()
                   if k.startswith("goal_")}
                  for robot in self._sim.robots for controller in robot.part_controllers.values()]
-        return {"physics": physics, "goals": goals, "timestep": self._sim.timestep, "cur_time": self._sim.cur_time,
+        # robosuite grippers integrate their command (current_action moves by `speed` per step towards it)
+        grippers = [np.array(gripper.current_action) for robot in self._sim.robots
+                    for gripper in robot.gripper.values()]
+        kinematics = {name: np.array(getattr(data, name)) for name in _KINEMATICS}
+        return {"physics": physics, "kinematics": kinematics, "goals": goals, "grippers": grippers,
+                "timestep": self._sim.timestep, "cur_time": self._sim.cur_time,
                 "lift_steps_left": self._lift_steps_left, "scene": list(self._scene)}
 
     def restore_state(self, state: dict) -> None:
@@ -216,10 +221,17 @@ class SawyerPushEnv(Env):
         for controller, goals in zip(controllers, state["goals"], strict=True):
             for key, value in goals.items():
                 setattr(controller, key, None if value is None else np.array(value))
+        grippers = [gripper for robot in self._sim.robots for gripper in robot.gripper.values()]
+        for gripper, action in zip(grippers, state["grippers"], strict=True):
+            gripper.current_action = np.array(action)
         self._sim.timestep, self._sim.cur_time = state["timestep"], state["cur_time"]
         self._lift_steps_left = state["lift_steps_left"]
         self._scene = list(state["scene"])
-        sim.forward()  # positions derived from the state (site_xpos, body_xpos) are current again
+        sim.forward()
+        # After a step, MuJoCo's poses are those of the last substep's start (mj_step computes them before it
+        # integrates); what step() and observe() read before the next substep's forward must be those too.
+        for name, value in state["kinematics"].items():
+            getattr(sim.data._data, name)[:] = value
 
     def rollout(self, actions) -> dict:  # (T, A) -> object name -> (T+1, 3), row 0 = now
         """Object positions now and after each action of `actions` from the current state, nothing rendered;
@@ -327,6 +339,11 @@ class SawyerPushEnv(Env):
 
     def _warning_count(self) -> int:
         return int(sum(w.number for w in self._sim.sim.data._data.warning))
+
+
+# mjData poses that the env (ee_position, object positions) and the renderer read between steps
+_KINEMATICS = ("xpos", "xquat", "xmat", "xipos", "ximat", "geom_xpos", "geom_xmat", "site_xpos", "site_xmat",
+               "cam_xpos", "cam_xmat", "light_xpos", "light_xdir")
 
 
 def make_robosuite_task(config: SawyerPushEnv.Config, **overrides):
