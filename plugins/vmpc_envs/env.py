@@ -45,7 +45,8 @@ class SawyerPushEnv(Env):
         object_set: Literal["seen", "unseen"] = Field(
             "seen", description="catalogue set scenes are drawn from when `objects` is not given")
         num_objects: tuple[int, int] = Field((1, 3), description="[min, max] objects per drawn scene")
-        max_step_m: float = Field(0.07, gt=0, le=0.15, description="clip of |dx|, |dy| per step (metres)")
+        max_step_m: float = Field(0.035, gt=0, le=0.15, description="clip of |dx|, |dy| per step (metres); "
+                                  "0.035 m moves the arm 3-5 px at 64x64, within the predictors' kernels")
         lift_values: int = Field(4, ge=1, le=10, description="lift takes integers 0..lift_values-1")
         workspace_xy: tuple[tuple[float, float], tuple[float, float]] = Field(
             ((-0.15, 0.15), (-0.17, 0.17)), description="((xmin, xmax), (ymin, ymax)) world metres on the table")
@@ -53,12 +54,19 @@ class SawyerPushEnv(Env):
                                      description="end-effector height above the table while pushing")
         lift_height_m: float = Field(0.12, ge=0.05, le=0.3,
                                      description="end-effector height above the table while lifted")
+        object_settle_s: float | None = Field(
+            0.05, gt=0, le=1.0, description="time constant of the objects' viscous damping: a released object "
+                                            "stops within a step (quasi-static pushing); null: undamped")
+        sliding_friction: float = Field(
+            0.5, gt=0, le=2.0, description="sliding friction of table and objects; below the objects' half-width "
+                                           "over the push height, so pushed objects slide instead of tipping")
         control_period_s: float = Field(0.2, gt=0, le=1.0, description="simulated seconds per env step")
         sim_timestep_s: float = Field(0.004, gt=0, le=0.005, description="MuJoCo integration step")
         controller_kp: float = Field(1500.0, gt=0, le=5000, description="OSC position stiffness")
-        camera_pos_m: tuple[float, float, float] = Field((0.40, 0.0, 1.42), description="camera position")
-        camera_target_m: tuple[float, float, float] = Field((-0.05, 0.0, 0.8), description="point looked at")
-        camera_fovy_deg: float = Field(40.0, gt=5, lt=120, description="vertical field of view")
+        # Far and narrow: the arm's links, much nearer the camera than the table, then hide less of the scene.
+        camera_pos_m: tuple[float, float, float] = Field((0.9, 0.0, 1.9), description="camera position")
+        camera_target_m: tuple[float, float, float] = Field((0.0, 0.0, 0.8), description="point looked at")
+        camera_fovy_deg: float = Field(22.0, gt=5, lt=120, description="vertical field of view")
 
         @field_validator("objects")
         @classmethod
@@ -278,6 +286,30 @@ class SawyerPushEnv(Env):
         body_of_pixel = np.where(geom_ids >= 0, geom_body[np.maximum(geom_ids, 0)], -1)
         return {name: body_of_pixel == self._sim.object_body_ids[name] for name in self._scene}
 
+    def object_pixels(self) -> dict:
+        """Object name -> (row, col, visible): the projection of the object's top centre (where a task puts
+        its designated pixel) and 1.0 if that pixel shows the object in the current frame, else 0.0.
+        Training labels for the pixel-tracking loss, recorded by `vmpc collect`."""
+        import mujoco
+
+        if self._renderer is None:
+            self._build()
+        model, data = self._sim.sim.model._model, self._sim.sim.data._data
+        camera = data.cam_xpos[self._renderer.camera_id]
+        size = self.config.image_size
+        labels = {}
+        for name in self._scene:
+            top = self._sim.object_position(name) + (0.0, 0.0, CATALOGUE[name].half_height_m)
+            row, col = (float(v) for v in self.project(top))
+            # Visible if the camera's ray to the point first hits the object (a ray cast costs far less than
+            # a segmentation render); the ray stops just short of the point, on the object's top face.
+            hit = np.array([-1], dtype=np.int32)
+            mujoco.mj_ray(model, data, camera, top - camera, None, 1, -1, hit)
+            inside = 0 <= round(row) < size and 0 <= round(col) < size
+            visible = inside and hit[0] >= 0 and model.geom_bodyid[hit[0]] == self._sim.object_body_ids[name]
+            labels[name] = np.array([row, col, float(visible)], dtype=np.float32)
+        return labels
+
     def unstable(self) -> str | None:
         """Why the last step is not fit for training data, or None."""
         state = np.concatenate([self._sim.sim.data.qpos, self._sim.sim.data.qvel])
@@ -367,6 +399,7 @@ def make_robosuite_task(config: SawyerPushEnv.Config, **overrides):
         kwargs = dict(
             object_specs=list(CATALOGUE.values()), camera_pos=config.camera_pos_m,
             camera_target=config.camera_target_m, camera_fovy=config.camera_fovy_deg,
+            object_settle_s=config.object_settle_s, sliding_friction=config.sliding_friction,
             controller_configs=controller, control_freq=1.0 / config.control_period_s,
             initialization_noise=None, use_camera_obs=False, has_renderer=False, has_offscreen_renderer=False,
             hard_reset=False,  # one model holds every object, so a soft reset suffices (and is much faster)
