@@ -670,9 +670,11 @@ def save_episode(episode: Episode, run_dir) -> None:
 def build_predictor(recipe):
     """The recipe's predictor. With `checkpoint:` the predictor loads its trained weights (and the
     checkpoint's architecture) itself; the recipe loader has already refused a checkpoint path that does not
-    exist, in one line naming predictor.checkpoint."""
+    exist, in one line naming predictor.checkpoint. A predictor without that option (`sim-oracle`) has no
+    weights to warn about."""
     predictor = recipe.build("predictor")
-    if (recipe.data.get("predictor") or {}).get("checkpoint") is None:
+    has_weights = "checkpoint" in getattr(type(predictor), "Config", ComponentConfig).model_fields
+    if has_weights and (recipe.data.get("predictor") or {}).get("checkpoint") is None:
         print(f"{recipe.path}: warning: predictor has no checkpoint; planning with untrained weights",
               file=sys.stderr)
     return predictor

@@ -10,7 +10,8 @@ the MPC loop tracks true pixels. Frames are rendered only when asked for (the ch
 
 Candidates are rolled out by a small pool of persistent worker processes, each with its own simulator built
 from the env's config; a job carries the saved state (physics, controller goals, lift countdown, scene) and a
-chunk of action sequences, and returns object positions per step. `workers: 0` or `1` rolls out in process.
+chunk of action sequences, and returns object positions per step. `workers: 0` or `1` rolls out in process,
+and so does an oracle inside a daemonic process (a `vmpc bench` worker), which may not start processes.
 
 Importing this module imports neither robosuite nor mujoco (the workers' envs import them when built).
 """
@@ -59,7 +60,10 @@ class SimOracle(VideoPredictor):
             raise ConfigError("env.type", f"env '{getattr(env, 'name', type(env).__name__)}' cannot save and "
                                           f"restore its simulator state, which predictor 'sim-oracle' needs")
         self._env, self._objects = env, list(task.objects)
-        if self.config.workers > 1:
+        import multiprocessing
+
+        # a daemonic process (a `vmpc bench` pool worker) may not start processes: roll out in it instead
+        if self.config.workers > 1 and not multiprocessing.current_process().daemon:
             self._ensure_pool(env)
 
     def forward(self, images, states, actions, pixel_dists=None, *, ground_truth=None, sampling_prob=0.0,
