@@ -112,3 +112,22 @@ def test_bench_config_checks_method_names():
         bench.BenchConfig(suite="push-seen", methods={"a b": "x.yaml"})
     config = bench.BenchConfig(suite="push-seen", methods={"a": "x.yaml"})
     assert config.methods["a"].recipe == "x.yaml" and config.methods["a"].overrides == []
+
+
+def test_the_exploitation_gap_gets_its_own_column_for_the_methods_that_measured_it():
+    def record(final, gap=None):
+        metrics = episode_metrics([[0, 0]], [[0, 10]], [[0, 10 - final]])
+        if gap is not None:
+            metrics["exploitation"] = {"mean_final_pixel_gap_px": gap, "per_plan": []}
+        return {"metrics": metrics, "steps": 2, "timing": dict.fromkeys(TIMING_KEYS, 0.25)}
+
+    records = {"random": [record(9.0), record(8.0)], "sna": [record(2.0, 1.5), record(4.0, 2.5)]}
+    results = bench.summarize("push-seen", records)
+    assert results["methods"]["sna"][bench.GAP] == {"mean": 2.0, "std": 0.5}
+    assert bench.GAP not in results["methods"]["random"]
+    table = bench.results_markdown(results, records)
+    assert "| method | final distance (px) | improvement (px) | plan gap (px) | episodes | s / step |" in table
+    assert "| sna | 3.00 ± 1.00 | 7.00 ± 1.00 | 2.00 ± 0.50 | 2 | 0.50 |" in table
+    assert "| random | 8.50 ± 0.50 | 1.50 ± 0.50 | – | 2 | 0.50 |" in table
+    only_random = {"random": records["random"]}
+    assert "plan gap" not in bench.results_markdown(bench.summarize("push-seen", only_random), only_random)
