@@ -159,3 +159,30 @@ def resolve_config(config_cls, config, ckpt: dict, path):
         return config_cls.model_validate(stored)
     except Exception as exc:
         raise CheckpointError(f"{path}: stored config does not validate: {exc}".splitlines()[0]) from None
+
+
+# Env settings that choose which scenes are drawn, not how the world looks or moves: a model trained on one
+# object set is meant to be tried on another.
+SCENE_FIELDS = ("objects", "object_set", "num_objects")
+
+
+def check_env(predictor, env) -> None:
+    """Refuse to plan with a checkpoint in an env that renders or moves differently from its training data.
+
+    Compares the env section the checkpoint's dataset was collected with (training metadata `env`) to
+    `env.config`, field by field, skipping SCENE_FIELDS and fields the checkpoint does not record. Raises
+    ConfigError("env.<field>", ...) on the first difference; a predictor without that metadata passes."""
+    trained = ((getattr(predictor, "checkpoint_metadata", None) or {}).get("training") or {}).get("env")
+    config = getattr(env, "config", None)
+    if not isinstance(trained, dict) or config is None or not hasattr(config, "model_dump"):
+        return
+    current = config.model_dump(mode="json")
+    if trained.get("type") not in (None, getattr(env, "name", None)):
+        raise ConfigError("env.type", f"the checkpoint was trained on '{trained['type']}' data, not "
+                                      f"'{getattr(env, 'name', '?')}'")
+    for key, value in trained.items():
+        if key in ("type", *SCENE_FIELDS) or key not in current:
+            continue
+        if json.dumps(current[key]) != json.dumps(value):
+            raise ConfigError(f"env.{key}", f"is {current[key]!r} but the predictor's checkpoint was trained on "
+                                            f"data with {value!r} (set env.{key}: {json.dumps(value)})")

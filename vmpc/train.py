@@ -611,6 +611,7 @@ def train(cfg: TrainConfig, build_model, predictor_type: str, predictor_params: 
             _save_final(model, cfg, run_dir, {
                 "predictor": predictor_type, "iterations": iteration, "dataset": str(cfg.data),
                 "dataset_episodes": len(ds), "train_episodes": len(train_ids), "val_episodes": len(val_ids),
+                "env": ds.manifest.get("env"),  # what `vmpc run` checks a recipe's env against
                 "batch_size": cfg.batch_size, "sequence_length": length, "lr": cfg.lr, "sampling_k": k,
                 "seed": seed, "world_size": dist.world_size, "device": str(device),
                 "wall_s": round(time.time() - started, 1), "val": val_metrics})

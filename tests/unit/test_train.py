@@ -18,7 +18,15 @@ from vmpc import checkpoint
 from vmpc.data import open_dataset
 from vmpc.errors import CheckpointError, DataError
 from vmpc.recipe import load_recipe
-from vmpc.train import STATE_FILE, ground_truth_probability, main_train, psnr, scaled_sampling_k
+from vmpc.train import (
+    STATE_FILE,
+    expected_distance_px,
+    ground_truth_probability,
+    main_train,
+    psnr,
+    scaled_sampling_k,
+    start_maps,
+)
 from vmpc.windows import EpisodeWindows, batch_generator, fixed_windows, sample_windows, split_episodes
 
 SIZE_PX, STEPS = 16, 12
@@ -36,8 +44,10 @@ def square_episode(seed: int, steps: int = STEPS, size: int = SIZE_PX) -> dict:
         r, c = pos[t - 1] if t else start
         image[t, r - 1:r + 2, c - 1:c + 2] = (230, 200, 60)
     state = np.c_[np.r_[[start], pos[:-1]] / size, np.zeros(steps)].astype(np.float32)
+    centres = np.r_[[start], pos[:-1]].astype(np.float32)  # (T, 2) where the square is in frame t
     return {"seed": seed, "image": image, "state": state, "actions": actions,
-            "objects": {"cube": np.zeros((steps, 3), np.float32)}}
+            "objects": {"cube": np.zeros((steps, 3), np.float32)},
+            "pixels": {"cube": np.c_[centres, np.ones(steps, np.float32)]}}  # row, col, visible
 
 
 def make_dataset(folder, episodes: int = 8, size: int = SIZE_PX):
@@ -170,6 +180,39 @@ def test_short_run_writes_checkpoint_metrics_logs_and_gif(tmp_path, dataset):
     gif = iio.imread(run / "prediction-0000004.gif", index=None)
     assert gif.shape[0] == 6 and gif.shape[2] == 3 * gif.shape[1]  # L frames: truth | prediction | overlay
     assert torch.load(run / STATE_FILE, weights_only=True)["iteration"] == 4
+
+
+def test_expected_distance_and_start_maps():
+    maps = torch.zeros(1, 1, 1, 8, 8)
+    maps[..., 0, 0], maps[..., 0, 4] = 0.5, 0.5
+    assert float(expected_distance_px(maps, torch.tensor([[[[0.0, 0.0]]]]))) == pytest.approx(2.0, abs=1e-3)
+    assert float(expected_distance_px(maps, torch.tensor([[[[3.0, 2.0]]]]))) == pytest.approx(13 ** 0.5, abs=1e-3)
+    labels = torch.tensor([[[2.4, 5.6, 1.0], [1.0, 1.0, 0.0]]])  # (B=1, K=2, 3)
+    p0 = start_maps(labels, (8, 8))
+    assert p0.shape == (1, 2, 8, 8) and float(p0[0, 0, 2, 6]) == 1.0 and float(p0[0, 0].sum()) == 1.0
+    assert torch.allclose(p0[0, 1], torch.full((8, 8), 1 / 64))  # invisible: uniform, never scored
+
+
+def test_episode_windows_carry_the_pixel_labels(dataset):
+    ds = open_dataset(dataset)
+    window = EpisodeWindows(ds, 6)[(0, 3)]
+    expected = square_episode(int(ds.read_episode(0)["seed"]))["pixels"]["cube"][3:9]
+    assert window["pixels"].shape == (6, 3, 3)
+    np.testing.assert_allclose(window["pixels"][:, 0].numpy(), expected)
+    assert not window["pixels"][:, 1:].any()  # the unused object slots are invisible
+
+
+def test_pixel_loss_makes_the_moved_map_follow_the_object(tmp_path, dataset):
+    """The same short run with and without the pixel-tracking loss: with it, the designated pixel's map ends
+    nearer the true square centre on the validation windows."""
+    results = {}
+    for weight in (0.0, 0.05):
+        recipe = write_recipe(tmp_path / f"r{weight}.yaml", dataset, iterations=60, val_every=60, lr=3e-3,
+                              pixel_loss_weight=weight, output=str(tmp_path / f"c{weight}" / "sna-tiny.pt"))
+        assert train_once(recipe, tmp_path / f"run{weight}") == 0
+        results[weight] = json.loads((tmp_path / f"run{weight}" / "metrics.json").read_text())["val"]
+    assert all(r["pixel_dist_px"] > 0 and r["copy_pixel_dist_px"] > 0 for r in results.values())
+    assert results[0.05]["pixel_dist_px"] < 0.9 * results[0.0]["pixel_dist_px"], results
 
 
 def test_resume_continues_at_the_saved_iteration_with_identical_optimizer_state(tmp_path, dataset):
