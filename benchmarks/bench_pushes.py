@@ -22,10 +22,10 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-
-from vmpc.collect import PolicyConfig, PushPolicy
 from vmpc_envs.env import SawyerPushEnv
 from vmpc_envs.objects import CATALOGUE
+
+from vmpc.collect import PolicyConfig, PushPolicy
 
 RESULTS = Path(__file__).parent / "results" / "pushes.json"
 
