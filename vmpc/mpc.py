@@ -227,6 +227,10 @@ def validate(env, task: Task | None, mpc: MpcConfig, predictor=None, sampler=Non
             if component is None:
                 raise ConfigError(section, "missing: policy 'plan' needs a predictor, a cost and an optimizer")
 
+    if mpc.policy == "plan":
+        from vmpc.checkpoint import check_env
+
+        check_env(predictor, env)  # a checkpoint plans only in the world its data was collected in
     env_size = _attr(env, "image_size")
     model_size = _attr(predictor, "image_size") if mpc.policy == "plan" else None
     if env_size is not None and model_size is not None and int(env_size) != int(model_size):
@@ -305,6 +309,8 @@ def check_recipe(recipe) -> None:
                 except CheckpointError as exc:
                     raise ConfigError("predictor.checkpoint", str(exc)) from None
             predictor = _ConfigOnly(config, _section_class(recipe, "predictor"))
+            if getattr(config, "checkpoint", None):
+                predictor.checkpoint_metadata = ckpt.get("metadata")  # the env its data came from
         env = _ConfigOnly(recipe.config("env"), _section_class(recipe, "env")) if "env" in recipe.data else None
         validate(env, task, mpc, predictor=predictor, **parts)
     except ConfigError as exc:
