@@ -18,6 +18,7 @@ train:
   sampling_k: 900             # scheduled sampling, P(ground truth) = k / (k + exp(i / k)) (Finn 2016)
   sampling_reference_iterations: 66000   # shorter runs get a proportionally faster schedule
   state_loss_weight: 0.0001
+  pixel_loss_weight: 0.005     # move each object's one-hot map with it (0: the paper's image loss only)
   val_fraction: 0.05
   val_windows: 256
   val_every: 1000
