@@ -54,7 +54,11 @@ def test_two_workers_write_verified_deterministic_episodes(small_dataset):
         assert ep["image"].shape == (6, 64, 64, 3) and ep["image"].dtype == np.uint8
         assert ep["state"].shape == (6, 3) and ep["actions"].shape == (6, 3)
         assert 1 <= len(ep["objects"]) <= 3 and set(ep["objects"]) <= SEEN
-        assert np.abs(ep["actions"][:, :2]).max() <= 0.07 + 1e-6
+        assert np.abs(ep["actions"][:, :2]).max() <= 0.035 + 1e-6
+        assert set(ep["pixels"]) == set(ep["objects"])  # the pixel labels of the tracking loss
+        for label in ep["pixels"].values():
+            assert label.shape == (6, 3) and set(np.unique(label[:, 2])) <= {0.0, 1.0}
+            assert np.all((-1 < label[:, :2]) & (label[:, :2] < 64))  # objects on the picture
         assert set(np.unique(ep["actions"][:, 2])) <= {0, 1, 2, 3}
     # the seed alone fixes an episode: rerunning one here, in this process, gives identical arrays
     recipe_env = {"type": "sawyer-push", "object_set": "seen", "num_objects": [1, 3], "image_size": 64}

@@ -31,7 +31,7 @@ def test_listing_and_validating_import_neither_robosuite_nor_mujoco():
 
 def test_defaults_and_attributes():
     env = vmpc.registry.create("env", "sawyer-push", {})
-    assert env.config.image_size == 64 and env.max_step_m == 0.07 and env.lift_values == 4
+    assert env.config.image_size == 64 and env.max_step_m == 0.035 and env.lift_values == 4
     (x0, x1), (y0, y1) = env.workspace_xy
     assert x0 < x1 and y0 < y1
 

@@ -12,18 +12,18 @@ def test_continuous_defaults_repeat_and_clip():
     assert sampler.dim == 2 and sampler.config.repeat == 3
     mean, cov = sampler.initial(15)  # 5 distinct actions x 3 repeats
     assert mean.shape == (10,) and cov.shape == (10, 10)
-    torch.testing.assert_close(cov, torch.eye(10) * 0.035**2)
+    torch.testing.assert_close(cov, torch.eye(10) * 0.0175**2)
     raw = sampler.sample(mean, cov, 7, torch.Generator().manual_seed(0))
     assert raw.shape == (7, 5, 2)
     raw[0, 0] = torch.tensor([0.5, -0.2])  # beyond the clip
     actions = sampler.to_actions(raw)
     assert actions.shape == (7, 15, 3)
     assert torch.equal(actions[..., 2], torch.zeros(7, 15))  # the continuous sampler never lifts
-    torch.testing.assert_close(actions[0, :3, :2], torch.tensor([[0.07, -0.07]] * 3))
+    torch.testing.assert_close(actions[0, :3, :2], torch.tensor([[0.035, -0.035]] * 3))
     # each distinct action is executed `repeat` times in a row
     for k in range(5):
         for j in range(3):
-            torch.testing.assert_close(actions[:, 3 * k + j, :2], raw[:, k].clamp(-0.07, 0.07))
+            torch.testing.assert_close(actions[:, 3 * k + j, :2], raw[:, k].clamp(-0.035, 0.035))
 
 
 def test_repeat_must_divide_the_horizon():
