@@ -71,16 +71,20 @@ def build_parser() -> argparse.ArgumentParser:
     _recipe_args(p, episodes="limit the number of tasks per method")
     p.set_defaults(func="vmpc.bench:main_bench", needs_recipe=True)
 
-    p = sub.add_parser("probe", help="probe trained predictors on scripted held-out episodes (follow, occlusion)")
-    p.add_argument("probe", choices=["follow", "occlusion"],
+    p = sub.add_parser("probe", help="probe trained predictors on scripted held-out episodes (follow, occlusion, "
+                                     "stays-put), each in the env its training data came from")
+    p.add_argument("probe", choices=["follow", "occlusion", "stays-put"],
                    help="follow: does a pushed object's pixel distribution move with it; occlusion: does a "
-                        "resting pixel's probability come back after the lifted arm passes over it")
+                        "resting pixel's probability come back after the lifted arm passes over it; stays-put: "
+                        "how far does an untouched object's pixel drift, open and closed loop")
     p.add_argument("checkpoints", nargs="+", help="predictor checkpoints (.pt), e.g. checkpoints/sna-push64.pt")
     p.add_argument("--episodes", type=int, default=8, help="scripted episodes (default 8)")
-    p.add_argument("--steps", type=int, default=14, help="recorded steps per episode (default 14)")
-    p.add_argument("--object-set", default="seen", choices=["seen", "unseen"], help="objects of the scenes")
+    p.add_argument("--steps", type=int, default=14,
+                   help="recorded steps per episode (default 14: 13 predicted after 2 context frames)")
+    p.add_argument("--object-set", default=None, choices=["seen", "unseen"],
+                   help="objects of the scenes (default: those of the checkpoint's training data)")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
-    p.add_argument("--out", default=None, help="folder for <probe>.json (and occlusion.png)")
+    p.add_argument("--out", default=None, help="folder for <probe>.json (and <probe>.png for occlusion, stays-put)")
     p.set_defaults(func="vmpc.probes:main_probe")
 
     p = sub.add_parser("report", help="(re)build the HTML report of a run folder")

@@ -6,8 +6,15 @@
 * `occlusion`: the lifted arm passes over a resting object; the predicted probability that the object's
   designated pixel is still at its original position, step by step (paper Sec. 5: the skip connection of SNA
   lets it come back after the occlusion, DNA's does not).
+* `stays-put`: the arm moves away from an object and never touches it; how far does the expected position of
+  the object's designated pixel drift from where the object stays? Once open loop (one prediction from the
+  start) and once closed loop (replanning's carry-over: each step predicts from the latest real frames, with
+  P_0 the map the previous step predicted for the frame just reached).
 
-Episodes come from seeds clear of the training data (base_seed 1,000,000) and of the benchmark tasks
+Each checkpoint is probed in the env its training data was collected with (its `training.env` metadata; only
+the scene fields change, e.g. to a single object). Designated pixels are the projection of an object's top
+centre, as in the benchmark tasks, and a seed whose designated pixel does not show the object at the start is
+skipped. Episodes come from seeds clear of the training data (base_seed 1,000,000) and of the benchmark tasks
 (100,000-516,000), so they are held out. Run: `vmpc probe follow checkpoints/sna-push64.pt` (see docs/mpc.md).
 """
 
@@ -23,7 +30,10 @@ import numpy as np
 from vmpc.errors import VmpcError
 from vmpc.report import expected_pixels
 
-HELD_OUT_SEED = 9_000_000  # follow: seeds 9,000,000 + i; occlusion: 9,500,000 + i
+HELD_OUT_SEED = 9_000_000  # follow: seeds 9,000,000 + i; occlusion: 9,500,000 + i; stays-put: 9,700,000 + i
+STAYS_PUT_SEED = HELD_OUT_SEED + 700_000
+# The env of checkpoints whose metadata does not record the env their data came from.
+FALLBACK_ENV = "sawyer-push"
 
 
 class ScriptedEpisode(NamedTuple):
@@ -32,34 +42,26 @@ class ScriptedEpisode(NamedTuple):
     frames: np.ndarray  # (T+1, H, W, 3) uint8
     states: np.ndarray  # (T+1, S)
     actions: np.ndarray  # (T, A)
-    pixels: np.ndarray  # (T+1, 2) the object's true projected position (row, col)
-    visible: np.ndarray  # (T+1,) bool: the designated start pixel shows the object
-
-
-def _record(env, obs, obj, start_pixel, episode):
-    frames, states, pixels, visible = episode
-    frames.append(np.asarray(obs.image, dtype=np.uint8))
-    states.append(np.asarray(obs.state, dtype=np.float32))
-    pixels.append(np.asarray(env.project(obs.objects[obj]), dtype=np.float64))
-    row, col = start_pixel if start_pixel is not None else np.rint(pixels[-1]).astype(int)
-    mask = env.object_mask()[obj]
-    inside = 0 <= row < mask.shape[0] and 0 <= col < mask.shape[1]
-    visible.append(bool(inside and mask[row, col]))
+    pixels: np.ndarray  # (T+1, 2) the projection (row, col) of the object's top centre
+    visible: np.ndarray  # (T+1,) bool: that pixel shows the object
+    positions: np.ndarray  # (T+1, 3) the object's true world position
 
 
 def _run_script(env, obs, obj, moves):
     """From observation `obs`, record the frames of `moves` (each obs -> (A,) action)."""
-    episode = ([], [], [], [])
-    _record(env, obs, obj, None, episode)
-    start = np.rint(episode[2][0]).astype(int)
-    actions = []
-    for move in moves:
-        action = np.asarray(move(obs), dtype=np.float32)
-        obs = env.step(action)
-        actions.append(action)
-        _record(env, obs, obj, start, episode)
-    frames, states, pixels, visible = (np.stack(x) for x in episode)
-    return frames, states, np.stack(actions), pixels, visible
+    frames, states, labels, positions, actions = [], [], [], [], []
+    while True:
+        frames.append(np.asarray(obs.image, dtype=np.uint8))
+        states.append(np.asarray(obs.state, dtype=np.float32))
+        labels.append(np.asarray(env.object_pixels()[obj], dtype=np.float64))  # (row, col, visible)
+        positions.append(np.asarray(obs.objects[obj], dtype=np.float64))
+        if len(actions) == len(moves):
+            break
+        actions.append(np.asarray(moves[len(actions)](obs), dtype=np.float32))
+        obs = env.step(actions[-1])
+    labels = np.stack(labels)
+    return (np.stack(frames), np.stack(states), np.stack(actions), labels[:, :2], labels[:, 2] > 0.5,
+            np.stack(positions))
 
 
 def _towards(target_xy, step_m, lift=0.0):
@@ -72,6 +74,10 @@ def _towards(target_xy, step_m, lift=0.0):
     return move
 
 
+def _hold(obs):
+    return [0.0, 0.0, 0.0]
+
+
 def push_episode(env, seed, steps, context_frames, step_m=0.035, overshoot_m=0.08) -> ScriptedEpisode:
     """Context frames with zero actions, then the end-effector heads straight for the first object's centre
     and goes `overshoot_m` past it, so it pushes the object along the way."""
@@ -80,8 +86,19 @@ def push_episode(env, seed, steps, context_frames, step_m=0.035, overshoot_m=0.0
     start_xy, obj_xy = np.asarray(obs.state[:2]), np.asarray(obs.objects[obj][:2])
     direction = (obj_xy - start_xy) / max(float(np.linalg.norm(obj_xy - start_xy)), 1e-6)
     target = obj_xy + overshoot_m * direction
-    moves = [lambda o: [0.0, 0.0, 0.0]] * (context_frames - 1)
-    moves += [_towards(target, step_m)] * (steps - context_frames + 1)
+    moves = [_hold] * (context_frames - 1) + [_towards(target, step_m)] * (steps - context_frames + 1)
+    return ScriptedEpisode(seed, obj, *_run_script(env, obs, obj, moves))
+
+
+def away_episode(env, seed, steps, context_frames, step_m=0.035, travel_m=1.0) -> ScriptedEpisode:
+    """Context frames with zero actions, then the end-effector heads straight away from the first object
+    (towards a point `travel_m` off; the env keeps it in the workspace)."""
+    obs = env.reset(seed=seed)
+    obj = env.scene[0]
+    start_xy, obj_xy = np.asarray(obs.state[:2]), np.asarray(obs.objects[obj][:2])
+    direction = (start_xy - obj_xy) / max(float(np.linalg.norm(start_xy - obj_xy)), 1e-6)
+    target = start_xy + travel_m * direction
+    moves = [_hold] * (context_frames - 1) + [_towards(target, step_m)] * (steps - context_frames + 1)
     return ScriptedEpisode(seed, obj, *_run_script(env, obs, obj, moves))
 
 
@@ -115,21 +132,80 @@ def occlusion_episode(env, seed, steps, context_frames, step_m=0.035, margin_m=0
     return ScriptedEpisode(seed, obj, *_run_script(env, obs, obj, moves))
 
 
-def predict_maps(predictor, episode: ScriptedEpisode, context_frames: int):
-    """The predictor's pixel maps (T', H, W) for the designated start pixel, frames C0 .. T."""
+def held_out_episodes(make, seed: int, episodes: int, accept, probe: str, skipped: list | None = None):
+    """Yield `episodes` scripted episodes make(seed), make(seed + 1), ... that `accept`; seeds `make` has no
+    layout for (None) or `accept` refuses are appended to `skipped` and passed over."""
+    found = tried = 0
+    while found < episodes:
+        if tried >= 50 * episodes:
+            raise VmpcError(f"{probe} probe: only {found} of {episodes} usable layouts in seeds {seed}-"
+                            f"{seed + tried - 1}")
+        episode = make(seed + tried)
+        tried += 1
+        if episode is None or not accept(episode):
+            if skipped is not None:
+                skipped.append(seed + tried - 1)
+            continue
+        found += 1
+        yield episode
+
+
+def designated_pixel(episode: ScriptedEpisode, context_frames: int) -> np.ndarray:
+    """(2,) the designated pixel: the object's top centre in the last context frame, rounded to a pixel."""
+    return np.rint(episode.pixels[context_frames - 1])
+
+
+def shows_object(episode: ScriptedEpisode, context_frames: int) -> bool:
+    """The designated pixel shows the object in every context frame (not the arm, not the table)."""
+    return bool(episode.visible[:context_frames].all())
+
+
+def predict(predictor, frames, states, actions, p0) -> np.ndarray:
+    """One predictor call: real context frames (C0, H, W, 3) uint8 with their states (C0, S), actions
+    (C0-1+T, A) and the designated pixel's map p0 (H, W) at the last context frame -> predicted maps (T, H, W)."""
     import torch
 
+    images = torch.from_numpy(np.ascontiguousarray(frames)).permute(0, 3, 1, 2).float()[None] / 255.0
+    p0 = torch.as_tensor(np.asarray(p0), dtype=torch.float32)[None, None]  # (1, 1, H, W)
+    with torch.inference_mode():
+        prediction = predictor(images, torch.from_numpy(np.asarray(states, np.float32))[None],
+                               torch.from_numpy(np.asarray(actions, np.float32))[None], p0)
+    return prediction.pixel_dists[0, :, 0].float().cpu().numpy()
+
+
+def _one_hot(pixel, size_hw) -> np.ndarray:  # (2,) -> (H, W)
     from vmpc.mpc import one_hot_pixels
 
+    return one_hot_pixels(np.asarray(pixel)[None], size_hw)[0]
+
+
+def predict_maps(predictor, episode: ScriptedEpisode, context_frames: int) -> np.ndarray:
+    """Open loop: the predictor's maps (T', H, W) of the designated pixel for frames C0 .. T, from the first
+    C0 frames and the whole action sequence."""
     c0 = context_frames
-    images = torch.from_numpy(episode.frames[:c0]).permute(0, 3, 1, 2).float()[None] / 255.0
-    states = torch.from_numpy(episode.states[:c0])[None]
-    actions = torch.from_numpy(episode.actions)[None]
-    pixel = np.rint(episode.pixels[c0 - 1])[None]
-    p0 = torch.from_numpy(one_hot_pixels(pixel, episode.frames.shape[1:3]))[None].float()
-    with torch.inference_mode():
-        prediction = predictor(images, states, actions, p0)
-    return prediction.pixel_dists[0, :, 0].float().numpy()  # (T - C0 + 1, H, W)
+    p0 = _one_hot(designated_pixel(episode, c0), episode.frames.shape[1:3])
+    return predict(predictor, episode.frames[:c0], episode.states[:c0], episode.actions, p0)
+
+
+def closed_loop_maps(predictor, episode: ScriptedEpisode, context_frames: int) -> np.ndarray:
+    """Closed loop, as replanning after every step sees it (vmpc/mpc.py): for each frame t = C0-1 .. T-1 the
+    predictor gets the real frames t-C0+1 .. t with their states, the actions from t-C0+1 to the one executed
+    at t, and P_0 = the map it predicted for frame t at the previous step (the one-hot designated pixel at
+    the first); -> its maps (T', H, W) for frames C0 .. T. Later actions are left out: a prediction of frame
+    t+1 does not depend on them."""
+    c0 = context_frames
+    p0 = _one_hot(designated_pixel(episode, c0), episode.frames.shape[1:3])
+    maps = []
+    for t in range(c0 - 1, len(episode.actions)):
+        window = slice(t - c0 + 1, t + 1)
+        p0 = predict(predictor, episode.frames[window], episode.states[window], episode.actions[window], p0)[0]
+        maps.append(p0)  # carried over to the next step
+    return np.stack(maps)
+
+
+def drift_px(maps: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """(T, H, W) maps, (T, 2) true pixels -> (T,) distance of each map's expected position from its pixel."""
+    return np.linalg.norm(expected_pixels(maps) - np.asarray(reference, np.float64), axis=-1)
 
 
 def mass_near(maps: np.ndarray, pixel, radius: int = 1) -> np.ndarray:
@@ -145,12 +221,13 @@ def follow(predictor, env, episodes=8, steps=14, min_motion_px=2.0, margin_px=1.
     < min_motion_px are listed but left out of the means (a pixel that stays put is trivially right there).
     `follows`: the mean predicted error is below the mean start error by more than `margin_px`."""
     c0 = predictor.context_frames
-    rows = []
-    for i in range(episodes):
-        episode = push_episode(env, seed + i, steps, c0)
+    rows, skipped = [], []
+    usable = held_out_episodes(lambda s: push_episode(env, s, steps, c0), seed, episodes,
+                               lambda e: shows_object(e, c0), "follow", skipped)
+    for episode in usable:
         maps = predict_maps(predictor, episode, c0)
         start, true_final = episode.pixels[c0 - 1], episode.pixels[-1]
-        fed = np.rint(start)  # the pixel the one-hot P_0 sits on: a map left in place ends exactly there
+        fed = designated_pixel(episode, c0)  # where the one-hot P_0 sits: a map left in place ends there
         predicted_final = expected_pixels(maps[-1][None])[0]
         rows.append({"seed": episode.seed, "object": episode.obj,
                      "moved_px": float(np.linalg.norm(true_final - start)),
@@ -161,8 +238,8 @@ def follow(predictor, env, episodes=8, steps=14, min_motion_px=2.0, margin_px=1.
         if progress:
             progress(rows[-1])
     used = [r for r in rows if r["moved_px"] >= min_motion_px]
-    summary = {"episodes": rows, "used": len(used), "min_motion_px": min_motion_px, "steps": steps,
-               "margin_px": margin_px}
+    summary = {"episodes": rows, "skipped_seeds": skipped, "used": len(used), "min_motion_px": min_motion_px,
+               "steps": steps, "margin_px": margin_px}
     if used:
         summary["mean_start_error_px"] = float(np.mean([r["start_error_px"] for r in used]))
         summary["mean_predicted_error_px"] = float(np.mean([r["predicted_error_px"] for r in used]))
@@ -171,19 +248,60 @@ def follow(predictor, env, episodes=8, steps=14, min_motion_px=2.0, margin_px=1.
     return summary
 
 
+STAYS_PUT_MODES = ("open_loop", "closed_loop")
+
+
+def drift_summary(rows: list, mode: str) -> dict:
+    """Over episodes (each with rows[i][mode]["drift_px"] per step): the mean of the per-episode worst drift,
+    the worst episode, and the mean drift per step."""
+    worst = np.array([r[mode]["worst_px"] for r in rows])
+    at = int(np.argmax(worst))
+    return {"mean_worst_px": float(worst.mean()), "worst_px": float(worst[at]), "worst_seed": rows[at]["seed"],
+            "mean_drift_px": np.mean([r[mode]["drift_px"] for r in rows], axis=0).tolist()}
+
+
+def stays_put(predictor, env, episodes=8, steps=14, max_motion_mm=1.0, seed=STAYS_PUT_SEED,
+              progress=None) -> dict:
+    """The arm moves away from an object it never touches (a seed where the object's true position moves
+    `max_motion_mm` or more, or whose designated pixel does not show the object at the start, is skipped).
+    Per episode and predicted step, the drift of the designated pixel's expected position from the pixel
+    the object still sits on, open loop and closed loop; summaries per mode (`drift_summary`)."""
+    c0 = predictor.context_frames
+    rows, skipped = [], []
+
+    def untouched(episode):
+        moved_mm = 1000 * np.linalg.norm(episode.positions - episode.positions[0], axis=-1).max()
+        return moved_mm < max_motion_mm and shows_object(episode, c0)
+
+    usable = held_out_episodes(lambda s: away_episode(env, s, steps, c0), seed, episodes, untouched,
+                               "stays-put", skipped)
+    for episode in usable:
+        designated = designated_pixel(episode, c0)
+        # where the designated pixel is in each predicted frame: it moves with the object (by < 1 mm here)
+        reference = designated + episode.pixels[c0:] - episode.pixels[c0 - 1]  # (T', 2)
+        row = {"seed": episode.seed, "object": episode.obj, "designated": designated.tolist(),
+               "object_moved_mm": float(1000 * np.linalg.norm(episode.positions - episode.positions[0],
+                                                              axis=-1).max())}
+        for mode, maps in (("open_loop", predict_maps(predictor, episode, c0)),
+                           ("closed_loop", closed_loop_maps(predictor, episode, c0))):
+            drift = drift_px(maps, reference)
+            row[mode] = {"drift_px": drift.tolist(), "worst_px": float(drift.max())}
+        rows.append(row)
+        if progress:
+            progress(row)
+    return {"episodes": rows, "skipped_seeds": skipped, "steps": steps, "predicted_steps": steps - c0 + 1,
+            "max_motion_mm": max_motion_mm, **{mode: drift_summary(rows, mode) for mode in STAYS_PUT_MODES}}
+
 
 def occlusion(predictor, env, episodes=4, steps=14, radius=1, seed=HELD_OUT_SEED + 500_000) -> dict:
     """Per episode and step: the predicted probability within `radius` px of the original pixel, and
     whether the object was visible there in the true frame."""
     c0 = predictor.context_frames
-    rows, tried = [], 0
-    while len(rows) < episodes:
-        if tried >= 50 * episodes:
-            raise VmpcError(f"occlusion probe: no room for the arm's pass in {tried} layouts")
-        episode = occlusion_episode(env, seed + tried, steps, c0)
-        tried += 1
-        if episode is None or not episode.visible[:c0].all() or episode.visible.all():
-            continue  # no room for the pass, or the pixel is hidden in the context or never
+    rows = []
+    # skipped: no room for the pass, or the pixel is hidden in the context or never
+    usable = held_out_episodes(lambda s: occlusion_episode(env, s, steps, c0), seed, episodes,
+                               lambda e: e.visible[:c0].all() and not e.visible.all(), "occlusion")
+    for episode in usable:
         maps = predict_maps(predictor, episode, c0)
         original = episode.pixels[c0 - 1]
         rows.append({"seed": episode.seed, "object": episode.obj,
@@ -219,13 +337,85 @@ def occlusion_plot(results: dict, path) -> None:
     plt.close(fig)
 
 
-def _env(object_set: str, single: bool):
-    from vmpc import registry
+def stays_put_plot(results: dict, path) -> None:
+    """Mean drift of the designated pixel's expected position per predicted step, one colour per predictor:
+    open loop solid, closed loop dashed."""
+    import matplotlib
 
-    params = {"object_set": object_set}
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 3.2), dpi=100)
+    for i, (name, res) in enumerate(results.items()):
+        for mode, style in zip(STAYS_PUT_MODES, ("-", "--"), strict=True):
+            drift = res[mode]["mean_drift_px"]
+            ax.plot(np.arange(1, len(drift) + 1), drift, style, color=f"C{i}", marker="o", ms=3,
+                    label=f"{name} ({mode.replace('_', ' ')})")
+    ax.set_xlabel("predicted step")
+    ax.set_ylabel("drift of the expected position (px)")
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def probe_env_config(predictor, object_set: str | None = None, single: bool = False) -> tuple[str, dict]:
+    """The env (type, params) a checkpoint is probed in: the one its training data was collected with
+    (metadata `training.env`, whose `type` names the env; FALLBACK_ENV's defaults where none is recorded),
+    with only scene fields changed: `object_set` draws the scenes from that set instead of recorded fixed
+    objects; `single` keeps one object per scene."""
+    trained = ((getattr(predictor, "checkpoint_metadata", None) or {}).get("training") or {}).get("env")
+    params = dict(trained) if isinstance(trained, dict) else {}
+    kind = params.pop("type", None) or FALLBACK_ENV
+    if object_set is not None:
+        params["object_set"] = object_set
+        if params.get("objects") is not None:
+            params["objects"] = None
     if single:
+        if params.get("objects"):
+            params["objects"] = params["objects"][:1]
         params["num_objects"] = [1, 1]
-    return registry.create("env", "sawyer-push", params)
+    return kind, params
+
+
+def make_env(kind: str, params: dict, path="checkpoint"):
+    """Build the env `probe_env_config` chose for the checkpoint at `path`; errors name its metadata key."""
+    from vmpc import registry
+    from vmpc.errors import CheckpointError, ConfigError, PluginError
+
+    try:
+        return registry.create("env", kind, params)
+    except ConfigError as exc:
+        raise CheckpointError(f"{path}: training.env.{exc.key}: {exc.message}") from None
+    except PluginError as exc:
+        raise CheckpointError(f"{path}: training.env.type: {exc}") from None
+
+
+def probe_env(predictor, path="checkpoint", object_set: str | None = None, single: bool = False):
+    """The env to probe the checkpoint `predictor` (loaded from `path`) in; see probe_env_config."""
+    return make_env(*probe_env_config(predictor, object_set, single), path)
+
+
+def _print_summary(probe: str, name: str, res: dict) -> None:
+    if probe == "follow":
+        verdict = "follows" if res.get("follows") else "does NOT follow"
+        print(f"{name}: predicted {res.get('mean_predicted_error_px', float('nan')):.2f} px vs start "
+              f"{res.get('mean_start_error_px', float('nan')):.2f} px from the object's final position "
+              f"({res.get('closer_in', 0)}/{res['used']} episodes closer): {verdict}")
+    elif probe == "occlusion":
+        print(f"{name}: P(at start) per step " + " ".join(f"{p:.2f}" for p in res["mean_probability"]))
+    else:
+        for mode in STAYS_PUT_MODES:
+            summary = res[mode]
+            print(f"{name}: {mode.replace('_', ' ')} drift over {res['predicted_steps']} steps: mean worst "
+                  f"{summary['mean_worst_px']:.2f} px, worst {summary['worst_px']:.2f} px (seed "
+                  f"{summary['worst_seed']}), per step " + " ".join(f"{d:.2f}" for d in summary["mean_drift_px"]))
+
+
+PROBES = {"follow": follow, "occlusion": occlusion, "stays-put": stays_put}
+PLOTS = {"occlusion": occlusion_plot, "stays-put": stays_put_plot}
 
 
 def main_probe(args) -> int:
@@ -238,28 +428,34 @@ def main_probe(args) -> int:
     predictors = {}
     for path, name in zip(args.checkpoints, names, strict=True):  # a missing or damaged file: CheckpointError
         # results are keyed by file name, or by the path where two files share one
-        predictors[name if names.count(name) == 1 else str(path)] = checkpoint.load(path)
+        predictors[name if names.count(name) == 1 else str(path)] = (path, checkpoint.load(path))
+    if args.episodes < 1:
+        raise VmpcError(f"--episodes: must be >= 1 (got {args.episodes})")
+    context = max(predictor.context_frames for _, predictor in predictors.values())
+    if args.steps < context:
+        raise VmpcError(f"--steps: must be >= the predictors' {context} context frames (got {args.steps})")
     out = Path(args.out) if args.out else None
-    env = _env(args.object_set, single=args.probe == "occlusion")
+    envs = {}  # one env per distinct config: checkpoints trained on the same data share it
     results = {}
     try:
-        for name, predictor in predictors.items():
-            if args.probe == "follow":
-                res = follow(predictor, env, episodes=args.episodes, steps=args.steps)
-                verdict = "follows" if res.get("follows") else "does NOT follow"
-                print(f"{name}: predicted {res.get('mean_predicted_error_px', float('nan')):.2f} px vs start "
-                      f"{res.get('mean_start_error_px', float('nan')):.2f} px from the object's final position "
-                      f"({res.get('closer_in', 0)}/{res['used']} episodes closer): {verdict}")
-            else:
-                res = occlusion(predictor, env, episodes=args.episodes, steps=args.steps)
-                print(f"{name}: P(at start) per step " + " ".join(f"{p:.2f}" for p in res["mean_probability"]))
+        for name, (path, predictor) in predictors.items():
+            kind, params = probe_env_config(predictor, args.object_set, single=args.probe != "follow")
+            key = json.dumps([kind, params], sort_keys=True)
+            if key not in envs:
+                envs[key] = make_env(kind, params, path)
+            env = envs[key]
+            checkpoint.check_env(predictor, env)
+            res = PROBES[args.probe](predictor, env, episodes=args.episodes, steps=args.steps)
+            res["env"] = {"type": kind, **env.config.model_dump(mode="json")}
+            _print_summary(args.probe, name, res)
             results[name] = res
     finally:
-        env.close()
+        for env in envs.values():
+            env.close()
     if out:
         out.mkdir(parents=True, exist_ok=True)
         (out / f"{args.probe}.json").write_text(json.dumps(results, indent=1) + "\n")
-        if args.probe == "occlusion":
-            occlusion_plot(results, out / "occlusion.png")
+        if args.probe in PLOTS:
+            PLOTS[args.probe](results, out / f"{args.probe}.png")
         print(f"wrote {out}/{args.probe}.json", file=sys.stderr)
     return 0

@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 
@@ -22,8 +23,9 @@ ROOT = Path(__file__).parents[2]
 
 @pytest.fixture(scope="module")
 def env():
+    """The env the shipped checkpoints' data was collected with (they all record the same one)."""
     os.environ.setdefault("MUJOCO_GL", "egl")
-    env = probes._env("seen", single=False)
+    env = probes.probe_env(checkpoint.load(ROOT / "checkpoints" / "sna-push64.pt"))
     yield env
     env.close()
 
@@ -48,9 +50,9 @@ def test_an_untrained_predictor_does_not_follow(env):
 
 def test_occlusion_probe_records_a_hidden_pixel():
     """The scripted pass really hides the designated pixel in the true frames, after a visible context."""
-    single = probes._env("seen", single=True)
+    predictor = checkpoint.load(ROOT / "checkpoints" / "sna-push64.pt")
+    single = probes.probe_env(predictor, single=True)
     try:
-        predictor = checkpoint.load(ROOT / "checkpoints" / "sna-push64.pt")
         result = probes.occlusion(predictor, single, episodes=1)
     finally:
         single.close()
@@ -77,3 +79,25 @@ def test_probe_keeps_two_checkpoints_that_share_a_file_name(tmp_path):
     results = json.loads((tmp_path / "out" / "follow.json").read_text())
     assert sorted(results) == sorted(map(str, paths))
     assert results[str(paths[0])]["episodes"] == results[str(paths[1])]["episodes"]  # the same weights
+
+
+def test_stays_put_probe_runs_in_the_checkpoints_training_env(tmp_path):
+    """`vmpc probe stays-put` end to end: the env is the one recorded in the checkpoint (one object per scene),
+    the object really stays put, and both modes report finite drifts for every predicted step."""
+    import json
+
+    from vmpc.cli import main
+
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    path = ROOT / "checkpoints" / "sna-push64.pt"
+    assert main(["probe", "stays-put", str(path), "--episodes", "1", "--out", str(tmp_path)]) == 0
+    result = json.loads((tmp_path / "stays-put.json").read_text())["sna-push64.pt"]
+    trained = json.loads((ROOT / "checkpoints" / "sna-push64.pt.json").read_text())["metadata"]["training"]["env"]
+    assert result["env"] == {**trained, "num_objects": [1, 1]}
+    assert (tmp_path / "stays-put.png").stat().st_size > 0
+    episode = result["episodes"][0]
+    assert episode["seed"] >= probes.STAYS_PUT_SEED and episode["object_moved_mm"] < 1.0
+    for mode in probes.STAYS_PUT_MODES:
+        drift = episode[mode]["drift_px"]
+        assert len(drift) == result["predicted_steps"] == 13
+        assert all(np.isfinite(drift)) and max(drift) == episode[mode]["worst_px"] == result[mode]["worst_px"]

@@ -1,0 +1,164 @@
+"""Probe logic without the simulator: drift math, open- and closed-loop predictions against a fake predictor that
+moves every map by a known shift, seed skipping in `stays_put`, and the env a checkpoint is probed in."""
+
+import json
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+import torch
+
+from vmpc import probes
+from vmpc.errors import CheckpointError
+from vmpc.interfaces import Observation, Prediction
+
+ROOT = Path(__file__).parents[2]
+SIZE = 32
+
+
+class ShiftPredictor(torch.nn.Module):
+    """Moves P_0 `shift_px` columns right per predicted step; records the first pixel of each context frame."""
+
+    context_frames = 2
+
+    def __init__(self, shift_px: int):
+        super().__init__()
+        self.shift_px = shift_px
+        self.seen_frames = []
+
+    def forward(self, images, states, actions, pixel_dists):  # images (1, C0, 3, H, W), pixel_dists (1, P, H, W)
+        assert images.shape[1] == states.shape[1] == self.context_frames
+        horizon = actions.shape[1] - self.context_frames + 1
+        self.seen_frames.append([round(float(v) * 255) for v in images[0, :, 0, 0, 0]])
+        maps = torch.stack([torch.roll(pixel_dists, self.shift_px * (k + 1), dims=-1) for k in range(horizon)], 1)
+        return Prediction(images=None, pixel_dists=maps)  # (1, T, P, H, W)
+
+
+def fake_episode(steps=6, designated=(10.0, 8.0)) -> probes.ScriptedEpisode:
+    """Frame t is filled with the value t, so a predictor can tell which real frames it was given."""
+    frames = np.broadcast_to(np.arange(steps + 1, dtype=np.uint8)[:, None, None, None],
+                             (steps + 1, SIZE, SIZE, 3)).copy()
+    return probes.ScriptedEpisode(
+        seed=1, obj="cube", frames=frames, states=np.zeros((steps + 1, 3), np.float32),
+        actions=np.zeros((steps, 3), np.float32), pixels=np.tile(np.asarray(designated), (steps + 1, 1)),
+        visible=np.ones(steps + 1, bool), positions=np.zeros((steps + 1, 3)))
+
+
+def test_drift_is_the_distance_of_the_expected_position():
+    maps = np.zeros((2, SIZE, SIZE))
+    maps[0, 10, 10] = 1.0
+    maps[1, 10, 10], maps[1, 10, 14] = 0.75, 0.25  # expected position (10, 11)
+    reference = np.array([[10.0, 10.0], [13.0, 15.0]])
+    np.testing.assert_allclose(probes.drift_px(maps, reference), [0.0, 5.0])  # (3, 4) from (13, 15)
+
+
+def test_open_loop_is_one_prediction_from_the_context():
+    predictor, episode = ShiftPredictor(1), fake_episode(steps=6)
+    maps = probes.predict_maps(predictor, episode, 2)
+    assert maps.shape == (5, SIZE, SIZE)  # frames 2..6
+    assert predictor.seen_frames == [[0, 1]]
+    np.testing.assert_allclose(probes.drift_px(maps, episode.pixels[2:]), [1, 2, 3, 4, 5], atol=1e-6)
+
+
+def test_closed_loop_carries_the_one_step_prediction_over():
+    """Each step predicts from the latest two real frames; the map grows by one shift per step only because
+    the previous step's prediction is its P_0 (a fresh one-hot each step would stay 1 px off)."""
+    predictor, episode = ShiftPredictor(2), fake_episode(steps=6)
+    maps = probes.closed_loop_maps(predictor, episode, 2)
+    assert maps.shape == (5, SIZE, SIZE)
+    assert predictor.seen_frames == [[0, 1], [1, 2], [2, 3], [3, 4], [4, 5]]
+    np.testing.assert_allclose(probes.drift_px(maps, episode.pixels[2:]), [2, 4, 6, 8, 10], atol=1e-6)
+    np.testing.assert_allclose(maps.sum((1, 2)), 1.0, atol=1e-6)
+
+
+def test_drift_summary():
+    rows = [{"seed": s, "m": {"worst_px": w, "drift_px": [w / 2, w]}} for s, w in ((5, 1.0), (6, 3.0), (7, 2.0))]
+    summary = probes.drift_summary(rows, "m")
+    assert summary == {"mean_worst_px": 2.0, "worst_px": 3.0, "worst_seed": 6, "mean_drift_px": [1.0, 2.0]}
+
+
+class StillObjectEnv:
+    """One cube at pixel (10, 8) that the arm never reaches; seed % 3 == 0: the cube creeps 2 mm per step
+    anyway; seed % 3 == 1: the designated pixel shows something else."""
+
+    scene = ["cube"]
+
+    def reset(self, seed):
+        self.seed, self.cube = seed, np.array([0.1, 0.0, 0.8])
+        self.state = np.array([0.0, 0.05, 0.83])
+        return self._observe()
+
+    def step(self, action):
+        self.state = self.state + np.array([action[0], action[1], 0.0])
+        if self.seed % 3 == 0:
+            self.cube = self.cube + np.array([0.002, 0.0, 0.0])
+        return self._observe()
+
+    def object_pixels(self):
+        return {"cube": np.array([10.0, 8.0, float(self.seed % 3 != 1)], np.float32)}
+
+    def _observe(self):
+        return Observation(image=np.zeros((SIZE, SIZE, 3), np.uint8), state=self.state.copy(),
+                           objects={"cube": self.cube.copy()})
+
+
+def test_stays_put_skips_touched_and_hidden_objects():
+    result = probes.stays_put(ShiftPredictor(1), StillObjectEnv(), episodes=2, steps=5, seed=30)
+    assert [r["seed"] for r in result["episodes"]] == [32, 35]
+    assert result["skipped_seeds"] == [30, 31, 33, 34]
+    assert result["predicted_steps"] == 4
+    for mode in probes.STAYS_PUT_MODES:
+        assert result[mode]["mean_worst_px"] == pytest.approx(4.0)  # 1 px per step, worst at the last
+        assert result[mode]["mean_drift_px"] == pytest.approx([1, 2, 3, 4])
+    assert all(r["object_moved_mm"] < 1.0 for r in result["episodes"])
+
+
+def test_the_away_script_moves_the_arm_away_from_the_object():
+    episode = probes.away_episode(StillObjectEnv(), 2, steps=5, context_frames=2)
+    cube_xy = np.array([0.1, 0.0])
+    distance = np.linalg.norm(episode.states[:, :2] - cube_xy, axis=-1)
+    assert np.all(episode.actions[0] == 0)  # the context step holds still
+    assert np.all(np.diff(distance[1:]) > 0.03)  # then every step takes it 3.5 cm further away
+
+
+def recorded(name="sna-push64.pt") -> dict:
+    return json.loads((ROOT / "checkpoints" / f"{name}.json").read_text())["metadata"]
+
+
+def test_a_checkpoint_is_probed_in_its_training_env_with_only_the_scene_changed():
+    trained = recorded()["training"]["env"]
+    predictor = SimpleNamespace(checkpoint_metadata=recorded())
+    kind, params = probes.probe_env_config(predictor, single=True)
+    assert kind == trained["type"]
+    assert params == {**{k: v for k, v in trained.items() if k != "type"}, "num_objects": [1, 1]}
+    kind, params = probes.probe_env_config(predictor, object_set="unseen")
+    assert params["object_set"] == "unseen" and params["num_objects"] == trained["num_objects"]
+    env = probes.make_env(kind, params)  # validates the config; nothing is simulated yet
+    for key, value in trained.items():
+        if key not in ("type", "object_set"):
+            assert json.dumps(env.config.model_dump(mode="json")[key]) == json.dumps(value), key
+
+
+def test_fixed_objects_become_one_or_a_drawn_set():
+    predictor = SimpleNamespace(checkpoint_metadata={"training": {"env": {"type": "e", "objects": ["a", "b"]}}})
+    assert probes.probe_env_config(predictor, single=True) == ("e", {"objects": ["a"], "num_objects": [1, 1]})
+    assert probes.probe_env_config(predictor, object_set="seen") == ("e", {"objects": None, "object_set": "seen"})
+
+
+def test_without_recorded_env_the_fallback_defaults():
+    assert probes.probe_env_config(SimpleNamespace()) == (probes.FALLBACK_ENV, {})
+
+
+def test_a_bad_recorded_env_names_the_checkpoint_and_key():
+    with pytest.raises(CheckpointError, match=r"x\.pt: training\.env\.camera_fovy_deg: "):
+        probes.make_env(probes.FALLBACK_ENV, {"camera_fovy_deg": 500.0}, "x.pt")
+    with pytest.raises(CheckpointError, match=r"x\.pt: training\.env\.type: "):
+        probes.make_env("no-such-env", {}, "x.pt")
+
+
+def test_too_few_steps_is_a_user_error(capsys):
+    from vmpc.cli import main
+
+    assert main(["probe", "stays-put", str(ROOT / "checkpoints" / "sna-push64.pt"), "--steps", "1"]) == 2
+    assert "--steps: must be >= the predictors' 2 context frames (got 1)" in capsys.readouterr().err
