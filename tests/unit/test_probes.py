@@ -162,3 +162,30 @@ def test_too_few_steps_is_a_user_error(capsys):
 
     assert main(["probe", "stays-put", str(ROOT / "checkpoints" / "sna-push64.pt"), "--steps", "1"]) == 2
     assert "--steps: must be >= the predictors' 2 context frames (got 1)" in capsys.readouterr().err
+
+
+def test_each_checkpoint_gets_the_env_of_its_own_training_data(monkeypatch, tmp_path, capsys):
+    """Two checkpoints trained with different cameras, one with the first one's data: two envs, each probed
+    with the checkpoints of its data, and every result records its env."""
+    from vmpc import checkpoint
+    from vmpc.cli import main
+
+    trained = recorded()["training"]["env"]
+    fovy = {"a.pt": 40.0, "b.pt": 30.0, "c.pt": 40.0}
+    monkeypatch.setattr(checkpoint, "load", lambda path: SimpleNamespace(context_frames=2, checkpoint_metadata={
+        "training": {"env": {**trained, "camera_fovy_deg": fovy[Path(path).name]}}}))
+    seen = {}
+
+    def fake_probe(predictor, env, episodes, steps):
+        seen.setdefault(predictor.checkpoint_metadata["training"]["env"]["camera_fovy_deg"], set()).add(id(env))
+        return {"predicted_steps": 1, **{m: {"mean_worst_px": 0.0, "worst_px": 0.0, "worst_seed": 0,
+                                            "mean_drift_px": [0.0]} for m in probes.STAYS_PUT_MODES}}
+
+    monkeypatch.setitem(probes.PROBES, "stays-put", fake_probe)
+    assert main(["probe", "stays-put", "a.pt", "b.pt", "c.pt", "--out", str(tmp_path)]) == 0
+    assert len(seen[40.0]) == 1 and len(seen[30.0]) == 1 and seen[40.0] != seen[30.0]
+    results = json.loads((tmp_path / "stays-put.json").read_text())
+    assert {name: res["env"]["camera_fovy_deg"] for name, res in results.items()} == fovy
+    assert all(res["env"]["num_objects"] == [1, 1] and res["env"]["type"] == trained["type"]
+               for res in results.values())
+    assert "a.pt: closed loop drift over 1 steps" in capsys.readouterr().out
