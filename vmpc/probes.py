@@ -20,6 +20,7 @@ skipped. Episodes come from seeds clear of the training data (base_seed 1,000,00
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
 from pathlib import Path
@@ -78,28 +79,29 @@ def _hold(obs):
     return [0.0, 0.0, 0.0]
 
 
-def push_episode(env, seed, steps, context_frames, step_m=0.035, overshoot_m=0.08) -> ScriptedEpisode:
-    """Context frames with zero actions, then the end-effector heads straight for the first object's centre
-    and goes `overshoot_m` past it, so it pushes the object along the way."""
+def _line_episode(env, seed, steps, context_frames, step_m, target_of) -> ScriptedEpisode:
+    """Context frames with zero actions, then the end-effector heads straight for target_of(start_xy,
+    object_xy, unit vector from the first to the second), the first object of the scene designated."""
     obs = env.reset(seed=seed)
     obj = env.scene[0]
     start_xy, obj_xy = np.asarray(obs.state[:2]), np.asarray(obs.objects[obj][:2])
-    direction = (obj_xy - start_xy) / max(float(np.linalg.norm(obj_xy - start_xy)), 1e-6)
-    target = obj_xy + overshoot_m * direction
+    towards = (obj_xy - start_xy) / max(float(np.linalg.norm(obj_xy - start_xy)), 1e-6)
+    target = target_of(start_xy, obj_xy, towards)
     moves = [_hold] * (context_frames - 1) + [_towards(target, step_m)] * (steps - context_frames + 1)
     return ScriptedEpisode(seed, obj, *_run_script(env, obs, obj, moves))
+
+
+def push_episode(env, seed, steps, context_frames, step_m=0.035, overshoot_m=0.08) -> ScriptedEpisode:
+    """Straight for the first object's centre and `overshoot_m` past it, pushing the object along the way."""
+    return _line_episode(env, seed, steps, context_frames, step_m,
+                         lambda start, obj, towards: obj + overshoot_m * towards)
 
 
 def away_episode(env, seed, steps, context_frames, step_m=0.035, travel_m=1.0) -> ScriptedEpisode:
-    """Context frames with zero actions, then the end-effector heads straight away from the first object
-    (towards a point `travel_m` off; the env keeps it in the workspace)."""
-    obs = env.reset(seed=seed)
-    obj = env.scene[0]
-    start_xy, obj_xy = np.asarray(obs.state[:2]), np.asarray(obs.objects[obj][:2])
-    direction = (start_xy - obj_xy) / max(float(np.linalg.norm(start_xy - obj_xy)), 1e-6)
-    target = start_xy + travel_m * direction
-    moves = [_hold] * (context_frames - 1) + [_towards(target, step_m)] * (steps - context_frames + 1)
-    return ScriptedEpisode(seed, obj, *_run_script(env, obs, obj, moves))
+    """Straight away from the first object, towards a point `travel_m` off (the env keeps the arm in its
+    workspace)."""
+    return _line_episode(env, seed, steps, context_frames, step_m,
+                         lambda start, obj, towards: start - travel_m * towards)
 
 
 def occlusion_offset_m(env, obj_xyz) -> float:
@@ -312,53 +314,50 @@ def occlusion(predictor, env, episodes=4, steps=14, radius=1, seed=HELD_OUT_SEED
     return {"episodes": rows, "radius": radius, "steps": steps, "mean_probability": probability.mean(0).tolist()}
 
 
-def occlusion_plot(results: dict, path) -> None:
-    """Mean predicted probability at the original position per predicted step, one line per predictor;
-    steps where the object was hidden at that pixel in some episode are shaded by how many."""
+@contextlib.contextmanager
+def _step_plot(path, ylabel: str, legend_size: int = 8):
+    """Axes for a per-predicted-step plot, saved to `path` when the block ends."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6, 3.2), dpi=100)
+    try:
+        yield ax
+        ax.set_xlabel("predicted step")
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=legend_size)
+        fig.tight_layout()
+        fig.savefig(path)
+    finally:
+        plt.close(fig)
+
+
+def occlusion_plot(results: dict, path) -> None:
+    """Mean predicted probability at the original position per predicted step, one line per predictor;
+    steps where the object was hidden at that pixel in some episode are shaded by how many."""
     first = next(iter(results.values()))
-    hidden = 1.0 - np.array([r["visible"] for r in first["episodes"]], dtype=float).mean(0)
-    steps = np.arange(1, len(hidden) + 1)
-    ax.bar(steps, hidden, width=1.0, color="0.85", label="object hidden (fraction of episodes)")
-    for name, res in results.items():
-        ax.plot(steps, res["mean_probability"], marker="o", ms=3, label=name)
-    ax.set_xlabel("predicted step")
-    ax.set_ylabel(f"P(within {first['radius']} px of the start)")
-    ax.set_ylim(0, 1)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    with _step_plot(path, f"P(within {first['radius']} px of the start)") as ax:
+        hidden = 1.0 - np.array([r["visible"] for r in first["episodes"]], dtype=float).mean(0)
+        steps = np.arange(1, len(hidden) + 1)
+        ax.bar(steps, hidden, width=1.0, color="0.85", label="object hidden (fraction of episodes)")
+        for name, res in results.items():
+            ax.plot(steps, res["mean_probability"], marker="o", ms=3, label=name)
+        ax.set_ylim(0, 1)
 
 
 def stays_put_plot(results: dict, path) -> None:
     """Mean drift of the designated pixel's expected position per predicted step, one colour per predictor:
     open loop solid, closed loop dashed."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 3.2), dpi=100)
-    for i, (name, res) in enumerate(results.items()):
-        for mode, style in zip(STAYS_PUT_MODES, ("-", "--"), strict=True):
-            drift = res[mode]["mean_drift_px"]
-            ax.plot(np.arange(1, len(drift) + 1), drift, style, color=f"C{i}", marker="o", ms=3,
-                    label=f"{name} ({mode.replace('_', ' ')})")
-    ax.set_xlabel("predicted step")
-    ax.set_ylabel("drift of the expected position (px)")
-    ax.set_ylim(bottom=0)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    with _step_plot(path, "drift of the expected position (px)", legend_size=7) as ax:
+        for i, (name, res) in enumerate(results.items()):
+            for mode, style in zip(STAYS_PUT_MODES, ("-", "--"), strict=True):
+                drift = res[mode]["mean_drift_px"]
+                ax.plot(np.arange(1, len(drift) + 1), drift, style, color=f"C{i}", marker="o", ms=3,
+                        label=f"{name} ({mode.replace('_', ' ')})")
+        ax.set_ylim(bottom=0)
 
 
 def probe_env_config(predictor, object_set: str | None = None, single: bool = False) -> tuple[str, dict]:

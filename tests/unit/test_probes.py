@@ -103,8 +103,10 @@ class StillObjectEnv:
                            objects={"cube": self.cube.copy()})
 
 
-def test_stays_put_skips_touched_and_hidden_objects():
+def test_stays_put_skips_touched_and_hidden_objects(tmp_path):
     result = probes.stays_put(ShiftPredictor(1), StillObjectEnv(), episodes=2, steps=5, seed=30)
+    probes.stays_put_plot({"shift": result}, tmp_path / "stays-put.png")
+    assert (tmp_path / "stays-put.png").read_bytes()[:4] == b"\x89PNG"
     assert [r["seed"] for r in result["episodes"]] == [32, 35]
     assert result["skipped_seeds"] == [30, 31, 33, 34]
     assert result["predicted_steps"] == 4
