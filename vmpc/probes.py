@@ -283,7 +283,8 @@ def stays_put(predictor, env, episodes=8, steps=14, max_motion_mm=1.0, seed=STAY
         reference = designated + episode.pixels[c0:] - episode.pixels[c0 - 1]  # (T', 2)
         row = {"seed": episode.seed, "object": episode.obj, "designated": designated.tolist(),
                "object_moved_mm": float(1000 * np.linalg.norm(episode.positions - episode.positions[0],
-                                                              axis=-1).max())}
+                                                              axis=-1).max()),
+               "hidden_steps": int((~episode.visible[c0:]).sum())}  # predicted frames the arm hides it in
         for mode, maps in (("open_loop", predict_maps(predictor, episode, c0)),
                            ("closed_loop", closed_loop_maps(predictor, episode, c0))):
             drift = drift_px(maps, reference)

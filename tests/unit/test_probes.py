@@ -113,7 +113,7 @@ def test_stays_put_skips_touched_and_hidden_objects(tmp_path):
     for mode in probes.STAYS_PUT_MODES:
         assert result[mode]["mean_worst_px"] == pytest.approx(4.0)  # 1 px per step, worst at the last
         assert result[mode]["mean_drift_px"] == pytest.approx([1, 2, 3, 4])
-    assert all(r["object_moved_mm"] < 1.0 for r in result["episodes"])
+    assert all(r["object_moved_mm"] < 1.0 and r["hidden_steps"] == 0 for r in result["episodes"])
 
 
 def test_the_away_script_moves_the_arm_away_from_the_object():
