@@ -1,8 +1,9 @@
 # The true-physics oracle + expected-distance cost: the planner of sna_expdist.yaml with the simulator itself
 # as its predictor (privileged: every candidate is rolled out in MuJoCo), the ceiling a learned model is read
-# against. A 15-step roll-out costs ~0.7 s of CPU (robosuite's OSC controller runs in Python at 250 Hz), so
-# this recipe plans with 100 samples x 3 iterations instead of 200 x 3 and executes 3 actions (one repeated
-# block) per plan: ~100 s of roll-outs per plan on 2 worker processes, about 35 s per executed step.
+# against. A candidate is a real 15-step roll-out, 0.7-1.0 s of CPU (robosuite's OSC controller runs in Python
+# at every 4 ms physics step), so this recipe plans with 60 samples x 3 iterations instead of 200 x 3 and
+# executes a whole repeated block (3 actions) per plan: on an idle 2-core machine ~65-90 s of roll-outs per plan
+# on the 2 worker processes, i.e. about 20-30 s per executed step (docs/benchmarks.md has the measured times).
 # Run: vmpc run recipes/oracle_expdist.yaml   (add --set task.index=3, --set predictor.workers=4, ...)
 vmpc: 1
 name: oracle-expdist
@@ -12,6 +13,6 @@ env:       {type: sawyer-push, image_size: 64}
 predictor: {type: sim-oracle, sigma_px: 1.0, workers: 2}
 cost:      {type: expected-distance}
 sampler:   {type: hybrid-lift, lift_values: 4}
-optimizer: {type: cem, iterations: 3, samples: 100, elites: 10}
+optimizer: {type: cem, iterations: 3, samples: 60, elites: 10}
 mpc:       {horizon: 15, steps: 15, execute_steps: 3}
 task:      {suite: push-seen, index: 0}
