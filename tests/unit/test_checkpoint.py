@@ -126,3 +126,30 @@ def test_a_file_from_before_dna_dilation_keeps_undilated_kernels(tmp_path):
     from_recipe = registry.create("predictor", "dna", {"checkpoint": str(path)})
     assert loaded.config.dna_dilation == from_recipe.config.dna_dilation == 1
     assert loaded.config.model_dump(exclude={"checkpoint"}) == from_recipe.config.model_dump(exclude={"checkpoint"})
+
+
+def test_check_env_refuses_a_world_the_checkpoint_was_not_trained_in():
+    from types import SimpleNamespace
+
+    from vmpc_envs.env import SawyerPushEnv
+
+    from vmpc.checkpoint import check_env
+    from vmpc.errors import ConfigError
+
+    trained = {"type": "sawyer-push", **SawyerPushEnv.Config(max_step_m=0.07).model_dump(mode="json")}
+    predictor = SimpleNamespace(checkpoint_metadata={"training": {"env": trained}})
+
+    def env(**config):
+        return SimpleNamespace(name="sawyer-push", config=SawyerPushEnv.Config(**config))
+
+    check_env(predictor, env(max_step_m=0.07))  # the same world
+    check_env(predictor, env(max_step_m=0.07, object_set="unseen", objects=["ball"]))  # other scenes: fine
+    with pytest.raises(ConfigError) as err:
+        check_env(predictor, env())
+    assert err.value.key == "env.max_step_m" and "0.07" in str(err.value)
+    with pytest.raises(ConfigError) as err:
+        check_env(predictor, SimpleNamespace(name="other-env", config=SawyerPushEnv.Config(max_step_m=0.07)))
+    assert err.value.key == "env.type"
+    check_env(SimpleNamespace(), env())  # no recorded env (an untrained or third-party predictor): no check
+    del trained["sliding_friction"]  # a field the checkpoint predates is not compared
+    check_env(predictor, env(max_step_m=0.07, sliding_friction=0.9))
