@@ -316,20 +316,20 @@ def occlusion(predictor, env, episodes=4, steps=14, radius=1, seed=HELD_OUT_SEED
 
 
 @contextlib.contextmanager
-def _step_plot(path, ylabel: str, legend_size: int = 8):
-    """Axes for a per-predicted-step plot, saved to `path` when the block ends."""
+def _step_plot(path, ylabel: str, width_in: float = 6.0, **legend):
+    """Axes for a per-predicted-step plot, saved to `path` when the block ends; `legend`: ax.legend options."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6, 3.2), dpi=100)
+    fig, ax = plt.subplots(figsize=(width_in, 3.2), dpi=100)
     try:
         yield ax
         ax.set_xlabel("predicted step")
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=legend_size)
+        ax.legend(**{"fontsize": 8, **legend})
         fig.tight_layout()
         fig.savefig(path)
     finally:
@@ -352,7 +352,9 @@ def occlusion_plot(results: dict, path) -> None:
 def stays_put_plot(results: dict, path) -> None:
     """Mean drift of the designated pixel's expected position per predicted step, one colour per predictor:
     open loop solid, closed loop dashed."""
-    with _step_plot(path, "drift of the expected position (px)", legend_size=7) as ax:
+    # one line per predictor and mode: the legend goes beside the axes
+    with _step_plot(path, "drift of the expected position (px)", width_in=9.0, fontsize=7, loc="upper left",
+                    bbox_to_anchor=(1.01, 1.0)) as ax:
         for i, (name, res) in enumerate(results.items()):
             for mode, style in zip(STAYS_PUT_MODES, ("-", "--"), strict=True):
                 drift = res[mode]["mean_drift_px"]
