@@ -40,7 +40,7 @@ class GaussianSampler(ActionSampler):
     """Shared machinery; subclasses set `dim`, the per-step initial mean/std and the lift column."""
 
     class Config(ComponentConfig):
-        initial_std_m: float = Field(0.0175, gt=0, description="initial std of dx and dy per step (m)")
+        initial_std_m: float = Field(0.03, gt=0, description="initial std of dx and dy per step (m)")
         clip_m: float = Field(0.035, gt=0, description="executed dx and dy are clipped to +-clip_m (m)")
         repeat: int = Field(3, ge=1, description="each distinct sampled action is executed this many steps; "
                                                  "the horizon must be divisible by it")

@@ -12,7 +12,7 @@ def test_continuous_defaults_repeat_and_clip():
     assert sampler.dim == 2 and sampler.config.repeat == 3
     mean, cov = sampler.initial(15)  # 5 distinct actions x 3 repeats
     assert mean.shape == (10,) and cov.shape == (10, 10)
-    torch.testing.assert_close(cov, torch.eye(10) * 0.0175**2)
+    torch.testing.assert_close(cov, torch.eye(10) * 0.03**2)
     raw = sampler.sample(mean, cov, 7, torch.Generator().manual_seed(0))
     assert raw.shape == (7, 5, 2)
     raw[0, 0] = torch.tensor([0.5, -0.2])  # beyond the clip
