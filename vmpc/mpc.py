@@ -46,9 +46,10 @@ TIMING_KEYS = ("predictor_s", "cost_s", "optimizer_s", "env_s")
 class MpcConfig(ComponentConfig):
     horizon: int = Field(15, ge=1, description="predicted frames per plan (T)")
     steps: int = Field(15, ge=1, description="real env steps (executed actions) per episode")
-    policy: Literal["plan", "random"] = Field(
+    policy: Literal["plan", "random", "expert"] = Field(
         "plan", description="plan: optimise through the predictor; random: actions from the sampler's initial "
-                            "distribution (the baseline; needs no predictor, cost or optimizer)")
+                            "distribution (the baseline; needs no predictor, cost or optimizer); expert: the "
+                            "env's scripted pusher that reads the true state (a reference; env.expert_action)")
     execute_steps: int = Field(1, ge=1, description="actions of each plan executed before replanning")
     context: Literal["zero-actions", "repeat"] = Field(
         "zero-actions", description="how the predictor's context frames are filled at the start")
@@ -222,6 +223,9 @@ def validate(env, task: Task | None, mpc: MpcConfig, predictor=None, sampler=Non
             raise ConfigError("task.goals", "every goal equals its start: at least one pixel must move")
     if sampler is None:
         raise ConfigError("sampler", "missing: both policies draw actions from a sampler")
+    if mpc.policy == "expert" and env is not None and not hasattr(env, "expert_action"):
+        raise ConfigError("mpc.policy", f"'expert' needs an env with a scripted pusher (expert_action); "
+                                        f"env '{_attr(env, 'name')}' has none")
     if mpc.policy == "plan":
         for section, component in (("predictor", predictor), ("cost", cost), ("optimizer", optimizer)):
             if component is None:
@@ -276,7 +280,7 @@ class _ConfigOnly:
     """A component not built, known by its validated config and its class's capability flags (what
     `validate` reads through `_attr`)."""
 
-    _FLAGS = ("name", "needs_env", "can_save_state")
+    _FLAGS = ("name", "needs_env", "can_save_state", "expert_action")
 
     def __init__(self, config, cls=None):
         self.config = config
@@ -596,6 +600,8 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
             feasible = partial(project, state=track.states[-1]) if project is not None else None
             plan = _plan(predictor, cost, optimizer, sampler, mpc, track.context(context_frames), p0, goals,
                          generator, clock, feasible=feasible)
+        elif mpc.policy == "expert":
+            plan = PlanRecord(step=0, actions=np.asarray(env.expert_action(task), dtype=np.float32)[None])
         else:
             plan = _random_plan(sampler, mpc.horizon, generator)
         plan.step = step
@@ -603,7 +609,7 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
                                            - clock.seconds["cost_s"])
         plans.append(plan)
 
-        executed = min(mpc.execute_steps, mpc.steps - step)
+        executed = min(mpc.execute_steps, mpc.steps - step, len(plan.actions))
         if gap is not None:  # from the state the plan starts in, before anything of it is executed
             gap.record(plan, executed)
         env_start = time.perf_counter()

@@ -182,6 +182,12 @@ class SawyerPushEnv(Env):
         target_xy = np.clip(self.ee_position()[:2] + delta_xy, (x0, y0), (x1, y1))
         self._command(target_xy, lifted)
 
+    def expert_action(self, task) -> np.ndarray:  # (A,)
+        """The scripted true-state pusher's next action for `task` (`mpc.policy: expert`; vmpc_envs.expert)."""
+        from vmpc_envs.expert import expert_action
+
+        return expert_action(self, task)
+
     def feasible_actions(self, actions, state):  # (n, T, A) -> (n, T, A), tensor or array like `actions`
         """The (dx, dy) step() would really command from end-effector position `state` (S,): each clipped to
         +-max_step_m, then cut where the path p_t+1 = clip(p_t + d_t, workspace) meets the workspace edge, so

@@ -1,12 +1,15 @@
-# Lift ablation: a wall of two objects between arm and target; hybrid lift vs continuous actions
+# Lift-over: a wall of two objects between arm and target; the references of the second scene version
 # Run: vmpc bench recipes/bench/lift-over.yaml [--episodes N] [--workers N]   (rerun to resume)
 vmpc: 1
 name: bench-lift-over
-description: "Lift ablation: a wall of two objects between arm and target; hybrid lift vs continuous actions"
+description: "Lift-over: a wall of two objects between arm and target; random, expert and oracle references"
 bench:
   suite: lift-over
   out: runs/bench/lift-over
   workers: 2
+  # The scene's second version: the learned predictors return here once retrained on its data
+  # (recipes/train_*.yaml); the shipped checkpoints plan in the first version (their own recipes).
   methods:
-    sna-expdist: recipes/sna_expdist.yaml
-    sna-continuous: recipes/sna_continuous.yaml
+    random: recipes/random.yaml
+    expert: recipes/expert.yaml
+    oracle-expdist: recipes/oracle_expdist.yaml

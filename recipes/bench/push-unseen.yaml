@@ -7,8 +7,9 @@ bench:
   suite: push-unseen
   out: runs/bench/push-unseen
   workers: 2
+  # The scene's second version: the learned predictors return here once retrained on its data
+  # (recipes/train_*.yaml); the shipped checkpoints plan in the first version (their own recipes).
   methods:
     random: recipes/random.yaml
-    dna-neglogprob: recipes/dna_neglogprob.yaml
-    dna-expdist: recipes/dna_expdist.yaml
-    sna-expdist: recipes/sna_expdist.yaml
+    expert: recipes/expert.yaml
+    oracle-expdist: recipes/oracle_expdist.yaml

@@ -7,6 +7,9 @@ bench:
   suite: stationary-unseen
   out: runs/bench/stationary-unseen
   workers: 2
+  # The scene's second version: the learned predictors return here once retrained on its data
+  # (recipes/train_*.yaml); the shipped checkpoints plan in the first version (their own recipes).
   methods:
-    dna-expdist: recipes/dna_expdist.yaml
-    sna-expdist: recipes/sna_expdist.yaml
+    random: recipes/random.yaml
+    expert: recipes/expert.yaml
+    oracle-expdist: recipes/oracle_expdist.yaml

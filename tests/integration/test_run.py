@@ -60,3 +60,12 @@ def test_random_baseline_episode(tmp_path):
     assert np.abs(episode["actions"][:, :2]).max() <= 0.07 + 1e-6
     assert not np.array_equal(episode["frames"][0], episode["frames"][-1])  # the arm moved
     assert run["timing"]["total"]["predictor_s"] == 0
+
+
+def test_scripted_expert_pushes_the_object_to_its_goal(tmp_path):
+    """The true-state pusher on push-seen/02 (22 px to go): it must get the object most of the way."""
+    out = tmp_path / "expert"
+    assert main(["run", str(ROOT / "recipes" / "expert.yaml"), "--out", str(out), "--set", "task.index=2"]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["policy"] == "expert" and metrics["steps"] == 15
+    assert metrics["final_distance_px"] < 0.5 * metrics["initial_distance_px"], metrics
