@@ -18,6 +18,7 @@ renormalised to sum to 1. Kernels are gathering: out(p) = sum_o K(o) x(p + o), t
 from __future__ import annotations
 
 import contextlib
+import functools
 import warnings
 from typing import ClassVar, Literal, NamedTuple
 
@@ -97,9 +98,10 @@ class Config(ComponentConfig):
     state_dim: int = Field(3, ge=1)
     context_frames: int = Field(2, ge=1, description="real frames the prediction is conditioned on")
     layer_norm: bool = True
-    autocast: Literal["none", "bf16"] = Field("bf16", description="bf16 autocast of the trunk and heads "
-                                                                  "(kernels, compositing and pixel maps "
-                                                                  "stay float32)")
+    autocast: Literal["none", "bf16", "auto"] = Field(
+        "auto", description="bf16 autocast of the trunk and heads (kernels, compositing and pixel maps stay "
+                            "float32); auto: bf16 on CUDA and on CPUs with native bf16 (AMX, AVX512-BF16), "
+                            "where it is several times faster, float32 elsewhere (emulated bf16 is slower)")
     device: str = Field("cpu", description="torch device the predictor is built on: cpu, cuda, auto")
     inference_chunk: int = Field(50, ge=0, description="without autograd (planning), predict this many "
                                                        "action sequences at a time, to bound memory (0: all "
@@ -807,9 +809,24 @@ class AdvectionPredictor(VideoPredictor):
         return frame, state
 
     def _autocast(self, device):
-        if self.config.autocast == "bf16":
+        if self.config.autocast == "bf16" or (self.config.autocast == "auto" and fast_bf16(device)):
             return torch.autocast(device.type, dtype=torch.bfloat16)
         return contextlib.nullcontext()
+
+
+@functools.lru_cache(maxsize=None)
+def _cpu_has_native_bf16() -> bool:
+    try:
+        with open("/proc/cpuinfo") as f:
+            flags = f.read()
+    except OSError:  # not Linux: no cheap way to tell, and emulated bf16 would be the slow case
+        return False
+    return "amx_bf16" in flags or "avx512_bf16" in flags
+
+
+def fast_bf16(device) -> bool:
+    """Whether bf16 matmuls and convolutions run natively (faster than float32) on `device`."""
+    return torch.device(device).type == "cuda" or (torch.device(device).type == "cpu" and _cpu_has_native_bf16())
 
 
 def init_identity(bias: Tensor, k: int) -> None:
