@@ -6,6 +6,8 @@ import torch
 from vmpc import registry
 from vmpc.errors import ConfigError
 
+# Targets up to 5 cm per step: samplers with the authors' 7 cm clip (the optimizers, not the defaults, are tested)
+WIDE = {"clip_m": 0.07, "initial_std_m": 0.035}
 # one target per distinct action of a horizon-15, repeat-3 plan, so that the optimum (cost 0) is reachable
 TARGET_XY = torch.tensor([[0.02, -0.01], [0.04, 0.0], [-0.03, 0.05], [0.0, 0.01], [0.01, -0.04]])
 
@@ -38,7 +40,7 @@ def test_elites_must_not_exceed_samples():
 @pytest.mark.parametrize("name, params", [("cem", {"iterations": 10}), ("mppi", {"iterations": 10})])
 def test_reaches_the_optimum_of_a_quadratic(name, params):
     optimizer = registry.create("optimizer", name, params)
-    sampler = registry.create("sampler", "continuous", {})
+    sampler = registry.create("sampler", "continuous", WIDE)
     target = TARGET_XY[:2]  # horizon 6: 2 distinct actions, 4 dimensions
     best = optimizer.optimize(quadratic(target), sampler, 6, torch.Generator().manual_seed(0))
     assert best.shape == (6, 3)
@@ -48,7 +50,7 @@ def test_reaches_the_optimum_of_a_quadratic(name, params):
 @pytest.mark.parametrize("name", ["cem", "mppi"])
 def test_beats_random_sampling_with_the_same_evaluations(name):
     optimizer = registry.create("optimizer", name, {})  # paper defaults: 3 iterations x 200 samples
-    sampler = registry.create("sampler", "continuous", {})
+    sampler = registry.create("sampler", "continuous", WIDE)
     objective = quadratic(TARGET_XY)
     evaluations = optimizer.config.iterations * optimizer.config.samples
     ours, random = [], []
@@ -63,7 +65,7 @@ def test_beats_random_sampling_with_the_same_evaluations(name):
 
 def test_cem_finds_the_integer_lift():
     optimizer = registry.create("optimizer", "cem", {"iterations": 8})
-    sampler = registry.create("sampler", "hybrid-lift", {})
+    sampler = registry.create("sampler", "hybrid-lift", WIDE)
     best = optimizer.optimize(quadratic(TARGET_XY[:2], target_lift=2.0), sampler, 6,
                               torch.Generator().manual_seed(0))
     assert best[:, 2].tolist() == [2.0] * 6
@@ -73,7 +75,7 @@ def test_cem_finds_the_integer_lift():
 @pytest.mark.parametrize("name", ["cem", "mppi"])
 def test_seeded_determinism(name):
     optimizer = registry.create("optimizer", name, {"samples": 50, "elites": 5} if name == "cem" else {"samples": 50})
-    sampler = registry.create("sampler", "hybrid-lift", {})
+    sampler = registry.create("sampler", "hybrid-lift", WIDE)
     objective = quadratic(TARGET_XY, target_lift=1.0)
     first = optimizer.optimize(objective, sampler, 15, torch.Generator().manual_seed(7))
     costs = list(optimizer.last_info["best_cost"])
@@ -86,7 +88,7 @@ def test_seeded_determinism(name):
 
 def test_cem_returns_the_best_sequence_seen_and_records_stats():
     optimizer = registry.create("optimizer", "cem", {"iterations": 4, "samples": 64, "elites": 8})
-    sampler = registry.create("sampler", "hybrid-lift", {})
+    sampler = registry.create("sampler", "hybrid-lift", WIDE)
     seen = []
 
     def objective(actions):
@@ -109,7 +111,7 @@ def test_cem_returns_the_best_sequence_seen_and_records_stats():
 
 
 def test_mppi_options():
-    sampler = registry.create("sampler", "continuous", {})
+    sampler = registry.create("sampler", "continuous", WIDE)
     objective = quadratic(TARGET_XY)
     fixed = registry.create("optimizer", "mppi", {"covariance": "fixed", "select": "best"})
     best = fixed.optimize(objective, sampler, 15, torch.Generator().manual_seed(0))
@@ -122,7 +124,7 @@ def test_mppi_options():
 @pytest.mark.parametrize("name, params", [("cem", {}), ("mppi", {"select": "best"})])
 def test_nan_costs_are_never_chosen(name, params):
     optimizer = registry.create("optimizer", name, params)
-    sampler = registry.create("sampler", "continuous", {})
+    sampler = registry.create("sampler", "continuous", WIDE)
     quad = quadratic(TARGET_XY)  # its optimum (first dx 0.02) lies where this objective diverges
 
     def objective(actions):
