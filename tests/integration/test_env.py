@@ -81,7 +81,7 @@ def test_dx_dy_move_the_end_effector_by_about_that_much(env):
     obs = env.reset(seed=seed)
     table_z = env.sim_env.table_top_z
     assert abs(obs.state[2] - table_z - env.config.push_height_m) < 0.01
-    for delta in ([0.05, 0.0], [0.0, -0.04], [-0.03, 0.03]):
+    for delta in ([0.03, 0.0], [0.0, -0.025], [-0.02, 0.02]):  # within max_step_m (0.035)
         before = obs.state
         obs = env.step([*delta, 0])
         np.testing.assert_allclose(obs.state[:2] - before[:2], delta, atol=0.01)
@@ -90,9 +90,9 @@ def test_dx_dy_move_the_end_effector_by_about_that_much(env):
     before = obs.state
     obs = env.step([0.5, 0.0, 0])  # clipped to max_step_m
     assert env.max_step_m - 0.015 < obs.state[0] - before[0] < env.max_step_m + 0.01
-    # A few pixels per step: the paper-sized step moves the end-effector visibly but not across the image.
+    # A few pixels per step: a full step moves the end-effector visibly, within the predictors' kernels.
     moved_px = np.linalg.norm(env.project(obs.state) - env.project(before))
-    assert 3 < moved_px < 15
+    assert 2 < moved_px < 6
 
 
 @pytest.mark.parametrize("lift", [1, 3])
@@ -118,13 +118,15 @@ def _cube_ahead_of_the_end_effector(env, ahead_m):
 
 def test_pushing_height_moves_objects_and_lift_height_clears_them(env):
     before = _cube_ahead_of_the_end_effector(env, 0.07)
-    for _ in range(3):
-        obs = env.step([0.05, 0.0, 0])
+    for _ in range(4):
+        obs = env.step([0.035, 0.0, 0])
     assert obs.objects["cube"][0] - before[0] > 0.05  # pushed along +x
     before = _cube_ahead_of_the_end_effector(env, 0.07)
     env.step([0.0, 0.0, 3])  # up first, then over the cube while still lifted
+    for _ in range(4):
+        obs = env.step([0.035, 0.0, 3])
     for _ in range(2):
-        obs = env.step([0.07, 0.0, 0])
+        obs = env.step([0.0, 0.0, 0])  # down, beyond it
     assert np.linalg.norm(obs.objects["cube"] - before) < 0.01
     assert obs.state[0] > before[0] + 0.03  # landed beyond it
 
