@@ -231,15 +231,15 @@ def validate(env, task: Task | None, mpc: MpcConfig, predictor=None, sampler=Non
             if component is None:
                 raise ConfigError(section, "missing: policy 'plan' needs a predictor, a cost and an optimizer")
 
-    if mpc.policy == "plan":
-        from vmpc.checkpoint import check_env
-
-        check_env(predictor, env)  # a checkpoint plans only in the world its data was collected in
     env_size = _attr(env, "image_size")
     model_size = _attr(predictor, "image_size") if mpc.policy == "plan" else None
     if env_size is not None and model_size is not None and int(env_size) != int(model_size):
         raise ConfigError("env.image_size", f"is {env_size} but the predictor works on {model_size}x{model_size}"
                                             f" images")
+    if mpc.policy == "plan":
+        from vmpc.checkpoint import check_env
+
+        check_env(predictor, env)  # a checkpoint plans only in the world its data was collected in
     size = env_size if env_size is not None else model_size
     if size is not None and task is not None:
         for key, pixels in (("task.designated", designated), ("task.goals", goals)):

@@ -13,7 +13,7 @@ import torch
 from vmpc import registry
 
 SIZE = 32
-PX_PER_M = 50.0  # 0.07 m clip -> at most 3.5 px per step; initial std 0.035 m = 1.75 px
+PX_PER_M = 100.0  # 0.035 m clip -> at most 3.5 px per step; initial std 0.03 m = 3 px
 BLOB_STD_PX = 1.0
 
 
