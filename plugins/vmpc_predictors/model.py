@@ -814,7 +814,7 @@ class AdvectionPredictor(VideoPredictor):
         return contextlib.nullcontext()
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _cpu_has_native_bf16() -> bool:
     try:
         with open("/proc/cpuinfo") as f:
