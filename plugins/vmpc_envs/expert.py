@@ -26,21 +26,6 @@ CLEARANCE_M = 0.03  # an approach path closer than radius + this to the object's
 DONE_M = 0.004  # the object's centre this close to the goal point: stop
 
 
-def goal_point(env, pixel, height) -> np.ndarray:
-    """World (x, y) at `height` whose projection is `pixel` (row, col): the ray through the pixel, cut."""
-    renderer = env._renderer
-    data = env.sim_env.sim.data._data
-    cam_pos = data.cam_xpos[renderer.camera_id]
-    cam_rot = data.cam_xmat[renderer.camera_id].reshape(3, 3)  # columns: camera x, y, z in world
-    size = env.image_size
-    focal_px = 0.5 * size / np.tan(np.deg2rad(env.sim_env.sim.model._model.cam_fovy[renderer.camera_id]) / 2)
-    row, col = pixel
-    local = np.array([(col + 0.5 - 0.5 * size) / focal_px, -(row + 0.5 - 0.5 * size) / focal_px, -1.0])
-    ray = cam_rot @ local  # world direction through the pixel
-    scale = (height - cam_pos[2]) / ray[2]
-    return (cam_pos + scale * ray)[:2]
-
-
 def _segment_distance(a, b, p) -> float:
     """Distance from point p to the segment a-b (all (2,))."""
     ab = b - a
@@ -57,7 +42,7 @@ def expert_action(env, task) -> np.ndarray:
     centre = env.sim_env.object_position(name)
     top = env.sim_env.table_top_z + 2 * spec.half_height_m
     # The goal pixel is where the designated pixel (on the top face) must end: move the centre by the same.
-    goal = goal_point(env, task.goals[index], top)  # where the top centre (over the centre) must end
+    goal = env._renderer.unproject(task.goals[index], top)  # where the top centre (over the centre) must end
     offset = goal - centre[:2]
     distance = float(np.linalg.norm(offset))
     ee = env.ee_position()[:2]

@@ -85,10 +85,22 @@ class FixedCameraRenderer:
         cam_rot = self.data.cam_xmat[self.camera_id].reshape(3, 3)  # columns: camera x, y, z in world
         local = (points - cam_pos) @ cam_rot  # (..., 3) in the camera frame; it looks along -z
         depth = -local[..., 2]
-        focal_px = 0.5 * self.image_size / np.tan(np.deg2rad(self.model.cam_fovy[self.camera_id]) / 2)
+        focal_px = self._focal_px()
         col = 0.5 * self.image_size + focal_px * local[..., 0] / depth - 0.5
         row = 0.5 * self.image_size - focal_px * local[..., 1] / depth - 0.5
         return np.stack([row, col], axis=-1)
+
+    def unproject(self, pixel, height: float) -> np.ndarray:
+        """The inverse of `project` on a horizontal plane: world (x, y) at z = `height` seen at `pixel`."""
+        row, col = pixel
+        focal_px, half = self._focal_px(), 0.5 * self.image_size
+        local = np.array([(col + 0.5 - half) / focal_px, -(row + 0.5 - half) / focal_px, -1.0])  # camera frame
+        cam_pos = self.data.cam_xpos[self.camera_id]
+        ray = self.data.cam_xmat[self.camera_id].reshape(3, 3) @ local  # world direction through the pixel
+        return (cam_pos + (height - cam_pos[2]) / ray[2] * ray)[:2]
+
+    def _focal_px(self) -> float:
+        return 0.5 * self.image_size / np.tan(np.deg2rad(self.model.cam_fovy[self.camera_id]) / 2)
 
     def close(self) -> None:
         if self.renderer is not None:
