@@ -159,15 +159,12 @@ class WindowLoss(torch.nn.Module):
 def start_maps(labels, size_hw) -> torch.Tensor:
     """(B, K, 3) row, col, visible -> (B, K, H, W) one-hot maps at the visible pixels; an invisible label
     gets a uniform map (carried along, never scored)."""
+    from vmpc.mpc import point_maps
+
     h, w = size_hw
-    batch, k = labels.shape[:2]
-    maps = torch.full((batch, k, h * w), 1.0 / (h * w), device=labels.device)
-    rows = labels[..., 0].round().long().clamp(0, h - 1)
-    cols = labels[..., 1].round().long().clamp(0, w - 1)
-    visible = labels[..., 2] > 0
-    one_hot = torch.nn.functional.one_hot(rows * w + cols, h * w).float()
-    maps = torch.where(visible[..., None], one_hot, maps)
-    return maps.view(batch, k, h, w)
+    one_hot = point_maps(labels[..., :2].round(), size_hw)  # (B, K, H, W): an integer pixel gets all the mass
+    visible = labels[..., 2, None, None] > 0
+    return torch.where(visible, one_hot, torch.full_like(one_hot, 1.0 / (h * w)))
 
 
 def expected_distance_px(maps, targets) -> torch.Tensor:
