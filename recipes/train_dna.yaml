@@ -25,4 +25,3 @@ train:
   checkpoint_every: 500       # resumable state in the run folder (a crash loses at most this many)
   log_every: 50
   gif_every: 2000
-  output: checkpoints/dna-push64.pt

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import shlex
 import sys
 
 from vmpc.errors import VmpcError
@@ -59,6 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--data", default=None, help="dataset folder (default: the recipe's train.data)")
     p.add_argument("--iterations", type=int, default=None, help="total training iterations")
     p.add_argument("--resume", action="store_true", help="continue from the last checkpoint in --out")
+    p.add_argument("--force", action="store_true", help="overwrite an existing final checkpoint (train.output)")
     p.set_defaults(func="vmpc.train:main_train", needs_recipe=True)
 
     p = sub.add_parser("run", help="run visual MPC on one task and write a run folder with a report")
@@ -112,7 +114,9 @@ def main(argv: list[str] | None = None) -> int:
         if getattr(args, "needs_recipe", False):
             from vmpc.recipe import load_recipe
 
-            return int(func(load_recipe(args.recipe, args.overrides), args) or 0)
+            recipe = load_recipe(args.recipe, args.overrides)
+            recipe.command = "vmpc " + shlex.join(sys.argv[1:] if argv is None else argv)
+            return int(func(recipe, args) or 0)
         return int(func(args) or 0)
     except VmpcError as exc:
         print(f"vmpc: error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}", file=sys.stderr)

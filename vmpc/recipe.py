@@ -48,6 +48,7 @@ class Recipe:
     path: Path
     data: dict  # validated top level, component params validated and paths resolved
     configs: dict = field(default_factory=dict)  # section -> validated pydantic model
+    command: str | None = None  # the command line that loaded it, written atop the run folder's recipe.yaml
 
     @property
     def seed(self) -> int:
@@ -76,15 +77,28 @@ class Recipe:
             raise RecipeError(f"{self.path}: {section}: section missing (it needs at least a `type:`)")
         return registry.create(COMPONENT_SECTIONS[section], self.data[section]["type"], self.config(section))
 
+    def with_overrides(self, overrides: list[str]) -> Recipe:
+        """This recipe with `--set`-style overrides applied, validated again (same file, same command)."""
+        data = copy.deepcopy(self.data)
+        for item in overrides:
+            apply_override(self.path, data, item)
+        recipe = validate(self.path, data)
+        recipe.command = self.command
+        return recipe
+
     def run_dir(self, out: str | Path | None = None, name: str | None = None) -> Path:
-        """Create the run folder (default runs/<name>-<time>/) and write the resolved recipe into it."""
+        """Create the run folder (default runs/<name>-<time>/) and write the resolved recipe into it, headed
+        by the command line that ran it."""
         if out is None:
             stamp = time.strftime("%Y%m%d-%H%M%S")
             out = Path("runs") / f"{name or self.name}-{stamp}"
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
-        with open(out / "recipe.yaml", "w") as f:
-            yaml.safe_dump(self.data, f, sort_keys=False)
+        header = f"# {self.command}\n" if self.command else ""
+        text = header + yaml.safe_dump(self.data, sort_keys=False)
+        tmp = out / "recipe.yaml.tmp"
+        tmp.write_text(text)
+        tmp.replace(out / "recipe.yaml")
         return out
 
 

@@ -172,6 +172,7 @@ def distance_plot(run: dict, path) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     first = int(run["first_step"])
     distances = np.linalg.norm(run["true_pixels"][first:] - run["goals"][None], axis=-1)  # (steps+1, P)
@@ -182,7 +183,8 @@ def distance_plot(run: dict, path) -> None:
         ax.plot(distances[:, p], marker="o", ms=3, color=np.asarray(color(p)) / 255, label=label)
     ax.set_xlabel("executed step")
     ax.set_ylabel("distance to goal (px)")
-    ax.set_ylim(bottom=0)
+    ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
+    ax.set_ylim(0, 1.15 * float(distances.max(initial=0.0)) + 1.0)  # a flat line stays off the border
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
@@ -230,6 +232,83 @@ def _fmt_pixel(pixel) -> str:
     return "(" + ", ".join(f"{v:.1f}" for v in pixel) + ")"
 
 
+def _num(value: float, digits: int = 2) -> str:
+    """A rounded number without a negative zero (-0.001 reads 0.00)."""
+    return f"{round(float(value), digits) + 0.0:.{digits}f}"
+
+
+def fmt_action(action) -> str:
+    """One env action as the Env interface defines it: dx, dy in metres (shown in cm) and integer lift steps."""
+    action = [float(v) for v in action]
+    if len(action) != 3:
+        return "(" + ", ".join(f"{v:.4g}" for v in action) + ")"
+    return f"dx {_num(100 * action[0], 1)} cm, dy {_num(100 * action[1], 1)} cm, lift {int(round(action[2]))}"
+
+
+def verdict(metrics: dict) -> str:
+    """One sentence on what happened to the designated pixels, from metrics.json."""
+    pixels = metrics.get("pixels") or []
+    moved = [p for p in pixels if not p["stationary"]]
+    still = [p for p in pixels if p["stationary"]]
+    parts = []
+    if moved:
+        start = sum(p["initial_distance_px"] for p in moved) / len(moved)
+        end = sum(p["final_distance_px"] for p in moved) / len(moved)
+        gain = start - end
+        what, its = ("the object", "its goal") if len(moved) == 1 else (f"the {len(moved)} pushed objects",
+                                                                          "their goals (mean)")
+        if abs(gain) < 0.05:
+            parts.append(f"nothing moved towards the goal: {what} stayed {_num(start, 1)} px from {its}")
+        elif gain > 0:
+            share = 100 * gain / start if start > 0 else 100.0
+            parts.append(f"{what} got {_num(gain, 1)} px closer to {its}, {_num(start, 1)} → {_num(end, 1)} px "
+                         f"({share:.0f} % of the way)")
+        else:
+            parts.append(f"{what} ended {_num(-gain, 1)} px farther from {its}, {_num(start, 1)} → "
+                         f"{_num(end, 1)} px")
+    if still:
+        drift = max(p["final_distance_px"] for p in still)
+        parts.append(f"the object{'s' if len(still) > 1 else ''} to keep still moved at most {_num(drift, 1)} px")
+    text = "; ".join(parts) or "no designated pixels"
+    return text[0].upper() + text[1:] + "."
+
+
+def _recipe_summary(run_dir: Path) -> str:
+    """Which components ran: predictor (and checkpoint), cost, sampler, optimizer, from the run's recipe.yaml."""
+    import yaml
+
+    try:
+        recipe = yaml.safe_load((run_dir / "recipe.yaml").read_text()) or {}
+    except (OSError, yaml.YAMLError):
+        return ""
+    items = []
+    for section in ("env", "predictor", "cost", "sampler", "optimizer"):
+        params = recipe.get(section)
+        if not isinstance(params, dict) or "type" not in params:
+            continue
+        text = f"{section} <b>{html.escape(str(params['type']))}</b>"
+        if params.get("checkpoint"):
+            text += f" (checkpoint <code>{html.escape(str(params['checkpoint']))}</code>)"
+        if section == "optimizer" and "samples" in params and "iterations" in params:
+            text += f" ({params['samples']} samples × {params['iterations']} iterations)"
+        items.append(text)
+    return " · ".join(items)
+
+
+def _cost_meaning(run_dir: Path) -> str:
+    """The cost component's own one-line description, as `vmpc list` shows it."""
+    import yaml
+
+    from vmpc.errors import PluginError
+    from vmpc.registry import registry
+
+    try:
+        cost = (yaml.safe_load((run_dir / "recipe.yaml").read_text()) or {}).get("cost") or {}
+        return f"{cost['type']}: {registry().get('cost', str(cost['type'])).description}"
+    except (OSError, yaml.YAMLError, KeyError, TypeError, PluginError):
+        return ""
+
+
 def build_run_report(run_dir) -> Path:
     """Render episode.gif, plans/plan-XX.png and distance.png from episode.npz, then write index.html."""
     run_dir = Path(run_dir)
@@ -246,17 +325,20 @@ def build_run_report(run_dir) -> Path:
             plan_files.append((k, name))
 
     summary_keys = ("initial_distance_px", "final_distance_px", "improvement_px", "stationary_improvement_px")
-    summary = _table(["metric", "value"], [[k, metrics[k]] for k in summary_keys if k in metrics])
+    summary = _table(["metric", "value"], [[k, _num(metrics[k])] for k in summary_keys if k in metrics])
     pixels = _table(["pixel", "start", "goal", "true final", "stationary", "initial px", "final px",
                      "improvement px"],
                     [[p, _fmt_pixel(e["start"]), _fmt_pixel(e["goal"]), _fmt_pixel(e["final"]), e["stationary"],
-                      e["initial_distance_px"], e["final_distance_px"], e["improvement_px"]]
+                      _num(e["initial_distance_px"]), _num(e["final_distance_px"]), _num(e["improvement_px"])]
                      for p, e in enumerate(metrics["pixels"])])
+    components = _recipe_summary(run_dir)
     parts = [f"<h1>{html.escape(str(metrics.get('task', run_dir.name)))}</h1>",
+             f"<p class='verdict'>{html.escape(verdict(metrics))}</p>",
              f"<p>policy <b>{html.escape(str(metrics.get('policy', '?')))}</b>, scene seed "
              f"{metrics.get('seed', '?')}, {metrics.get('steps', '?')} executed steps. "
              f"<a href='recipe.yaml'>recipe</a> · <a href='metrics.json'>metrics.json</a> · "
              f"<a href='timing.json'>timing.json</a></p>",
+             f"<p>{components}</p>" if components else "",
              "<h2>Metrics</h2>", summary, pixels,
              "<p>True final position: the designated pixel moved by the projected displacement of the object "
              "it sits on. Improvement = initial − final distance to the goal.</p>",
@@ -284,18 +366,23 @@ def build_run_report(run_dir) -> Path:
                                     if "median_per_step" in timing else []))]
     if plan_files:
         costs, true_costs = run.get("plan_costs"), run.get("plan_true_costs")
+        meaning = _cost_meaning(run_dir)
         parts.append("<h2>Plans</h2><p>Top: the real frame the plan started from, then the predicted frames of "
                      "the chosen action sequence. Bottom: the designated-pixel distributions (each map scaled to "
-                     "its own maximum).</p>")
+                     "its own maximum). Cost: the planner's cost of that sequence as the predictor saw it"
+                     + (f" ({html.escape(meaning)}), summed over the predicted steps" if meaning else "")
+                     + "; true: the same cost with the pixels where the simulator puts them. Actions: "
+                     "end-effector moves (dx, dy) and lift steps.</p>")
         for k, name in plan_files:
             cost = f", cost {costs[k]:.3g}" if costs is not None else ""
             cost += f" (true {true_costs[k]:.3g})" if true_costs is not None else ""
-            actions = "; ".join(_fmt_pixel(a) for a in run["plan_actions"][k][:3])
+            actions = "; ".join(fmt_action(a) for a in run["plan_actions"][k][:3])
             parts.append(f"<h3>step {int(run['plan_steps'][k])}{cost}</h3><p class='small'>first actions: "
                          f"{html.escape(actions)} …</p><div class='strip'><img src='{name}' alt='plan {k}'></div>")
     style = ("body{font-family:sans-serif;margin:2em;max-width:1400px} table{border-collapse:collapse;"
              "margin:0.5em 0} td,th{border:1px solid #ccc;padding:3px 8px;text-align:right} "
-             ".row img{margin-right:1em;vertical-align:top} .strip{overflow-x:auto} .small{font-size:90%}")
+             ".row img{margin-right:1em;vertical-align:top} .strip{overflow-x:auto} .small{font-size:90%} "
+             ".verdict{font-size:120%;font-weight:bold}")
     page = (f"<!doctype html><html><head><meta charset='utf-8'><title>vmpc run {html.escape(run_dir.name)}"
             f"</title><style>{style}</style></head><body>{''.join(parts)}</body></html>\n")
     index = run_dir / "index.html"
@@ -309,5 +396,7 @@ def main_report(args) -> int:
     missing = [name for name in ("episode.npz", "metrics.json") if not (run_dir / name).is_file()]
     if missing:
         raise VmpcError(f"{run_dir}: not a run folder (no {' or '.join(missing)}; `vmpc run RECIPE` writes one)")
-    print(build_run_report(run_dir))
+    index = build_run_report(run_dir)
+    print(f"{index}\nopen it in a browser: {index.resolve().as_uri()} "
+          f"(on a remote machine: python -m http.server -d {run_dir} 8000, then http://localhost:8000)")
     return 0

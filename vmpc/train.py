@@ -23,10 +23,11 @@ import torch
 from pydantic import Field, field_validator
 
 from vmpc.checkpoint import RUNTIME_FIELDS
-from vmpc.errors import CheckpointError, ConfigError, DataError, RecipeError, VmpcError
+from vmpc.errors import CheckpointError, DataError, RecipeError, VmpcError
 from vmpc.interfaces import ComponentConfig, path_field
 
 STATE_FILE = "train_state.pt"
+FINAL_FILE = "predictor.pt"  # the final checkpoint in the run folder when train.output is not set
 STATE_FORMAT = "vmpc-train-state-1"
 # Predictor options that may change between a run and its resumption (they do not shape the weights).
 RUNTIME_PARAMS = {*RUNTIME_FIELDS, "checkpoint"}
@@ -62,13 +63,14 @@ class TrainConfig(ComponentConfig):
     log_every: int = Field(50, ge=1, description="TensorBoard / log.jsonl scalars every N iterations")
     gif_every: int = Field(2000, ge=0, description="prediction GIF with the pixel overlay every N (0: only at end)")
     bf16: bool = Field(False, description="autocast the forward pass to bfloat16")
-    output: str = path_field("checkpoints/sna-push64.pt", kind="output",
-                             description="final predictor checkpoint (a .metrics.json is written beside it)")
+    output: str | None = path_field(
+        None, kind="output", description="final predictor checkpoint, a .metrics.json beside it (default: "
+                                         "predictor.pt in the run folder); an existing file needs --force")
 
     @field_validator("output")
     @classmethod
-    def _output_is_a_file(cls, value: str) -> str:
-        if not value.endswith(".pt"):
+    def _output_is_a_file(cls, value: str | None) -> str | None:
+        if value is not None and not value.endswith(".pt"):
             raise ValueError(f"must be a .pt file path (got {value})")
         return value
 
@@ -412,25 +414,30 @@ def main_train(recipe, args) -> int:
     """`vmpc train`: returns 0 when training completed, 128 + signal number when stopped by SIGTERM/SIGINT
     (after writing a resumable state)."""
     from vmpc.recipe import section_params
-    from vmpc.registry import validate_config
-
     if "predictor" not in recipe.data:
         raise RecipeError(f"{recipe.path}: predictor: section missing (e.g. `predictor: {{type: sna}}`)")
-    overrides = {}
+    overrides = []  # --data and --iterations go into the recipe, so the run folder's recipe.yaml is what ran
     if getattr(args, "data", None):
-        overrides["data"] = str(Path(args.data).resolve())
+        overrides.append(f"train.data={Path(args.data).resolve()}")
     if getattr(args, "iterations", None) is not None:
-        overrides["iterations"] = args.iterations
-    try:
-        cfg = validate_config(TrainConfig, {**recipe.config("train").model_dump(), **overrides})
-    except ConfigError as exc:
-        raise RecipeError(f"{recipe.path}: train.{exc}") from None
+        overrides.append(f"train.iterations={args.iterations}")
+    if overrides:
+        recipe = recipe.with_overrides(overrides)
+    cfg = recipe.config("train")
+    out = getattr(args, "out", None)
+    resume = bool(getattr(args, "resume", False))
+    # A resumed run may rewrite its own run folder's checkpoint (training on for longer), nothing else.
+    fresh_out = out and not resume and not (Path(out) / STATE_FILE).exists()  # else _run_dir says what is there
+    target = Path(cfg.output) if cfg.output else (Path(out) / FINAL_FILE if fresh_out else None)
+    if target is not None and target.exists() and not getattr(args, "force", False):
+        key = "train.output" if cfg.output else "--out"
+        raise CheckpointError(f"{recipe.path}: {key}: {target} already exists (add --force to overwrite it, "
+                              "or choose another path)")
     predictor_type = recipe.data["predictor"]["type"]
     try:
         dist = Distributed(str(recipe.data.get("device", "auto")))
     except VmpcError as exc:
         raise RecipeError(f"{recipe.path}: {exc}") from None
-    resume = bool(getattr(args, "resume", False))
     try:
         return train(cfg, lambda: recipe.build("predictor"), predictor_type, section_params(recipe, "predictor"),
                      lambda: _run_dir(recipe, getattr(args, "out", None), resume, dist), seed=recipe.seed,
@@ -643,13 +650,21 @@ class RunningMeans:
 
 
 def _save_final(model, cfg: TrainConfig, run_dir: Path, training: dict) -> None:
-    """The predictor checkpoint (vmpc.checkpoint.save) and the metrics JSON beside it and in the run folder."""
+    """The predictor checkpoint (vmpc.checkpoint.save) and the metrics JSON beside it and in the run folder,
+    then one line saying where it went and how it scored against copying the last frame."""
     from vmpc.checkpoint import save
 
-    output = Path(cfg.output)
+    output = Path(cfg.output) if cfg.output else run_dir / FINAL_FILE
     save(model, output, {"training": training})
     text = json.dumps(training, indent=2) + "\n"
     for path in (output.with_suffix(".metrics.json"), run_dir / "metrics.json"):
         tmp = path.with_name(path.name + ".tmp")
         tmp.write_text(text)
         os.replace(tmp, path)
+    val = training.get("val") or {}
+    score = (f"val PSNR {val['psnr']:.2f} dB vs copy-last {val['copy_last_psnr']:.2f} dB"
+             if "psnr" in val and "copy_last_psnr" in val else "no validation episodes")
+    if "pixel_dist_px" in val:
+        score += f", tracked pixels {val['pixel_dist_px']:.2f} px off vs {val['copy_pixel_dist_px']:.2f} standing still"
+    n = training["iterations"]
+    print(f"vmpc train: wrote {output} after {n} iteration{'' if n == 1 else 's'} ({score})", flush=True)

@@ -49,6 +49,10 @@ def test_run_report_writes_index_gif_and_plan_strips(tmp_path):
     assert "<td>final_distance_px</td><td>1.00</td>" in page  # the pixel that must move ended 1 px short
     assert "<td>stationary_improvement_px</td><td>-1.00</td>" in page
     assert "<th>predictor_s</th>" in page  # the timing table
+    # The verdict: pixel 0 went from 6 to 1 px of its goal, pixel 1 (keep still) ended 1 px off.
+    assert ("<p class='verdict'>The object got 5.0 px closer to its goal, 6.0 → 1.0 px (83 % of the way); "
+            "the object to keep still moved at most 1.0 px.</p>") in page
+    assert "first actions: dx 1.0 cm, dy 1.0 cm, lift 0; dx 1.0 cm, dy 1.0 cm, lift 0 …" in page  # plan 1
 
     gif = iio.imread(tmp_path / "episode.gif", index=None)
     assert gif.shape[:3] == (5, 18 + 4 * H, 4 * W)  # every real frame, caption band + 4x upscale
@@ -61,9 +65,44 @@ def test_run_report_writes_index_gif_and_plan_strips(tmp_path):
 def test_main_report_rebuilds_and_refuses_other_folders(tmp_path, capsys):
     save_episode(hand_made_episode(), tmp_path)
     assert report.main_report(SimpleNamespace(run_dir=str(tmp_path))) == 0
-    assert (tmp_path / "index.html").is_file() and str(tmp_path / "index.html") in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert (tmp_path / "index.html").is_file() and str(tmp_path / "index.html") in out
+    assert f"open it in a browser: {(tmp_path / 'index.html').resolve().as_uri()}" in out
     with pytest.raises(VmpcError, match="not a run folder"):
         report.main_report(SimpleNamespace(run_dir=str(tmp_path / "plans")))
+
+
+def test_report_names_the_components_and_explains_the_cost(tmp_path):
+    save_episode(hand_made_episode(), tmp_path)
+    (tmp_path / "recipe.yaml").write_text(
+        "vmpc: 1\nenv: {type: sawyer-push}\npredictor: {type: sna, checkpoint: checkpoints/x.pt}\n"
+        "cost: {type: expected-distance}\nsampler: {type: hybrid-lift}\n"
+        "optimizer: {type: cem, samples: 200, iterations: 3}\n")
+    page = report.build_run_report(tmp_path).read_text()
+    assert ("env <b>sawyer-push</b> · predictor <b>sna</b> (checkpoint <code>checkpoints/x.pt</code>) · cost "
+            "<b>expected-distance</b> · sampler <b>hybrid-lift</b> · optimizer <b>cem</b> (200 samples × 3 "
+            "iterations)") in page
+    assert "(expected-distance: paper eq. 3: expected Euclidean distance (px)" in page
+
+
+@pytest.mark.parametrize("pixels, expected", [
+    ([(10.0, 10.0, False)], "Nothing moved towards the goal: the object stayed 10.0 px from its goal."),
+    ([(10.0, 12.5, False)], "The object ended 2.5 px farther from its goal, 10.0 → 12.5 px."),
+    ([(10.0, 4.0, False), (20.0, 2.0, False)],
+     "The 2 pushed objects got 12.0 px closer to their goals (mean), 15.0 → 3.0 px (80 % of the way)."),
+    ([(0.0, 0.3, True), (0.0, 2.0, True)], "The objects to keep still moved at most 2.0 px."),
+])
+def test_verdict_says_what_happened(pixels, expected):
+    metrics = {"pixels": [{"initial_distance_px": a, "final_distance_px": b, "stationary": still}
+                          for a, b, still in pixels]}
+    assert report.verdict(metrics) == expected
+
+
+def test_actions_read_in_centimetres_and_numbers_have_no_negative_zero():
+    assert report.fmt_action([-0.0447, -0.0344, 2]) == "dx -4.5 cm, dy -3.4 cm, lift 2"
+    assert report.fmt_action([-0.0004, 0.0155, 0.0]) == "dx 0.0 cm, dy 1.6 cm, lift 0"
+    assert report.fmt_action([0.5, 1.0]) == "(0.5, 1)"
+    assert report._num(-0.001) == "0.00" and report._num(-0.02) == "-0.02"
 
 
 def test_heat_map_paints_the_mass_in_the_pixel_colour():

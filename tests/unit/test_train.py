@@ -70,15 +70,15 @@ def dataset(tmp_path_factory):
 def write_recipe(path, data, predictor=None, **train):
     options = {"data": str(data), "iterations": 4, "batch_size": 4, "sequence_length": 6, "val_fraction": 0.25,
                "val_windows": 4, "num_workers": 0, "checkpoint_every": 2, "log_every": 1, "val_every": 2,
-               "gif_every": 0, "output": str(path.parent / "ckpt" / "sna-tiny.pt"), **train}
+               "gif_every": 0, **train}
     path.write_text("vmpc: 1\nseed: 0\n"
                     f"predictor: {predictor or TINY_PREDICTOR % SIZE_PX}\n"
                     f"train: {json.dumps(options)}\n")
     return path
 
 
-def train_once(recipe_path, out, resume=False, iterations=None, overrides=()):
-    args = argparse.Namespace(data=None, iterations=iterations, resume=resume, out=str(out))
+def train_once(recipe_path, out, resume=False, iterations=None, overrides=(), force=False):
+    args = argparse.Namespace(data=None, iterations=iterations, resume=resume, out=str(out), force=force)
     return main_train(load_recipe(recipe_path, list(overrides)), args)
 
 
@@ -148,7 +148,7 @@ def test_scaled_k_keeps_the_half_point_at_the_same_fraction_of_the_run():
 # ----------------------------------------------------------------------------------------------- training
 
 def test_short_run_writes_checkpoint_metrics_logs_and_gif(tmp_path, dataset):
-    recipe = write_recipe(tmp_path / "r.yaml", dataset, gif_every=4)
+    recipe = write_recipe(tmp_path / "r.yaml", dataset, gif_every=4, output=str(tmp_path / "ckpt" / "sna-tiny.pt"))
     assert train_once(recipe, tmp_path / "run") == 0
     run = tmp_path / "run"
     model = checkpoint.load(tmp_path / "ckpt" / "sna-tiny.pt")
@@ -258,6 +258,46 @@ def test_bad_inputs_are_one_line_user_errors(tmp_path, dataset):
         train_once(other, tmp_path / "c", resume=True)
     with pytest.raises(CheckpointError, match=r"predictor.dna_kernel differ"):
         train_once(recipe, tmp_path / "c", resume=True, overrides=["predictor.dna_kernel=5"])
+
+
+def test_an_existing_checkpoint_is_kept_without_force_and_the_run_folder_says_what_ran(tmp_path, dataset,
+                                                                                       vmpc_cli):
+    recipe = write_recipe(tmp_path / "r.yaml", dataset, iterations=8)
+    res = vmpc_cli("train", recipe, "--out", tmp_path / "a", "--iterations", 2, "--set", "train.val_every=1",
+                   timeout=300)
+    assert res.returncode == 0, res.stderr
+    final = tmp_path / "a" / "predictor.pt"  # no train.output: the run folder's predictor.pt
+    meta = checkpoint.load(final).checkpoint_metadata["training"]
+    assert meta["iterations"] == 2
+    val = meta["val"]
+    assert res.stdout.strip().splitlines()[-1] == (
+        f"vmpc train: wrote {final} after 2 iterations (val PSNR {val['psnr']:.2f} dB vs copy-last "
+        f"{val['copy_last_psnr']:.2f} dB, tracked pixels {val['pixel_dist_px']:.2f} px off vs "
+        f"{val['copy_pixel_dist_px']:.2f} standing still)")
+    saved = (tmp_path / "a" / "recipe.yaml").read_text()
+    assert saved.splitlines()[0] == (f"# vmpc train {recipe} --out {tmp_path / 'a'} --iterations 2 "
+                                     "--set train.val_every=1")
+    import yaml
+
+    resolved = yaml.safe_load(saved)["train"]
+    assert resolved["iterations"] == 2 and resolved["val_every"] == 1  # what ran, not the file's 8
+
+    # Another run naming that checkpoint as its output: refused before anything is written, unless --force.
+    before = final.read_bytes()
+    res = vmpc_cli("train", recipe, "--out", tmp_path / "b", "--iterations", 1, "--set", f"train.output={final}",
+                   timeout=300)
+    assert res.returncode == 2
+    assert res.stderr.strip().splitlines() == [
+        f"vmpc: error: {recipe}: train.output: {final} already exists (add --force to overwrite it, "
+        "or choose another path)"]
+    assert final.read_bytes() == before and not (tmp_path / "b").exists()
+    res = vmpc_cli("train", recipe, "--out", tmp_path / "b", "--iterations", 1, "--set", f"train.output={final}",
+                   "--force", timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert checkpoint.load(final).checkpoint_metadata["training"]["iterations"] == 1
+    # Resuming a finished run to train on may rewrite its own run folder's checkpoint.
+    assert train_once(recipe, tmp_path / "a", resume=True, iterations=3) == 0
+    assert checkpoint.load(final).checkpoint_metadata["training"]["iterations"] == 3
 
 
 def test_cli_exits_2_with_one_line_for_a_missing_dataset(tmp_path, vmpc_cli):
