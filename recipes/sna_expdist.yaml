@@ -22,4 +22,5 @@ optimizer: {type: cem, iterations: 3, samples: 200, elites: 10}
 mpc:       {horizon: 15, steps: 15}
 task:      {suite: push-seen, index: 0}
 # or an explicit task (the seed fixes the scene; pixels are (row, col) in the 64x64 reset image):
-# task:    {seed: 1234, objects: [cube], designated: [[30, 22]], goals: [[30, 40]]}
+# task:    {seed: 3, objects: [cube], designated: [[27, 29]], goals: [[27, 44]]}
+# (see a scene and where its objects are: vmpc scene RECIPE --seed 3 --objects cube)

@@ -89,6 +89,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="folder for <probe>.json (and <probe>.png for occlusion, stays-put)")
     p.set_defaults(func="vmpc.probes:main_probe")
 
+    p = sub.add_parser("scene", help="show a scene's first image with a pixel grid and where its objects are, "
+                                     "to choose designated pixels and goals for an explicit task")
+    p.add_argument("recipe", help="a recipe whose env: section builds the scene, e.g. recipes/sna_expdist.yaml")
+    p.add_argument("--seed", type=int, default=None, help="scene seed (default: the recipe's task)")
+    p.add_argument("--objects", default=None, help="comma-separated objects of the scene, e.g. cube,cylinder "
+                                                   "(default: the env's choice for the seed)")
+    p.add_argument("--out", default=None, help="folder for scene.png and scene.json (default runs/scene-<seed>/)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY.PATH=VALUE",
+                   help="override a recipe value (repeatable), validated like the file")
+    p.set_defaults(func="vmpc.scene:main_scene", needs_recipe=True)
+
     p = sub.add_parser("report", help="(re)build the HTML report of a run folder")
     p.add_argument("run_dir", help="a folder written by `vmpc run`")
     p.set_defaults(func="vmpc.report:main_report")

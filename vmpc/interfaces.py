@@ -138,6 +138,18 @@ class Env:  # kind "env"; wraps robosuite
         perform. The default executes every action as given."""
         return actions
 
+    # Optional capability: where the scene's objects are in the current frame. `vmpc scene` shows them, `vmpc
+    # run` refuses a designated pixel that is not on its object, and `vmpc collect` records object_pixels()
+    # as training labels for the pixel-tracking loss. An env without them raises NotImplementedError.
+    def object_pixels(self) -> dict:
+        """Object name -> (3,) float (row, col, visible): the pixel a task would designate on the object
+        (for a table-top object, its top centre projected) and 1.0 if the object shows there, else 0.0."""
+        raise NotImplementedError
+
+    def object_mask(self) -> dict:
+        """Object name -> (H, W) bool: where the object is visible in the current frame."""
+        raise NotImplementedError
+
     # Optional capability: the whole simulator state can be saved and restored. Privileged predictors
     # (`sim-oracle`) and the MPC loop's exploitation gap (a chosen plan rolled out in the real simulator)
     # need it.

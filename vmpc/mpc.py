@@ -327,13 +327,17 @@ def _section_class(recipe, section):
     return registry.get_class(section, recipe.data[section]["type"])
 
 
-def _check_observation(obs, task: Task, predictor, key="env"):
+def _check_observation(obs, task: Task, predictor, key="env", env=None):
     """Checks only a real observation can answer: the task's objects are in the scene; image size and state
     dimension match the predictor (None for the random policy)."""
     absent = [name for name in task.objects if name not in obs.objects]
     if absent:
         raise ConfigError("task.objects", f"'{absent[0]}' is not in the scene (objects: "
                                           f"{', '.join(obs.objects) or 'none'})")
+    if env is not None:
+        from vmpc.scene import check_designated
+
+        check_designated(env, task)
     if predictor is None:
         return
     size = _attr(predictor, "image_size")
@@ -570,7 +574,7 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
 
     env_start = time.perf_counter()
     obs = env.reset(seed=task.seed, task=task)
-    _check_observation(obs, task, predictor if planning else None)
+    _check_observation(obs, task, predictor if planning else None, env=env)
     if planning:
         predictor.eval()
         if getattr(predictor, "needs_env", False):

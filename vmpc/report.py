@@ -104,6 +104,42 @@ def grid(rows: list[list[np.ndarray]], gap: int = 3) -> np.ndarray:
     return out
 
 
+def scene_picture(image: np.ndarray, objects: dict, scale: int = 8, step: int = 8, designated=None,
+                  goals=None) -> np.ndarray:
+    """A scene's first image for choosing pixels: upscaled, a grid line every `step` px with its row / column
+    number in the margins, each object's pixel (`objects`: name -> (row, col, visible) or None) as a ring with
+    its name, and a task's designated pixels (rings) and goals (crosses) when given."""
+    import cv2
+
+    h, w = image.shape[:2]
+    big = upscale(image, scale).astype(np.float32)
+    for k in range(0, max(h, w) + 1, step):  # the grid, dark over light and light over dark
+        for lines in (big[min(k * scale, h * scale - 1), :], big[:, min(k * scale, w * scale - 1)]):
+            dark = lines.mean(-1, keepdims=True) < 110
+            lines[...] = 0.4 * lines + 0.6 * np.where(dark, 255.0, 0.0)
+    big = draw_markers(big.clip(0, 255).astype(np.uint8), scale, starts=designated, goals=goals)
+    for name, pixel in ((n, q) for n, q in objects.items() if q is not None):
+        centre = _centre(pixel[:2], scale)
+        ring = (255, 255, 255) if pixel[2] > 0 else (128, 128, 128)
+        cv2.circle(big, centre, scale, (0, 0, 0), 3, lineType=cv2.LINE_AA)
+        cv2.circle(big, centre, scale, ring, 1, lineType=cv2.LINE_AA)
+        label = f"{name} ({pixel[0]:.0f}, {pixel[1]:.0f})" + ("" if pixel[2] > 0 else " hidden")
+        origin = (centre[0] + scale + 2, centre[1] + 4)
+        for col, width in (((0, 0, 0), 3), ((255, 255, 255), 1)):
+            cv2.putText(big, label, origin, cv2.FONT_HERSHEY_SIMPLEX, 0.45, col, width, cv2.LINE_AA)
+    margin = 28
+    out = np.full((h * scale + margin, w * scale + margin, 3), 255, np.uint8)
+    out[margin:, margin:] = big
+    for k in range(0, max(h, w), step):
+        if k < w:  # column numbers along the top
+            cv2.putText(out, str(k), (margin + k * scale + 2, margin - 8), cv2.FONT_HERSHEY_SIMPLEX, 0.4,
+                        (0, 0, 0), 1, cv2.LINE_AA)
+        if k < h:  # row numbers down the left
+            cv2.putText(out, str(k), (2, margin + k * scale + 12), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 1,
+                        cv2.LINE_AA)
+    return out
+
+
 def write_gif(path, frames: list[np.ndarray], seconds_per_frame: float = 0.3) -> None:
     import imageio.v3 as iio
 

@@ -625,3 +625,39 @@ def test_point_maps_sum_to_one_with_their_mean_at_the_pixel():
     bilinear = point_maps(pixels, (SIZE, SIZE), 0.0)
     assert int((bilinear[0] > 0).sum()) == 4 and float(bilinear[1, 0, 63]) == 1.0
     torch.testing.assert_close(expected_positions(bilinear), pixels, atol=1e-5, rtol=0)
+
+
+# ------------------------------------------------------------------------------------- designated pixels
+
+class _MaskedEnv:
+    """Object masks and pixels as an env reports them after a reset (the optional Env capability)."""
+
+    def __init__(self, masks, pixels=None):
+        self.masks, self.pixels = masks, pixels or {}
+
+    def object_mask(self):
+        return self.masks
+
+    def object_pixels(self):
+        return self.pixels
+
+
+def test_a_designated_pixel_must_show_its_object():
+    from vmpc.errors import ConfigError
+    from vmpc.interfaces import Env, Task
+    from vmpc.scene import check_designated
+
+    mask = np.zeros((8, 8), bool)
+    mask[2:4, 5:7] = True
+    env = _MaskedEnv({"cube": mask}, {"cube": np.array([2.5, 5.5, 1.0])})
+    on = Task("t", 0, np.array([[3.2, 5.6]]), np.array([[6.0, 1.0]]), ["cube"])
+    check_designated(env, on)  # rounds to (3, 6): on the cube
+    off = on._replace(designated=np.array([[5.0, 5.0]]))
+    with pytest.raises(ConfigError, match=r"^task.designated: pixel 0 \(5, 5\) is not on 'cube' in the first "
+                                          r"image; its top centre is at \(2, 6\) \(see it with `vmpc scene"):
+        check_designated(env, off)
+    outside = on._replace(designated=np.array([[9.0, 2.0]]))
+    env.pixels["cube"] = np.array([2.5, 5.5, 0.0])
+    with pytest.raises(ConfigError, match="pixel 0 .9, 2. is not on 'cube' in the first image; it is hidden"):
+        check_designated(env, outside)
+    check_designated(Env(), off)  # an env without object masks is not checked
