@@ -373,14 +373,50 @@ def _check_resumable(out: Path, methods: dict, indices) -> None:
                                 f"--out, or delete {path.parent} to rerun that method)")
 
 
-def _task_count(recipe_path: str, overrides: list[str], suite: str) -> int:
-    from vmpc.recipe import load_recipe
+def _task_count(recipe_path: str, overrides: list[str], suite: str, key: str = "bench.suite") -> int:
+    """How many tasks `suite` has in the method recipe's env: what the env declares (suites()), else by
+    building the suite. Raises ConfigError(key) for a suite the env does not have."""
+    from vmpc.interfaces import capability
+    from vmpc.recipe import did_you_mean, load_recipe
 
     env = load_recipe(recipe_path, overrides).build("env")
     try:
-        return len(env.tasks(suite))
+        suites = capability(env, "suites")
+        if suites is None:
+            return len(env.tasks(suite))
+        if suite not in suites:
+            raise ConfigError(key, f"unknown suite '{suite}'{did_you_mean(suite, suites)}")
+        return int(suites[suite])
     finally:
         env.close()
+
+
+def _episodes(recipe, config: BenchConfig, methods: dict, requested: int | None) -> int:
+    """How many of the suite's tasks to run (--episodes, else bench.episodes, else all), checked against the
+    suite the first method's env declares."""
+    path, overrides, _ = next(iter(methods.values()))
+    try:
+        count = _task_count(path, overrides, config.suite)
+    except ConfigError as exc:
+        raise RecipeError(f"{recipe.path}: {exc}") from None
+    episodes = requested or config.episodes or count
+    if episodes > count:
+        raise RecipeError(f"{recipe.path}: bench.episodes: {episodes} is more than the {count} tasks of suite "
+                          f"'{config.suite}'")
+    return episodes
+
+
+def check_bench_recipe(recipe) -> None:
+    """`vmpc validate` of a suite recipe, without simulating: the suite exists, bench.episodes fits it, and
+    every method recipe loads (its checkpoint included) and passes `vmpc validate` on the suite's first task."""
+    from vmpc.mpc import check_recipe
+    from vmpc.recipe import load_recipe
+
+    config: BenchConfig = recipe.config("bench")
+    methods = _method_recipes(recipe, config)
+    _episodes(recipe, config, methods, None)
+    for path, overrides, _ in methods.values():
+        check_recipe(load_recipe(path, [*overrides, f"task={{suite: {config.suite}, index: 0}}"]))
 
 
 def main_bench(recipe, args) -> int:
@@ -396,12 +432,7 @@ def main_bench(recipe, args) -> int:
         except ConfigError as exc:
             raise RecipeError(f"{recipe.path}: {exc}") from None
     methods = _method_recipes(recipe, config)
-    path, overrides, _ = next(iter(methods.values()))
-    count = _task_count(path, overrides, config.suite)
-    episodes = getattr(args, "episodes", None) or config.episodes or count
-    if episodes > count:
-        raise RecipeError(f"{recipe.path}: bench.episodes: {episodes} is more than the {count} tasks of suite "
-                          f"'{config.suite}'")
+    episodes = _episodes(recipe, config, methods, getattr(args, "episodes", None))
     workers = getattr(args, "workers", None) or config.workers
     out = Path(getattr(args, "out", None) or config.out or recipe.run_dir())
     indices = range(episodes)

@@ -167,6 +167,14 @@ def cmd_validate(args) -> int:
         from vmpc.mpc import check_recipe
 
         check_recipe(recipe)
+    if "bench" in recipe.data:  # a suite recipe: its suite and every method recipe, recursively
+        from vmpc.bench import check_bench_recipe
+
+        check_bench_recipe(recipe)
+    if "train" in recipe.data:
+        from vmpc.train import check_train_recipe
+
+        check_train_recipe(recipe)
     sections = [s for s in recipe.data if isinstance(recipe.data[s], dict)]
     print(f"{recipe.path}: ok ({', '.join(sections)})")
     return 0

@@ -138,6 +138,15 @@ class Env:  # kind "env"; wraps robosuite
         perform. The default executes every action as given."""
         return actions
 
+    # Optional capabilities that need no simulation: what `vmpc validate` checks a task against.
+    def suites(self) -> dict:
+        """Task suite name -> number of tasks (what tasks(suite) would build)."""
+        raise NotImplementedError
+
+    def object_names(self) -> list:
+        """The objects a scene (and an explicit task's `objects`) may name."""
+        raise NotImplementedError
+
     # Optional capability: where the scene's objects are in the current frame. `vmpc scene` shows them, `vmpc
     # run` refuses a designated pixel that is not on its object, and `vmpc collect` records object_pixels()
     # as training labels for the pixel-tracking loss. An env without them raises NotImplementedError.
@@ -168,3 +177,12 @@ class Env:  # kind "env"; wraps robosuite
         current state like step() but rendering nothing; the env is left exactly as it was (restore_state).
         Needs `can_save_state`."""
         raise NotImplementedError
+
+
+def capability(component, method: str, *args):
+    """component.<method>(*args) for an optional capability, None when the component does not offer it
+    (the interface's default raises NotImplementedError)."""
+    try:
+        return getattr(component, method)(*args)
+    except NotImplementedError:
+        return None

@@ -107,6 +107,32 @@ class TaskConfig(ComponentConfig):
         return self
 
 
+def check_task_names(config: TaskConfig, env) -> None:
+    """The task's suite, index and object names against what the env declares (suites(), object_names()),
+    without building the suite or simulating; an env that declares nothing is not checked."""
+    from vmpc.interfaces import capability
+    from vmpc.recipe import did_you_mean
+
+    if config.suite is not None:
+        suites = capability(env, "suites")
+        if suites is None:
+            return
+        if config.suite not in suites:
+            raise ConfigError("task.suite", f"unknown suite '{config.suite}'{did_you_mean(config.suite, suites)}")
+        _check_index(config.suite, config.index or 0, suites[config.suite])
+    elif config.objects:
+        names = capability(env, "object_names")
+        unknown = [o for o in config.objects if names is not None and o not in names]
+        if unknown:
+            raise ConfigError("task.objects", f"unknown object '{unknown[0]}'{did_you_mean(unknown[0], names)}")
+
+
+def _check_index(suite: str, index: int, count: int) -> None:
+    if index >= count:
+        raise ConfigError("task.index", f"{index} is out of range: suite '{suite}' has {count} tasks "
+                                        f"(0..{count - 1})")
+
+
 def resolve_task(config: TaskConfig, env) -> Task:
     """The Task a TaskConfig names; raises ConfigError("task.index", ...) for an index out of range."""
     if config.suite is None:
@@ -115,9 +141,7 @@ def resolve_task(config: TaskConfig, env) -> Task:
                     goals=np.asarray(config.goals, dtype=np.float64), objects=list(config.objects))
     tasks = env.tasks(config.suite)
     index = config.index or 0
-    if index >= len(tasks):
-        raise ConfigError("task.index", f"{index} is out of range: suite '{config.suite}' has {len(tasks)} "
-                                        f"tasks (0..{len(tasks) - 1})")
+    _check_index(config.suite, index, len(tasks))
     return tasks[index]
 
 
@@ -317,6 +341,12 @@ def check_recipe(recipe) -> None:
                 predictor.checkpoint_metadata = ckpt.get("metadata")  # the env its data came from
         env = _ConfigOnly(recipe.config("env"), _section_class(recipe, "env")) if "env" in recipe.data else None
         validate(env, task, mpc, predictor=predictor, **parts)
+        if "env" in recipe.data:  # an env is built lazily: asking what it declares starts no simulator
+            built = recipe.build("env")
+            try:
+                check_task_names(task_config, built)
+            finally:
+                built.close()
     except ConfigError as exc:
         raise _prefixed(recipe, exc) from None
 

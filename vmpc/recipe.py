@@ -168,7 +168,7 @@ def validate(path: Path, data: dict) -> Recipe:
         raise RecipeError(f"{path}: vmpc: unknown schema version {version!r} (this vmpc reads {SCHEMA_VERSION})")
     for key in data:
         if key not in TOP_LEVEL:
-            raise RecipeError(f"{path}: {key}: unknown section{_did_you_mean(key, TOP_LEVEL)}")
+            raise RecipeError(f"{path}: {key}: unknown section{did_you_mean(key, TOP_LEVEL)}")
     for key, typ in SCALARS.items():
         if key in data and (not isinstance(data[key], typ) or isinstance(data[key], bool)):
             raise RecipeError(f"{path}: {key}: must be {typ.__name__} (got {data[key]!r})")
@@ -259,7 +259,7 @@ def resolve_path(recipe_path: Path, value: str, key: str, must_exist: bool) -> P
     return candidates[-1]
 
 
-def _did_you_mean(word: str, choices) -> str:
+def did_you_mean(word: str, choices) -> str:
     close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1)
     return f" (did you mean '{close[0]}'?)" if close else f"; valid: {', '.join(choices)}"
 

@@ -13,24 +13,16 @@ from pathlib import Path
 import numpy as np
 
 from vmpc.errors import ConfigError, RecipeError, VmpcError
-from vmpc.interfaces import Task
-
-
-def _optional(env, method: str):
-    """env.<method>() or None when the env does not offer that capability."""
-    try:
-        return getattr(env, method)()
-    except NotImplementedError:
-        return None
+from vmpc.interfaces import Task, capability
 
 
 def check_designated(env, task: Task) -> None:
     """Raise ConfigError('task.designated') if a designated pixel does not show its object in the env's
     current frame (just reset to the task). Envs without object masks are not checked."""
-    masks = _optional(env, "object_mask")
+    masks = capability(env, "object_mask")
     if masks is None:
         return
-    pixels = _optional(env, "object_pixels") or {}
+    pixels = capability(env, "object_pixels") or {}
     for p, (pixel, name) in enumerate(zip(np.asarray(task.designated), task.objects, strict=True)):
         mask = masks.get(name)
         if mask is None:
@@ -53,7 +45,7 @@ def inspect(env, seed: int, objects: list[str] | None = None) -> dict:
     where each object is: {"image": (H, W, 3), "objects": name -> (row, col, visible) | None}."""
     task = None if objects is None else Task("scene", int(seed), np.zeros((0, 2)), np.zeros((0, 2)), list(objects))
     obs = env.reset(seed=int(seed), task=task)
-    pixels = _optional(env, "object_pixels")
+    pixels = capability(env, "object_pixels")
     names = list(obs.objects)
     return {"image": obs.image, "objects": {n: (None if pixels is None else
                                                  tuple(float(v) for v in pixels[n])) for n in names}}

@@ -446,6 +446,16 @@ def main_train(recipe, args) -> int:
         dist.close()
 
 
+def check_train_recipe(recipe) -> None:
+    """`vmpc validate` of a training recipe: a predictor section, and a dataset folder that is there."""
+    if "predictor" not in recipe.data:
+        raise RecipeError(f"{recipe.path}: predictor: section missing (e.g. `predictor: {{type: sna}}`)")
+    data = Path(recipe.config("train").data)
+    if not (data / "manifest.json").is_file():
+        what = "dataset folder not found" if not data.exists() else "not a dataset folder (no manifest.json)"
+        raise RecipeError(f"{recipe.path}: train.data: {what}: {data} (collect one with `vmpc collect`)")
+
+
 def _run_dir(recipe, out, resume: bool, dist: Distributed) -> Path:
     if resume and out is None:  # the newest run of this recipe that left a training state
         states = sorted(Path("runs").glob(f"{recipe.name}-*/{STATE_FILE}"), key=lambda p: p.stat().st_mtime)

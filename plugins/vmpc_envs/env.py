@@ -283,6 +283,14 @@ class SawyerPushEnv(Env):
             self._suites[suite] = build_suite(self, suite)
         return list(self._suites[suite])
 
+    def suites(self) -> dict:  # suite -> number of tasks, without building them
+        from vmpc_envs.tasks import SUITES
+
+        return {name: spec[2] for name, spec in SUITES.items()}
+
+    def object_names(self) -> list:
+        return list(CATALOGUE)
+
     def object_mask(self) -> dict:
         """Object name -> (H, W) bool: where the object is visible in the current frame."""
         if self._renderer is None:

@@ -162,3 +162,66 @@ def test_validate_checks_that_components_agree(root, vmpc_cli, override, message
     res = vmpc_cli("validate", path, "--set", override)
     assert res.returncode == 2, res.stderr
     assert res.stderr.strip() == f"vmpc: error: {path}: {message}"
+
+
+# ------------------------------------------------------------------- validate: what fails later at run time
+
+def _validate(capsys, *argv) -> tuple[int, str]:
+    from vmpc.cli import main
+
+    code = main(["validate", *map(str, argv)])
+    return code, capsys.readouterr().err.strip()
+
+
+@pytest.mark.parametrize(("override", "message"), [
+    ("task.suite=push-sen", "task.suite: unknown suite 'push-sen' (did you mean 'push-seen'?)"),
+    ("task.index=25", "task.index: 25 is out of range: suite 'push-seen' has 20 tasks (0..19)"),
+    ("task={seed: 3, objects: [teapot], designated: [[20, 20]], goals: [[30, 30]]}",
+     "task.objects: unknown object 'teapot'; valid: cube, block, cylinder, small-cube, ball, capsule, disk, "
+     "long-box"),
+])
+def test_validate_checks_the_task_against_what_the_env_declares(root, capsys, override, message):
+    path = root / "recipes" / "random.yaml"
+    assert _validate(capsys, path, "--set", override) == (2, f"vmpc: error: {path}: {message}")
+
+
+def test_validate_checks_a_training_recipe_s_dataset(root, tmp_path, capsys):
+    path = root / "recipes" / "train_sna.yaml"
+    assert _validate(capsys, path, "--set", f"train.data={tmp_path / 'none'}") == (
+        2, f"vmpc: error: {path}: train.data: dataset folder not found: {tmp_path / 'none'} "
+           "(collect one with `vmpc collect`)")
+    assert _validate(capsys, path, "--set", f"train.data={tmp_path}") == (
+        2, f"vmpc: error: {path}: train.data: not a dataset folder (no manifest.json): {tmp_path} "
+           "(collect one with `vmpc collect`)")
+
+
+def test_validate_checks_a_suite_recipe_and_each_method_recursively(root, tmp_path, capsys):
+    import shutil
+
+    bench = tmp_path / "bench.yaml"
+    shutil.copy(root / "recipes" / "random.yaml", tmp_path / "random.yaml")
+    (tmp_path / "planner.yaml").write_text((root / "recipes" / "sna_expdist.yaml").read_text().replace(
+        "checkpoints/sna-push64.pt", str(root / "checkpoints" / "sna-push64.pt")))
+
+    def suite(text: str) -> Path:
+        bench.write_text("vmpc: 1\nname: b\nbench:\n" + text)
+        return bench
+
+    ok = suite("  suite: push-seen\n  methods: {random: random.yaml, planner: planner.yaml}\n")
+    assert _validate(capsys, ok) == (0, "")
+    cases = [
+        ("  suite: push-sen\n  methods: {random: random.yaml}\n",
+         f"{bench}: bench.suite: unknown suite 'push-sen' (did you mean 'push-seen'?)"),
+        ("  suite: push-seen\n  episodes: 30\n  methods: {random: random.yaml}\n",
+         f"{bench}: bench.episodes: 30 is more than the 20 tasks of suite 'push-seen'"),
+        ("  suite: push-seen\n  methods: {random: random.yaml, other: missing.yaml}\n",
+         f"{bench}: bench.methods.other.recipe: file not found: missing.yaml"),
+        ("  suite: push-seen\n  methods: {planner: {recipe: planner.yaml, overrides: "
+         "['predictor.checkpoint=gone.pt']}}\n",
+         f"{tmp_path / 'planner.yaml'}: predictor.checkpoint: file not found: gone.pt"),
+        ("  suite: push-seen\n  methods: {planner: {recipe: planner.yaml, overrides: ['mpc.horizon=14']}}\n",
+         f"{tmp_path / 'planner.yaml'}: sampler.repeat: must divide the planning horizon"),
+    ]
+    for text, message in cases:
+        code, err = _validate(capsys, suite(text))
+        assert code == 2 and err.startswith(f"vmpc: error: {message}"), (text, err)
