@@ -16,10 +16,19 @@ from vmpc.errors import VmpcError
 EXIT_USER_ERROR = 2
 
 
-def _recipe_args(p: argparse.ArgumentParser, episodes: str | None = None) -> None:
-    """The options of every recipe command; `episodes` (its help text) adds --episodes/--workers."""
-    p.add_argument("recipe", help="YAML recipe, e.g. recipes/sna_expdist.yaml")
-    p.add_argument("--out", default=None, help="output folder (default: the recipe's own, or runs/<name>-<time>/)")
+def _command(sub, name: str, summary: str, description: str, example: str) -> argparse.ArgumentParser:
+    """A subcommand with a one-line summary (in `vmpc --help`), a description and an example of its own."""
+    return sub.add_parser(name, help=summary, description=f"{summary[0].upper()}{summary[1:]}. {description}",
+                          epilog=f"Example: {example}", formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
+def _recipe_args(p: argparse.ArgumentParser, example: str, out: str | None = None,
+                 episodes: str | None = None) -> None:
+    """The options of a recipe command: the recipe (`example`), --out (`out`: what it means for this command,
+    None: no --out) and --set; `episodes` (its help text) adds --episodes/--workers."""
+    p.add_argument("recipe", help=f"YAML recipe, e.g. {example}")
+    if out:
+        p.add_argument("--out", default=None, help=out)
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY.PATH=VALUE",
                    help="override a recipe value (repeatable), validated like the file")
     if episodes:
@@ -37,44 +46,67 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"vmpc {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
-    p = sub.add_parser("list", help="list installed components by kind, and plugins that failed to load")
+    p = _command(sub, "list", "list installed components by kind, and plugins that failed to load",
+                 "Every component the `vmpc` entry-point group provides: name, distribution, version, description.",
+                 "vmpc list --kind predictor")
     p.add_argument("--kind", default=None, choices=KINDS, help="only this kind")
     p.set_defaults(func="vmpc.cli:cmd_list")
 
-    p = sub.add_parser("validate", help="validate a recipe without running anything")
-    _recipe_args(p)
+    p = _command(sub, "validate", "validate a recipe without running anything",
+                 "Checks what needs no simulation: every section and option, that the components agree, the "
+                 "task's suite, index and objects, a training recipe's dataset folder, and a suite recipe's "
+                 "methods (recursively, checkpoints included).", "vmpc validate recipes/bench/push-seen.yaml")
+    _recipe_args(p, "recipes/sna_expdist.yaml")
     p.set_defaults(func="vmpc.cli:cmd_validate")
 
-    p = sub.add_parser("collect", help="collect random pushing episodes into HDF5 shards (resumable)")
-    _recipe_args(p, episodes="number of episodes (default: the recipe's)")
+    p = _command(sub, "collect", "collect random pushing episodes into HDF5 shards (resumable)",
+                 "Kill it and run the same command again to continue where it stopped.",
+                 "vmpc collect recipes/collect_push.yaml --episodes 200 --workers 2")
+    _recipe_args(p, "recipes/collect_push.yaml", out="dataset folder (default: the recipe's collect.out)",
+                 episodes="number of episodes (default: the recipe's)")
     p.set_defaults(func="vmpc.collect:main_collect", needs_recipe=True)
 
-    p = sub.add_parser("data", help="dataset tools")
+    p = _command(sub, "data", "dataset tools", "Subcommands: check.", "vmpc data check data/push-seen")
     data_sub = p.add_subparsers(dest="data_command", metavar="DATA_COMMAND")
-    q = data_sub.add_parser("check", help="verify a dataset folder and print its statistics")
+    q = data_sub.add_parser("check", help="verify a dataset folder and print its statistics",
+                            description="Verify every shard of a dataset folder (checksums, shapes) and print "
+                                        "its statistics.", epilog="Example: vmpc data check data/push-seen")
     q.add_argument("dir", help="dataset folder (with manifest.json)")
     q.set_defaults(func="vmpc.data:main_data_check")
+    p.set_defaults(subparser=p)
 
-    p = sub.add_parser("train", help="train a video predictor (also under torchrun)")
-    _recipe_args(p)
+    p = _command(sub, "train", "train a video predictor (also under torchrun)",
+                 "The final checkpoint goes to the run folder's predictor.pt unless train.output names a path; "
+                 "an existing checkpoint is overwritten only with --force. SIGTERM or Ctrl-C saves a resumable "
+                 "state.", "vmpc train recipes/train_sna.yaml --iterations 3000")
+    _recipe_args(p, "recipes/train_sna.yaml",
+                 out="run folder: logs, resumable state, GIFs (default runs/<name>-<time>/; with --resume: the "
+                     "newest run of this recipe)")
     p.add_argument("--data", default=None, help="dataset folder (default: the recipe's train.data)")
     p.add_argument("--iterations", type=int, default=None, help="total training iterations")
     p.add_argument("--resume", action="store_true", help="continue from the last checkpoint in --out")
     p.add_argument("--force", action="store_true", help="overwrite an existing final checkpoint (train.output)")
     p.set_defaults(func="vmpc.train:main_train", needs_recipe=True)
 
-    p = sub.add_parser("run", help="run visual MPC on one task and write a run folder with a report")
-    _recipe_args(p)
+    p = _command(sub, "run", "run visual MPC on one task and write a run folder with a report",
+                 "Plans, executes and replans on the recipe's task, then writes metrics.json, an episode GIF, the "
+                 "plans and index.html.", "vmpc run recipes/sna_expdist.yaml --set task.index=3")
+    _recipe_args(p, "recipes/sna_expdist.yaml", out="run folder (default runs/<name>-<time>/)")
     p.add_argument("--threads", type=int, default=None,
                    help="torch CPU threads (default: torch's; use 1 when other jobs share the cores)")
     p.set_defaults(func="vmpc.mpc:main_run", needs_recipe=True)
 
-    p = sub.add_parser("bench", help="run a benchmark suite for several methods (resumable)")
-    _recipe_args(p, episodes="limit the number of tasks per method")
+    p = _command(sub, "bench", "run a benchmark suite for several methods (resumable)",
+                 "Every method on every task of the suite; rerun the same command to resume.",
+                 "vmpc bench recipes/bench/push-seen.yaml --episodes 4 --workers 2")
+    _recipe_args(p, "recipes/bench/push-seen.yaml",
+                 out="results folder (default: the recipe's bench.out, or runs/<name>-<time>/)",
+                 episodes="limit the number of tasks per method")
     p.set_defaults(func="vmpc.bench:main_bench", needs_recipe=True)
 
-    p = sub.add_parser("probe", help="probe trained predictors on scripted held-out episodes (follow, occlusion, "
-                                     "stays-put), each in the env its training data came from")
+    p = _command(sub, "probe", "probe trained predictors on scripted held-out episodes",
+                 "follow, occlusion and stays-put, each in the env the checkpoint's training data came from.",
+                 "vmpc probe stays-put checkpoints/sna-push64.pt --episodes 4")
     p.add_argument("probe", choices=["follow", "occlusion", "stays-put"],
                    help="follow: does a pushed object's pixel distribution move with it; occlusion: does a "
                         "resting pixel's probability come back after the lifted arm passes over it; stays-put: "
@@ -89,18 +121,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="folder for <probe>.json (and <probe>.png for occlusion, stays-put)")
     p.set_defaults(func="vmpc.probes:main_probe")
 
-    p = sub.add_parser("scene", help="show a scene's first image with a pixel grid and where its objects are, "
-                                     "to choose designated pixels and goals for an explicit task")
-    p.add_argument("recipe", help="a recipe whose env: section builds the scene, e.g. recipes/sna_expdist.yaml")
+    p = _command(sub, "scene", "show a scene's first image with a pixel grid and where its objects are",
+                 "To choose designated pixels and goals for an explicit task: prints each object's pixel and a "
+                 "task line to paste, and writes scene.png and scene.json.",
+                 "vmpc scene recipes/expert.yaml --seed 3 --objects cube,cylinder")
+    _recipe_args(p, "recipes/expert.yaml (its env: section builds the scene)",
+                 out="folder for scene.png and scene.json (default runs/scene-<seed>/)")
     p.add_argument("--seed", type=int, default=None, help="scene seed (default: the recipe's task)")
     p.add_argument("--objects", default=None, help="comma-separated objects of the scene, e.g. cube,cylinder "
                                                    "(default: the env's choice for the seed)")
-    p.add_argument("--out", default=None, help="folder for scene.png and scene.json (default runs/scene-<seed>/)")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY.PATH=VALUE",
-                   help="override a recipe value (repeatable), validated like the file")
     p.set_defaults(func="vmpc.scene:main_scene", needs_recipe=True)
 
-    p = sub.add_parser("report", help="(re)build the HTML report of a run folder")
+    p = _command(sub, "report", "(re)build the HTML report of a run folder",
+                 "From its episode.npz and metrics.json; prints where index.html is and how to open it.",
+                 "vmpc report runs/sna-expdist-20261216-120000")
     p.add_argument("run_dir", help="a folder written by `vmpc run`")
     p.set_defaults(func="vmpc.report:main_report")
     return parser
@@ -115,7 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
-        parser.print_help()
+        (getattr(args, "subparser", None) or parser).print_help()  # `vmpc data`: the data commands' help
         return EXIT_USER_ERROR if args.command else 0
     from vmpc.malloc import keep_freed_memory
 

@@ -225,3 +225,22 @@ def test_validate_checks_a_suite_recipe_and_each_method_recursively(root, tmp_pa
     for text, message in cases:
         code, err = _validate(capsys, suite(text))
         assert code == 2 and err.startswith(f"vmpc: error: {message}"), (text, err)
+
+
+def test_every_subcommand_has_a_description_and_an_example_of_its_own(capsys):
+    from vmpc.cli import build_parser, main
+
+    parser = build_parser()
+    commands = parser._subparsers._group_actions[0].choices
+    examples = set()
+    for name, sub in commands.items():
+        assert sub.description and len(sub.description) > len(name) + 20, name
+        assert sub.epilog.startswith(f"Example: vmpc {name}"), name
+        examples.add(sub.epilog)
+        out = next((a for a in sub._actions if "--out" in a.option_strings), None)
+        if out is not None:
+            assert out.help and "folder" in out.help, name
+    assert len(examples) == len(commands)
+    assert "--out" not in " ".join(a for act in commands["validate"]._actions for a in act.option_strings)
+    assert main(["data"]) == 2
+    assert "usage: vmpc data" in capsys.readouterr().out  # the data commands, not the top-level help
