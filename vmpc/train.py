@@ -356,8 +356,8 @@ def designated_pixel(image) -> tuple[int, int]:
 
 @torch.no_grad()
 def prediction_frames(model, window: dict, device, panel_px: int = 192) -> list[np.ndarray]:
-    """Frames of a GIF for one window: truth | prediction | prediction with the designated pixel's
-    distribution overlaid (red = probability, normalised per frame). Context frames show the truth."""
+    """Frames of a GIF for one window, labelled panels: truth | prediction | the designated pixel's map
+    (see episode_panels). Context frames show the truth."""
     from vmpc.windows import to_model_batch
 
     batch = to_model_batch({k: v[:1] for k, v in window.items()}, device)
@@ -372,20 +372,26 @@ def prediction_frames(model, window: dict, device, panel_px: int = 192) -> list[
     model.train(was_training)
     predicted = torch.cat([images[:, :c0], pred.images.float().clamp(0, 1)], dim=1)[0]  # (L, 3, H, W)
     dists = torch.cat([start[:, None].expand(1, c0, 1, height, width), pred.pixel_dists.float()], dim=1)
-    dists = dists[0, :, 0]  # (L, H, W)
-    heat = (dists / dists.flatten(1).amax(1).clamp_min(1e-12)[:, None, None])[:, None]  # (L, 1, H, W)
-    red = torch.tensor([1.0, 0.0, 0.0], device=device)[None, :, None, None]
-    overlay = predicted * (1 - 0.8 * heat) + red * 0.8 * heat
-    panels = torch.cat([images[0], predicted, overlay], dim=3)  # (L, 3, H, 3W)
-    frames = (panels.permute(0, 2, 3, 1).cpu().numpy() * 255).round().astype(np.uint8)  # (L, H, 3W, 3)
-    scale = max(1, panel_px // height)  # nearest-neighbour upscaling keeps single pixels visible
-    return [np.repeat(np.repeat(f, scale, axis=0), scale, axis=1) for f in frames][:length]
+    truth = (images[0].permute(0, 2, 3, 1).cpu().numpy() * 255).round().astype(np.uint8)  # (L, H, W, 3)
+    guess = (predicted.permute(0, 2, 3, 1).cpu().numpy() * 255).round().astype(np.uint8)
+    maps = dists[0].cpu().numpy()  # (L, 1, H, W)
+    return episode_panels(truth, guess, maps, c0, max(1, panel_px // height))[:length]
 
 
-def write_gif(path: Path, frames: list[np.ndarray], frame_ms: int = 250) -> None:
-    import imageio.v3 as iio
+def episode_panels(truth, predicted, maps, context: int, scale: int) -> list[np.ndarray]:
+    """GIF frames of labelled panels: the true frame, the predicted one, and the designated pixel's predicted
+    map on the grey prediction (report.overlay_pixel_dists: its own colour, scaled to its maximum, a ring at
+    its expected position), for frames (L, H, W, 3) uint8 and maps (L, P, H, W)."""
+    from vmpc import report
 
-    iio.imwrite(path, np.stack(frames), extension=".gif", duration=frame_ms, loop=0)
+    frames = []
+    for t in range(len(truth)):
+        step = f"t={t}" + (" (context)" if t < context else "")
+        panels = [report.caption(report.upscale(truth[t], scale), f"truth {step}"),
+                  report.caption(report.upscale(predicted[t], scale), "prediction"),
+                  report.caption(report.overlay_pixel_dists(predicted[t], maps[t], scale), "designated pixel map")]
+        frames.append(report.grid([panels]))
+    return frames
 
 
 class ScalarLog:
@@ -575,7 +581,9 @@ def train(cfg: TrainConfig, build_model, predictor_type: str, predictor_params: 
                           run_dir / STATE_FILE)
 
     def save_gif(iteration: int) -> None:
-        write_gif(run_dir / f"prediction-{iteration:07d}.gif", prediction_frames(model, gif_window, device))
+        from vmpc.report import write_gif
+
+        write_gif(run_dir / f"prediction-{iteration:07d}.gif", prediction_frames(model, gif_window, device), 0.25)
 
     log = ScalarLog(run_dir) if dist.is_main else None
     progress = tqdm(total=cfg.iterations, initial=start, desc=f"train {predictor_type}", unit="it",

@@ -178,7 +178,8 @@ def test_short_run_writes_checkpoint_metrics_logs_and_gif(tmp_path, dataset):
     import imageio.v3 as iio
 
     gif = iio.imread(run / "prediction-0000004.gif", index=None)
-    assert gif.shape[0] == 6 and gif.shape[2] == 3 * gif.shape[1]  # L frames: truth | prediction | overlay
+    panel = 192 // SIZE_PX * SIZE_PX  # L frames of 3 labelled panels: truth | prediction | pixel map
+    assert gif.shape[:3] == (6, 18 + panel, 3 * panel + 2 * 3)
     assert torch.load(run / STATE_FILE, weights_only=True)["iteration"] == 4
 
 
