@@ -57,7 +57,7 @@ def storage(folder: Path, repeats: int = 5) -> list[dict]:
             write_s = time.perf_counter() - start
             manifest = {"format": data.FORMAT, "version": data.FORMAT_VERSION, "env": {},
                         "image_size": source.image_size, "shards": {path.name: entry}}
-            data.write_json_atomic(Path(scratch) / data.MANIFEST, manifest)
+            data.write_manifest(Path(scratch) / data.MANIFEST, manifest)
             timings = []
             for _ in range(repeats):
                 ds = data.open_dataset(scratch, verify=False)

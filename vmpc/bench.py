@@ -30,6 +30,7 @@ import numpy as np
 from pydantic import Field, field_validator
 
 from vmpc.errors import ConfigError, RecipeError, VmpcError
+from vmpc.files import write_json_atomic  # a killed bench leaves a finished episode or none
 from vmpc.interfaces import ComponentConfig, path_field
 
 METRICS = ("final_distance_px", "improvement_px", "stationary_improvement_px")
@@ -82,17 +83,6 @@ class BenchConfig(ComponentConfig):
 
 def episode_path(out: Path, method: str, index: int) -> Path:
     return Path(out) / "episodes" / method / f"{index:03d}.json"
-
-
-def write_json_atomic(path: Path, payload: dict) -> None:
-    """temp file + fsync + rename: a killed bench leaves a finished episode or none, never half of one."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "w") as f:
-        f.write(json.dumps(payload, indent=1) + "\n")
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
 
 
 class MethodRunner:
@@ -326,7 +316,7 @@ def load_records(out: Path, methods, indices) -> dict:
 
 def write_results(out: Path, suite: str, records: dict) -> dict:
     results = summarize(suite, records)
-    (out / "results.json").write_text(json.dumps(results, indent=2) + "\n")
+    write_json_atomic(out / "results.json", results, indent=2)
     (out / "results.md").write_text(results_markdown(results, records))
     results_plot(results, records, out / "results.png")
     return results

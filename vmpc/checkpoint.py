@@ -10,14 +10,13 @@ and a sidecar `<path>.json` with the same JSON for people and tools that do not 
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import torch
 
 import vmpc
 from vmpc.errors import CheckpointError, ConfigError, PluginError
+from vmpc.files import write_atomic, write_text_atomic
 
 FORMAT = "vmpc-predictor"
 # Config fields that say how to run a model, not what it is: a recipe may change them for a checkpoint.
@@ -42,29 +41,9 @@ def save(predictor, path, metadata: dict | None = None) -> Path:
     payload = {"format": FORMAT, "api_version": vmpc.API_VERSION, "name": predictor.name,
                "config_json": text,
                "state_dict": {k: v.detach().cpu() for k, v in predictor.state_dict().items()}}
-    _write_atomic(path, lambda f: torch.save(payload, f))
-    _write_atomic(sidecar_path(path), lambda f: f.write(text.encode() + b"\n"))
+    write_atomic(path, lambda f: torch.save(payload, f))
+    write_text_atomic(sidecar_path(path), text + "\n")
     return path
-
-
-def _write_atomic(path: Path, write) -> None:
-    """temp file in the same folder + fsync + rename: a crash leaves the old file or the new one."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    dir_fd = os.open(path.parent, os.O_RDONLY)
-    try:
-        os.fsync(dir_fd)  # make the rename itself durable
-    finally:
-        os.close(dir_fd)
 
 
 def read(path, expect_name: str | None = None) -> dict:

@@ -28,7 +28,7 @@ from pydantic import Field
 
 from vmpc import data
 from vmpc.errors import ConfigError, DataError, VmpcError
-from vmpc.interfaces import ComponentConfig, path_field
+from vmpc.interfaces import ComponentConfig, capability, path_field
 
 log = logging.getLogger("vmpc.collect")
 
@@ -143,12 +143,12 @@ class EpisodeRunner:
     def _simulate(self, seed: int) -> dict:
         env, steps = self.env, self.config.steps
         unstable = getattr(env, "unstable", lambda: None)
-        object_pixels = getattr(env, "object_pixels", None)  # optional: pixel labels for the tracking loss
         obs = env.reset(seed=seed)
+        labels = capability(env, "object_pixels")  # optional: pixel labels for the tracking loss
         policy = PushPolicy(self.config.policy, env, seed)
         images, states, actions = [], [], []
         objects = {name: [] for name in obs.objects}
-        pixels = {name: [] for name in obs.objects} if object_pixels is not None else {}
+        pixels = {name: [] for name in obs.objects} if labels is not None else {}
         for t in range(steps):
             reason = unstable()
             if reason:
@@ -159,8 +159,8 @@ class EpisodeRunner:
             actions.append(action)
             for name, pos in obs.objects.items():
                 objects[name].append(pos)
-            if object_pixels is not None:
-                for name, label in object_pixels().items():
+            if labels is not None:
+                for name, label in (labels if t == 0 else env.object_pixels()).items():
                     pixels[name].append(label)
             if t < steps - 1:  # the last action is recorded with its frame; its outcome is never needed
                 obs = env.step(action)
@@ -394,7 +394,7 @@ class DatasetFolder:
 
     def save(self) -> None:
         self.manifest["episodes"] = len(self.kept_seeds())
-        data.write_json_atomic(self.manifest_path, self.manifest)
+        data.write_manifest(self.manifest_path, self.manifest)
 
 
 # ------------------------------------------------------------------------------------------- collection

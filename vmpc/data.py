@@ -28,14 +28,15 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from vmpc import files
 from vmpc.errors import DataError
+from vmpc.files import TEMP_SUFFIX
 
 MANIFEST = "manifest.json"
 FORMAT = "vmpc-dataset"
 FORMAT_VERSION = 1
 SHARD_RE = re.compile(r"^shard-(\d{5,})\.h5$")
 SHARD_PREFIX_RE = re.compile(r"^shard-(\d{5,})\.h5")  # also matches its temp and set-aside files
-TEMP_SUFFIX = ".tmp"  # temp files: "<final name>.<pid>.tmp"; git-ignored by the repository's *.tmp rule
 COMPRESSIONS = ("gzip", "lzf", "none")
 # gzip level 6 (benchmarks/bench_collect.py, docs/data.md): 64x64 rendered episodes shrink to ~22 % of raw
 # vs 31 % at level 1 and 64 % with lzf, read back as fast (inflate speed hardly depends on the level) and cost
@@ -90,33 +91,9 @@ def sha256_file(path: Path) -> str:
     return digest.hexdigest()
 
 
-def fsync_dir(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
-def temp_path(final: Path) -> Path:
-    return final.with_name(f"{final.name}.{os.getpid()}{TEMP_SUFFIX}")
-
-
-def commit(temp: Path, final: Path) -> None:
-    """Make a fully written temp file durable, then give it its final name in one atomic step."""
-    fd = os.open(temp, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-    os.replace(temp, final)
-    fsync_dir(final.parent)
-
-
-def write_json_atomic(path: Path, value: dict) -> None:
-    temp = temp_path(path)
-    temp.write_text(json.dumps(value, indent=1, sort_keys=True) + "\n")
-    commit(temp, path)
+def write_manifest(path: Path, value: dict) -> None:
+    """A dataset's manifest.json, atomically: sorted keys, indent 1."""
+    files.write_json_atomic(path, value, indent=1, sort_keys=True)
 
 
 def remove_temp_files(folder: Path) -> list[str]:
@@ -143,7 +120,7 @@ def write_shard(path: Path, episodes: list[dict], identity: dict, compression: s
     if not episodes:
         raise ValueError("a shard needs at least one episode")
     path = Path(path)
-    temp = temp_path(path)
+    temp = files.temp_path(path)
     options = {} if compression == "none" else {"compression": compression}
     if compression == "gzip":
         options["compression_opts"] = level
@@ -154,7 +131,7 @@ def write_shard(path: Path, episodes: list[dict], identity: dict, compression: s
             data.attrs["total"] = sum(len(ep["actions"]) for ep in episodes)
             for ep in sorted(episodes, key=lambda e: int(e["seed"])):
                 _write_episode(data, ep, options, frames_per_chunk)
-        commit(temp, path)
+        files.commit(temp, path)
     finally:
         temp.unlink(missing_ok=True)
     return {"sha256": sha256_file(path), "bytes": path.stat().st_size,

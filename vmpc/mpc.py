@@ -26,7 +26,6 @@ imported inside the functions that need them.
 
 from __future__ import annotations
 
-import json
 import sys
 import time
 from dataclasses import dataclass, field
@@ -38,6 +37,7 @@ import numpy as np
 from pydantic import Field, field_validator, model_validator
 
 from vmpc.errors import CheckpointError, ConfigError, RecipeError
+from vmpc.files import write_json_atomic
 from vmpc.interfaces import ComponentConfig, Task
 
 TIMING_KEYS = ("predictor_s", "cost_s", "optimizer_s", "env_s")
@@ -690,8 +690,8 @@ def save_episode(episode: Episode, run_dir) -> None:
     task = episode.task
     metrics = dict(episode.metrics, task=task.name, seed=int(task.seed), policy=episode.policy,
                    steps=len(episode.actions) - episode.first_step)
-    (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-    (run_dir / "timing.json").write_text(json.dumps(timing_summary(episode.timing), indent=2) + "\n")
+    write_json_atomic(run_dir / "metrics.json", metrics, indent=2)
+    write_json_atomic(run_dir / "timing.json", timing_summary(episode.timing), indent=2)
     arrays = {"frames": episode.frames, "states": episode.states, "actions": episode.actions,
               "true_pixels": episode.true_pixels, "first_step": np.int64(episode.first_step),
               "designated": np.asarray(task.designated, np.float64), "goals": np.asarray(task.goals, np.float64),

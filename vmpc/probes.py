@@ -29,6 +29,7 @@ from typing import NamedTuple
 import numpy as np
 
 from vmpc.errors import VmpcError
+from vmpc.files import write_json_atomic
 from vmpc.report import expected_pixels
 
 HELD_OUT_SEED = 9_000_000  # follow: seeds 9,000,000 + i; occlusion: 9,500,000 + i; stays-put: 9,700,000 + i
@@ -456,7 +457,7 @@ def main_probe(args) -> int:
             env.close()
     if out:
         out.mkdir(parents=True, exist_ok=True)
-        (out / f"{args.probe}.json").write_text(json.dumps(results, indent=1) + "\n")
+        write_json_atomic(out / f"{args.probe}.json", results)
         if args.probe in PLOTS:
             PLOTS[args.probe](results, out / f"{args.probe}.png")
         print(f"wrote {out}/{args.probe}.json", file=sys.stderr)

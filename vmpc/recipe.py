@@ -94,11 +94,10 @@ class Recipe:
             out = Path("runs") / f"{name or self.name}-{stamp}"
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
+        from vmpc.files import write_text_atomic
+
         header = f"# {self.command}\n" if self.command else ""
-        text = header + yaml.safe_dump(self.data, sort_keys=False)
-        tmp = out / "recipe.yaml.tmp"
-        tmp.write_text(text)
-        tmp.replace(out / "recipe.yaml")
+        write_text_atomic(out / "recipe.yaml", header + yaml.safe_dump(self.data, sort_keys=False))
         return out
 
 

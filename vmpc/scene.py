@@ -7,12 +7,12 @@ Both use only the Env interface: reset(seed, task), and the optional object_pixe
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
 from vmpc.errors import ConfigError, RecipeError, VmpcError
+from vmpc.files import write_json_atomic
 from vmpc.interfaces import Task, capability
 
 
@@ -103,7 +103,7 @@ def main_scene(recipe, args) -> int:
     if task is not None:
         record["task"] = {"name": task.name, "designated": np.asarray(task.designated).tolist(),
                           "goals": np.asarray(task.goals).tolist(), "objects": list(task.objects)}
-    (out / "scene.json").write_text(json.dumps(record, indent=2) + "\n")
+    write_json_atomic(out / "scene.json", record, indent=2)
 
     h, w = scene["image"].shape[:2]
     print(f"scene seed {seed} ({h}x{w} image; pixels are (row, col), row 0 at the top)")

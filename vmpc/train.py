@@ -208,20 +208,10 @@ def evaluate(objective: WindowLoss, windows: dict, batch_size: int, device) -> d
 # ------------------------------------------------------------------------------------------------ checkpoints
 
 def atomic_torch_save(obj, path: Path) -> None:
-    """Write to a temporary name, fsync, rename: a crash leaves the previous file, never half a file."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as f:
-        torch.save(obj, f)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
-    dir_fd = os.open(path.parent, os.O_RDONLY)
-    try:
-        os.fsync(dir_fd)
-    finally:
-        os.close(dir_fd)
+    """torch.save through vmpc.files.write_atomic: a crash leaves the previous file, never half a file."""
+    from vmpc.files import write_atomic
+
+    write_atomic(Path(path), lambda f: torch.save(obj, f))
 
 
 def rng_states() -> dict:
@@ -671,14 +661,12 @@ def _save_final(model, cfg: TrainConfig, run_dir: Path, training: dict) -> None:
     """The predictor checkpoint (vmpc.checkpoint.save) and the metrics JSON beside it and in the run folder,
     then one line saying where it went and how it scored against copying the last frame."""
     from vmpc.checkpoint import save
+    from vmpc.files import write_json_atomic
 
     output = Path(cfg.output) if cfg.output else run_dir / FINAL_FILE
     save(model, output, {"training": training})
-    text = json.dumps(training, indent=2) + "\n"
     for path in (output.with_suffix(".metrics.json"), run_dir / "metrics.json"):
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(text)
-        os.replace(tmp, path)
+        write_json_atomic(path, training, indent=2)
     val = training.get("val") or {}
     score = (f"val PSNR {val['psnr']:.2f} dB vs copy-last {val['copy_last_psnr']:.2f} dB"
              if "psnr" in val and "copy_last_psnr" in val else "no validation episodes")

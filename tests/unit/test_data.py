@@ -348,7 +348,7 @@ def test_orphan_shard_is_adopted_and_damaged_ones_are_recollected(tmp_path):
     collect(ENV, config(tmp_path, episodes=6), progress=False)
     manifest = json.loads((tmp_path / "manifest.json").read_text())
     orphan = manifest["shards"].pop("shard-00002.h5")  # killed after the rename, before the manifest
-    data.write_json_atomic(tmp_path / "manifest.json", manifest)
+    data.write_manifest(tmp_path / "manifest.json", manifest)
     (tmp_path / "shard-00007.h5.999.tmp").write_bytes(b"half a shard")  # killed while writing
     flip_image_byte(tmp_path / "shard-00001.h5", "demo_12")  # bit rot in a listed shard
     summary = collect(ENV, config(tmp_path, episodes=6), progress=False)
