@@ -18,7 +18,6 @@ renormalised to sum to 1. Kernels are gathering: out(p) = sum_o K(o) x(p + o), t
 from __future__ import annotations
 
 import contextlib
-import functools
 import warnings
 from typing import ClassVar, Literal, NamedTuple
 
@@ -814,7 +813,6 @@ class AdvectionPredictor(VideoPredictor):
         return contextlib.nullcontext()
 
 
-@functools.cache
 def _cpu_has_native_bf16() -> bool:
     try:
         with open("/proc/cpuinfo") as f:
@@ -824,9 +822,13 @@ def _cpu_has_native_bf16() -> bool:
     return "amx_bf16" in flags or "avx512_bf16" in flags
 
 
+# Read once at import: a plain constant is all a compiled planning step sees (no cached call to trace).
+CPU_NATIVE_BF16 = _cpu_has_native_bf16()
+
+
 def fast_bf16(device) -> bool:
     """Whether bf16 matmuls and convolutions run natively (faster than float32) on `device`."""
-    return torch.device(device).type == "cuda" or (torch.device(device).type == "cpu" and _cpu_has_native_bf16())
+    return torch.device(device).type == "cuda" or (torch.device(device).type == "cpu" and CPU_NATIVE_BF16)
 
 
 def init_identity(bias: Tensor, k: int) -> None:

@@ -56,7 +56,8 @@ def test_run_report_writes_index_gif_and_plan_strips(tmp_path):
 
     gif = iio.imread(tmp_path / "episode.gif", index=None)
     assert gif.shape[:3] == (5, 18 + 4 * H, 4 * W)  # every real frame, caption band + 4x upscale
-    assert Image.open(tmp_path / "episode.gif").info["duration"] == 300
+    with Image.open(tmp_path / "episode.gif") as gif_file:
+        assert gif_file.info["duration"] == 300
     strip = iio.imread(tmp_path / "plans" / "plan-01.png")
     tile_h, tile_w = 18 + 2 * H, 2 * W
     assert strip.shape == (2 * tile_h + 3, (T + 1) * (tile_w + 3) - 3, 3)
