@@ -13,7 +13,7 @@ Episode (method, i) runs task i of the suite with the method recipe's components
 `method recipe seed + i` (the task fixes the scene), so it is a pure function of the recipes and i. Each
 finished episode is written atomically to `episodes/<method>/<i>.json`; a rerun skips those. Episodes run in
 worker processes (spawned: each builds its own simulator and models, once per method). At the end the
-parent writes results.json (DESIGN.md), results.md and results.png from every episode on disk.
+parent writes results.json (docs/interfaces.md), results.md and results.png from every episode on disk.
 """
 
 from __future__ import annotations
@@ -228,7 +228,7 @@ def run_jobs(jobs: list[dict], workers: int, executor: str = "multiprocessing"):
 
 
 def summarize(suite: str, records: dict) -> dict:
-    """results.json of DESIGN.md from {method: [episode record, ...]}; std is the population std."""
+    """results.json (docs/interfaces.md) from {method: [episode record, ...]}; std is the population std."""
     methods = {}
     for method, recs in records.items():
         entry = {}

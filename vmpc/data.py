@@ -1,4 +1,4 @@
-"""Trajectory datasets: a folder of HDF5 shards plus `manifest.json` (DESIGN.md, "Data and checkpoints").
+"""Trajectory datasets: a folder of HDF5 shards plus `manifest.json` (docs/data.md, "Format").
 
 Layout of one shard (robomimic-style), `shard-00000.h5`:
 

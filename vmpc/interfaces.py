@@ -1,4 +1,4 @@
-"""The component interfaces every plugin implements (see DESIGN.md, "Interfaces").
+"""The component interfaces every plugin implements (see docs/interfaces.md).
 
 Tensor conventions: batch first; images float32 in [0, 1] as (B, T, 3, H, W) with row 0 at the top;
 pixel coordinates (row, col); pixel distributions (B, T, P, H, W), each (H, W) map summing to 1.

@@ -176,7 +176,7 @@ class Episode:
 
 
 def episode_metrics(designated, goals, final_pixels) -> dict:
-    """DESIGN.md metrics from start, goal and true final pixels, all (P, 2) (row, col).
+    """metrics.json's metrics (docs/interfaces.md) from start, goal and true final pixels, all (P, 2) (row, col).
 
     Distances of the pixels that must move are averaged into initial/final/improvement_px; pixels whose goal
     is their start (stationary) into stationary_improvement_px (= minus how far they were pushed away)."""
