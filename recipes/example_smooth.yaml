@@ -6,20 +6,10 @@ vmpc: 1
 name: example-smooth
 description: SNA + smooth-expected-distance (vmpc-example plugin), CEM over (dx, dy, lift)
 seed: 0
-# checkpoints/sna-push64.pt was trained on the first version of the scene (its metadata training.env):
-# a nearer, wider camera, 7 cm steps and undamped objects on a high-friction table; plan in that world.
-env:
-  type: sawyer-push
-  image_size: 64
-  camera_pos_m: [0.40, 0.0, 1.42]
-  camera_target_m: [-0.05, 0.0, 0.8]
-  camera_fovy_deg: 40.0
-  max_step_m: 0.07
-  object_settle_s: null
-  sliding_friction: 1.0
+env:       {type: sawyer-push, image_size: 64}
 predictor: {type: sna, checkpoint: checkpoints/sna-push64.pt}
 cost:      {type: smooth-expected-distance, smoothness_weight: 0.5, spread_weight: 0.1}
-sampler:   {type: hybrid-lift, lift_values: 4, clip_m: 0.07, initial_std_m: 0.035}
+sampler:   {type: hybrid-lift, lift_values: 4}
 optimizer: {type: cem, iterations: 3, samples: 200, elites: 10}
 mpc:       {horizon: 15, steps: 15}
 task:      {suite: push-seen, index: 0}

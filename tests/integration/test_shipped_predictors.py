@@ -23,7 +23,7 @@ ROOT = Path(__file__).parents[2]
 
 @pytest.fixture(scope="module")
 def env():
-    """The env the shipped checkpoints' data was collected with (they all record the same one)."""
+    """The env the shipped SNA's data was collected with."""
     os.environ.setdefault("MUJOCO_GL", "egl")
     env = probes.probe_env(checkpoint.load(ROOT / "checkpoints" / "sna-push64.pt"))
     yield env
@@ -32,10 +32,15 @@ def env():
 
 @pytest.mark.parametrize("name", ["sna-push64.pt", "dna-push64.pt", "cdna-push64.pt",
                                   "sna-transformed-push64.pt", "sna-general-push64.pt"])
-def test_pixel_maps_follow_a_pushed_object(env, name):
+def test_pixel_maps_follow_a_pushed_object(name):
+    os.environ.setdefault("MUJOCO_GL", "egl")
     torch.set_num_threads(1)
     predictor = checkpoint.load(ROOT / "checkpoints" / name)
-    result = probes.follow(predictor, env, episodes=6)
+    own_env = probes.probe_env(predictor)  # each in the scene version its data came from
+    try:
+        result = probes.follow(predictor, own_env, episodes=6)
+    finally:
+        own_env.close()
     assert result["used"] >= 4, result  # the scripted push moved the object in most scenes
     assert result["follows"], result  # mean predicted error < mean start-pixel error - 1 px
 
