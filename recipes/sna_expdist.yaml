@@ -9,8 +9,11 @@ predictor: {type: sna, checkpoint: checkpoints/sna-push64.pt}
 cost:      {type: expected-distance}
 sampler:   {type: hybrid-lift, lift_values: 4}
 optimizer: {type: cem, iterations: 3, samples: 200, elites: 10}
-mpc:       {horizon: 15, steps: 15}
-task:      {suite: push-seen, index: 0}
+# 3 actions of each plan run before replanning (the paper replans after every action): as good or better on
+# push-seen 00-03 and a third of the planning per step (docs/results.md). `--set mpc.execute_steps=1`: the paper's.
+mpc:       {horizon: 15, steps: 15, execute_steps: 3}
+# push-seen/01: 13.60 -> 4.19 px with this recipe; on 00 and 03 this SNA moves nothing (docs/results.md)
+task:      {suite: push-seen, index: 1}
 # or an explicit task (the seed fixes the scene; pixels are (row, col) in the 64x64 reset image):
 # task:    {seed: 3, objects: [cube], designated: [[22, 29]], goals: [[22, 44]]}
 # (see a scene and where its objects are: vmpc scene RECIPE --seed 3 --objects cube)
