@@ -339,7 +339,8 @@ def test_sigterm_saves_a_resumable_state(tmp_path, dataset, root):
 
 
 def test_torchrun_two_cpu_processes_train_with_ddp_and_only_rank_0_writes(tmp_path, dataset, root):
-    recipe = write_recipe(tmp_path / "r.yaml", dataset, iterations=3, val_every=3)
+    recipe = write_recipe(tmp_path / "r.yaml", dataset, iterations=3, val_every=3,
+                          output=str(tmp_path / "ckpt" / "sna-tiny.pt"))
     run = tmp_path / "run"
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     res = subprocess.run([sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node=2",
