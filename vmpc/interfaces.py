@@ -81,6 +81,11 @@ class ActionSampler:  # kind "sampler"
     def to_actions(self, raw) -> Tensor:  # (n, T, A) executable (rounded, clipped)
         raise NotImplementedError
 
+    def shift(self, raw, executed: int, horizon: int) -> Tensor:  # (T*dim,) -> (T*dim,)
+        """Optional: a raw vector as seen `executed` actions later, its head dropped and its tail filled
+        from the initial mean, so that a warm-starting optimizer can carry a plan to the next replanning."""
+        raise NotImplementedError
+
 
 Objective = Callable[["Tensor"], "Tensor"]  # (n, T, A) actions -> (n,) costs
 
@@ -92,6 +97,14 @@ class Optimizer:  # kind "optimizer"
     def optimize(self, objective: Objective, sampler: ActionSampler, horizon: int,
                  generator) -> Tensor:  # best action sequence (T, A)
         raise NotImplementedError
+
+    # Optional: the MPC loop tells the optimizer when an episode starts and how much of its last plan was
+    # executed, so that one which warm-starts can carry that plan over to the next replanning.
+    def reset(self) -> None:
+        """A new episode starts: forget whatever was carried over."""
+
+    def advance(self, executed: int) -> None:
+        """The first `executed` actions of the last returned plan were executed."""
 
 
 class Observation(NamedTuple):  # numpy

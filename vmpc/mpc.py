@@ -607,6 +607,7 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
     _check_observation(obs, task, predictor if planning else None, env=env)
     if planning:
         predictor.eval()
+        optimizer.reset()  # nothing carries over from another episode
         if getattr(predictor, "needs_env", False):
             predictor.attach(env, task)
     track = _Tracker(env, task, obs)
@@ -652,6 +653,7 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
         clock.seconds["env_s"] = time.perf_counter() - env_start
         if planning:  # carry-over: the plan's prediction of the frame just reached is the next P_0
             p0 = torch.from_numpy(plan.pixel_dists[executed - 1]).to(device)  # (P, H, W)
+            optimizer.advance(executed)  # a warm-starting optimizer shifts the plan it carries
         # A plan's seconds are spread over the steps it executed, so every step has one timing entry.
         timing.extend({k: v / executed for k, v in clock.seconds.items()} for _ in range(executed))
         step += executed

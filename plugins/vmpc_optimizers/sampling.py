@@ -15,7 +15,7 @@ import torch
 from pydantic import Field, ValidationInfo, field_validator
 from torch import Tensor
 
-from vmpc.interfaces import ActionSampler, ComponentConfig, Objective, Optimizer
+from vmpc.interfaces import ActionSampler, ComponentConfig, Objective, Optimizer, capability
 
 
 def _sync(device: torch.device) -> None:
@@ -36,10 +36,28 @@ class SamplingOptimizer(Optimizer):
         iterations: int = Field(3, ge=1, description="sample-evaluate-refit rounds per planning step")
         samples: int = Field(200, ge=2, description="action sequences evaluated per iteration")
         jitter: float = Field(1e-6, ge=0, description="added to the refitted covariance diagonal (raw units^2)")
+        warm_start: bool = Field(False, description="start each replanning around the previous plan, shifted "
+                                                    "by the actions executed since (and score that plan too); "
+                                                    "false: every replanning starts from the sampler's "
+                                                    "initial distribution, as in the paper")
 
     def __init__(self, config):
         self.config = config
         self.last_info: dict = {}
+        self._last = None  # (raw plan (D,), sampler, horizon) of the last returned plan
+        self._warm = None  # the raw plan the next optimize starts from
+
+    def reset(self) -> None:
+        self._last = self._warm = None
+
+    def advance(self, executed: int) -> None:
+        if self.config.warm_start and self._last is not None:
+            raw, sampler, horizon = self._last
+            self._warm = capability(sampler, "shift", raw, executed, horizon)  # None: the sampler cannot shift
+        self._last = None
+
+    def carried(self, best_raw: Tensor, mean: Tensor) -> Tensor:  # the raw vector of what `result` returns
+        return best_raw
 
     def update(self, raw: Tensor, costs: Tensor, mean: Tensor, cov: Tensor,
                initial_cov: Tensor) -> tuple[Tensor, Tensor]:
@@ -54,14 +72,21 @@ class SamplingOptimizer(Optimizer):
         mean, cov = sampler.initial(horizon)
         mean, cov = mean.to(device), cov.to(device)
         initial_cov = cov
+        warm, self._warm = self._warm, None
+        if warm is not None and warm.shape == mean.shape:
+            mean = warm.to(device=device, dtype=mean.dtype)  # around the carried plan, with the initial spread
+        else:
+            warm = None
         n = self.config.samples
-        best_cost, best_actions = float("inf"), None
-        info = {"best_cost": [], "mean_cost": [], "evaluations": 0,
+        best_cost, best_actions, best_raw = float("inf"), None, None
+        info = {"best_cost": [], "mean_cost": [], "evaluations": 0, "warm_start": warm is not None,
                 "time_sample_s": 0.0, "time_objective_s": 0.0, "time_refit_s": 0.0}
         start = time.perf_counter()
-        for _ in range(self.config.iterations):
+        for iteration in range(self.config.iterations):
             t0 = time.perf_counter()
             raw = sampler.sample(mean, cov, n, generator)  # (n, Td, dim)
+            if iteration == 0 and warm is not None:
+                raw[0] = mean.reshape(raw.shape[1:])  # the carried plan itself competes too
             actions = sampler.to_actions(raw)  # (n, T, A)
             _sync(device)
             t1 = time.perf_counter()
@@ -74,7 +99,7 @@ class SamplingOptimizer(Optimizer):
             t2 = time.perf_counter()
             iteration_best = float(costs[i_best])
             if best_actions is None or iteration_best < best_cost:
-                best_cost, best_actions = iteration_best, actions[i_best].clone()
+                best_cost, best_actions, best_raw = iteration_best, actions[i_best].clone(), raw[i_best].clone()
             mean, cov = self.update(raw.reshape(n, -1), costs, mean, cov, initial_cov)
             _sync(device)
             t3 = time.perf_counter()
@@ -85,6 +110,7 @@ class SamplingOptimizer(Optimizer):
             info["time_objective_s"] += t2 - t1
             info["time_refit_s"] += t3 - t2
         out = self.result(best_actions, mean, sampler, raw.shape[1])
+        self._last = (self.carried(best_raw.reshape(-1), mean), sampler, horizon)
         info["best_cost_overall"] = best_cost
         info["time_total_s"] = time.perf_counter() - start
         self.last_info = info
@@ -145,6 +171,9 @@ class MPPI(SamplingOptimizer):
         if self.config.covariance == "fixed":
             return new_mean, initial_cov
         return new_mean, weighted_covariance(raw, weights, new_mean, self.config.jitter)
+
+    def carried(self, best_raw, mean):
+        return best_raw if self.config.select == "best" else mean
 
     def result(self, best_actions, mean, sampler, steps):
         if self.config.select == "best":

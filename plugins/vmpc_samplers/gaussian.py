@@ -65,11 +65,28 @@ class GaussianSampler(ActionSampler):
         std = torch.tensor(step_std, dtype=torch.float32).repeat(steps)
         return mean, torch.diag(std**2)
 
+    def shift(self, raw: Tensor, executed: int, horizon: int) -> Tensor:  # (Td*dim,) -> (Td*dim,)
+        """Drop the distinct steps already executed and append initial-mean steps. A distinct step lasts
+        `repeat` actions, so the shift is the nearest whole number of distinct steps (executing 1 of 3
+        repeats shifts nothing: the plan's first step still holds for two more actions). Values beyond what
+        is executed are brought back to its edge (dx 0.2 m to clip_m): the same actions, but a distribution
+        centred there can sample both sides of it."""
+        steps = self.distinct_steps(horizon)
+        k = min(steps, int(executed / self.config.repeat + 0.5))
+        step_mean, _ = self.step_mean_std()
+        rows = self.executable_box(raw.reshape(steps, self.dim))
+        tail = torch.tensor(step_mean, dtype=raw.dtype, device=raw.device).expand(k, self.dim)
+        return torch.cat([rows[k:], tail]).reshape(-1)
+
     def sample(self, mean: Tensor, cov: Tensor, n: int, generator=None) -> Tensor:  # (n, Td, dim)
         return gaussian_samples(mean, cov, n, generator).reshape(n, -1, self.dim)
 
     def lift(self, raw: Tensor) -> Tensor:  # (n, T, dim) -> (n, T, 1) executable lift
         raise NotImplementedError
+
+    def executable_box(self, raw: Tensor) -> Tensor:  # (..., dim): clamped to where to_actions is not flat
+        clip = self.config.clip_m
+        return torch.cat([raw[..., :2].clamp(-clip, clip), raw[..., 2:]], dim=-1)
 
     def to_actions(self, raw: Tensor) -> Tensor:  # (n, Td, dim) -> (n, Td*repeat, 3)
         raw = raw.repeat_interleave(self.config.repeat, dim=1)  # (n, T, dim)
@@ -104,6 +121,10 @@ class HybridLift(GaussianSampler):
     def step_mean_std(self):
         cfg = self.config
         return [0.0, 0.0, cfg.initial_lift_mean], [cfg.initial_std_m, cfg.initial_std_m, cfg.initial_lift_std]
+
+    def executable_box(self, raw: Tensor) -> Tensor:
+        raw = super().executable_box(raw)
+        return torch.cat([raw[..., :2], raw[..., 2:3].clamp(0, self.config.lift_values - 1)], dim=-1)
 
     def lift(self, raw: Tensor) -> Tensor:
         # floor(x + 0.5): nearest integer with halves rounded up (torch.round would round halves to even)

@@ -133,3 +133,69 @@ def test_nan_costs_are_never_chosen(name, params):
     best = optimizer.optimize(objective, sampler, 15, torch.Generator().manual_seed(0))
     assert best[0, 0].item() <= 0.01
     assert all(c < 1 for c in optimizer.last_info["best_cost"])  # finite, and found every iteration
+
+
+class Recording:
+    """An objective that remembers every batch it scored."""
+
+    def __init__(self, objective):
+        self.objective, self.batches = objective, []
+
+    def __call__(self, actions):
+        self.batches.append(actions.clone())
+        return self.objective(actions)
+
+
+@pytest.mark.parametrize("name", ["cem", "mppi"])
+def test_warm_start_scores_the_shifted_plan_first_and_reset_forgets_it(name):
+    params = {"warm_start": True, "samples": 50} | ({"select": "best"} if name == "mppi" else {})
+    optimizer = registry.create("optimizer", name, params)
+    sampler = registry.create("sampler", "hybrid-lift", WIDE)
+    objective = quadratic(TARGET_XY)
+    generator = torch.Generator().manual_seed(0)
+    first = optimizer.optimize(objective, sampler, 15, generator)
+    assert optimizer.last_info["warm_start"] is False
+    optimizer.advance(3)  # one distinct step executed
+    recording = Recording(objective)
+    second = optimizer.optimize(recording, sampler, 15, generator)
+    assert optimizer.last_info["warm_start"] is True
+    carried = recording.batches[0][0]  # the first candidate scored is the plan carried over
+    torch.testing.assert_close(carried[:12], first[3:])
+    assert carried[12:].tolist() == [[0.0, 0.0, 0.0]] * 3  # its new tail: the initial mean
+    assert objective(second[None]).item() <= objective(carried[None]).item()
+    # a new episode starts cold: the first batch holds no carried plan
+    optimizer.advance(3)
+    optimizer.reset()
+    recording = Recording(objective)
+    optimizer.optimize(recording, sampler, 15, generator)
+    assert optimizer.last_info["warm_start"] is False
+    assert not any(torch.equal(row[:12], second[3:]) for row in recording.batches[0])
+
+
+def test_without_warm_start_advance_changes_nothing():
+    sampler = registry.create("sampler", "continuous", WIDE)
+    plans = []
+    for advance in (False, True):
+        optimizer = registry.create("optimizer", "cem", {"samples": 50})
+        generator = torch.Generator().manual_seed(0)
+        optimizer.optimize(quadratic(TARGET_XY), sampler, 15, generator)
+        if advance:
+            optimizer.advance(3)
+        plans.append(optimizer.optimize(quadratic(TARGET_XY), sampler, 15, generator))
+    torch.testing.assert_close(plans[0], plans[1], rtol=0, atol=0)
+
+
+def test_warm_start_with_a_sampler_that_cannot_shift_starts_cold():
+    from vmpc_samplers.gaussian import Continuous
+
+    class NoShift(Continuous):
+        def shift(self, raw, executed, horizon):
+            raise NotImplementedError
+
+    sampler = NoShift(Continuous.Config(**WIDE))
+    optimizer = registry.create("optimizer", "cem", {"warm_start": True, "samples": 50})
+    generator = torch.Generator().manual_seed(0)
+    optimizer.optimize(quadratic(TARGET_XY), sampler, 15, generator)
+    optimizer.advance(3)
+    optimizer.optimize(quadratic(TARGET_XY), sampler, 15, generator)
+    assert optimizer.last_info["warm_start"] is False

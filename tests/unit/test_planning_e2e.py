@@ -122,3 +122,22 @@ def test_cem_expected_distance_moves_the_pixel_to_its_goal(sampler_name):
     assert m["initial_distance_px"] == pytest.approx(start_distance)
     assert m["final_distance_px"] == pytest.approx(distances[-1])
     assert m["improvement_px"] == pytest.approx(start_distance - distances[-1])
+
+
+def test_warm_started_cem_executing_three_actions_per_plan_reaches_the_goal():
+    optimizer = registry.create("optimizer", "cem", {"warm_start": True})
+    calls = []
+    advance = optimizer.advance
+    optimizer.advance = lambda executed: (calls.append(executed), advance(executed))[-1]
+    parts = dict(sampler=registry.create("sampler", "hybrid-lift", {}), predictor=DotPredictor(),
+                 cost=registry.create("cost", "expected-distance", {}), optimizer=optimizer)
+    episode = run_episode(DotEnv(), TASK, MpcConfig(horizon=15, steps=15, execute_steps=3), seed=0,
+                          progress=False, **parts)
+    assert [p.step for p in episode.plans] == [0, 3, 6, 9, 12]
+    assert calls == [3] * 5  # the loop reports what each plan executed
+    assert optimizer.last_info["warm_start"] is True
+    distances = np.linalg.norm(episode.true_pixels[1:, 0] - TASK.goals[0], axis=-1)
+    assert distances[3] < distances[0] - 5, distances  # it heads for the goal
+    # committing to 3 noisy actions at a time, it hovers about the goal rather than settling on it
+    assert distances.min() < 1.0, distances
+    assert distances[-5:].mean() < 2.0, distances

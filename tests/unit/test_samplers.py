@@ -84,3 +84,26 @@ def test_singular_covariance_is_jittered_not_refused():
     draws = sampler.sample(torch.zeros(4), cov, 1000, torch.Generator().manual_seed(0)).reshape(1000, 4)
     assert draws[:, 0].std().item() == pytest.approx(1e-3**0.5, rel=0.1)
     assert (draws[:, 0] - draws[:, 1]).abs().max().item() < 1e-3  # the samples stay on the line
+
+
+@pytest.mark.parametrize("executed, dropped", [(1, 0), (2, 1), (3, 1), (4, 1), (6, 2), (15, 5), (30, 5)])
+def test_shift_drops_executed_distinct_steps_and_fills_from_the_initial_mean(executed, dropped):
+    sampler = registry.create("sampler", "hybrid-lift", {"initial_lift_mean": 0.25})  # repeat 3
+    steps = torch.arange(5, dtype=torch.float32)[:, None]
+    raw = torch.cat([steps * 0.005 - 0.01, steps * -0.004, steps * 0.6], 1).reshape(-1)  # 5 steps x (dx, dy, lift)
+    before = raw.clone()
+    shifted = sampler.shift(raw, executed, 15)
+    assert shifted.shape == raw.shape
+    rows = shifted.reshape(5, 3)
+    torch.testing.assert_close(rows[:5 - dropped], raw.reshape(5, 3)[dropped:])
+    assert rows[5 - dropped:].tolist() == [[0.0, 0.0, 0.25]] * dropped
+    torch.testing.assert_close(raw, before, rtol=0, atol=0)  # the carried plan itself is left alone
+
+
+def test_shift_brings_values_beyond_the_executed_range_to_its_edge():
+    sampler = registry.create("sampler", "hybrid-lift", {"clip_m": 0.035, "lift_values": 4, "repeat": 1})
+    raw = torch.tensor([0.2, -0.5, 7.0, 0.01, 0.02, -2.0])  # 2 distinct steps
+    shifted = sampler.shift(raw, 0, 2)
+    assert shifted.tolist() == pytest.approx([0.035, -0.035, 3.0, 0.01, 0.02, 0.0])
+    # the same executable actions: only the raw vector the next search is centred on changes
+    torch.testing.assert_close(sampler.to_actions(shifted.reshape(1, 2, 3)), sampler.to_actions(raw.reshape(1, 2, 3)))
