@@ -366,17 +366,13 @@ def _check_resumable(out: Path, methods: dict, indices) -> None:
 def _task_count(recipe_path: str, overrides: list[str], suite: str, key: str = "bench.suite") -> int:
     """How many tasks `suite` has in the method recipe's env: what the env declares (suites()), else by
     building the suite. Raises ConfigError(key) for a suite the env does not have."""
-    from vmpc.interfaces import capability
-    from vmpc.recipe import did_you_mean, load_recipe
+    from vmpc.mpc import suite_size
+    from vmpc.recipe import load_recipe
 
     env = load_recipe(recipe_path, overrides).build("env")
     try:
-        suites = capability(env, "suites")
-        if suites is None:
-            return len(env.tasks(suite))
-        if suite not in suites:
-            raise ConfigError(key, f"unknown suite '{suite}'{did_you_mean(suite, suites)}")
-        return int(suites[suite])
+        count = suite_size(env, suite, key)
+        return len(env.tasks(suite)) if count is None else count
     finally:
         env.close()
 

@@ -107,6 +107,20 @@ class TaskConfig(ComponentConfig):
         return self
 
 
+def suite_size(env, suite: str, key: str = "task.suite") -> int | None:
+    """How many tasks the env declares for `suite` (suites()), None when it declares none; raises
+    ConfigError(key) for a suite it does not have."""
+    from vmpc.interfaces import capability
+    from vmpc.recipe import did_you_mean
+
+    suites = capability(env, "suites")
+    if suites is None:
+        return None
+    if suite not in suites:
+        raise ConfigError(key, f"unknown suite '{suite}'{did_you_mean(suite, suites)}")
+    return int(suites[suite])
+
+
 def check_task_names(config: TaskConfig, env) -> None:
     """The task's suite, index and object names against what the env declares (suites(), object_names()),
     without building the suite or simulating; an env that declares nothing is not checked."""
@@ -114,12 +128,9 @@ def check_task_names(config: TaskConfig, env) -> None:
     from vmpc.recipe import did_you_mean
 
     if config.suite is not None:
-        suites = capability(env, "suites")
-        if suites is None:
-            return
-        if config.suite not in suites:
-            raise ConfigError("task.suite", f"unknown suite '{config.suite}'{did_you_mean(config.suite, suites)}")
-        _check_index(config.suite, config.index or 0, suites[config.suite])
+        count = suite_size(env, config.suite)
+        if count is not None:
+            _check_index(config.suite, config.index or 0, count)
     elif config.objects:
         names = capability(env, "object_names")
         unknown = [o for o in config.objects if names is not None and o not in names]
@@ -339,14 +350,15 @@ def check_recipe(recipe) -> None:
             predictor = _ConfigOnly(config, _section_class(recipe, "predictor"))
             if getattr(config, "checkpoint", None):
                 predictor.checkpoint_metadata = ckpt.get("metadata")  # the env its data came from
-        env = _ConfigOnly(recipe.config("env"), _section_class(recipe, "env")) if "env" in recipe.data else None
-        validate(env, task, mpc, predictor=predictor, **parts)
-        if "env" in recipe.data:  # an env is built lazily: asking what it declares starts no simulator
-            built = recipe.build("env")
-            try:
-                check_task_names(task_config, built)
-            finally:
-                built.close()
+        # an env is built lazily: reading its config and what it declares starts no simulator
+        env = recipe.build("env") if "env" in recipe.data else None
+        try:
+            validate(env, task, mpc, predictor=predictor, **parts)
+            if env is not None:
+                check_task_names(task_config, env)
+        finally:
+            if env is not None:
+                env.close()
     except ConfigError as exc:
         raise _prefixed(recipe, exc) from None
 

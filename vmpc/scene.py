@@ -22,7 +22,6 @@ def check_designated(env, task: Task) -> None:
     masks = capability(env, "object_mask")
     if masks is None:
         return
-    pixels = capability(env, "object_pixels") or {}
     for p, (pixel, name) in enumerate(zip(np.asarray(task.designated), task.objects, strict=True)):
         mask = masks.get(name)
         if mask is None:
@@ -32,6 +31,7 @@ def check_designated(env, task: Task) -> None:
         if inside and mask[row, col]:
             continue
         where = ""
+        pixels = capability(env, "object_pixels") or {}  # read only for the message: one ray cast per object
         if name in pixels:
             r, c, visible = (float(v) for v in pixels[name])
             where = (f"; its top centre is at ({r:.0f}, {c:.0f})" if visible else
