@@ -24,8 +24,7 @@ import numpy as np
 import yaml
 from vmpc_envs.env import SawyerPushEnv
 from vmpc_envs.objects import CATALOGUE
-
-from vmpc.collect import PolicyConfig, PushPolicy
+from vmpc_envs.random_policy import PolicyConfig, PushPolicy
 
 RESULTS = Path(__file__).parent / "results" / "pushes.json"
 

@@ -205,6 +205,10 @@ def cmd_validate(args) -> int:
         from vmpc.bench import check_bench_recipe
 
         check_bench_recipe(recipe)
+    if "collect" in recipe.data:
+        from vmpc.collect import check_collect_recipe
+
+        check_collect_recipe(recipe)
     if "train" in recipe.data:
         from vmpc.train import check_train_recipe
 

@@ -13,7 +13,6 @@ import contextlib
 import fcntl
 import json
 import logging
-import math
 import multiprocessing
 import os
 import re
@@ -27,32 +26,12 @@ import numpy as np
 from pydantic import Field
 
 from vmpc import data
-from vmpc.errors import ConfigError, DataError, VmpcError
+from vmpc.errors import ConfigError, DataError, RecipeError
 from vmpc.interfaces import ComponentConfig, capability, path_field
 
 log = logging.getLogger("vmpc.collect")
 
-POLICY_STREAM = 0x5EED  # keeps the policy's random stream apart from any stream the env derives from the seed
 LOCK_WAIT_S = 20.0  # workers of a killed run die with their parent; give them this long to release the lock
-
-
-class PolicyConfig(ComponentConfig):
-    """Random pushing policy: moves are held for a few steps like the paper's random data; part of the time
-    the arm heads for (and past) a random object so that the data shows many pushes."""
-
-    towards_object_prob: float = Field(0.5, ge=0, le=1, description="chance that a move segment heads for "
-                                       "a random object instead of a random direction")
-    overshoot_m: float = Field(0.06, ge=0, description="how far past the object's centre such a move aims")
-    noise_frac: float = Field(0.3, ge=0, description="std of noise on moves towards an object, as a "
-                              "fraction of env.max_step_m")
-    random_std_frac: float = Field(0.6, ge=0, description="std of random moves, as a fraction of "
-                                   "env.max_step_m")
-    repeat: int = Field(3, ge=1, description="steps a random move is held (the authors' data: 3)")
-    approach_steps_max: int = Field(10, ge=1, description="most steps one move towards an object lasts")
-    lift_prob: float = Field(0.15, ge=0, le=1, description="chance per segment of a lift in "
-                             "{1..lift_values-1} (otherwise lift 0)")
-    edge_margin_m: float = Field(0.04, ge=0, description="the end-effector and its targets stay this far "
-                                 "inside env.workspace_xy, so pushes rarely shove objects off the workspace")
 
 
 class CollectConfig(ComponentConfig):
@@ -67,60 +46,26 @@ class CollectConfig(ComponentConfig):
     base_seed: int = Field(1_000_000, ge=0, description="seed of episode 0; the default keeps training "
                            "scenes apart from the sawyer-push benchmark task seeds (100,000-516,000)")
     compression: Literal["gzip", "lzf", "none"] = Field("gzip", description="HDF5 filter for the arrays")
-    policy: PolicyConfig = Field(default_factory=PolicyConfig)
-
-
-# ------------------------------------------------------------------------------------------------ policy
-
-
-class PushPolicy:
-    """One episode's random pushing policy. Uses only Observation.state/objects and the env attributes
-    workspace_xy ((x_lo, x_hi), (y_lo, y_hi)) in metres, max_step_m and lift_values."""
-
-    def __init__(self, config: PolicyConfig, env, seed: int):
-        self.config = config
-        self.rng = np.random.default_rng([POLICY_STREAM, int(seed)])
-        bounds = np.asarray(env.workspace_xy, dtype=np.float64).reshape(2, 2)  # rows x, y; cols lo, hi
-        centre_m, half_m = bounds.mean(1), (bounds[:, 1] - bounds[:, 0]) / 2
-        half_m = np.maximum(half_m - config.edge_margin_m, 0.0)
-        self.low_m, self.high_m = centre_m - half_m, centre_m + half_m
-        self.max_step_m = float(env.max_step_m)
-        self.lift_values = int(env.lift_values)
-        self.steps_left = 0
-        self.target_xy = None  # set while heading for an object
-        self.move_xy = np.zeros(2)
-
-    def __call__(self, obs) -> np.ndarray:  # (3,) dx_m, dy_m, lift
-        cfg, rng = self.config, self.rng
-        ee_xy = np.asarray(obs.state[:2], dtype=np.float64)
-        lift = 0
-        if self.steps_left == 0:
-            names = sorted(obs.objects)
-            if names and rng.random() < cfg.towards_object_prob:
-                object_xy = np.asarray(obs.objects[names[rng.integers(len(names))]][:2], dtype=np.float64)
-                offset = object_xy - ee_xy
-                distance_m = float(np.linalg.norm(offset))
-                self.target_xy = object_xy + offset / max(distance_m, 1e-9) * cfg.overshoot_m
-                steps = math.ceil((distance_m + cfg.overshoot_m) / self.max_step_m)
-                self.steps_left = min(cfg.approach_steps_max, max(1, steps))
-            else:
-                self.target_xy = None
-                self.move_xy = rng.normal(0.0, cfg.random_std_frac * self.max_step_m, 2)
-                self.steps_left = cfg.repeat
-            if self.lift_values > 1 and rng.random() < cfg.lift_prob:
-                lift = int(rng.integers(1, self.lift_values))
-        self.steps_left -= 1
-        if self.target_xy is not None:
-            move = np.clip(self.target_xy - ee_xy, -self.max_step_m, self.max_step_m)
-            move = move + rng.normal(0.0, cfg.noise_frac * self.max_step_m, 2)
-        else:
-            move = self.move_xy
-        move = np.clip(ee_xy + move, self.low_m, self.high_m) - ee_xy  # stay inside the workspace
-        move = np.clip(move, -self.max_step_m, self.max_step_m)
-        return np.array([move[0], move[1], lift], dtype=np.float32)
+    policy: dict = Field(default_factory=dict, description="options of the env's random policy "
+                         "(its random_policy_config; sawyer-push: docs/data.md), defaults filled in by it")
 
 
 # ----------------------------------------------------------------------------------------------- workers
+
+
+def random_policy_config(env_cls: type, params: dict):
+    """`collect.policy` validated by the env's own policy options (`random_policy_config`), defaults filled
+    in. Raises ConfigError("policy[.option]") for an env without a random policy or a bad option."""
+    from vmpc.registry import validate_config
+
+    policy_cls = getattr(env_cls, "random_policy_config", None)
+    if policy_cls is None:
+        raise ConfigError("policy", f"env '{env_cls.name or env_cls.__name__}' has no random policy to collect "
+                                    f"with (it declares no random_policy_config)")
+    try:
+        return validate_config(policy_cls, params)
+    except ConfigError as exc:
+        raise ConfigError(f"policy.{exc.key}" if exc.key else "policy", exc.message) from None
 
 
 class EpisodeRunner:
@@ -131,6 +76,7 @@ class EpisodeRunner:
         # need no plugin discovery, and an env registered at run time works too.
         self.env = env_cls(env_config)
         self.config = config
+        self.policy_config = random_policy_config(env_cls, config.policy)
 
     def run(self, seed: int) -> dict:
         """An episode dict (image, state, actions, objects, seed) or {"seed", "dropped": reason}, with
@@ -145,7 +91,7 @@ class EpisodeRunner:
         unstable = getattr(env, "unstable", lambda: None)
         obs = env.reset(seed=seed)
         labels = capability(env, "object_pixels")  # optional: pixel labels for the tracking loss
-        policy = PushPolicy(self.config.policy, env, seed)
+        policy = env.random_policy(self.policy_config, seed)  # obs -> (A,) action
         images, states, actions = [], [], []
         objects = {name: [] for name in obs.objects}
         pixels = {name: [] for name in obs.objects} if labels is not None else {}
@@ -426,8 +372,12 @@ def collect(env_section: dict, config: CollectConfig, *, progress: bool = True) 
     if config.executor == "ray":
         _require_ray()
     env_cls, env_config, identity = env_identity(env_section)
+    try:
+        policy = random_policy_config(env_cls, config.policy)
+    except ConfigError as exc:
+        raise ConfigError(f"collect.{exc.key}", exc.message) from None
     identity["collect"] = {"steps": config.steps, "base_seed": config.base_seed,
-                           "policy": config.policy.model_dump(mode="json")}
+                           "policy": policy.model_dump(mode="json")}
     folder = DatasetFolder(Path(config.out).resolve(), identity)
     try:
         repaired = folder.open()
@@ -497,11 +447,26 @@ def format_summary(summary: dict) -> str:
     return "\n".join(lines)
 
 
+def check_collect_recipe(recipe) -> CollectConfig:
+    """`vmpc validate` of a collection recipe, without simulating: an env section, and a policy the env
+    has and accepts. Returns the collect config; raises RecipeError naming the file and key."""
+    from vmpc.registry import get_class
+
+    config = recipe.config("collect")
+    if "env" not in recipe.data:
+        raise RecipeError(f"{recipe.path}: env: missing section (collection needs an env)")
+    try:
+        random_policy_config(get_class("env", recipe.data["env"]["type"]), config.policy)
+    except ConfigError as exc:
+        raise RecipeError(f"{recipe.path}: collect.{exc.key}: {exc.message}") from None
+    return config
+
+
 def main_collect(recipe, args) -> int:
     """`vmpc collect RECIPE [--episodes N] [--workers N] [--out DIR]`."""
     from vmpc.registry import validate_config
 
-    config = recipe.config("collect")
+    config = check_collect_recipe(recipe)
     overrides = {key: getattr(args, key, None) for key in ("episodes", "workers", "out")}
     overrides = {key: value for key, value in overrides.items() if value is not None}
     if "out" in overrides:
@@ -510,9 +475,7 @@ def main_collect(recipe, args) -> int:
         try:
             config = validate_config(CollectConfig, {**config.model_dump(), **overrides})
         except ConfigError as exc:
-            raise ConfigError(f"collect.{exc.key}", exc.message) from None
-    if "env" not in recipe.data:
-        raise VmpcError(f"{recipe.path}: env: missing section (collection needs an env)")
+            raise RecipeError(f"{recipe.path}: collect.{exc.key}: {exc.message}") from None
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
         print(format_summary(collect(dict(recipe.data["env"]), config)))

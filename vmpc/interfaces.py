@@ -151,6 +151,14 @@ class Env:  # kind "env"; wraps robosuite
         perform. The default executes every action as given."""
         return actions
 
+    # Optional capability: the random policy `vmpc collect` records training episodes with. Its options
+    # (a recipe's `collect.policy`) are validated by `random_policy_config`; `random_policy(config, seed)`
+    # returns one episode's policy, a callable Observation -> (A,) action drawing from its own seeded stream.
+    random_policy_config: ClassVar[type[ComponentConfig] | None] = None
+
+    def random_policy(self, config, seed: int):
+        raise NotImplementedError
+
     # Optional capabilities that need no simulation: what `vmpc validate` checks a task against.
     def suites(self) -> dict:
         """Task suite name -> number of tasks (what tasks(suite) would build)."""

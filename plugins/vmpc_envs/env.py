@@ -24,6 +24,7 @@ from vmpc.errors import VmpcError
 from vmpc.interfaces import ComponentConfig, Env, Observation, Task
 from vmpc_envs.layout import sample_layout, stream
 from vmpc_envs.objects import CATALOGUE, OBJECT_SETS
+from vmpc_envs.random_policy import PolicyConfig, PushPolicy
 
 _GRIP_CLOSED = 1.0  # closed fingers make a compact pusher
 
@@ -181,6 +182,12 @@ class SawyerPushEnv(Env):
         # wind up a distant target.
         target_xy = np.clip(self.ee_position()[:2] + delta_xy, (x0, y0), (x1, y1))
         self._command(target_xy, lifted)
+
+    # the random pushing policy of `vmpc collect` (collect.policy holds its options)
+    random_policy_config = PolicyConfig
+
+    def random_policy(self, config: PolicyConfig, seed: int) -> PushPolicy:
+        return PushPolicy(config, self, seed)
 
     def expert_action(self, task) -> np.ndarray:  # (A,)
         """The scripted true-state pusher's next action for `task` (`mpc.policy: expert`; vmpc_envs.expert)."""

@@ -17,10 +17,11 @@ import h5py
 import numpy as np
 import pytest
 from pydantic import Field
+from vmpc_envs.random_policy import PolicyConfig, PushPolicy
 
 from vmpc import data, registry
-from vmpc.collect import CollectConfig, PolicyConfig, PushPolicy, collect, main_collect
-from vmpc.errors import ConfigError, DataError
+from vmpc.collect import CollectConfig, collect, main_collect, random_policy_config
+from vmpc.errors import ConfigError, DataError, RecipeError
 from vmpc.interfaces import ComponentConfig, Env, Observation
 
 
@@ -61,6 +62,11 @@ class FakePushEnv(Env):
                 pos[:2] += move
         self.t += 1
         return self._observe()
+
+    random_policy_config = PolicyConfig  # sawyer-push's random pusher needs only workspace_xy, max_step_m, lifts
+
+    def random_policy(self, config, seed):
+        return PushPolicy(config, self, seed)
 
     def config_fingerprint(self):  # like sawyer-push: what beyond the Config shapes the data
         return {"catalogue": self.catalogue}
@@ -417,8 +423,25 @@ def test_main_collect_applies_cli_overrides(tmp_path, capsys):
     assert data.open_dataset(tmp_path / "cli-out").seeds == [10, 11, 12]
     assert not (tmp_path / "recipe-out").exists()
     assert "3 episodes in 2 shards (this run: 3 collected" in capsys.readouterr().out
-    with pytest.raises(ConfigError, match="collect.workers"):
+    with pytest.raises(RecipeError, match=r"r\.yaml: collect\.workers: "):
         main_collect(recipe, SimpleNamespace(episodes=None, workers=0, out=None))
+
+
+def test_the_policy_options_are_the_envs_and_checked_before_anything_runs(tmp_path):
+    bad = SimpleNamespace(path=tmp_path / "r.yaml", data={"env": dict(ENV)},
+                          config=lambda section: config(tmp_path / "out", policy={"lift_prob": 2}))
+    with pytest.raises(RecipeError, match=r"^.*r\.yaml: collect\.policy\.lift_prob: .*less than or equal to 1"):
+        main_collect(bad, SimpleNamespace(episodes=None, workers=None, out=None))
+    assert not (tmp_path / "out").exists()  # refused before a folder was made
+
+    class NoPolicyEnv(FakePushEnv):
+        name = "no-policy"
+        random_policy_config = None
+
+    with pytest.raises(ConfigError, match=r"^policy: env 'no-policy' has no random policy"):
+        random_policy_config(NoPolicyEnv, {})
+    # the defaults are filled in by the env's own policy config: what the manifest records
+    assert random_policy_config(FakePushEnv, {}).model_dump() == PolicyConfig().model_dump()
 
 
 def test_sigkill_mid_collection_then_rerun_loses_and_duplicates_nothing(tmp_path):
