@@ -125,6 +125,17 @@ class Task(NamedTuple):  # one benchmark configuration
         return np.all(np.asarray(self.designated) == np.asarray(self.goals), axis=-1)
 
 
+class ScriptedEpisode(NamedTuple):  # numpy; one episode of a probe script (Env.probe_episode)
+    seed: int
+    obj: str  # the designated object
+    frames: np.ndarray  # (T+1, H, W, 3) uint8
+    states: np.ndarray  # (T+1, S)
+    actions: np.ndarray  # (T, A)
+    pixels: np.ndarray  # (T+1, 2) the projection (row, col) of the object's top centre
+    visible: np.ndarray  # (T+1,) bool: that pixel shows the object
+    positions: np.ndarray  # (T+1, 3) the object's true world position
+
+
 class Env:  # kind "env"; wraps robosuite
     name: ClassVar[str] = ""
     Config: ClassVar[type[ComponentConfig]] = ComponentConfig
@@ -158,6 +169,16 @@ class Env:  # kind "env"; wraps robosuite
 
     def random_policy(self, config, seed: int):
         raise NotImplementedError
+
+    # Optional capability: the scripted episodes of `vmpc probe`, on held-out seeds. `script` is "push" (the
+    # arm pushes straight through the scene's first object: follow), "away" (it moves away and never touches
+    # it: stays-put) or "occlusion" (lifted, it passes over it); None where the seed's layout has no room.
+    def probe_episode(self, script: str, seed: int, steps: int, context_frames: int) -> ScriptedEpisode | None:
+        raise NotImplementedError
+
+    # probe_params(params, object_set, single) -> params, an optional classmethod: the env config a probe runs
+    # in, from the one a checkpoint was trained in, with only the scene changed (`object_set`: draw scenes from
+    # that set; `single`: one object per scene). Without it, probes run in the training env as it was.
 
     # Optional capabilities that need no simulation: what `vmpc validate` checks a task against.
     def suites(self) -> dict:

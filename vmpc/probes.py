@@ -24,115 +24,27 @@ import contextlib
 import json
 import sys
 from pathlib import Path
-from typing import NamedTuple
 
 import numpy as np
 
 from vmpc.errors import VmpcError
 from vmpc.files import write_json_atomic
+from vmpc.interfaces import ScriptedEpisode
 from vmpc.report import expected_pixels
 
 HELD_OUT_SEED = 9_000_000  # follow: seeds 9,000,000 + i; occlusion: 9,500,000 + i; stays-put: 9,700,000 + i
 STAYS_PUT_SEED = HELD_OUT_SEED + 700_000
-# The env of checkpoints whose metadata does not record the env their data came from.
-FALLBACK_ENV = "sawyer-push"
 
 
-class ScriptedEpisode(NamedTuple):
-    seed: int
-    obj: str  # the designated object
-    frames: np.ndarray  # (T+1, H, W, 3) uint8
-    states: np.ndarray  # (T+1, S)
-    actions: np.ndarray  # (T, A)
-    pixels: np.ndarray  # (T+1, 2) the projection (row, col) of the object's top centre
-    visible: np.ndarray  # (T+1,) bool: that pixel shows the object
-    positions: np.ndarray  # (T+1, 3) the object's true world position
-
-
-def _run_script(env, obs, obj, moves):
-    """From observation `obs`, record the frames of `moves` (each obs -> (A,) action)."""
-    frames, states, labels, positions, actions = [], [], [], [], []
-    while True:
-        frames.append(np.asarray(obs.image, dtype=np.uint8))
-        states.append(np.asarray(obs.state, dtype=np.float32))
-        labels.append(np.asarray(env.object_pixels()[obj], dtype=np.float64))  # (row, col, visible)
-        positions.append(np.asarray(obs.objects[obj], dtype=np.float64))
-        if len(actions) == len(moves):
-            break
-        actions.append(np.asarray(moves[len(actions)](obs), dtype=np.float32))
-        obs = env.step(actions[-1])
-    labels = np.stack(labels)
-    return (np.stack(frames), np.stack(states), np.stack(actions), labels[:, :2], labels[:, 2] > 0.5,
-            np.stack(positions))
-
-
-def _towards(target_xy, step_m, lift=0.0):
-    def move(obs):
-        delta = np.asarray(target_xy) - np.asarray(obs.state[:2])
-        norm = float(np.linalg.norm(delta))
-        if norm > step_m:
-            delta = delta * (step_m / norm)
-        return [delta[0], delta[1], lift]
-    return move
-
-
-def _hold(obs):
-    return [0.0, 0.0, 0.0]
-
-
-def _line_episode(env, seed, steps, context_frames, step_m, target_of) -> ScriptedEpisode:
-    """Context frames with zero actions, then the end-effector heads straight for target_of(start_xy,
-    object_xy, unit vector from the first to the second), the first object of the scene designated."""
-    obs = env.reset(seed=seed)
-    obj = env.scene[0]
-    start_xy, obj_xy = np.asarray(obs.state[:2]), np.asarray(obs.objects[obj][:2])
-    towards = (obj_xy - start_xy) / max(float(np.linalg.norm(obj_xy - start_xy)), 1e-6)
-    target = target_of(start_xy, obj_xy, towards)
-    moves = [_hold] * (context_frames - 1) + [_towards(target, step_m)] * (steps - context_frames + 1)
-    return ScriptedEpisode(seed, obj, *_run_script(env, obs, obj, moves))
-
-
-def push_episode(env, seed, steps, context_frames, step_m=0.035, overshoot_m=0.08) -> ScriptedEpisode:
-    """Straight for the first object's centre and `overshoot_m` past it, pushing the object along the way."""
-    return _line_episode(env, seed, steps, context_frames, step_m,
-                         lambda start, obj, towards: obj + overshoot_m * towards)
-
-
-def away_episode(env, seed, steps, context_frames, step_m=0.035, travel_m=1.0) -> ScriptedEpisode:
-    """Straight away from the first object, towards a point `travel_m` off (the env keeps the arm in its
-    workspace)."""
-    return _line_episode(env, seed, steps, context_frames, step_m,
-                         lambda start, obj, towards: start - travel_m * towards)
-
-
-def occlusion_offset_m(env, obj_xyz) -> float:
-    """How far towards the camera (+x) the lifted end-effector must be for its image to cover the object's:
-    the camera looks down at an angle, so a point above the object appears behind it."""
-    lifted_z = env.ee_height(lifted=True)
-    offsets = np.arange(0.0, 0.2, 0.0025)
-    rows = env.project(np.stack([[obj_xyz[0] + dx, obj_xyz[1], lifted_z] for dx in offsets]))[:, 0]
-    return float(offsets[np.argmin(np.abs(rows - env.project(obj_xyz)[0]))])
-
-
-def occlusion_episode(env, seed, steps, context_frames, step_m=0.035, margin_m=0.12):
-    """The arm is lifted and moved (unrecorded) to `margin_m` on one side of the object, on the line where the
-    lifted end-effector's image covers the object's; after the context frames it passes over the object,
-    still lifted, to `margin_m` on the other side and stays there. None if the layout leaves no room."""
-    obs = env.reset(seed=seed)
-    obj = env.scene[0]
-    (x0, x1), (y0, y1) = env.workspace_xy
-    line_x = obs.objects[obj][0] + occlusion_offset_m(env, obs.objects[obj])
-    obj_y = obs.objects[obj][1]
-    if not (x0 <= line_x <= x1 and y0 <= obj_y - margin_m and obj_y + margin_m <= y1):
-        return None
-    # From +y (the right of the picture) to -y: coming the other way, the forearm covers the object from the
-    # start.
-    begin, end = np.array([line_x, obj_y + margin_m]), np.array([line_x, obj_y - margin_m])
-    for _ in range(8):  # lifted moves that settle the arm at `begin` (not recorded)
-        obs = env.step(_towards(begin, env.max_step_m, lift=1.0)(obs))
-    hold = lambda o: [0.0, 0.0, 1.0]  # noqa: E731  (stay lifted)
-    moves = [hold] * (context_frames - 1) + [_towards(end, step_m, lift=1.0)] * (steps - context_frames + 1)
-    return ScriptedEpisode(seed, obj, *_run_script(env, obs, obj, moves))
+def _script(env, script: str, steps: int, context_frames: int):
+    """seed -> the env's scripted episode `script` (a ScriptedEpisode, None where the layout has no room)."""
+    def make(seed: int):
+        try:
+            return env.probe_episode(script, seed, steps, context_frames)
+        except (AttributeError, NotImplementedError):
+            raise VmpcError(f"env '{getattr(env, 'name', '') or type(env).__name__}' has no scripted probe "
+                            f"episodes (probe_episode)") from None
+    return make
 
 
 def held_out_episodes(make, seed: int, episodes: int, accept, probe: str, skipped: list | None = None):
@@ -225,7 +137,7 @@ def follow(predictor, env, episodes=8, steps=14, min_motion_px=2.0, margin_px=1.
     `follows`: the mean predicted error is below the mean start error by more than `margin_px`."""
     c0 = predictor.context_frames
     rows, skipped = [], []
-    usable = held_out_episodes(lambda s: push_episode(env, s, steps, c0), seed, episodes,
+    usable = held_out_episodes(_script(env, "push", steps, c0), seed, episodes,
                                lambda e: shows_object(e, c0), "follow", skipped)
     for episode in usable:
         maps = predict_maps(predictor, episode, c0)
@@ -276,7 +188,7 @@ def stays_put(predictor, env, episodes=8, steps=14, max_motion_mm=1.0, seed=STAY
         moved_mm = 1000 * np.linalg.norm(episode.positions - episode.positions[0], axis=-1).max()
         return moved_mm < max_motion_mm and shows_object(episode, c0)
 
-    usable = held_out_episodes(lambda s: away_episode(env, s, steps, c0), seed, episodes, untouched,
+    usable = held_out_episodes(_script(env, "away", steps, c0), seed, episodes, untouched,
                                "stays-put", skipped)
     for episode in usable:
         designated = designated_pixel(episode, c0)
@@ -303,7 +215,7 @@ def occlusion(predictor, env, episodes=4, steps=14, radius=1, seed=HELD_OUT_SEED
     c0 = predictor.context_frames
     rows = []
     # skipped: no room for the pass, or the pixel is hidden in the context or never
-    usable = held_out_episodes(lambda s: occlusion_episode(env, s, steps, c0), seed, episodes,
+    usable = held_out_episodes(_script(env, "occlusion", steps, c0), seed, episodes,
                                lambda e: e.visible[:c0].all() and not e.visible.all(), "occlusion")
     for episode in usable:
         maps = predict_maps(predictor, episode, c0)
@@ -364,22 +276,28 @@ def stays_put_plot(results: dict, path) -> None:
         ax.set_ylim(bottom=0)
 
 
-def probe_env_config(predictor, object_set: str | None = None, single: bool = False) -> tuple[str, dict]:
+def probe_env_config(predictor, object_set: str | None = None, single: bool = False,
+                     path="checkpoint") -> tuple[str, dict]:
     """The env (type, params) a checkpoint is probed in: the one its training data was collected with
-    (metadata `training.env`, whose `type` names the env; FALLBACK_ENV's defaults where none is recorded),
-    with only scene fields changed: `object_set` draws the scenes from that set instead of recorded fixed
-    objects; `single` keeps one object per scene."""
+    (metadata `training.env`, whose `type` names the env), with only its scene changed by the env's own
+    `probe_params` (where it has one): `object_set` draws the scenes from that set, `single` keeps one
+    object per scene."""
+    from vmpc import registry
+    from vmpc.errors import CheckpointError, PluginError
+
     trained = ((getattr(predictor, "checkpoint_metadata", None) or {}).get("training") or {}).get("env")
-    params = dict(trained) if isinstance(trained, dict) else {}
-    kind = params.pop("type", None) or FALLBACK_ENV
-    if object_set is not None:
-        params["object_set"] = object_set
-        if params.get("objects") is not None:
-            params["objects"] = None
-    if single:
-        if params.get("objects"):
-            params["objects"] = params["objects"][:1]
-        params["num_objects"] = [1, 1]
+    if not isinstance(trained, dict) or not trained.get("type"):
+        raise CheckpointError(f"{path}: training.env: missing (the checkpoint does not say which env its data "
+                              f"came from, so there is nothing to probe it in)")
+    params = dict(trained)
+    kind = params.pop("type")
+    try:
+        env_cls = registry.get_class("env", kind)
+    except PluginError as exc:
+        raise CheckpointError(f"{path}: training.env.type: {exc}") from None
+    variant = getattr(env_cls, "probe_params", None)
+    if variant is not None and (object_set is not None or single):
+        params = variant(params, object_set=object_set, single=single)
     return kind, params
 
 
@@ -398,7 +316,7 @@ def make_env(kind: str, params: dict, path="checkpoint"):
 
 def probe_env(predictor, path="checkpoint", object_set: str | None = None, single: bool = False):
     """The env to probe the checkpoint `predictor` (loaded from `path`) in; see probe_env_config."""
-    return make_env(*probe_env_config(predictor, object_set, single), path)
+    return make_env(*probe_env_config(predictor, object_set, single, path), path)
 
 
 def _print_summary(probe: str, name: str, res: dict) -> None:
@@ -442,7 +360,7 @@ def main_probe(args) -> int:
     results = {}
     try:
         for name, (path, predictor) in predictors.items():
-            kind, params = probe_env_config(predictor, args.object_set, single=args.probe != "follow")
+            kind, params = probe_env_config(predictor, args.object_set, single=args.probe != "follow", path=path)
             key = json.dumps([kind, params], sort_keys=True)
             if key not in envs:
                 envs[key] = make_env(kind, params, path)

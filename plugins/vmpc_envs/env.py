@@ -183,6 +183,20 @@ class SawyerPushEnv(Env):
         target_xy = np.clip(self.ee_position()[:2] + delta_xy, (x0, y0), (x1, y1))
         self._command(target_xy, lifted)
 
+    # the scripted episodes of `vmpc probe`, and the scene variants it runs them in
+    def probe_episode(self, script: str, seed: int, steps: int, context_frames: int):
+        from vmpc_envs.probe_scripts import SCRIPTS
+
+        if script not in SCRIPTS:
+            raise ValueError(f"unknown probe script '{script}' (known: {', '.join(SCRIPTS)})")
+        return SCRIPTS[script](self, seed, steps, context_frames)
+
+    @staticmethod
+    def probe_params(params: dict, object_set: str | None = None, single: bool = False) -> dict:
+        from vmpc_envs.probe_scripts import probe_params
+
+        return probe_params(params, object_set=object_set, single=single)
+
     # the random pushing policy of `vmpc collect` (collect.policy holds its options)
     random_policy_config = PolicyConfig
 

@@ -8,10 +8,11 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import torch
+from vmpc_envs import probe_scripts
 
 from vmpc import probes
 from vmpc.errors import CheckpointError
-from vmpc.interfaces import Observation, Prediction
+from vmpc.interfaces import Observation, Prediction, ScriptedEpisode
 
 ROOT = Path(__file__).parents[2]
 SIZE = 32
@@ -35,11 +36,11 @@ class ShiftPredictor(torch.nn.Module):
         return Prediction(images=None, pixel_dists=maps)  # (1, T, P, H, W)
 
 
-def fake_episode(steps=6, designated=(10.0, 8.0)) -> probes.ScriptedEpisode:
+def fake_episode(steps=6, designated=(10.0, 8.0)) -> ScriptedEpisode:
     """Frame t is filled with the value t, so a predictor can tell which real frames it was given."""
     frames = np.broadcast_to(np.arange(steps + 1, dtype=np.uint8)[:, None, None, None],
                              (steps + 1, SIZE, SIZE, 3)).copy()
-    return probes.ScriptedEpisode(
+    return ScriptedEpisode(
         seed=1, obj="cube", frames=frames, states=np.zeros((steps + 1, 3), np.float32),
         actions=np.zeros((steps, 3), np.float32), pixels=np.tile(np.asarray(designated), (steps + 1, 1)),
         visible=np.ones(steps + 1, bool), positions=np.zeros((steps + 1, 3)))
@@ -84,6 +85,9 @@ class StillObjectEnv:
 
     scene = ["cube"]
 
+    def probe_episode(self, script, seed, steps, context_frames):  # the built-in env's scripts
+        return probe_scripts.SCRIPTS[script](self, seed, steps, context_frames)
+
     def reset(self, seed):
         self.seed, self.cube = seed, np.array([0.1, 0.0, 0.8])
         self.state = np.array([0.0, 0.05, 0.83])
@@ -117,7 +121,7 @@ def test_stays_put_skips_touched_and_hidden_objects(tmp_path):
 
 
 def test_the_away_script_moves_the_arm_away_from_the_object():
-    episode = probes.away_episode(StillObjectEnv(), 2, steps=5, context_frames=2)
+    episode = probe_scripts.away_episode(StillObjectEnv(), 2, steps=5, context_frames=2)
     cube_xy = np.array([0.1, 0.0])
     distance = np.linalg.norm(episode.states[:, :2] - cube_xy, axis=-1)
     assert np.all(episode.actions[0] == 0)  # the context step holds still
@@ -143,20 +147,32 @@ def test_a_checkpoint_is_probed_in_its_training_env_with_only_the_scene_changed(
 
 
 def test_fixed_objects_become_one_or_a_drawn_set():
-    predictor = SimpleNamespace(checkpoint_metadata={"training": {"env": {"type": "e", "objects": ["a", "b"]}}})
-    assert probes.probe_env_config(predictor, single=True) == ("e", {"objects": ["a"], "num_objects": [1, 1]})
-    assert probes.probe_env_config(predictor, object_set="seen") == ("e", {"objects": None, "object_set": "seen"})
+    params = {"objects": ["a", "b"], "camera_fovy_deg": 40.0}
+    assert probe_scripts.probe_params(params, single=True) == {"objects": ["a"], "num_objects": [1, 1],
+                                                               "camera_fovy_deg": 40.0}
+    assert probe_scripts.probe_params(params, object_set="seen") == {"objects": None, "object_set": "seen",
+                                                                     "camera_fovy_deg": 40.0}
+    assert params == {"objects": ["a", "b"], "camera_fovy_deg": 40.0}  # the recorded config is left alone
 
 
-def test_without_recorded_env_the_fallback_defaults():
-    assert probes.probe_env_config(SimpleNamespace()) == (probes.FALLBACK_ENV, {})
+def test_an_env_without_probe_scripts_is_a_user_error():
+    from vmpc.errors import VmpcError
+
+    with pytest.raises(VmpcError, match=r"^env 'object' has no scripted probe episodes \(probe_episode\)$"):
+        probes.stays_put(ShiftPredictor(1), object(), episodes=1, steps=5, seed=30)
+
+
+def test_without_a_recorded_env_nothing_is_probed():
+    with pytest.raises(CheckpointError, match=r"^x\.pt: training\.env: missing"):
+        probes.probe_env_config(SimpleNamespace(), path="x.pt")
 
 
 def test_a_bad_recorded_env_names_the_checkpoint_and_key():
     with pytest.raises(CheckpointError, match=r"x\.pt: training\.env\.camera_fovy_deg: "):
-        probes.make_env(probes.FALLBACK_ENV, {"camera_fovy_deg": 500.0}, "x.pt")
+        probes.make_env("sawyer-push", {"camera_fovy_deg": 500.0}, "x.pt")
     with pytest.raises(CheckpointError, match=r"x\.pt: training\.env\.type: "):
-        probes.make_env("no-such-env", {}, "x.pt")
+        probes.probe_env_config(SimpleNamespace(checkpoint_metadata={"training": {"env": {"type": "no-such-env"}}}),
+                                path="x.pt")
 
 
 def test_too_few_steps_is_a_user_error(capsys):
