@@ -7,7 +7,6 @@ light (neither robosuite nor mujoco is imported by them). User errors (VmpcError
 from __future__ import annotations
 
 import argparse
-import importlib
 import shlex
 import sys
 
@@ -140,11 +139,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _resolve(target: str):
-    module_name, _, attr = target.partition(":")
-    return getattr(importlib.import_module(module_name), attr)
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -155,7 +149,9 @@ def main(argv: list[str] | None = None) -> int:
 
     keep_freed_memory()  # planning, training and collection reuse their freed buffers (see vmpc/malloc.py)
     try:
-        func = _resolve(args.func)
+        from vmpc.config import resolve_target
+
+        func = resolve_target(args.func)
         if getattr(args, "needs_recipe", False):
             from vmpc.recipe import load_recipe
 

@@ -19,3 +19,12 @@ def path_field(default=None, kind: str = "input", **kwargs):
     from pydantic import Field
 
     return Field(default, json_schema_extra={"vmpc_path": kind}, **kwargs)
+
+
+def resolve_target(target: str):
+    """The object a "module:attribute" string names (a component class, a core section's Config, a command),
+    imported on first use. Raises ImportError or AttributeError."""
+    import importlib
+
+    module_name, _, attr = target.partition(":")
+    return getattr(importlib.import_module(module_name), attr)

@@ -601,12 +601,14 @@ def _random_plan(sampler, horizon, generator) -> PlanRecord:
 
 
 def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cost=None, optimizer=None,
-                seed: int = 0, progress: bool = True) -> Episode:
-    """Run one visual-MPC episode (see the module docstring) and return its record with metrics."""
+                seed: int = 0, progress: bool = True, validated: bool = False) -> Episode:
+    """Run one visual-MPC episode (see the module docstring) and return its record with metrics.
+    `validated`: the caller has already run `validate` on these components and this task."""
     import torch
     from tqdm import tqdm
 
-    validate(env, task, mpc, predictor=predictor, sampler=sampler, cost=cost, optimizer=optimizer)
+    if not validated:
+        validate(env, task, mpc, predictor=predictor, sampler=sampler, cost=cost, optimizer=optimizer)
     planning = mpc.policy == "plan"
     device = _module_device(predictor) if planning else torch.device("cpu")
     context_frames = int(getattr(predictor, "context_frames", 1)) if planning else 1
@@ -771,7 +773,7 @@ def main_run(recipe, args) -> int:
             raise _prefixed(recipe, exc) from None
         run_dir = recipe.run_dir(getattr(args, "out", None))
         try:
-            episode = run_episode(env, task, mpc, predictor=predictor, seed=recipe.seed, **parts)
+            episode = run_episode(env, task, mpc, predictor=predictor, seed=recipe.seed, validated=True, **parts)
         except ConfigError as exc:  # checks that need the first observation
             raise _prefixed(recipe, exc) from None
     finally:

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import copy
 import difflib
-import importlib
 import re
 import time
 from dataclasses import dataclass, field
@@ -211,9 +210,10 @@ def validate(path: Path, data: dict) -> Recipe:
 
 
 def _validate_core(path: Path, section: str, params: dict):
-    module_name, _, attr = CORE_SECTIONS[section].partition(":")
+    from vmpc.config import resolve_target
+
     try:
-        config_cls = getattr(importlib.import_module(module_name), attr)
+        config_cls = resolve_target(CORE_SECTIONS[section])
     except (ImportError, AttributeError) as exc:
         raise RecipeError(f"{path}: {section}: this installation cannot read it ({exc})") from None
     params = dict(params)

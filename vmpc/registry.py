@@ -8,7 +8,6 @@ names a module with a `vmpc_components` hook implementation. Component classes m
 from __future__ import annotations
 
 import difflib
-import importlib
 import importlib.metadata as md
 import os
 from dataclasses import dataclass, field
@@ -17,7 +16,7 @@ from typing import Any
 import pluggy
 
 from vmpc import hookspecs
-from vmpc.config import KINDS
+from vmpc.config import KINDS, resolve_target
 from vmpc.errors import ConfigError, PluginError
 
 GROUP = "vmpc"
@@ -38,9 +37,8 @@ class Entry:
         if self._cls is None:
             target = self.target
             if isinstance(target, str):
-                module_name, _, attr = target.partition(":")
                 try:
-                    target = getattr(importlib.import_module(module_name), attr)
+                    target = resolve_target(target)
                 except Exception as exc:  # a broken plugin is the user's to fix, not a crash
                     raise PluginError(
                         f"{self.kind} '{self.name}' from {self.dist}: cannot import {self.target}: "
