@@ -19,8 +19,12 @@ from vmpc.errors import CheckpointError, ConfigError, PluginError
 from vmpc.files import write_atomic, write_text_atomic
 
 FORMAT = "vmpc-predictor"
-# Config fields that say how to run a model, not what it is: a recipe may change them for a checkpoint.
-RUNTIME_FIELDS = ("autocast", "device", "inference_chunk", "compile")
+
+
+def runtime_fields(config_cls) -> tuple[str, ...]:
+    """The fields of a predictor Config that say how to run the model, not what it is (its `runtime_fields`,
+    plus `device`): a recipe may set them for a checkpoint, and a resumed training run may change them."""
+    return tuple(dict.fromkeys(("device", *getattr(config_cls, "runtime_fields", ()))))
 
 
 def sidecar_path(path) -> Path:
@@ -83,16 +87,18 @@ def load(path, device=None, expect_name: str | None = None, overrides: dict | No
 
     ckpt = read(path, expect_name)
     try:
-        config = with_added_fields(registry.get_class("predictor", ckpt["name"]).Config, ckpt["config"])
+        config_cls = registry.get_class("predictor", ckpt["name"]).Config
     except PluginError as exc:
         raise CheckpointError(f"{path}: cannot build predictor '{ckpt['name']}': {exc}") from None
+    config = with_added_fields(config_cls, ckpt["config"])
     overrides = dict(overrides or {})
     if device is not None:
         overrides["device"] = str(device)
-    bad = sorted(set(overrides) - set(RUNTIME_FIELDS))
+    allowed = runtime_fields(config_cls)
+    bad = sorted(set(overrides) - set(allowed))
     if bad:
         raise CheckpointError(f"{path}: cannot override {', '.join(bad)} of a trained model "
-                              f"(only {', '.join(RUNTIME_FIELDS)})")
+                              f"(only {', '.join(allowed)})")
     config.update(overrides)
     if "device" not in overrides and str(config.get("device", "cpu")).startswith("cuda") \
             and not torch.cuda.is_available():
@@ -104,6 +110,19 @@ def load(path, device=None, expect_name: str | None = None, overrides: dict | No
     load_weights(predictor, ckpt, path)
     predictor.checkpoint_metadata = ckpt["metadata"]
     return predictor.eval()
+
+
+def build(predictor_cls, config):
+    """A predictor whose config names a `checkpoint` (as a recipe's `checkpoint:` does): built with the
+    checkpoint's architecture and the config's runtime fields (resolve_config), then given the trained
+    weights and `checkpoint_metadata`. `registry.create` calls it for every predictor, built-in or not, so a
+    predictor only declares a `checkpoint` path field in its Config and never reads the file itself."""
+    path = config.checkpoint
+    ckpt = read(path, expect_name=predictor_cls.name)
+    predictor = predictor_cls(resolve_config(predictor_cls.Config, config, ckpt, path))
+    load_weights(predictor, ckpt, path)
+    predictor.checkpoint_metadata = ckpt["metadata"]
+    return predictor
 
 
 def load_weights(predictor, ckpt: dict, path) -> None:
@@ -126,12 +145,13 @@ def resolve_config(config_cls, config, ckpt: dict, path):
     the recipe's runtime fields. A recipe that sets an architecture field differently is an error."""
     stored = with_added_fields(config_cls, ckpt["config"])
     given = config.model_dump(mode="json")
-    for key in sorted(config.model_fields_set - {"checkpoint", *RUNTIME_FIELDS}):
+    runtime = runtime_fields(config_cls)
+    for key in sorted(config.model_fields_set - {"checkpoint", *runtime}):
         if key in stored and given[key] != stored[key]:
             raise CheckpointError(f"{path}: checkpoint has {key}={stored[key]!r}, "
                                   f"but the predictor config sets {given[key]!r}")
-    for key in RUNTIME_FIELDS:
-        if key in config.model_fields_set:
+    for key in runtime:
+        if key in config.model_fields_set and key in given:
             stored[key] = given[key]
     stored["checkpoint"] = given["checkpoint"]
     try:

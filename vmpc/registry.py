@@ -147,6 +147,10 @@ def create(kind: str, name: str, params: dict | None = None):
     """Build a component from validated params: `create("optimizer", "cem", {"samples": 100})`."""
     cls = get_class(kind, name)
     config = params if isinstance(params, cls.Config) else validate_config(cls.Config, params or {})
+    if kind == "predictor" and getattr(config, "checkpoint", None) is not None:
+        from vmpc import checkpoint
+
+        return checkpoint.build(cls, config)  # the checkpoint's architecture and trained weights
     return cls(config)
 
 

@@ -22,15 +22,12 @@ import numpy as np
 import torch
 from pydantic import Field, field_validator
 
-from vmpc.checkpoint import RUNTIME_FIELDS
 from vmpc.errors import CheckpointError, DataError, RecipeError, VmpcError
 from vmpc.interfaces import ComponentConfig, path_field
 
 STATE_FILE = "train_state.pt"
 FINAL_FILE = "predictor.pt"  # the final checkpoint in the run folder when train.output is not set
 STATE_FORMAT = "vmpc-train-state-1"
-# Predictor options that may change between a run and its resumption (they do not shape the weights).
-RUNTIME_PARAMS = {*RUNTIME_FIELDS, "checkpoint"}
 
 
 class TrainConfig(ComponentConfig):
@@ -253,8 +250,13 @@ def load_train_state(path: Path, predictor_type: str, predictor_params: dict) ->
     if saved["type"] != predictor_type:
         raise CheckpointError(f"{path}: is a training state of predictor '{saved['type']}', "
                               f"but the recipe trains '{predictor_type}'")
+    from vmpc import registry
+    from vmpc.checkpoint import runtime_fields
+
+    # options that may change between a run and its resumption: they do not shape the weights
+    runtime = {*runtime_fields(registry.get_class("predictor", predictor_type).Config), "checkpoint"}
     changed = sorted(k for k in set(saved["params"]) | set(predictor_params)
-                     if k not in RUNTIME_PARAMS and saved["params"].get(k) != predictor_params.get(k))
+                     if k not in runtime and saved["params"].get(k) != predictor_params.get(k))
     if changed:
         raise CheckpointError(f"{path}: predictor '{predictor_type}' was trained with other options "
                               f"({', '.join(f'predictor.{k}' for k in changed)} differ)")

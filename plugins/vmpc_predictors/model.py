@@ -77,6 +77,8 @@ ADDED_FIELDS = {"dna_dilation": 1}
 
 class Config(ComponentConfig):
     added_fields: ClassVar[dict] = ADDED_FIELDS  # read by vmpc.checkpoint for stored configs
+    # how to run the model, not what it is: a recipe may set them for a checkpoint (read by vmpc.checkpoint)
+    runtime_fields: ClassVar[tuple[str, ...]] = ("autocast", "device", "inference_chunk", "compile")
 
     size: Literal["compact", "paper"] = Field("compact", description="preset for the fields left unset")
     widths: tuple[int, ...] | None = Field(
@@ -559,13 +561,7 @@ class AdvectionPredictor(VideoPredictor):
     def __init__(self, config: Config):
         super().__init__()
         keep_freed_memory()  # a step's buffers are reused, not page-faulted in again (vmpc/malloc.py)
-        ckpt = None
-        if config.checkpoint is not None:
-            from vmpc import checkpoint
-
-            ckpt = checkpoint.read(config.checkpoint, expect_name=self.name)
-            config = checkpoint.resolve_config(type(self).Config, config, ckpt, config.checkpoint)
-        self.config = config
+        self.config = config  # with `checkpoint`, vmpc.checkpoint.build resolved it and loads the weights
         self.context_frames = config.context_frames
         self.trunk = Trunk(config)
         feat, bott = config.widths[-1], config.widths[len(config.widths) // 2]
@@ -583,9 +579,6 @@ class AdvectionPredictor(VideoPredictor):
         self.to(device)
         self._compiled = None  # torch.compile of `_planning_step`, made on first use
         self.checkpoint_metadata = {}
-        if ckpt is not None:
-            checkpoint.load_weights(self, ckpt, config.checkpoint)
-            self.checkpoint_metadata = ckpt["metadata"]
 
     # --- what a subclass defines ----------------------------------------------------------------------------
     def head_sizes(self, config: Config) -> tuple[int, int]:
