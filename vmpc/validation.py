@@ -1,0 +1,228 @@
+"""Checks that a run's parts agree, before anything is simulated (and the few that need the first
+observation): `validate` for built components, `check_recipe` for `vmpc validate` (configs only, no
+simulator, no weights), and the task-name checks against what an env declares."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from vmpc.errors import CheckpointError, ConfigError, RecipeError
+from vmpc.interfaces import Task
+
+if TYPE_CHECKING:
+    from vmpc.mpc import MpcConfig, TaskConfig
+
+
+def suite_size(env, suite: str, key: str = "task.suite") -> int | None:
+    """How many tasks the env declares for `suite` (suites()), None when it declares none; raises
+    ConfigError(key) for a suite it does not have."""
+    from vmpc.interfaces import capability
+    from vmpc.recipe import did_you_mean
+
+    suites = capability(env, "suites")
+    if suites is None:
+        return None
+    if suite not in suites:
+        raise ConfigError(key, f"unknown suite '{suite}'{did_you_mean(suite, suites)}")
+    return int(suites[suite])
+
+
+def check_task_names(config: TaskConfig, env) -> None:
+    """The task's suite, index and object names against what the env declares (suites(), object_names()),
+    without building the suite or simulating; an env that declares nothing is not checked."""
+    from vmpc.interfaces import capability
+    from vmpc.recipe import did_you_mean
+
+    if config.suite is not None:
+        count = suite_size(env, config.suite)
+        if count is not None:
+            check_index(config.suite, config.index or 0, count)
+    elif config.objects:
+        names = capability(env, "object_names")
+        unknown = [o for o in config.objects if names is not None and o not in names]
+        if unknown:
+            raise ConfigError("task.objects", f"unknown object '{unknown[0]}'{did_you_mean(unknown[0], names)}")
+
+
+def check_index(suite: str, index: int, count: int) -> None:
+    if index >= count:
+        raise ConfigError("task.index", f"{index} is out of range: suite '{suite}' has {count} tasks "
+                                        f"(0..{count - 1})")
+
+
+# --- validation ---------------------------------------------------------------------------------------
+
+
+def attr_of(component, name):
+    """A component's `name` attribute, or its config's, or None when it does not say."""
+    value = getattr(component, name, None)
+    if value is None:
+        value = getattr(getattr(component, "config", None), name, None)
+    return value
+
+
+def sampler_action_dim(sampler, horizon: int) -> int:
+    """A of the sampler's executable actions, from one throw-away sample (its own generator)."""
+    import torch
+
+    try:
+        mean, cov = sampler.initial(horizon)
+    except ConfigError as exc:  # e.g. a repeat that does not divide the horizon
+        raise ConfigError(f"sampler.{exc.key}" if exc.key else "sampler", exc.message) from None
+    raw = sampler.sample(mean, cov, 1, torch.Generator().manual_seed(0))  # (1, T, dim)
+    actions = sampler.to_actions(raw)  # (1, T, A)
+    if actions.shape[1] != horizon:
+        raise ConfigError("sampler", f"makes {actions.shape[1]}-step plans for a horizon of {horizon}")
+    return int(actions.shape[-1])
+
+
+def validate(env, task: Task | None, mpc: MpcConfig, predictor=None, sampler=None, cost=None,
+             optimizer=None) -> None:
+    """Check that the components and the task agree, before any simulation. Raises ConfigError (one line).
+    task None: the component checks only (`vmpc validate` of a suite task, which needs the simulator)."""
+    if task is not None:
+        designated, goals = np.asarray(task.designated), np.asarray(task.goals)
+        if designated.ndim != 2 or designated.shape[-1] != 2 or len(designated) == 0:
+            raise ConfigError("task.designated", f"must be a non-empty list of [row, col] (got shape "
+                                                 f"{designated.shape})")
+        if goals.shape != designated.shape:
+            raise ConfigError("task.goals", f"needs one [row, col] per designated pixel (got {len(goals)} "
+                                            f"goals for {len(designated)} designated pixels)")
+        if len(task.objects) != len(designated):
+            raise ConfigError("task.objects", f"needs one object per designated pixel (got "
+                                              f"{len(task.objects)} for {len(designated)})")
+        if np.all(designated == goals):
+            raise ConfigError("task.goals", "every goal equals its start: at least one pixel must move")
+    if sampler is None:
+        raise ConfigError("sampler", "missing: both policies draw actions from a sampler")
+    if mpc.policy == "expert" and env is not None and not hasattr(env, "expert_action"):
+        raise ConfigError("mpc.policy", f"'expert' needs an env with a scripted pusher (expert_action); "
+                                        f"env '{attr_of(env, 'name')}' has none")
+    if mpc.policy == "plan":
+        for section, component in (("predictor", predictor), ("cost", cost), ("optimizer", optimizer)):
+            if component is None:
+                raise ConfigError(section, "missing: policy 'plan' needs a predictor, a cost and an optimizer")
+
+    env_size = attr_of(env, "image_size")
+    model_size = attr_of(predictor, "image_size") if mpc.policy == "plan" else None
+    if env_size is not None and model_size is not None and int(env_size) != int(model_size):
+        raise ConfigError("env.image_size", f"is {env_size} but the predictor works on {model_size}x{model_size}"
+                                            f" images")
+    if mpc.policy == "plan":
+        from vmpc.checkpoint import check_env
+
+        check_env(predictor, env)  # a checkpoint plans only in the world its data was collected in
+    size = env_size if env_size is not None else model_size
+    if size is not None and task is not None:
+        for key, pixels in (("task.designated", designated), ("task.goals", goals)):
+            outside = [p.tolist() for p in pixels if not (0 <= p[0] < size and 0 <= p[1] < size)]
+            if outside:
+                raise ConfigError(key, f"pixel {outside[0]} is outside the {size}x{size} image")
+
+    action_dim = sampler_action_dim(sampler, mpc.horizon)
+    for section, component in (("env", env), ("predictor", predictor if mpc.policy == "plan" else None)):
+        expected = attr_of(component, "action_dim")
+        if expected is not None and int(expected) != action_dim:
+            raise ConfigError("sampler", f"emits {action_dim}-dimensional actions but the {section} takes "
+                                         f"{expected}")
+    env_lifts, sampler_lifts = attr_of(env, "lift_values"), attr_of(sampler, "lift_values")
+    if env_lifts is not None and sampler_lifts is not None and int(sampler_lifts) > int(env_lifts):
+        raise ConfigError("sampler.lift_values", f"is {sampler_lifts} but the env has only {env_lifts} lift values")
+    saves_state = bool(attr_of(env, "can_save_state"))
+    if env is not None and not saves_state:
+        if mpc.policy == "plan" and attr_of(predictor, "needs_env"):
+            raise ConfigError("env.type", f"env '{attr_of(env, 'name') or type(env).__name__}' cannot save and "
+                                          f"restore its simulator state, which predictor "
+                                          f"'{attr_of(predictor, 'name')}' needs (it rolls plans out in the "
+                                          f"simulator)")
+        if mpc.exploitation_gap:
+            raise ConfigError("mpc.exploitation_gap", f"needs an env that can save and restore its simulator "
+                                                      f"state ('{attr_of(env, 'name') or type(env).__name__}' "
+                                                      f"cannot); leave it unset or false")
+
+
+class ConfigOnly:
+    """A component not built, known by its validated config and its class's capability flags (what
+    `validate` reads through `attr_of`)."""
+
+    _FLAGS = ("name", "needs_env", "can_save_state", "expert_action")
+
+    def __init__(self, config, cls=None):
+        self.config = config
+        for flag in self._FLAGS:
+            if cls is not None and hasattr(cls, flag):
+                setattr(self, flag, getattr(cls, flag))
+
+
+def check_recipe(recipe) -> None:
+    """`vmpc validate` of a run recipe: the cross-component checks of `vmpc run` that need no simulator and
+    no model weights (the env and the predictor are judged by their configs; with a checkpoint, by the
+    architecture it stores). Raises RecipeError naming the file and key."""
+    from vmpc import checkpoint
+    from vmpc.mpc import resolve_task
+
+    mpc: MpcConfig = recipe.config("mpc")
+    task_config: TaskConfig = recipe.config("task")
+    planning = mpc.policy == "plan"
+    try:
+        task = resolve_task(task_config, None) if task_config.suite is None else None
+        # Sections the recipe lacks stay None: `validate` says which one is missing.
+        parts = {section: recipe.build(section) if section in recipe.data else None
+                 for section in ("sampler", "cost", "optimizer")}
+        predictor = None
+        if planning and "predictor" in recipe.data:
+            config = recipe.config("predictor")
+            if getattr(config, "checkpoint", None):  # the file's architecture, refusing a recipe that differs
+                ckpt = checkpoint.read(config.checkpoint, expect_name=recipe.data["predictor"]["type"])
+                try:
+                    config = checkpoint.resolve_config(type(config), config, ckpt, config.checkpoint)
+                except CheckpointError as exc:
+                    raise ConfigError("predictor.checkpoint", str(exc)) from None
+            predictor = ConfigOnly(config, section_class(recipe, "predictor"))
+            if getattr(config, "checkpoint", None):
+                predictor.checkpoint_metadata = ckpt.get("metadata")  # the env its data came from
+        # an env is built lazily: reading its config and what it declares starts no simulator
+        env = recipe.build("env") if "env" in recipe.data else None
+        try:
+            validate(env, task, mpc, predictor=predictor, **parts)
+            if env is not None:
+                check_task_names(task_config, env)
+        finally:
+            if env is not None:
+                env.close()
+    except ConfigError as exc:
+        raise prefixed(recipe, exc) from None
+
+
+def section_class(recipe, section):
+    from vmpc import registry
+
+    return registry.get_class(section, recipe.data[section]["type"])
+
+
+def check_observation(obs, task: Task, predictor, key="env", env=None):
+    """Checks only a real observation can answer: the task's objects are in the scene; image size and state
+    dimension match the predictor (None for the random policy)."""
+    absent = [name for name in task.objects if name not in obs.objects]
+    if absent:
+        raise ConfigError("task.objects", f"'{absent[0]}' is not in the scene (objects: "
+                                          f"{', '.join(obs.objects) or 'none'})")
+    if env is not None:
+        from vmpc.scene import check_designated
+
+        check_designated(env, task)
+    if predictor is None:
+        return
+    size = attr_of(predictor, "image_size")
+    h, w = obs.image.shape[:2]
+    if size is not None and (h, w) != (int(size), int(size)):
+        raise ConfigError(key, f"renders {h}x{w} images but the predictor works on {size}x{size}")
+    state_dim = attr_of(predictor, "state_dim")
+    if state_dim is not None and int(state_dim) != len(obs.state):
+        raise ConfigError(key, f"state has {len(obs.state)} dimensions but the predictor takes {state_dim}")
+
+
+def prefixed(recipe, exc: ConfigError) -> RecipeError:
+    return RecipeError(f"{recipe.path}: {exc}")
