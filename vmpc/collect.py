@@ -27,7 +27,7 @@ from pydantic import Field
 
 from vmpc import data
 from vmpc.errors import ConfigError, DataError, RecipeError
-from vmpc.interfaces import ComponentConfig, capability, path_field
+from vmpc.interfaces import ComponentConfig, Env, capability, path_field
 
 log = logging.getLogger("vmpc.collect")
 
@@ -88,7 +88,7 @@ class EpisodeRunner:
 
     def _simulate(self, seed: int) -> dict:
         env, steps = self.env, self.config.steps
-        unstable = getattr(env, "unstable", lambda: None)
+        unstable = getattr(env, "unstable", lambda: None)  # an optional Env method (the interface's says None)
         obs = env.reset(seed=seed)
         labels = capability(env, "object_pixels")  # optional: pixel labels for the tracking loss
         policy = env.random_policy(self.policy_config, seed)  # obs -> (A,) action
@@ -357,7 +357,7 @@ def env_identity(env_section: dict) -> tuple[type, object, dict]:
     validated = registry.validate_params("env", env_type, params)
     identity = {"env": {"type": env_type, **validated.model_dump(mode="json")}}
     env_cls = registry.get_class("env", env_type)
-    if hasattr(env_cls, "config_fingerprint"):
+    if getattr(env_cls, "config_fingerprint", None) not in (None, Env.config_fingerprint):
         env = env_cls(validated)
         try:
             details = env.config_fingerprint()

@@ -36,6 +36,11 @@ class VideoPredictor(_Module):  # kind "predictor"
     name: ClassVar[str] = ""
     Config: ClassVar[type[ComponentConfig]] = ComponentConfig
     context_frames: int = 2
+    # Optional: what the core checks env, data and sampler against where a predictor says it (on the
+    # predictor or on its config; None: not checked): square image size, action and state dimensions.
+    image_size: int | None = None
+    action_dim: int | None = None
+    state_dim: int | None = None
     # Optional: True if forward() also takes images/states/pixel_dists of batch 1 against B action sequences
     # (the planner then passes the shared context once instead of B copies).
     batch_one_context: ClassVar[bool] = False
@@ -139,6 +144,22 @@ class ScriptedEpisode(NamedTuple):  # numpy; one episode of a probe script (Env.
 class Env:  # kind "env"; wraps robosuite
     name: ClassVar[str] = ""
     Config: ClassVar[type[ComponentConfig]] = ComponentConfig
+
+    # Optional: what the core checks the other components against where an env says it (on the env or on
+    # its config; None: not checked): the rendered image size, the action dimensions, the lift values.
+    image_size: int | None = None
+    action_dim: int | None = None
+    lift_values: int | None = None
+
+    # Optional, for `vmpc collect`: why the episode so far is unusable (an object left the table, the
+    # simulation went unstable), or None; such an episode is dropped and counted.
+    def unstable(self) -> str | None:
+        return None
+
+    # Optional, for `vmpc collect`: what beyond the Config shapes the data (e.g. the object catalogue),
+    # recorded in the dataset manifest as `env_details`. An env that has it must construct without simulating.
+    def config_fingerprint(self) -> dict:
+        raise NotImplementedError
 
     def reset(self, seed=None, task=None) -> Observation:
         raise NotImplementedError
