@@ -82,7 +82,7 @@ def load(path, device=None, expect_name: str | None = None, overrides: dict | No
     """Build the checkpoint's predictor through the registry and load its weights (eval mode).
 
     device: where to put it (default: the stored device, or cpu where that one is absent);
-    overrides: runtime fields (autocast, device) to change."""
+    overrides: runtime fields (the Config's `runtime_fields`, and `device`) to change."""
     from vmpc import registry
 
     ckpt = read(path, expect_name)

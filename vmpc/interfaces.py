@@ -86,9 +86,11 @@ class ActionSampler:  # kind "sampler"
     def to_actions(self, raw) -> Tensor:  # (n, T, A) executable (rounded, clipped)
         raise NotImplementedError
 
-    def shift(self, raw, executed: int, horizon: int) -> Tensor:  # (T*dim,) -> (T*dim,)
+    def shift(self, raw, executed: int, horizon: int) -> tuple[Tensor, int]:  # (T*dim,) -> (T*dim,), int
         """Optional: a raw vector as seen `executed` actions later, its head dropped and its tail filled
-        from the initial mean, so that a warm-starting optimizer can carry a plan to the next replanning."""
+        from the initial mean, so that a warm-starting optimizer can carry a plan to the next replanning;
+        and how many of the executed actions belong to its new first step (a step that lasts several
+        actions is dropped only once all of them ran)."""
         raise NotImplementedError
 
 

@@ -423,7 +423,7 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
     check_observation(obs, task, predictor if planning else None, env=env)
     if planning:
         predictor.eval()
-        optimizer.reset()  # nothing carries over from another episode
+        getattr(optimizer, "reset", lambda: None)()  # nothing carries over from another episode
         if getattr(predictor, "needs_env", False):
             predictor.attach(env, task)
     track = _Tracker(env, task, obs)
@@ -469,7 +469,7 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
         clock.seconds["env_s"] = time.perf_counter() - env_start
         if planning:  # carry-over: the plan's prediction of the frame just reached is the next P_0
             p0 = torch.from_numpy(plan.pixel_dists[executed - 1]).to(device)  # (P, H, W)
-            optimizer.advance(executed)  # a warm-starting optimizer shifts the plan it carries
+            getattr(optimizer, "advance", lambda n: None)(executed)  # a warm start shifts the plan it carries
         # A plan's seconds are spread over the steps it executed, so every step has one timing entry.
         timing.extend({k: v / executed for k, v in clock.seconds.items()} for _ in range(executed))
         step += executed
@@ -532,10 +532,10 @@ def save_episode(episode: Episode, run_dir) -> None:
 
 
 def build_predictor(recipe):
-    """The recipe's predictor. With `checkpoint:` the predictor loads its trained weights (and the
-    checkpoint's architecture) itself; the recipe loader has already refused a checkpoint path that does not
-    exist, in one line naming predictor.checkpoint. A predictor without that option (`sim-oracle`) has no
-    weights to warn about."""
+    """The recipe's predictor. With `checkpoint:` it is built from the file (the stored architecture and
+    the trained weights, vmpc.checkpoint.build via registry.create); the recipe loader has already refused a
+    checkpoint path that does not exist, in one line naming predictor.checkpoint. A predictor without that
+    option (`sim-oracle`) has no weights to warn about."""
     predictor = recipe.build("predictor")
     has_weights = "checkpoint" in getattr(type(predictor), "Config", ComponentConfig).model_fields
     if has_weights and (recipe.data.get("predictor") or {}).get("checkpoint") is None:

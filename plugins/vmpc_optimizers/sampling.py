@@ -44,16 +44,22 @@ class SamplingOptimizer(Optimizer):
     def __init__(self, config):
         self.config = config
         self.last_info: dict = {}
-        self._last = None  # (raw plan (D,), sampler, horizon) of the last returned plan
-        self._warm = None  # the raw plan the next optimize starts from
+        # The last returned plan: (raw (D,), sampler, horizon, actions of its first step executed before it
+        # was returned: > 0 only when it is a carried plan that won again), and the carried plan the next
+        # optimize starts from, with that count.
+        self._last = None
+        self._warm, self._warm_executed = None, 0
 
     def reset(self) -> None:
-        self._last = self._warm = None
+        self._last, self._warm, self._warm_executed = None, None, 0
 
     def advance(self, executed: int) -> None:
+        self._warm, self._warm_executed = None, 0
         if self.config.warm_start and self._last is not None:
-            raw, sampler, horizon = self._last
-            self._warm = capability(sampler, "shift", raw, executed, horizon)  # None: the sampler cannot shift
+            raw, sampler, horizon, before = self._last
+            shifted = capability(sampler, "shift", raw, before + executed, horizon)  # None: it cannot shift
+            if shifted is not None:
+                self._warm, self._warm_executed = shifted
         self._last = None
 
     def carried(self, best_raw: Tensor, mean: Tensor) -> Tensor:  # the raw vector of what `result` returns
@@ -72,7 +78,7 @@ class SamplingOptimizer(Optimizer):
         mean, cov = sampler.initial(horizon)
         mean, cov = mean.to(device), cov.to(device)
         initial_cov = cov
-        warm, self._warm = self._warm, None
+        (warm, warm_executed), self._warm = (self._warm, self._warm_executed), None
         if warm is not None and warm.shape == mean.shape:
             mean = warm.to(device=device, dtype=mean.dtype)  # around the carried plan, with the initial spread
         else:
@@ -110,7 +116,10 @@ class SamplingOptimizer(Optimizer):
             info["time_objective_s"] += t2 - t1
             info["time_refit_s"] += t3 - t2
         out = self.result(best_actions, mean, sampler, raw.shape[1])
-        self._last = (self.carried(best_raw.reshape(-1), mean), sampler, horizon)
+        carried = self.carried(best_raw.reshape(-1), mean)
+        # a carried plan that won again goes on from where it was; any other plan starts now
+        kept = warm is not None and torch.equal(carried, warm.to(carried))
+        self._last = (carried, sampler, horizon, warm_executed if kept else 0)
         info["best_cost_overall"] = best_cost
         info["time_total_s"] = time.perf_counter() - start
         self.last_info = info

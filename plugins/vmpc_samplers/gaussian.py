@@ -65,18 +65,20 @@ class GaussianSampler(ActionSampler):
         std = torch.tensor(step_std, dtype=torch.float32).repeat(steps)
         return mean, torch.diag(std**2)
 
-    def shift(self, raw: Tensor, executed: int, horizon: int) -> Tensor:  # (Td*dim,) -> (Td*dim,)
-        """Drop the distinct steps already executed and append initial-mean steps. A distinct step lasts
-        `repeat` actions, so the shift is the nearest whole number of distinct steps (executing 1 of 3
-        repeats shifts nothing: the plan's first step still holds for two more actions). Values beyond what
-        is executed are brought back to its edge (dx 0.2 m to clip_m): the same actions, but a distribution
-        centred there can sample both sides of it."""
+    def shift(self, raw: Tensor, executed: int, horizon: int) -> tuple[Tensor, int]:  # (Td*dim,) -> (Td*dim,)
+        """Drop the distinct steps `executed` actions have used up and append initial-mean steps; also
+        returns the actions executed of the (new) first step, which a distinct step of `repeat` actions
+        still holds for the rest of (1 of 3 repeats executed: nothing dropped, 1 left over). Values beyond
+        what is executed are brought back to its edge (dx 0.2 m to clip_m): the same actions, but a
+        distribution centred there can sample both sides of it."""
         steps = self.distinct_steps(horizon)
-        k = min(steps, int(executed / self.config.repeat + 0.5))
+        k, leftover = divmod(int(executed), self.config.repeat)
+        if k >= steps:
+            k, leftover = steps, 0
         step_mean, _ = self.step_mean_std()
         rows = self.executable_box(raw.reshape(steps, self.dim))
         tail = torch.tensor(step_mean, dtype=raw.dtype, device=raw.device).expand(k, self.dim)
-        return torch.cat([rows[k:], tail]).reshape(-1)
+        return torch.cat([rows[k:], tail]).reshape(-1), leftover
 
     def sample(self, mean: Tensor, cov: Tensor, n: int, generator=None) -> Tensor:  # (n, Td, dim)
         return gaussian_samples(mean, cov, n, generator).reshape(n, -1, self.dim)

@@ -96,3 +96,18 @@ def test_every_option_is_documented(kind, name):
     options = registry.get_class(kind, name).Config.model_fields
     missing = [key for key in options if f"`{key}`" not in section]
     assert not missing, f"docs/components.md section `{name}` lacks {missing}"
+
+
+def test_the_example_predictor_moves_frames_and_maps_with_one_kernel_per_step():
+    predictor = registry.create("predictor", "global-kernel", {"image_size": 16})
+    images, states = torch.rand(2, 1, 3, 16, 16), torch.zeros(2, 1, 3)
+    actions = torch.zeros(2, 4, 3)
+    maps = torch.zeros(2, 1, 16, 16)
+    maps[:, 0, 8, 8] = 1.0
+    with torch.no_grad():
+        out = predictor(images, states, actions, maps)
+        no_maps = predictor(images, states, actions)  # a batch without designated pixels
+    assert out.images.shape == (2, 4, 3, 16, 16) and out.pixel_dists.shape == (2, 4, 1, 16, 16)
+    torch.testing.assert_close(out.pixel_dists.sum((-2, -1)), torch.ones(2, 4, 1))  # mass moved, not made
+    assert no_maps.pixel_dists.shape == (2, 4, 0, 16, 16)
+    torch.testing.assert_close(no_maps.images, out.images)

@@ -172,6 +172,30 @@ def test_warm_start_scores_the_shifted_plan_first_and_reset_forgets_it(name):
     assert not any(torch.equal(row[:12], second[3:]) for row in recording.batches[0])
 
 
+def test_a_carried_plan_moves_on_one_distinct_step_per_repeat_executed_actions():
+    """Replanning after every action (repeat 3): while the carried plan keeps winning, its first step is
+    executed three times in all, then its second step comes first - it never repeats one step for ever."""
+    optimizer = registry.create("optimizer", "cem", {"warm_start": True, "samples": 20, "iterations": 1})
+    sampler = registry.create("sampler", "continuous", WIDE)
+    generator = torch.Generator().manual_seed(0)
+    plan = optimizer.optimize(quadratic(TARGET_XY), sampler, 15, generator)
+    firsts = []
+    for _ in range(4):
+        optimizer.advance(1)
+        recording = Recording(lambda actions: torch.arange(len(actions), dtype=torch.float32))  # row 0 wins
+        chosen = optimizer.optimize(recording, sampler, 15, generator)
+        torch.testing.assert_close(chosen, recording.batches[0][0])  # the carried plan won
+        firsts.append(chosen[0, :2])
+    for first in firsts[:2]:  # 1 and 2 of its first step's 3 actions executed: that step still comes first
+        torch.testing.assert_close(first, plan[0, :2])
+    torch.testing.assert_close(firsts[2], plan[3, :2])  # 3 executed: the second step comes first
+    torch.testing.assert_close(firsts[3], plan[3, :2])
+    # a plan that is not the carried one starts now: its first step is kept for 3 actions again
+    optimizer.advance(1)
+    optimizer.optimize(lambda actions: -torch.arange(len(actions), dtype=torch.float32), sampler, 15, generator)
+    assert optimizer._last[3] == 0
+
+
 def test_without_warm_start_advance_changes_nothing():
     sampler = registry.create("sampler", "continuous", WIDE)
     plans = []

@@ -86,13 +86,15 @@ def test_singular_covariance_is_jittered_not_refused():
     assert (draws[:, 0] - draws[:, 1]).abs().max().item() < 1e-3  # the samples stay on the line
 
 
-@pytest.mark.parametrize("executed, dropped", [(1, 0), (2, 1), (3, 1), (4, 1), (6, 2), (15, 5), (30, 5)])
-def test_shift_drops_executed_distinct_steps_and_fills_from_the_initial_mean(executed, dropped):
+@pytest.mark.parametrize("executed, dropped, leftover",
+                         [(0, 0, 0), (1, 0, 1), (2, 0, 2), (3, 1, 0), (4, 1, 1), (6, 2, 0), (15, 5, 0), (30, 5, 0)])
+def test_shift_drops_executed_distinct_steps_and_fills_from_the_initial_mean(executed, dropped, leftover):
     sampler = registry.create("sampler", "hybrid-lift", {"initial_lift_mean": 0.25})  # repeat 3
     steps = torch.arange(5, dtype=torch.float32)[:, None]
     raw = torch.cat([steps * 0.005 - 0.01, steps * -0.004, steps * 0.6], 1).reshape(-1)  # 5 steps x (dx, dy, lift)
     before = raw.clone()
-    shifted = sampler.shift(raw, executed, 15)
+    shifted, left = sampler.shift(raw, executed, 15)
+    assert left == leftover  # actions of the new first step already executed (each step lasts 3)
     assert shifted.shape == raw.shape
     rows = shifted.reshape(5, 3)
     torch.testing.assert_close(rows[:5 - dropped], raw.reshape(5, 3)[dropped:])
@@ -103,7 +105,7 @@ def test_shift_drops_executed_distinct_steps_and_fills_from_the_initial_mean(exe
 def test_shift_brings_values_beyond_the_executed_range_to_its_edge():
     sampler = registry.create("sampler", "hybrid-lift", {"clip_m": 0.035, "lift_values": 4, "repeat": 1})
     raw = torch.tensor([0.2, -0.5, 7.0, 0.01, 0.02, -2.0])  # 2 distinct steps
-    shifted = sampler.shift(raw, 0, 2)
+    shifted, _ = sampler.shift(raw, 0, 2)
     assert shifted.tolist() == pytest.approx([0.035, -0.035, 3.0, 0.01, 0.02, 0.0])
     # the same executable actions: only the raw vector the next search is centred on changes
     torch.testing.assert_close(sampler.to_actions(shifted.reshape(1, 2, 3)), sampler.to_actions(raw.reshape(1, 2, 3)))

@@ -91,7 +91,8 @@ class GlobalKernel(VideoPredictor):
                 frame = torch.where(feed, ground_truth[:, t], frame)  # scheduled sampling
             kernels = self.step_kernels(frame, actions[:, t].to(frame.dtype))
             frame = self.apply(kernels, frame)
-            maps = self.apply(kernels, maps)
+            if maps.shape[1]:  # no designated pixels (e.g. a training batch without pixel labels): no maps
+                maps = self.apply(kernels, maps)
             frames.append(frame)
             moved.append(maps)
         return Prediction(torch.stack(frames, 1), torch.stack(moved, 1))
