@@ -1,3 +1,4 @@
+# vmpc train recipes/train_sna.yaml --resume --iterations 5401 --out runs/train-sna-v2 --set train.threads=2 --set train.num_workers=0 --set train.checkpoint_every=100 --set predictor.autocast=none --set train.output=runs/train-sna-v2/sna-push64.pt --force
 vmpc: 1
 name: train-sna
 description: train sna on the seen-objects pushing data
@@ -28,7 +29,7 @@ predictor:
   checkpoint: null
 train:
   data: /work/main/data/push-seen
-  iterations: 66000
+  iterations: 5401
   batch_size: 32
   lr: 0.001
   sequence_length: 15
@@ -45,4 +46,4 @@ train:
   log_every: 50
   gif_every: 2000
   bf16: false
-  output: /work/main/checkpoints/sna-push64.pt
+  output: /work/main/runs/train-sna-v2/sna-push64.pt
