@@ -46,20 +46,18 @@ class SamplingOptimizer(Optimizer):
         self.last_info: dict = {}
         # The last returned plan: (raw (D,), sampler, horizon, actions of its first step executed before it
         # was returned: > 0 only when it is a carried plan that won again), and the carried plan the next
-        # optimize starts from, with that count.
+        # optimize starts from: (raw (D,), that count) as the sampler's shift returns it, or None.
         self._last = None
-        self._warm, self._warm_executed = None, 0
+        self._warm = None
 
     def reset(self) -> None:
-        self._last, self._warm, self._warm_executed = None, None, 0
+        self._last = self._warm = None
 
     def advance(self, executed: int) -> None:
-        self._warm, self._warm_executed = None, 0
+        self._warm = None
         if self.config.warm_start and self._last is not None:
             raw, sampler, horizon, before = self._last
-            shifted = capability(sampler, "shift", raw, before + executed, horizon)  # None: it cannot shift
-            if shifted is not None:
-                self._warm, self._warm_executed = shifted
+            self._warm = capability(sampler, "shift", raw, before + executed, horizon)  # None: it cannot shift
         self._last = None
 
     def carried(self, best_raw: Tensor, mean: Tensor) -> Tensor:  # the raw vector of what `result` returns
@@ -78,7 +76,7 @@ class SamplingOptimizer(Optimizer):
         mean, cov = sampler.initial(horizon)
         mean, cov = mean.to(device), cov.to(device)
         initial_cov = cov
-        (warm, warm_executed), self._warm = (self._warm, self._warm_executed), None
+        (warm, warm_executed), self._warm = self._warm or (None, 0), None
         if warm is not None and warm.shape == mean.shape:
             mean = warm.to(device=device, dtype=mean.dtype)  # around the carried plan, with the initial spread
         else:
