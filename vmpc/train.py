@@ -537,6 +537,8 @@ def train(cfg: TrainConfig, build_model, predictor_type: str, predictor_params: 
         state = load_train_state(run_dir / STATE_FILE, predictor_type, predictor_params)
         model.load_state_dict(state["model"])
         optimizer.load_state_dict(state["optimizer"])
+        for group in optimizer.param_groups:  # the recipe's rate applies from here on (lower it to anneal)
+            group["lr"] = cfg.lr
         start, val_metrics = int(state["iteration"]), state.get("val")
     if resume and dist.is_main:
         set_rng_states(state["rng"])

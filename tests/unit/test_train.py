@@ -240,6 +240,18 @@ def test_resume_continues_at_the_saved_iteration_with_identical_optimizer_state(
     assert logged == [1, 2, 3, 4]  # the resumed part starts at 3, not at 1
 
 
+def test_resume_applies_the_recipes_learning_rate(tmp_path, dataset):
+    recipe = write_recipe(tmp_path / "r.yaml", dataset, lr=1e-3)
+    assert train_once(recipe, tmp_path / "run", iterations=2) == 0
+    saved = torch.load(tmp_path / "run" / STATE_FILE, weights_only=True)
+    assert {group["lr"] for group in saved["optimizer"]["param_groups"]} == {1e-3}
+    assert train_once(recipe, tmp_path / "run", resume=True, overrides=["train.lr=0.00025"]) == 0
+    resumed = torch.load(tmp_path / "run" / STATE_FILE, weights_only=True)
+    assert resumed["iteration"] == 4
+    assert {group["lr"] for group in resumed["optimizer"]["param_groups"]} == {0.00025}
+    assert float(resumed["optimizer"]["state"][0]["step"]) == 4  # the moments carried over
+
+
 def test_bad_inputs_are_one_line_user_errors(tmp_path, dataset):
     recipe = write_recipe(tmp_path / "r.yaml", dataset, predictor=TINY_PREDICTOR % 32)
     with pytest.raises(DataError, match=r"images are 16x16 px but predictor 'sna' takes 32x32"):
