@@ -62,6 +62,15 @@ class VideoPredictor(_Module):  # kind "predictor"
         # scheduled sampling with probability `sampling_prob` of feeding the true frame.
         raise NotImplementedError
 
+    def forward_with_states(self, images, states, actions, pixel_dists=None, *, ground_truth=None,
+                            ground_truth_states=None, sampling_prob=0.0):
+        """What `vmpc train` calls: forward() whose result may also carry `.states` (B, T, S), the predicted
+        end-effector states, trained against the true ones with weight `train.state_loss_weight`
+        (ground_truth_states (B, C0+T-1, S) feed scheduled sampling like ground_truth). This default predicts
+        no states, so only the image and pixel losses train."""
+        return self.forward(images, states, actions, pixel_dists, ground_truth=ground_truth,
+                            sampling_prob=sampling_prob)
+
 
 class PlanningCost:  # kind "cost"
     name: ClassVar[str] = ""

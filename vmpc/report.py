@@ -153,6 +153,60 @@ def write_png(path, image: np.ndarray) -> None:
     iio.imwrite(path, image, extension=".png")
 
 
+# --- training windows
+
+def designated_pixel(image) -> tuple[int, int]:
+    """(row, col) of the most salient pixel of one frame (3, H, W): the largest colour distance from the
+    frame's median colour after a 5x5 blur, which lands on the object or the arm rather than on the table."""
+    import torch.nn.functional as F
+
+    blurred = F.avg_pool2d(image[None].float(), 5, stride=1, padding=2, count_include_pad=False)[0]
+    median = blurred.flatten(1).median(dim=1).values[:, None, None]  # (3, 1, 1)
+    contrast = (blurred - median).abs().sum(0)  # (H, W)
+    index = int(contrast.argmax())
+    return index // image.shape[-1], index % image.shape[-1]
+
+
+def prediction_frames(model, window: dict, device, panel_px: int = 192) -> list[np.ndarray]:
+    """Frames of a GIF for one training window, labelled panels: truth | prediction | the designated pixel's
+    map (see episode_panels). Context frames show the truth."""
+    import torch
+
+    from vmpc.windows import to_model_batch
+
+    batch = to_model_batch({k: v[:1] for k, v in window.items()}, device)
+    images, c0 = batch["image"], model.context_frames
+    _, length, _, height, width = images.shape
+    row, col = designated_pixel(images[0, c0 - 1])
+    start = torch.zeros(1, 1, height, width, device=device)  # (B, P, H, W) one-hot at the last context frame
+    start[0, 0, row, col] = 1.0
+    was_training = model.training
+    model.eval()
+    with torch.no_grad():
+        pred = model(images[:, :c0], batch["state"][:, :c0], batch["actions"][:, :-1], start)
+    model.train(was_training)
+    predicted = torch.cat([images[:, :c0], pred.images.float().clamp(0, 1)], dim=1)[0]  # (L, 3, H, W)
+    dists = torch.cat([start[:, None].expand(1, c0, 1, height, width), pred.pixel_dists.float()], dim=1)
+    truth = (images[0].permute(0, 2, 3, 1).cpu().numpy() * 255).round().astype(np.uint8)  # (L, H, W, 3)
+    guess = (predicted.permute(0, 2, 3, 1).cpu().numpy() * 255).round().astype(np.uint8)
+    maps = dists[0].cpu().numpy()  # (L, 1, H, W)
+    return episode_panels(truth, guess, maps, c0, max(1, panel_px // height))[:length]
+
+
+def episode_panels(truth, predicted, maps, context: int, scale: int) -> list[np.ndarray]:
+    """GIF frames of labelled panels: the true frame, the predicted one, and the designated pixel's predicted
+    map on the grey prediction (overlay_pixel_dists: its own colour, scaled to its maximum, a ring at
+    its expected position), for frames (L, H, W, 3) uint8 and maps (L, P, H, W)."""
+    frames = []
+    for t in range(len(truth)):
+        step = f"t={t}" + (" (context)" if t < context else "")
+        panels = [caption(upscale(truth[t], scale), f"truth {step}"),
+                  caption(upscale(predicted[t], scale), "prediction"),
+                  caption(overlay_pixel_dists(predicted[t], maps[t], scale), "designated pixel map")]
+        frames.append(grid([panels]))
+    return frames
+
+
 # --- a run folder -------------------------------------------------------------------------------------
 
 

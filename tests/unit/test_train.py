@@ -17,16 +17,9 @@ import torch
 from vmpc import checkpoint
 from vmpc.data import open_dataset
 from vmpc.errors import CheckpointError, DataError
+from vmpc.objective import expected_distance_px, psnr, start_maps
 from vmpc.recipe import load_recipe
-from vmpc.train import (
-    STATE_FILE,
-    expected_distance_px,
-    ground_truth_probability,
-    main_train,
-    psnr,
-    scaled_sampling_k,
-    start_maps,
-)
+from vmpc.train import STATE_FILE, ground_truth_probability, main_train, scaled_sampling_k
 from vmpc.windows import EpisodeWindows, batch_generator, fixed_windows, sample_windows, split_episodes
 
 SIZE_PX, STEPS = 16, 12
