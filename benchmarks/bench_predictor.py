@@ -21,7 +21,7 @@ from pathlib import Path
 
 import torch
 from torch.utils.flop_counter import FlopCounterMode
-from vmpc_predictors import model as model_module
+from vmpc_predictors import compiled as compiled_module
 
 from vmpc import registry
 
@@ -105,7 +105,7 @@ def bench_planning(name, params, samples, horizon, repeats):
                 if compiled:
                     out[key]["first_call_s"] = first[key]  # includes compiling (or loading it from cache)
                     # True: compiling failed and these are eager numbers (the run warned)
-                    out[key]["compile_fell_back"] = bool(model_module._COMPILE_FAILED)
+                    out[key]["compile_fell_back"] = compiled_module.compile_failed()
             model.config.compile = False
             predictions[autocast] = model(images, states, actions[:8], maps)
     return out, predictions

@@ -1,21 +1,21 @@
-"""Built-in vmpc predictors: one conv-LSTM trunk (vmpc_predictors.model), five heads."""
+"""Built-in vmpc predictors: one conv-LSTM trunk (vmpc_predictors.trunk), five heads (vmpc_predictors.heads)."""
 
 from vmpc.hookspecs import ComponentSpec, hookimpl
 
-_MODEL = "vmpc_predictors.model"
+_HEADS = "vmpc_predictors.heads"
 
 
 @hookimpl
 def vmpc_components():
     return [
-        ComponentSpec("predictor", "dna", f"{_MODEL}:DNA",
+        ComponentSpec("predictor", "dna", f"{_HEADS}:DNA",
                       "dynamic neural advection: per-pixel kernels + previous frame (Finn 2016)"),
-        ComponentSpec("predictor", "cdna", f"{_MODEL}:CDNA",
+        ComponentSpec("predictor", "cdna", f"{_HEADS}:CDNA",
                       "convolutional DNA: N whole-image kernels (Finn 2016)"),
-        ComponentSpec("predictor", "sna", f"{_MODEL}:SNA",
+        ComponentSpec("predictor", "sna", f"{_HEADS}:SNA",
                       "skip-connection neural advection, paper eq. 2: DNA + skip from the context frame"),
-        ComponentSpec("predictor", "sna-transformed", f"{_MODEL}:SNATransformed",
+        ComponentSpec("predictor", "sna-transformed", f"{_HEADS}:SNATransformed",
                       "SNA with the context frame moved by its own predicted kernel"),
-        ComponentSpec("predictor", "sna-general", f"{_MODEL}:SNAGeneral",
+        ComponentSpec("predictor", "sna-general", f"{_HEADS}:SNAGeneral",
                       "general SNA, paper eq. 1: masks over every past frame in a window"),
     ]

@@ -4,7 +4,7 @@ import warnings
 
 import pytest
 import torch
-import vmpc_predictors.model as model_module
+import vmpc_predictors.compiled as compiled_module
 from torch.utils.flop_counter import FlopCounterMode
 from vmpc_predictors.model import FullFrames, PhaseFrames, Rollout, apply_image_kernels, apply_pixel_kernels
 
@@ -349,11 +349,11 @@ def test_compiled_planning_steps_equal_eager(name, autocast, monkeypatch):
 
     torch._dynamo.reset()  # a fresh cache: no earlier test's graphs, no recompile limit reached
     counters.clear()
-    monkeypatch.setattr(model_module, "_COMPILE_FAILED", False)
+    monkeypatch.setattr(compiled_module, "_COMPILE_FAILED", False)
     model = randomise(registry.create("predictor", name, {**SMALL, "head_stride": 2, "dna_dilation": 2,
                                                           "inference_chunk": 0, "autocast": autocast}),
                       scale=0.25)
-    images, states, actions, maps = inputs(batch=model_module.COMPILE_MIN_BATCH, frames=4, points=2)
+    images, states, actions, maps = inputs(batch=compiled_module.COMPILE_MIN_BATCH, frames=4, points=2)
     images, states, maps = images[:1], states[:1], maps[:1]
     actions[:, :C0 - 1] = actions[:1, :C0 - 1]
     steps = count_calls(monkeypatch, type(model), "_guarded_compiled")
@@ -368,7 +368,7 @@ def test_compiled_planning_steps_equal_eager(name, autocast, monkeypatch):
         compiled = model.forward_with_states(images, states, actions, maps)
     assert len(steps) == 4  # every step that predicts a frame
     assert compiled_counts() == graphs + 1 and not counters["graph_break"]  # one graph for all of them
-    assert not model_module._COMPILE_FAILED
+    assert not compiled_module._COMPILE_FAILED
     if autocast == "none":
         torch.testing.assert_close(compiled.images, eager.images, atol=1e-5, rtol=1e-5)
         torch.testing.assert_close(compiled.pixel_dists, eager.pixel_dists, atol=1e-6, rtol=1e-4)
@@ -388,23 +388,23 @@ def test_compiled_planning_steps_equal_eager(name, autocast, monkeypatch):
 
 def test_planning_stays_eager_when_compiling_fails(monkeypatch):
     """No C++ compiler, an unsupported backend: one warning, eager numbers, no second try."""
-    monkeypatch.setattr(model_module, "_COMPILE_FAILED", False)
+    monkeypatch.setattr(compiled_module, "_COMPILE_FAILED", False)
 
     def broken_compile(fn, **kwargs):
         def run(*args):
             raise RuntimeError("no compiler here\nsecond line")
         return run
 
-    monkeypatch.setattr(model_module.torch, "compile", broken_compile)
+    monkeypatch.setattr(compiled_module.torch, "compile", broken_compile)
     model = randomise(registry.create("predictor", "sna", {**SMALL, "head_stride": 2, "dna_dilation": 2,
                                                            "inference_chunk": 0}), scale=0.25)
-    images, states, actions, maps = inputs(batch=model_module.COMPILE_MIN_BATCH, frames=3, points=2)
+    images, states, actions, maps = inputs(batch=compiled_module.COMPILE_MIN_BATCH, frames=3, points=2)
     with torch.inference_mode():
         with pytest.warns(UserWarning, match="torch.compile of the planning step failed .*no compiler here"):
             planned = model(images, states, actions, maps)
         model.config.compile = False
         eager = model(images, states, actions, maps)
-    assert model_module._COMPILE_FAILED and model._compiled_step() is None
+    assert compiled_module._COMPILE_FAILED and model._compiled_step() is None
     torch.testing.assert_close(planned.pixel_dists, eager.pixel_dists, atol=0, rtol=0)
 
 
@@ -416,14 +416,14 @@ def test_with_images_false_gives_the_same_pixel_maps_and_no_images(name, mode, m
     and on full frames (a stride that does not divide the dilation). 9 frames: sna-general's 4 rotating
     buffers are each reused."""
     torch._dynamo.reset()
-    monkeypatch.setattr(model_module, "_COMPILE_FAILED", False)
+    monkeypatch.setattr(compiled_module, "_COMPILE_FAILED", False)
     if mode == "fallback":
         def broken_compile(fn, **kwargs):
             def run(*args):
                 raise RuntimeError("no compiler here")
             return run
 
-        monkeypatch.setattr(model_module.torch, "compile", broken_compile)
+        monkeypatch.setattr(compiled_module.torch, "compile", broken_compile)
     dilation = 1 if mode == "full-frames" else 2
     model = randomise(registry.create("predictor", name, {**SMALL, "head_stride": 2, "dna_dilation": dilation,
                                                           "inference_chunk": 8}), scale=0.25)
@@ -438,7 +438,7 @@ def test_with_images_false_gives_the_same_pixel_maps_and_no_images(name, mode, m
         maps_only = model(images, states, actions, maps, with_images=False)
         full = model(images, states, actions, maps)
     assert maps_only.images is None and full.images is not None
-    assert model_module._COMPILE_FAILED == (mode == "fallback")
+    assert compiled_module._COMPILE_FAILED == (mode == "fallback")
     torch.testing.assert_close(maps_only.pixel_dists, full.pixel_dists, atol=1e-6, rtol=1e-5)
     torch.testing.assert_close(maps_only.pixel_dists, reference.pixel_dists, atol=1e-6, rtol=1e-4)
     torch.testing.assert_close(full.images, reference.images, atol=1e-5, rtol=1e-5)
