@@ -377,15 +377,15 @@ def _task_count(recipe_path: str, overrides: list[str], suite: str, key: str = "
         env.close()
 
 
-def _episodes(recipe, config: BenchConfig, methods: dict, requested: int | None) -> int:
-    """How many of the suite's tasks to run (--episodes, else bench.episodes, else all), checked against the
-    suite the first method's env declares."""
+def _episodes(recipe, config: BenchConfig, methods: dict) -> int:
+    """How many of the suite's tasks to run (bench.episodes, which --episodes sets, else all), checked
+    against the suite the first method's env declares."""
     path, overrides, _ = next(iter(methods.values()))
     try:
         count = _task_count(path, overrides, config.suite)
     except ConfigError as exc:
         raise RecipeError(f"{recipe.path}: {exc}") from None
-    episodes = requested or config.episodes or count
+    episodes = config.episodes or count
     if episodes > count:
         raise RecipeError(f"{recipe.path}: bench.episodes: {episodes} is more than the {count} tasks of suite "
                           f"'{config.suite}'")
@@ -400,7 +400,7 @@ def check_bench_recipe(recipe) -> None:
 
     config: BenchConfig = recipe.config("bench")
     methods = _method_recipes(recipe, config)
-    _episodes(recipe, config, methods, None)
+    _episodes(recipe, config, methods)
     for path, overrides, _ in methods.values():
         check_recipe(load_recipe(path, [*overrides, f"task={{suite: {config.suite}, index: 0}}"]))
 
@@ -409,6 +409,10 @@ def main_bench(recipe, args) -> int:
     """`vmpc bench SUITE_RECIPE [--episodes N] [--workers N] [--out DIR]`."""
     from tqdm import tqdm
 
+    out = getattr(args, "out", None)
+    recipe = recipe.with_options("bench", {"episodes": getattr(args, "episodes", None),
+                                           "workers": getattr(args, "workers", None),
+                                           "out": Path(out) if out else None})
     config: BenchConfig = recipe.config("bench")
     if config.executor == "ray":
         from vmpc.collect import _require_ray
@@ -418,9 +422,9 @@ def main_bench(recipe, args) -> int:
         except ConfigError as exc:
             raise RecipeError(f"{recipe.path}: {exc}") from None
     methods = _method_recipes(recipe, config)
-    episodes = _episodes(recipe, config, methods, getattr(args, "episodes", None))
-    workers = getattr(args, "workers", None) or config.workers
-    out = Path(getattr(args, "out", None) or config.out or recipe.run_dir())
+    episodes = _episodes(recipe, config, methods)
+    workers = config.workers
+    out = Path(config.out or recipe.run_dir())
     indices = range(episodes)
     _check_resumable(out, methods, indices)
     recipe.run_dir(out)

@@ -464,18 +464,12 @@ def check_collect_recipe(recipe) -> CollectConfig:
 
 def main_collect(recipe, args) -> int:
     """`vmpc collect RECIPE [--episodes N] [--workers N] [--out DIR]`."""
-    from vmpc.registry import validate_config
 
+    out = getattr(args, "out", None)
+    recipe = recipe.with_options("collect", {"episodes": getattr(args, "episodes", None),
+                                             "workers": getattr(args, "workers", None),
+                                             "out": Path(out) if out else None})
     config = check_collect_recipe(recipe)
-    overrides = {key: getattr(args, key, None) for key in ("episodes", "workers", "out")}
-    overrides = {key: value for key, value in overrides.items() if value is not None}
-    if "out" in overrides:
-        overrides["out"] = str(Path(overrides["out"]).resolve())
-    if overrides:
-        try:
-            config = validate_config(CollectConfig, {**config.model_dump(), **overrides})
-        except ConfigError as exc:
-            raise RecipeError(f"{recipe.path}: collect.{exc.key}: {exc.message}") from None
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
         print(format_summary(collect(dict(recipe.data["env"]), config)))

@@ -144,13 +144,9 @@ def main_train(recipe, args) -> int:
     from vmpc.recipe import section_params
     if "predictor" not in recipe.data:
         raise RecipeError(f"{recipe.path}: predictor: section missing (e.g. `predictor: {{type: sna}}`)")
-    overrides = []  # --data and --iterations go into the recipe, so the run folder's recipe.yaml is what ran
-    if getattr(args, "data", None):
-        overrides.append(f"train.data={Path(args.data).resolve()}")
-    if getattr(args, "iterations", None) is not None:
-        overrides.append(f"train.iterations={args.iterations}")
-    if overrides:
-        recipe = recipe.with_overrides(overrides)
+    data = getattr(args, "data", None)
+    recipe = recipe.with_options("train", {"data": Path(data) if data else None,
+                                           "iterations": getattr(args, "iterations", None)})
     cfg = recipe.config("train")
     out = getattr(args, "out", None)
     resume = bool(getattr(args, "resume", False))

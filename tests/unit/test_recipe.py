@@ -95,6 +95,19 @@ def test_set_overrides_are_typed_and_validated(tmp_path):
         load_recipe(path, ["optimizer.sample=3"])
 
 
+def test_command_options_set_a_core_section_and_are_validated(tmp_path, monkeypatch):
+    path = tmp_path / "c.yaml"
+    path.write_text("vmpc: 1\ncollect: {episodes: 10, workers: 2}\n")
+    monkeypatch.chdir(tmp_path)
+    recipe = load_recipe(path).with_options("collect", {"episodes": 3, "workers": None, "out": Path("d: x")})
+    config = recipe.config("collect")
+    assert (config.episodes, config.workers) == (3, 2)  # None: not given on the command line
+    assert config.out == str(tmp_path / "d: x")  # a path option is absolute, and taken as it is (no YAML)
+    assert load_recipe(path).with_options("collect", {"episodes": None}).config("collect").episodes == 10
+    with pytest.raises(RecipeError, match=r"c.yaml: collect.episodes: .*greater than or equal to 1"):
+        load_recipe(path).with_options("collect", {"episodes": 0})
+
+
 def test_components_follow_the_top_level_device_unless_they_set_their_own(tmp_path):
     path = tmp_path / "d.yaml"
     path.write_text("vmpc: 1\ndevice: auto\npredictor: {type: sna}\ncost: {type: expected-distance}\n")
