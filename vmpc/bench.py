@@ -410,9 +410,11 @@ def main_bench(recipe, args) -> int:
     from tqdm import tqdm
 
     out = getattr(args, "out", None)
-    recipe = recipe.with_options("bench", {"episodes": getattr(args, "episodes", None),
-                                           "workers": getattr(args, "workers", None),
-                                           "out": Path(out) if out else None})
+    from vmpc.recipe import with_options
+
+    recipe = with_options(recipe, "bench", {"episodes": getattr(args, "episodes", None),
+                                            "workers": getattr(args, "workers", None),
+                                            "out": Path(out) if out else None})
     config: BenchConfig = recipe.config("bench")
     if config.executor == "ray":
         from vmpc.collect import _require_ray

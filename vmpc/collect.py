@@ -55,28 +55,29 @@ class CollectConfig(ComponentConfig):
 
 def random_policy_config(env_cls: type, params: dict):
     """`collect.policy` validated by the env's own policy options (`random_policy_config`), defaults filled
-    in. Raises ConfigError("policy[.option]") for an env without a random policy or a bad option."""
+    in. Raises ConfigError("collect.policy[.option]") for an env without a random policy or a bad option."""
     from vmpc.registry import validate_config
 
     policy_cls = getattr(env_cls, "random_policy_config", None)
     if policy_cls is None:
-        raise ConfigError("policy", f"env '{env_cls.name or env_cls.__name__}' has no random policy to collect "
-                                    f"with (it declares no random_policy_config)")
+        raise ConfigError("collect.policy", f"env '{env_cls.name or env_cls.__name__}' has no random policy to collect "
+                                            f"with (it declares no random_policy_config)")
     try:
         return validate_config(policy_cls, params)
     except ConfigError as exc:
-        raise ConfigError(f"policy.{exc.key}" if exc.key else "policy", exc.message) from None
+        raise ConfigError(f"collect.policy.{exc.key}" if exc.key else "collect.policy", exc.message) from None
 
 
 class EpisodeRunner:
     """Holds one env and turns seeds into episodes; used in-process, in pool workers and as a Ray actor."""
 
-    def __init__(self, env_cls: type, env_config, config: CollectConfig):
+    def __init__(self, env_cls: type, env_config, config: CollectConfig, policy=None):
         # The class itself (pickled by reference) rather than a registry lookup: spawned workers then
         # need no plugin discovery, and an env registered at run time works too.
         self.env = env_cls(env_config)
         self.config = config
-        self.policy_config = random_policy_config(env_cls, config.policy)
+        # `policy`: the validated options (collect() checks them once for all workers)
+        self.policy_config = policy if policy is not None else random_policy_config(env_cls, config.policy)
 
     def run(self, seed: int) -> dict:
         """An episode dict (image, state, actions, objects, seed) or {"seed", "dropped": reason}, with
@@ -139,12 +140,12 @@ def _die_with_parent(main_pid: int) -> None:
         os._exit(1)
 
 
-def _init_worker(main_pid: int, env_cls: type, env_config, config: CollectConfig) -> None:
+def _init_worker(main_pid: int, env_cls: type, env_config, config: CollectConfig, policy) -> None:
     global _RUNNER, _RUNNER_ERROR
     _die_with_parent(main_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     try:
-        _RUNNER = EpisodeRunner(env_cls, env_config, config)
+        _RUNNER = EpisodeRunner(env_cls, env_config, config, policy)
     except BaseException as exc:  # a failing initializer makes Pool respawn forever; report it per task
         _RUNNER_ERROR = exc
 
@@ -164,7 +165,7 @@ def _require_ray(key: str = "collect.executor"):
 
 
 @contextlib.contextmanager
-def episode_results(env_cls: type, env_config, config: CollectConfig, seeds: list[int]):
+def episode_results(env_cls: type, env_config, config: CollectConfig, seeds: list[int], policy=None):
     """Yield an iterator of episode results for `seeds`, in completion order."""
     workers = max(1, min(config.workers, len(seeds)))
     if config.executor == "ray":
@@ -174,14 +175,14 @@ def episode_results(env_cls: type, env_config, config: CollectConfig, seeds: lis
         if not ray.is_initialized():
             ray.init()  # RAY_ADDRESS (or `ray start`) selects a cluster; otherwise a local one
         actor_cls = ray.remote(EpisodeRunner)
-        actors = [actor_cls.remote(env_cls, env_config, config) for _ in range(workers)]
+        actors = [actor_cls.remote(env_cls, env_config, config, policy) for _ in range(workers)]
         try:
             yield ActorPool(actors).map_unordered(lambda actor, seed: actor.run.remote(seed), seeds)
         finally:
             for actor in actors:
                 ray.kill(actor)
     elif workers == 1:
-        runner = EpisodeRunner(env_cls, env_config, config)
+        runner = EpisodeRunner(env_cls, env_config, config, policy)
         try:
             yield (runner.run(seed) for seed in seeds)
         finally:
@@ -192,7 +193,7 @@ def episode_results(env_cls: type, env_config, config: CollectConfig, seeds: lis
         # torch and vmpc once, so workers start fast.
         ctx = multiprocessing.get_context("forkserver")
         ctx.set_forkserver_preload(["vmpc.collect"])
-        with ctx.Pool(workers, _init_worker, (os.getpid(), env_cls, env_config, config)) as pool:
+        with ctx.Pool(workers, _init_worker, (os.getpid(), env_cls, env_config, config, policy)) as pool:
             yield pool.imap_unordered(_run_in_worker, seeds, chunksize=1)
 
 
@@ -367,15 +368,14 @@ def env_identity(env_section: dict) -> tuple[type, object, dict]:
     return env_cls, validated, identity
 
 
-def collect(env_section: dict, config: CollectConfig, *, progress: bool = True) -> dict:
-    """Collect (or finish collecting) episodes base_seed .. base_seed+episodes-1 into config.out."""
+def collect(env_section: dict, config: CollectConfig, *, progress: bool = True, policy=None) -> dict:
+    """Collect (or finish collecting) episodes base_seed .. base_seed+episodes-1 into config.out. `policy`:
+    config.policy as random_policy_config returned it (checked here when not given)."""
     if config.executor == "ray":
         _require_ray()
     env_cls, env_config, identity = env_identity(env_section)
-    try:
+    if policy is None:
         policy = random_policy_config(env_cls, config.policy)
-    except ConfigError as exc:
-        raise ConfigError(f"collect.{exc.key}", exc.message) from None
     identity["collect"] = {"steps": config.steps, "base_seed": config.base_seed,
                            "policy": policy.model_dump(mode="json")}
     folder = DatasetFolder(Path(config.out).resolve(), identity)
@@ -388,7 +388,7 @@ def collect(env_section: dict, config: CollectConfig, *, progress: bool = True) 
         if todo:
             from tqdm import tqdm
 
-            with episode_results(env_cls, env_config, config, todo) as results, \
+            with episode_results(env_cls, env_config, config, todo, policy) as results, \
                     tqdm(total=len(todo), unit="ep", desc="collect", disable=not progress,
                          dynamic_ncols=True) as bar:
                 try:
@@ -447,32 +447,35 @@ def format_summary(summary: dict) -> str:
     return "\n".join(lines)
 
 
-def check_collect_recipe(recipe) -> CollectConfig:
+def check_collect_recipe(recipe) -> tuple[CollectConfig, ComponentConfig]:
     """`vmpc validate` of a collection recipe, without simulating: an env section, and a policy the env
-    has and accepts. Returns the collect config; raises RecipeError naming the file and key."""
+    has and accepts. Returns the collect config and the validated policy options; raises RecipeError
+    naming the file and key."""
     from vmpc.registry import get_class
 
     config = recipe.config("collect")
     if "env" not in recipe.data:
         raise RecipeError(f"{recipe.path}: env: missing section (collection needs an env)")
     try:
-        random_policy_config(get_class("env", recipe.data["env"]["type"]), config.policy)
+        policy = random_policy_config(get_class("env", recipe.data["env"]["type"]), config.policy)
     except ConfigError as exc:
-        raise RecipeError(f"{recipe.path}: collect.{exc.key}: {exc.message}") from None
-    return config
+        raise RecipeError(f"{recipe.path}: {exc.key}: {exc.message}") from None
+    return config, policy
 
 
 def main_collect(recipe, args) -> int:
     """`vmpc collect RECIPE [--episodes N] [--workers N] [--out DIR]`."""
 
     out = getattr(args, "out", None)
-    recipe = recipe.with_options("collect", {"episodes": getattr(args, "episodes", None),
-                                             "workers": getattr(args, "workers", None),
-                                             "out": Path(out) if out else None})
-    config = check_collect_recipe(recipe)
+    from vmpc.recipe import with_options
+
+    recipe = with_options(recipe, "collect", {"episodes": getattr(args, "episodes", None),
+                                              "workers": getattr(args, "workers", None),
+                                              "out": Path(out) if out else None})
+    config, policy = check_collect_recipe(recipe)
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
-        print(format_summary(collect(dict(recipe.data["env"]), config)))
+        print(format_summary(collect(dict(recipe.data["env"]), config, policy=policy)))
     finally:
         signal.signal(signal.SIGTERM, previous)
     return 0

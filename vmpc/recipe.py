@@ -85,21 +85,6 @@ class Recipe:
         recipe.command = self.command
         return recipe
 
-    def with_options(self, section: str, options: dict) -> Recipe:
-        """This recipe with a command's options set in `section` (`vmpc collect --episodes 5` gives
-        {"episodes": 5}; None means not given), validated again, so that the run folder's recipe.yaml says
-        what ran. The one way `--episodes`, `--workers`, `--data`, `--iterations` and `--out` reach a recipe;
-        a path option is made absolute here, against the current directory."""
-        given = {key: str(Path(value).resolve()) if isinstance(value, Path) else value
-                 for key, value in options.items() if value is not None}
-        if not given:
-            return self
-        data = copy.deepcopy(self.data)
-        data[section] = {**(data.get(section) or {}), **given}
-        recipe = validate(self.path, data)
-        recipe.command = self.command
-        return recipe
-
     def run_dir(self, out: str | Path | None = None, name: str | None = None) -> Path:
         """Create the run folder (default runs/<name>-<time>/) and write the resolved recipe into it, headed
         by the command line that ran it."""
@@ -147,6 +132,22 @@ def read_yaml(path: Path) -> dict:
 def _line(exc) -> str:
     mark = getattr(exc, "problem_mark", None)
     return str(mark.line + 1) if mark is not None else "?"
+
+
+def with_options(recipe: Recipe, section: str, options: dict) -> Recipe:
+    """`recipe` with a command's options set in `section` (`vmpc collect --episodes 5` gives
+    {"episodes": 5}; None means not given) and validated again, so that the run folder's recipe.yaml says
+    what ran: the one way `--episodes`, `--workers`, `--data`, `--iterations` and `--out` reach a recipe. A
+    Path value is made absolute, against the current directory. Nothing given: `recipe` itself."""
+    given = {key: str(Path(value).resolve()) if isinstance(value, Path) else value
+             for key, value in options.items() if value is not None}
+    if not given:
+        return recipe
+    data = copy.deepcopy(recipe.data)
+    data[section] = {**(data.get(section) or {}), **given}
+    changed = validate(recipe.path, data)
+    changed.command = recipe.command
+    return changed
 
 
 def apply_override(path: Path, data: dict, item: str) -> None:

@@ -141,12 +141,12 @@ class ScalarLog:
 def main_train(recipe, args) -> int:
     """`vmpc train`: returns 0 when training completed, 128 + signal number when stopped by SIGTERM/SIGINT
     (after writing a resumable state)."""
-    from vmpc.recipe import section_params
+    from vmpc.recipe import section_params, with_options
     if "predictor" not in recipe.data:
         raise RecipeError(f"{recipe.path}: predictor: section missing (e.g. `predictor: {{type: sna}}`)")
     data = getattr(args, "data", None)
-    recipe = recipe.with_options("train", {"data": Path(data) if data else None,
-                                           "iterations": getattr(args, "iterations", None)})
+    recipe = with_options(recipe, "train", {"data": Path(data) if data else None,
+                                            "iterations": getattr(args, "iterations", None)})
     cfg = recipe.config("train")
     out = getattr(args, "out", None)
     resume = bool(getattr(args, "resume", False))

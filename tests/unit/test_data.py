@@ -23,6 +23,7 @@ from vmpc import data, registry
 from vmpc.collect import CollectConfig, collect, main_collect, random_policy_config
 from vmpc.errors import ConfigError, DataError, RecipeError
 from vmpc.interfaces import ComponentConfig, Env, Observation
+from vmpc.recipe import load_recipe
 
 
 class FakePushEnv(Env):
@@ -416,8 +417,9 @@ def test_ray_executor_without_ray_is_a_clear_error(tmp_path, monkeypatch):
 
 
 def test_main_collect_applies_cli_overrides(tmp_path, capsys):
-    recipe = SimpleNamespace(path=tmp_path / "r.yaml", data={"env": dict(ENV)},
-                             config=lambda section: config(tmp_path / "recipe-out"))
+    path = tmp_path / "r.yaml"
+    path.write_text(json.dumps({"vmpc": 1, "env": ENV, "collect": config(tmp_path / "recipe-out").model_dump()}))
+    recipe = load_recipe(path)
     args = SimpleNamespace(episodes=3, workers=None, out=str(tmp_path / "cli-out"))
     assert main_collect(recipe, args) == 0
     assert data.open_dataset(tmp_path / "cli-out").seeds == [10, 11, 12]
@@ -428,8 +430,10 @@ def test_main_collect_applies_cli_overrides(tmp_path, capsys):
 
 
 def test_the_policy_options_are_the_envs_and_checked_before_anything_runs(tmp_path):
-    bad = SimpleNamespace(path=tmp_path / "r.yaml", data={"env": dict(ENV)},
-                          config=lambda section: config(tmp_path / "out", policy={"lift_prob": 2}))
+    path = tmp_path / "r.yaml"
+    path.write_text(json.dumps({"vmpc": 1, "env": ENV,
+                                "collect": config(tmp_path / "out", policy={"lift_prob": 2}).model_dump()}))
+    bad = load_recipe(path)
     with pytest.raises(RecipeError, match=r"^.*r\.yaml: collect\.policy\.lift_prob: .*less than or equal to 1"):
         main_collect(bad, SimpleNamespace(episodes=None, workers=None, out=None))
     assert not (tmp_path / "out").exists()  # refused before a folder was made
@@ -438,7 +442,7 @@ def test_the_policy_options_are_the_envs_and_checked_before_anything_runs(tmp_pa
         name = "no-policy"
         random_policy_config = None
 
-    with pytest.raises(ConfigError, match=r"^policy: env 'no-policy' has no random policy"):
+    with pytest.raises(ConfigError, match=r"^collect\.policy: env 'no-policy' has no random policy"):
         random_policy_config(NoPolicyEnv, {})
     # the defaults are filled in by the env's own policy config: what the manifest records
     assert random_policy_config(FakePushEnv, {}).model_dump() == PolicyConfig().model_dump()

@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 
 from vmpc.errors import RecipeError
-from vmpc.recipe import load_recipe
+from vmpc.recipe import load_recipe, with_options
 
 GOOD = """\
 vmpc: 1
@@ -99,13 +99,13 @@ def test_command_options_set_a_core_section_and_are_validated(tmp_path, monkeypa
     path = tmp_path / "c.yaml"
     path.write_text("vmpc: 1\ncollect: {episodes: 10, workers: 2}\n")
     monkeypatch.chdir(tmp_path)
-    recipe = load_recipe(path).with_options("collect", {"episodes": 3, "workers": None, "out": Path("d: x")})
+    recipe = with_options(load_recipe(path), "collect", {"episodes": 3, "workers": None, "out": Path("d: x")})
     config = recipe.config("collect")
     assert (config.episodes, config.workers) == (3, 2)  # None: not given on the command line
     assert config.out == str(tmp_path / "d: x")  # a path option is absolute, and taken as it is (no YAML)
-    assert load_recipe(path).with_options("collect", {"episodes": None}).config("collect").episodes == 10
+    assert with_options(load_recipe(path), "collect", {"episodes": None}).config("collect").episodes == 10
     with pytest.raises(RecipeError, match=r"c.yaml: collect.episodes: .*greater than or equal to 1"):
-        load_recipe(path).with_options("collect", {"episodes": 0})
+        with_options(load_recipe(path), "collect", {"episodes": 0})
 
 
 def test_components_follow_the_top_level_device_unless_they_set_their_own(tmp_path):
