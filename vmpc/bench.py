@@ -24,7 +24,7 @@ import re
 import sys
 import time
 from pathlib import Path
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 from pydantic import Field, field_validator
@@ -325,9 +325,16 @@ def write_results(out: Path, suite: str, records: dict) -> dict:
 # --- CLI ----------------------------------------------------------------------------------------------
 
 
+class Method(NamedTuple):
+    path: str  # the method recipe, resolved
+    overrides: list  # the suite's overrides, then the method's
+    digest: str  # its fingerprint
+    recipe: object  # as loaded here (workers load their own from path and overrides)
+
+
 def _method_recipes(recipe, config: BenchConfig) -> dict:
-    """{method: (resolved recipe path, overrides, fingerprint)}, each loaded once here so that a broken method
-    recipe (or a missing checkpoint) fails before any episode runs. The fingerprint is the sha256 of the
+    """{method: Method}, each recipe loaded once here (and only here in this process), so that a broken
+    method recipe (or a missing checkpoint) fails before any episode runs. The fingerprint is the sha256 of the
     method's validated recipe (and of its checkpoint file), kept in every episode record so a resumed bench
     cannot mix two setups."""
     import hashlib
@@ -349,13 +356,13 @@ def _method_recipes(recipe, config: BenchConfig) -> dict:
         if weights:  # retrained weights at the same path are another setup too
             identity["checkpoint_sha256"] = hashlib.sha256(Path(weights).read_bytes()).hexdigest()
         digest = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()
-        methods[name] = (str(path), overrides, digest)
+        methods[name] = Method(str(path), overrides, digest, loaded)
     return methods
 
 
 def _check_resumable(out: Path, methods: dict, indices) -> None:
     """Refuse to resume on episodes another setup produced."""
-    for name, (_, _, digest) in methods.items():
+    for name, (_, _, digest, _) in methods.items():
         for i in indices:
             path = episode_path(out, name, i)
             if path.is_file() and json.loads(path.read_text()).get("recipe_sha256") != digest:
@@ -363,13 +370,12 @@ def _check_resumable(out: Path, methods: dict, indices) -> None:
                                 f"--out, or delete {path.parent} to rerun that method)")
 
 
-def _task_count(recipe_path: str, overrides: list[str], suite: str, key: str = "bench.suite") -> int:
+def _task_count(method_recipe, suite: str, key: str = "bench.suite") -> int:
     """How many tasks `suite` has in the method recipe's env: what the env declares (suites()), else by
     building the suite. Raises ConfigError(key) for a suite the env does not have."""
     from vmpc.mpc import suite_size
-    from vmpc.recipe import load_recipe
 
-    env = load_recipe(recipe_path, overrides).build("env")
+    env = method_recipe.build("env")
     try:
         count = suite_size(env, suite, key)
         return len(env.tasks(suite)) if count is None else count
@@ -380,9 +386,8 @@ def _task_count(recipe_path: str, overrides: list[str], suite: str, key: str = "
 def _episodes(recipe, config: BenchConfig, methods: dict) -> int:
     """How many of the suite's tasks to run (bench.episodes, which --episodes sets, else all), checked
     against the suite the first method's env declares."""
-    path, overrides, _ = next(iter(methods.values()))
     try:
-        count = _task_count(path, overrides, config.suite)
+        count = _task_count(next(iter(methods.values())).recipe, config.suite)
     except ConfigError as exc:
         raise RecipeError(f"{recipe.path}: {exc}") from None
     episodes = config.episodes or count
@@ -396,13 +401,12 @@ def check_bench_recipe(recipe) -> None:
     """`vmpc validate` of a suite recipe, without simulating: the suite exists, bench.episodes fits it, and
     every method recipe loads (its checkpoint included) and passes `vmpc validate` on the suite's first task."""
     from vmpc.mpc import check_recipe
-    from vmpc.recipe import load_recipe
 
     config: BenchConfig = recipe.config("bench")
     methods = _method_recipes(recipe, config)
     _episodes(recipe, config, methods)
-    for path, overrides, _ in methods.values():
-        check_recipe(load_recipe(path, [*overrides, f"task={{suite: {config.suite}, index: 0}}"]))
+    for method in methods.values():
+        check_recipe(method.recipe.with_overrides([f"task={{suite: {config.suite}, index: 0}}"]))
 
 
 def main_bench(recipe, args) -> int:
@@ -432,7 +436,7 @@ def main_bench(recipe, args) -> int:
     recipe.run_dir(out)
     jobs = [{"method": name, "recipe": path, "overrides": overrides, "fingerprint": digest, "suite": config.suite,
              "index": i, "out": str(out), "media": config.media}
-            for name, (path, overrides, digest) in methods.items() for i in indices
+            for name, (path, overrides, digest, _) in methods.items() for i in indices
             if not episode_path(out, name, i).is_file()]
     done = len(methods) * episodes - len(jobs)
     print(f"{config.suite}: {len(methods)} methods x {episodes} tasks -> {out} ({done} done, {len(jobs)} to run, "

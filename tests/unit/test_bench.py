@@ -40,7 +40,7 @@ def fake_episodes(monkeypatch):
     FakeRunner.runs = []
     monkeypatch.setattr(bench, "MethodRunner", FakeRunner)
     monkeypatch.setattr(bench, "_RUNNERS", {})
-    monkeypatch.setattr(bench, "_task_count", lambda path, overrides, suite: 3)
+    monkeypatch.setattr(bench, "_task_count", lambda method_recipe, suite: 3)
 
 
 def bench_recipe(tmp_path, extra_overrides=()):
