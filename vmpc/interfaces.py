@@ -129,6 +129,11 @@ class Observation(NamedTuple):  # numpy
     objects: dict  # object name -> (3,) world position
 
 
+def stationary_pixels(designated, goals) -> np.ndarray:
+    """(P, 2), (P, 2) -> (P,) bool: the designated pixels whose goal is their start (they must stay put)."""
+    return np.all(np.asarray(designated) == np.asarray(goals), axis=-1)
+
+
 class Task(NamedTuple):  # one benchmark configuration
     name: str
     seed: int  # the seed fixes the scene layout
@@ -138,7 +143,7 @@ class Task(NamedTuple):  # one benchmark configuration
 
     @property
     def stationary(self) -> np.ndarray:  # (P,) bool
-        return np.all(np.asarray(self.designated) == np.asarray(self.goals), axis=-1)
+        return stationary_pixels(self.designated, self.goals)
 
 
 class ScriptedEpisode(NamedTuple):  # numpy; one episode of a probe script (Env.probe_episode)

@@ -38,7 +38,7 @@ from pydantic import Field, field_validator, model_validator
 
 from vmpc.errors import ConfigError
 from vmpc.files import write_json_atomic
-from vmpc.interfaces import ComponentConfig, Task
+from vmpc.interfaces import ComponentConfig, Task, stationary_pixels
 from vmpc.validation import (  # noqa: F401  (check_recipe, check_task_names, suite_size: public names here too)
     check_index,
     check_observation,
@@ -166,7 +166,7 @@ def episode_metrics(designated, goals, final_pixels) -> dict:
     is their start (stationary) into stationary_improvement_px (= minus how far they were pushed away)."""
     designated, goals, final_pixels = (np.asarray(a, dtype=np.float64) for a in (designated, goals,
                                                                                     final_pixels))
-    stationary = np.all(designated == goals, axis=-1)  # (P,)
+    stationary = stationary_pixels(designated, goals)  # (P,)
     initial = np.linalg.norm(designated - goals, axis=-1)  # (P,)
     final = np.linalg.norm(final_pixels - goals, axis=-1)
     improvement = initial - final

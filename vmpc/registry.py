@@ -80,7 +80,11 @@ def _disabled() -> set[str]:
 
 
 def discover() -> Registry:
-    """Load every entry point of the `vmpc` group (skipping disabled distributions) into a fresh registry."""
+    """Load every entry point of the `vmpc` group (skipping disabled distributions) into a fresh registry.
+
+    Each entry point is loaded and registered on its own, not through pluggy's load_setuptools_entrypoints:
+    that stops at the first plugin that fails to import, where here a broken plugin is recorded in
+    `failed` (shown by `vmpc list`) and every other plugin still loads."""
     reg = Registry()
     pm = pluggy.PluginManager(GROUP)
     pm.add_hookspecs(hookspecs)

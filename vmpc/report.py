@@ -266,7 +266,9 @@ def distance_plot(run: dict, path) -> None:
 
     first = int(run["first_step"])
     distances = np.linalg.norm(run["true_pixels"][first:] - run["goals"][None], axis=-1)  # (steps+1, P)
-    stationary = np.all(run["designated"] == run["goals"], axis=-1)
+    from vmpc.interfaces import stationary_pixels
+
+    stationary = stationary_pixels(run["designated"], run["goals"])
     fig, ax = plt.subplots(figsize=(5, 3), dpi=100)
     for p in range(distances.shape[1]):
         label = f"pixel {p} ({'stationary' if stationary[p] else 'moved'})"
