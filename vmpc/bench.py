@@ -112,7 +112,8 @@ class MethodRunner:
         return self._tasks[suite]
 
     def run(self, suite: str, index: int, media_dir: Path | None = None) -> dict:
-        from vmpc.mpc import TaskConfig, resolve_task, run_episode, save_episode, timing_summary
+        from vmpc.episode import save_episode, timing_summary
+        from vmpc.mpc import TaskConfig, resolve_task, run_episode
 
         task = resolve_task(TaskConfig(suite=suite, index=index), self)  # it only asks for .tasks(suite)
         try:

@@ -28,17 +28,23 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import dataclass, field
 from functools import partial
-from pathlib import Path
 from typing import Literal
 
 import numpy as np
 from pydantic import Field, field_validator, model_validator
 
+from vmpc.episode import (  # noqa: F401  (the episode record's names are public here too)
+    TIMING_KEYS,
+    Episode,
+    PlanRecord,
+    episode_metrics,
+    save_episode,
+    timing_summary,
+)
 from vmpc.errors import ConfigError
-from vmpc.files import write_json_atomic
-from vmpc.interfaces import ComponentConfig, Task, stationary_pixels
+from vmpc.interfaces import ComponentConfig, Task
+from vmpc.pixel_maps import expected_positions, one_hot_pixels, point_maps  # noqa: F401  (public here too)
 from vmpc.validation import (  # noqa: F401  (check_recipe, check_task_names, suite_size: public names here too)
     check_index,
     check_observation,
@@ -49,8 +55,6 @@ from vmpc.validation import (  # noqa: F401  (check_recipe, check_task_names, su
     suite_size,
     validate,
 )
-
-TIMING_KEYS = ("predictor_s", "cost_s", "optimizer_s", "env_s")
 
 
 class MpcConfig(ComponentConfig):
@@ -129,63 +133,6 @@ def resolve_task(config: TaskConfig, env) -> Task:
     return tasks[index]
 
 
-# --- episode record -----------------------------------------------------------------------------------
-
-
-@dataclass
-class PlanRecord:
-    step: int  # index of the first executed action of this plan (0 = first real step)
-    actions: np.ndarray  # (T, A) the chosen plan
-    p0: np.ndarray | None = None  # (P, H, W) designated-pixel distributions the plan started from
-    images: np.ndarray | None = None  # (T, H, W, 3) uint8 predicted frames of the chosen plan
-    pixel_dists: np.ndarray | None = None  # (T, P, H, W) predicted pixel maps of the chosen plan
-    cost: float | None = None  # the cost of the chosen plan
-    true_pixels: np.ndarray | None = None  # (T, P, 2) the designated pixels when the plan runs in the simulator
-    true_cost: float | None = None  # the cost on one-hot maps at true_pixels
-
-
-@dataclass
-class Episode:
-    task: Task
-    frames: np.ndarray  # (N, H, W, 3) uint8: every real frame, context included
-    states: np.ndarray  # (N, S)
-    actions: np.ndarray  # (N-1, A): actions[i] led from frames[i] to frames[i+1]
-    first_step: int  # frames[first_step] is where planning starts (the last context frame)
-    objects: dict  # object name -> (N, 3) true world positions
-    true_pixels: np.ndarray  # (N, P, 2) where each designated pixel truly is in each frame
-    plans: list = field(default_factory=list)  # PlanRecord per replanning
-    timing: list = field(default_factory=list)  # per executed step: TIMING_KEYS -> seconds
-    metrics: dict = field(default_factory=dict)
-    policy: str = "plan"
-
-
-def episode_metrics(designated, goals, final_pixels) -> dict:
-    """metrics.json's metrics (docs/interfaces.md) from start, goal and true final pixels, all (P, 2) (row, col).
-
-    Distances of the pixels that must move are averaged into initial/final/improvement_px; pixels whose goal
-    is their start (stationary) into stationary_improvement_px (= minus how far they were pushed away)."""
-    designated, goals, final_pixels = (np.asarray(a, dtype=np.float64) for a in (designated, goals,
-                                                                                    final_pixels))
-    stationary = stationary_pixels(designated, goals)  # (P,)
-    initial = np.linalg.norm(designated - goals, axis=-1)  # (P,)
-    final = np.linalg.norm(final_pixels - goals, axis=-1)
-    improvement = initial - final
-    pixels = [{"start": designated[p].tolist(), "goal": goals[p].tolist(), "final": final_pixels[p].tolist(),
-               "stationary": bool(stationary[p]), "initial_distance_px": float(initial[p]),
-               "final_distance_px": float(final[p]), "improvement_px": float(improvement[p])}
-              for p in range(len(designated))]
-    moving = ~stationary
-    metrics = {}
-    if moving.any():
-        metrics.update(initial_distance_px=float(initial[moving].mean()),
-                       final_distance_px=float(final[moving].mean()),
-                       improvement_px=float(improvement[moving].mean()))
-    if stationary.any():
-        metrics["stationary_improvement_px"] = float(improvement[stationary].mean())
-    metrics["pixels"] = pixels
-    return metrics
-
-
 def _gap_enabled(env, mpc: MpcConfig) -> bool:
     """Whether the exploitation gap is measured: asked for, or left unset with an env that can (a plan needs
     predicted maps, so never for the random policy)."""
@@ -194,48 +141,6 @@ def _gap_enabled(env, mpc: MpcConfig) -> bool:
 
 
 # --- the loop -----------------------------------------------------------------------------------------
-
-
-def one_hot_pixels(designated, size_hw) -> np.ndarray:
-    """(P, H, W) float32 maps, each 1 at its (rounded) designated pixel."""
-    h, w = size_hw
-    maps = np.zeros((len(designated), h, w), dtype=np.float32)
-    for p, (row, col) in enumerate(np.asarray(designated)):
-        maps[p, int(np.clip(round(row), 0, h - 1)), int(np.clip(round(col), 0, w - 1))] = 1.0
-    return maps
-
-
-def point_maps(pixels, size_hw, sigma_px: float = 0.0):
-    """Pixel maps (..., H, W) that sum to 1, centred on float `pixels` (..., 2) (row, col), a torch tensor.
-
-    sigma_px 0: one-hot, split bilinearly over the 4 nearest pixels, so the expected position is the pixel
-    itself; sigma_px > 0: a Gaussian of that std. Centres are clamped into the image first, so every map
-    keeps its mass."""
-    import torch
-
-    h, w = size_hw
-    pixels = pixels.to(torch.float32)
-    row = pixels[..., 0].clamp(0, h - 1)[..., None, None]  # (..., 1, 1)
-    col = pixels[..., 1].clamp(0, w - 1)[..., None, None]
-    rows = torch.arange(h, dtype=torch.float32, device=pixels.device)[:, None]  # (H, 1)
-    cols = torch.arange(w, dtype=torch.float32, device=pixels.device)[None, :]  # (1, W)
-    if sigma_px > 0:
-        maps = torch.exp(-((rows - row) ** 2 + (cols - col) ** 2) / (2 * sigma_px**2))
-    else:  # tent weights: 1 - distance along each axis, zero beyond one pixel
-        maps = (1 - (rows - row).abs()).clamp_min(0) * (1 - (cols - col).abs()).clamp_min(0)
-    return maps / maps.sum(dim=(-2, -1), keepdim=True)  # (..., H, W)
-
-
-def expected_positions(maps):
-    """(..., H, W) maps -> (..., 2) expected (row, col) under each map (torch)."""
-    import torch
-
-    h, w = maps.shape[-2:]
-    maps = maps.float()
-    mass = maps.sum(dim=(-2, -1)).clamp_min(1e-12)
-    rows = torch.arange(h, dtype=torch.float32, device=maps.device)
-    cols = torch.arange(w, dtype=torch.float32, device=maps.device)
-    return torch.stack([(maps.sum(-1) * rows).sum(-1) / mass, (maps.sum(-2) * cols).sum(-1) / mass], -1)
 
 
 def _module_device(module):
@@ -488,44 +393,6 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
     if gap is not None:
         episode.metrics["exploitation"] = gap.summary()
     return episode
-
-
-# --- saving and loading a run -------------------------------------------------------------------------
-
-
-def timing_summary(timing: list) -> dict:
-    totals = {k: float(sum(t[k] for t in timing)) for k in TIMING_KEYS}
-    return {"steps": timing, "total": totals,
-            "mean_per_step": {k: v / max(1, len(timing)) for k, v in totals.items()},
-            # the first step also pays for set-up (env reset, a compiled predictor's compiling)
-            "median_per_step": {k: float(np.median([t[k] for t in timing])) if timing else 0.0
-                                for k in TIMING_KEYS}}
-
-
-def save_episode(episode: Episode, run_dir) -> None:
-    """metrics.json, timing.json and episode.npz (everything the report draws) into `run_dir`."""
-    run_dir = Path(run_dir)
-    task = episode.task
-    metrics = dict(episode.metrics, task=task.name, seed=int(task.seed), policy=episode.policy,
-                   steps=len(episode.actions) - episode.first_step)
-    write_json_atomic(run_dir / "metrics.json", metrics, indent=2)
-    write_json_atomic(run_dir / "timing.json", timing_summary(episode.timing), indent=2)
-    arrays = {"frames": episode.frames, "states": episode.states, "actions": episode.actions,
-              "true_pixels": episode.true_pixels, "first_step": np.int64(episode.first_step),
-              "designated": np.asarray(task.designated, np.float64), "goals": np.asarray(task.goals, np.float64),
-              "plan_steps": np.array([p.step for p in episode.plans], np.int64),
-              "plan_actions": np.stack([p.actions for p in episode.plans])}
-    for name, positions in episode.objects.items():
-        arrays[f"object/{name}"] = positions
-    if episode.plans and episode.plans[0].images is not None:
-        arrays.update(plan_images=np.stack([p.images for p in episode.plans]),  # (K, T, H, W, 3)
-                      plan_pixel_dists=np.stack([p.pixel_dists for p in episode.plans]).astype(np.float16),
-                      plan_p0=np.stack([p.p0 for p in episode.plans]).astype(np.float16),
-                      plan_costs=np.array([p.cost for p in episode.plans], np.float64))
-    if episode.plans and episode.plans[0].true_pixels is not None:  # the exploitation gap
-        arrays.update(plan_true_pixels=np.stack([p.true_pixels for p in episode.plans]),  # (K, T, P, 2)
-                      plan_true_costs=np.array([p.true_cost for p in episode.plans], np.float64))
-    np.savez_compressed(run_dir / "episode.npz", **arrays)
 
 
 # --- CLI entry points ---------------------------------------------------------------------------------

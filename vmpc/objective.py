@@ -64,7 +64,7 @@ class WindowLoss(torch.nn.Module):
 def start_maps(labels, size_hw) -> torch.Tensor:
     """(B, K, 3) row, col, visible -> (B, K, H, W) one-hot maps at the visible pixels; an invisible label
     gets a uniform map (carried along, never scored)."""
-    from vmpc.mpc import point_maps
+    from vmpc.pixel_maps import point_maps
 
     h, w = size_hw
     one_hot = point_maps(labels[..., :2].round(), size_hw)  # (B, K, H, W): an integer pixel gets all the mass

@@ -88,7 +88,7 @@ def predict(predictor, frames, states, actions, p0) -> np.ndarray:
 
 
 def _one_hot(pixel, size_hw) -> np.ndarray:  # (2,) -> (H, W)
-    from vmpc.mpc import one_hot_pixels
+    from vmpc.pixel_maps import one_hot_pixels
 
     return one_hot_pixels(np.asarray(pixel)[None], size_hw)[0]
 

@@ -28,7 +28,7 @@ from pydantic import Field
 
 from vmpc.errors import ConfigError
 from vmpc.interfaces import ComponentConfig, Prediction, VideoPredictor
-from vmpc.mpc import expected_positions, point_maps
+from vmpc.pixel_maps import expected_positions, point_maps
 
 
 class SimOracle(VideoPredictor):
