@@ -69,3 +69,13 @@ def test_scripted_expert_pushes_the_object_to_its_goal(tmp_path):
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["policy"] == "expert" and metrics["steps"] == 15
     assert metrics["final_distance_px"] < 0.5 * metrics["initial_distance_px"], metrics
+
+
+def test_the_demo_recipe_pushes_the_object_most_of_the_way(tmp_path):
+    """`make run` as shipped (the recipe's task, planner seed and budget, the shipped SNA): a push that gets
+    the object well over half way to its goal, as the README says."""
+    out = tmp_path / "demo"
+    assert main(["run", str(ROOT / "recipes" / "sna_expdist.yaml"), "--out", str(out)]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["steps"] == 15
+    assert metrics["final_distance_px"] < 0.5 * metrics["initial_distance_px"], metrics

@@ -1,4 +1,4 @@
-# vmpc train recipes/train_sna.yaml --resume --iterations 5401 --out runs/train-sna-v2 --set train.threads=2 --set train.num_workers=0 --set train.checkpoint_every=100 --set predictor.autocast=none --set train.output=runs/train-sna-v2/sna-push64.pt --force
+# vmpc train recipes/train_sna.yaml --resume --iterations 9000 --out runs/train-sna-v3 --set train.threads=2 --set train.num_workers=0 --set train.checkpoint_every=100 --set train.val_every=500 --set predictor.autocast=none --set train.lr=0.00025 --set train.output=runs/train-sna-v3/sna-push64.pt
 vmpc: 1
 name: train-sna
 description: train sna on the seen-objects pushing data
@@ -29,9 +29,9 @@ predictor:
   checkpoint: null
 train:
   data: /work/main/data/push-seen
-  iterations: 5401
+  iterations: 9000
   batch_size: 32
-  lr: 0.001
+  lr: 0.00025
   sequence_length: 15
   sampling_k: 900.0
   sampling_reference_iterations: 66000
@@ -39,11 +39,11 @@ train:
   pixel_loss_weight: 0.005
   val_fraction: 0.05
   val_windows: 256
-  val_every: 1000
+  val_every: 500
   num_workers: 0
   threads: 2
   checkpoint_every: 100
   log_every: 50
   gif_every: 2000
   bf16: false
-  output: /work/main/runs/train-sna-v2/sna-push64.pt
+  output: /work/main/runs/train-sna-v3/sna-push64.pt

@@ -1,4 +1,4 @@
-# vmpc run recipes/sna_expdist.yaml --set task.index=5 --out runs/demo-5
+# vmpc run recipes/sna_expdist.yaml --set predictor.checkpoint=/work/main/runs/train-sna-v3/sna-push64.pt --out runs/demo-v3-05
 vmpc: 1
 name: sna-expdist
 description: SNA + expected-distance cost (paper eq. 3), warm-started CEM over (dx,
@@ -37,7 +37,7 @@ env:
   camera_fovy_deg: 22.0
 predictor:
   type: sna
-  checkpoint: /work/main/checkpoints/sna-push64.pt
+  checkpoint: /work/main/runs/train-sna-v3/sna-push64.pt
 cost:
   type: expected-distance
   final_step_weight: 0.0
