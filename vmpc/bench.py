@@ -414,12 +414,9 @@ def main_bench(recipe, args) -> int:
     """`vmpc bench SUITE_RECIPE [--episodes N] [--workers N] [--out DIR]`."""
     from tqdm import tqdm
 
-    out = getattr(args, "out", None)
     from vmpc.recipe import with_options
 
-    recipe = with_options(recipe, "bench", {"episodes": getattr(args, "episodes", None),
-                                            "workers": getattr(args, "workers", None),
-                                            "out": Path(out) if out else None})
+    recipe = with_options(recipe, "bench", args, ("episodes", "workers"), paths=("out",))
     config: BenchConfig = recipe.config("bench")
     if config.executor == "ray":
         from vmpc.collect import _require_ray

@@ -27,7 +27,7 @@ from pydantic import Field
 
 from vmpc import data
 from vmpc.errors import ConfigError, DataError, RecipeError
-from vmpc.interfaces import ComponentConfig, Env, capability, path_field
+from vmpc.interfaces import ComponentConfig, capability, offers, path_field
 
 log = logging.getLogger("vmpc.collect")
 
@@ -358,7 +358,7 @@ def env_identity(env_section: dict) -> tuple[type, object, dict]:
     validated = registry.validate_params("env", env_type, params)
     identity = {"env": {"type": env_type, **validated.model_dump(mode="json")}}
     env_cls = registry.get_class("env", env_type)
-    if getattr(env_cls, "config_fingerprint", None) not in (None, Env.config_fingerprint):
+    if offers(env_cls, "config_fingerprint"):
         env = env_cls(validated)
         try:
             details = env.config_fingerprint()
@@ -465,13 +465,9 @@ def check_collect_recipe(recipe) -> tuple[CollectConfig, ComponentConfig]:
 
 def main_collect(recipe, args) -> int:
     """`vmpc collect RECIPE [--episodes N] [--workers N] [--out DIR]`."""
-
-    out = getattr(args, "out", None)
     from vmpc.recipe import with_options
 
-    recipe = with_options(recipe, "collect", {"episodes": getattr(args, "episodes", None),
-                                              "workers": getattr(args, "workers", None),
-                                              "out": Path(out) if out else None})
+    recipe = with_options(recipe, "collect", args, ("episodes", "workers"), paths=("out",))
     config, policy = check_collect_recipe(recipe)
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:

@@ -258,6 +258,15 @@ class Env:  # kind "env"; wraps robosuite
         raise NotImplementedError
 
 
+def offers(component, method: str) -> bool:
+    """Whether a component (or component class) implements the optional interface method `method` itself,
+    rather than lacking it or inheriting the interface's default: for a capability that must be known before
+    it is called (building the env to call it, or refusing a probe before any episode runs)."""
+    cls = component if isinstance(component, type) else type(component)
+    owner = next((c for c in cls.__mro__ if method in vars(c)), None)
+    return owner is not None and owner.__module__ != __name__
+
+
 def capability(component, method: str, *args):
     """component.<method>(*args) for an optional capability, None when the component does not offer it
     (the interface's default raises NotImplementedError)."""

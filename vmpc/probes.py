@@ -38,9 +38,9 @@ STAYS_PUT_SEED = HELD_OUT_SEED + 700_000
 
 def _script(env, script: str, steps: int, context_frames: int):
     """seed -> the env's scripted episode `script` (a ScriptedEpisode, None where the layout has no room)."""
-    from vmpc.interfaces import Env
+    from vmpc.interfaces import offers
 
-    if getattr(type(env), "probe_episode", Env.probe_episode) is Env.probe_episode:
+    if not offers(env, "probe_episode"):
         raise VmpcError(f"env '{getattr(env, 'name', '') or type(env).__name__}' has no scripted probe "
                         f"episodes (probe_episode)")
     return lambda seed: env.probe_episode(script, seed, steps, context_frames)

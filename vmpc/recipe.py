@@ -134,13 +134,17 @@ def _line(exc) -> str:
     return str(mark.line + 1) if mark is not None else "?"
 
 
-def with_options(recipe: Recipe, section: str, options: dict) -> Recipe:
-    """`recipe` with a command's options set in `section` (`vmpc collect --episodes 5` gives
-    {"episodes": 5}; None means not given) and validated again, so that the run folder's recipe.yaml says
-    what ran: the one way `--episodes`, `--workers`, `--data`, `--iterations` and `--out` reach a recipe. A
-    Path value is made absolute, against the current directory. Nothing given: `recipe` itself."""
-    given = {key: str(Path(value).resolve()) if isinstance(value, Path) else value
-             for key, value in options.items() if value is not None}
+def with_options(recipe: Recipe, section: str, args, names=(), paths=()) -> Recipe:
+    """`recipe` with a command's options set in `section` (`vmpc collect --episodes 5` sets
+    collect.episodes) and validated again, so that the run folder's recipe.yaml says what ran: the one way
+    `--episodes`, `--workers`, `--data`, `--iterations` and `--out` reach a recipe. Each of `names` and
+    `paths` is read off `args` (absent or None: not given); a path is made absolute, against the current
+    directory. Nothing given: `recipe` itself."""
+    given = {}
+    for name in (*names, *paths):
+        value = getattr(args, name, None)
+        if value is not None:
+            given[name] = str(Path(value).resolve()) if name in paths else value
     if not given:
         return recipe
     data = copy.deepcopy(recipe.data)

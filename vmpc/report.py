@@ -153,7 +153,7 @@ def write_png(path, image: np.ndarray) -> None:
     iio.imwrite(path, image, extension=".png")
 
 
-# --- training windows
+# --- training windows ---------------------------------------------------------------------------------
 
 def designated_pixel(image) -> tuple[int, int]:
     """(row, col) of the most salient pixel of one frame (3, H, W): the largest colour distance from the

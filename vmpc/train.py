@@ -142,11 +142,10 @@ def main_train(recipe, args) -> int:
     """`vmpc train`: returns 0 when training completed, 128 + signal number when stopped by SIGTERM/SIGINT
     (after writing a resumable state)."""
     from vmpc.recipe import section_params, with_options
+
     if "predictor" not in recipe.data:
         raise RecipeError(f"{recipe.path}: predictor: section missing (e.g. `predictor: {{type: sna}}`)")
-    data = getattr(args, "data", None)
-    recipe = with_options(recipe, "train", {"data": Path(data) if data else None,
-                                            "iterations": getattr(args, "iterations", None)})
+    recipe = with_options(recipe, "train", args, ("iterations",), paths=("data",))
     cfg = recipe.config("train")
     out = getattr(args, "out", None)
     resume = bool(getattr(args, "resume", False))
@@ -164,7 +163,7 @@ def main_train(recipe, args) -> int:
         raise RecipeError(f"{recipe.path}: {exc}") from None
     try:
         return train(cfg, lambda: recipe.build("predictor"), predictor_type, section_params(recipe, "predictor"),
-                     lambda: _run_dir(recipe, getattr(args, "out", None), resume, dist), seed=recipe.seed,
+                     lambda: _run_dir(recipe, out, resume, dist), seed=recipe.seed,
                      resume=resume, dist=dist)
     finally:
         dist.close()

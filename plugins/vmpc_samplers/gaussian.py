@@ -65,7 +65,7 @@ class GaussianSampler(ActionSampler):
         std = torch.tensor(step_std, dtype=torch.float32).repeat(steps)
         return mean, torch.diag(std**2)
 
-    def shift(self, raw: Tensor, executed: int, horizon: int) -> tuple[Tensor, int]:  # (Td*dim,) -> (Td*dim,)
+    def shift(self, raw: Tensor, executed: int, horizon: int) -> tuple[Tensor, int]:  # (Td*dim,) -> (Td*dim,), int
         """Drop the distinct steps `executed` actions have used up and append initial-mean steps; also
         returns the actions executed of the (new) first step, which a distinct step of `repeat` actions
         still holds for the rest of (1 of 3 repeats executed: nothing dropped, 1 left over). Values beyond

@@ -1,6 +1,7 @@
 """Recipe validation: two stages, one-line errors naming file and key, exit status 2, nothing executed."""
 
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
@@ -99,13 +100,14 @@ def test_command_options_set_a_core_section_and_are_validated(tmp_path, monkeypa
     path = tmp_path / "c.yaml"
     path.write_text("vmpc: 1\ncollect: {episodes: 10, workers: 2}\n")
     monkeypatch.chdir(tmp_path)
-    recipe = with_options(load_recipe(path), "collect", {"episodes": 3, "workers": None, "out": Path("d: x")})
+    args = SimpleNamespace(episodes=3, workers=None, out="d: x")
+    recipe = with_options(load_recipe(path), "collect", args, ("episodes", "workers"), paths=("out",))
     config = recipe.config("collect")
     assert (config.episodes, config.workers) == (3, 2)  # None: not given on the command line
     assert config.out == str(tmp_path / "d: x")  # a path option is absolute, and taken as it is (no YAML)
-    assert with_options(load_recipe(path), "collect", {"episodes": None}).config("collect").episodes == 10
+    assert with_options(load_recipe(path), "collect", SimpleNamespace(), ("episodes",)).config("collect").episodes == 10
     with pytest.raises(RecipeError, match=r"c.yaml: collect.episodes: .*greater than or equal to 1"):
-        with_options(load_recipe(path), "collect", {"episodes": 0})
+        with_options(load_recipe(path), "collect", SimpleNamespace(episodes=0), ("episodes",))
 
 
 def test_components_follow_the_top_level_device_unless_they_set_their_own(tmp_path):

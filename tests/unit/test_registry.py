@@ -128,3 +128,23 @@ def test_help_and_list_do_not_even_import_torch(argv, root):
 
 def test_kinds_are_the_design_kinds():
     assert KINDS == ("predictor", "cost", "sampler", "optimizer", "env")
+
+
+def test_offers_tells_an_implemented_optional_method_from_the_interface_default():
+    from vmpc.interfaces import Env, offers
+
+    class Plain(Env):
+        name = "plain"
+
+    class Probing(Plain):
+        def probe_episode(self, script, seed, steps, context_frames):
+            return None
+
+    class Foreign:  # duck-typed, outside the interfaces
+        def config_fingerprint(self):
+            return {}
+
+    assert not offers(Plain, "probe_episode") and not offers(Plain, "config_fingerprint")
+    assert offers(Probing, "probe_episode") and offers(Probing(), "probe_episode")
+    assert not offers(Probing, "config_fingerprint")  # inherited from Env: the default
+    assert offers(Foreign, "config_fingerprint") and not offers(Foreign, "probe_episode")
