@@ -16,9 +16,12 @@ import logging
 import multiprocessing
 import os
 import re
+import select
 import signal
-import sys
+import threading
 import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Literal
 
@@ -128,16 +131,28 @@ _RUNNER_ERROR: BaseException | None = None
 
 def _die_with_parent(main_pid: int) -> None:
     """A pool worker must not outlive a collection killed with SIGKILL (it would still be simulating when
-    the rerun starts). Its parent is the fork server, which exits when the main process dies."""
-    if sys.platform.startswith("linux"):
-        import ctypes
-
-        PR_SET_PDEATHSIG = 1
-        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    the rerun starts). Its parent is the fork server, which lives on while any worker does, so each worker
+    watches the main process itself and exits the moment it is gone."""
     try:
-        os.kill(main_pid, 0)
-    except ProcessLookupError:  # the main process died before prctl took effect
+        handle = os.pidfd_open(main_pid)  # Linux: readable once the process has exited
+    except ProcessLookupError:  # the main process died before the worker started
         os._exit(1)
+    except (AttributeError, OSError):  # no pidfd here: poll instead
+        handle = None
+    threading.Thread(target=_exit_when_gone, args=(main_pid, handle), daemon=True,
+                     name="vmpc-watch-main").start()
+
+
+def _exit_when_gone(main_pid: int, handle: int | None) -> None:
+    if handle is not None:
+        select.select([handle], [], [])
+        os._exit(1)
+    while True:
+        time.sleep(0.5)
+        try:
+            os.kill(main_pid, 0)
+        except ProcessLookupError:
+            os._exit(1)
 
 
 def _init_worker(main_pid: int, env_cls: type, env_config, config: CollectConfig, policy) -> None:
@@ -146,7 +161,7 @@ def _init_worker(main_pid: int, env_cls: type, env_config, config: CollectConfig
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     try:
         _RUNNER = EpisodeRunner(env_cls, env_config, config, policy)
-    except BaseException as exc:  # a failing initializer makes Pool respawn forever; report it per task
+    except BaseException as exc:  # reported per task, with the env's own error, not as a broken pool
         _RUNNER_ERROR = exc
 
 
@@ -193,8 +208,29 @@ def episode_results(env_cls: type, env_config, config: CollectConfig, seeds: lis
         # torch and vmpc once, so workers start fast.
         ctx = multiprocessing.get_context("forkserver")
         ctx.set_forkserver_preload(["vmpc.collect"])
-        with ctx.Pool(workers, _init_worker, (os.getpid(), env_cls, env_config, config, policy)) as pool:
-            yield pool.imap_unordered(_run_in_worker, seeds, chunksize=1)
+        # An executor, not multiprocessing.Pool: a worker that dies (killed, out of memory) breaks the
+        # executor and ends the collection with an error, where a Pool would replace the worker and wait
+        # forever for the episode it had.
+        pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker,
+                                   initargs=(os.getpid(), env_cls, env_config, config, policy))
+        try:
+            yield _in_completion_order(pool, seeds, config.out)
+        finally:
+            pool.shutdown(wait=False, cancel_futures=True)
+
+
+class WorkerLost(DataError):
+    """A collection worker process died; the episodes already finished are kept."""
+
+
+def _in_completion_order(pool: ProcessPoolExecutor, seeds: list[int], out):
+    futures = [pool.submit(_run_in_worker, seed) for seed in seeds]
+    try:
+        for future in as_completed(futures):
+            yield future.result()
+    except BrokenProcessPool:
+        raise WorkerLost(f"{out}: a collection worker died (killed, or out of memory); the finished episodes "
+                         f"are kept: run the same command again to collect the rest") from None
 
 
 # ------------------------------------------------------------------------------------------ the folder
@@ -407,7 +443,7 @@ def collect(env_section: dict, config: CollectConfig, *, progress: bool = True, 
                         arrivals_s.append(time.perf_counter() - start)
                         bar.update(1)
                         bar.set_postfix(dropped=len(dropped), refresh=False)
-                except KeyboardInterrupt:  # Ctrl-C or SIGTERM: keep what is finished, then stop
+                except (KeyboardInterrupt, WorkerLost):  # Ctrl-C, SIGTERM, a lost worker: keep what is finished
                     if buffer:
                         folder.add_shard(buffer, config.compression)
                     raise

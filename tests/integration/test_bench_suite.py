@@ -8,6 +8,7 @@ import os
 from pathlib import Path
 
 import pytest
+from conftest import run_vmpc
 
 from vmpc.cli import main
 
@@ -36,12 +37,10 @@ def test_random_baseline_bench_in_two_workers(tmp_path, monkeypatch):
     assert (out / "episodes" / "random" / "000.json").stat().st_mtime_ns == before
 
 
-def test_ray_executor_gives_the_same_episodes(tmp_path, monkeypatch):
-    """`executor: ray` on a local Ray instance: the same records as a run in this process (episodes are pure
-    functions of the recipes and the task index)."""
-    import ray
-
-    monkeypatch.setenv("MUJOCO_GL", os.environ.get("MUJOCO_GL", "egl"))
+def test_ray_executor_gives_the_same_episodes(tmp_path):
+    """`executor: ray` on a local Ray instance: the same records as a run in one process (episodes are pure
+    functions of the recipes and the task index). Both run as the real command in a fresh interpreter, so
+    this test process never holds Ray's threads (which outlive ray.shutdown()) when later tests fork."""
     outs = {}
     for executor, workers in (("multiprocessing", 1), ("ray", 2)):
         suite = tmp_path / f"{executor}.yaml"
@@ -49,11 +48,8 @@ def test_ray_executor_gives_the_same_episodes(tmp_path, monkeypatch):
             "suite": "push-seen", "workers": workers, "executor": executor, "overrides": ["mpc.steps=2"],
             "methods": {"random": str(ROOT / "recipes" / "random.yaml")}}}))
         outs[executor] = tmp_path / executor
-        try:
-            assert main(["bench", str(suite), "--out", str(outs[executor]), "--episodes", "2"]) == 0
-        finally:
-            if executor == "ray":
-                ray.shutdown()
+        done = run_vmpc("bench", suite, "--out", outs[executor], "--episodes", "2")
+        assert done.returncode == 0, done.stderr[-2000:]
     for i in range(2):
         a, b = (json.loads((outs[e] / "episodes" / "random" / f"{i:03d}.json").read_text()) for e in outs)
         assert a["task"] == b["task"] and a["metrics"] == b["metrics"]

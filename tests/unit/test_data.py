@@ -20,7 +20,7 @@ from pydantic import Field
 from vmpc_envs.random_policy import PolicyConfig, PushPolicy
 
 from vmpc import data, registry
-from vmpc.collect import CollectConfig, collect, main_collect, random_policy_config
+from vmpc.collect import CollectConfig, WorkerLost, collect, main_collect, random_policy_config
 from vmpc.errors import ConfigError, DataError, RecipeError
 from vmpc.interfaces import ComponentConfig, Env, Observation
 from vmpc.recipe import load_recipe
@@ -42,11 +42,18 @@ class FakePushEnv(Env):
         objects: list[str] = ["cube"]
         unstable_seeds: list[int] = Field(default_factory=list, description="seeds that blow up at step 2")
         step_delay_s: float = 0.0
+        crash_seed: int | None = Field(None, description="a worker process dies on this seed, once: when "
+                                                         "crash_marker does not exist yet (it then makes it)")
+        crash_marker: str | None = None
 
     def __init__(self, config):
         self.config = config
 
     def reset(self, seed=None, task=None):
+        marker = self.config.crash_marker
+        if seed == self.config.crash_seed and not os.path.exists(marker):
+            Path(marker).touch()
+            os._exit(1)  # as a worker killed by the kernel would: no exception, no cleanup
         rng = np.random.default_rng(seed)
         self.seed, self.t, self.lifted = seed, 0, 0
         self.ee = np.array([*rng.uniform(-0.15, 0.15, 2), 0.1])
@@ -258,22 +265,31 @@ def test_check_dataset_statistics_and_cli_exit_path(tmp_path, capsys):
     assert str(tmp_path / "shard-00001.h5") in str(err.value) and "\n" not in str(err.value)
 
 
+_FORKED: dict = {}  # what a forked child inherits as it is (a Pool's task arguments would be pickled)
+
+
 def test_dataset_reopens_files_in_a_forked_process_and_pickles_without_handles(tmp_path):
     write_dataset(tmp_path, [[1, 2]])
     ds = data.open_dataset(tmp_path)
     parent_seed = ds.read_episode(0)["seed"]  # the parent now holds an open h5py handle
     assert len(ds._files) == 1
-    with multiprocessing.get_context("fork").Pool(1) as pool:
-        child = pool.apply(_read_in_child, (ds,))
-    assert child == (parent_seed, 2, True)
+    _FORKED["ds"] = ds
+    try:
+        with multiprocessing.get_context("fork").Pool(1) as pool:
+            child = pool.apply(_read_in_child)
+    finally:
+        _FORKED.clear()
+    assert child == (parent_seed, 2, 1, True)
+    assert ds.read_episode(1)["seed"] == 2  # the parent's own handle still works
     clone = pickle.loads(pickle.dumps(ds))
     assert clone._files == {} and clone.read_episode(1)["seed"] == 2
 
 
-def _read_in_child(ds):
-    inherited = dict(ds._files)
+def _read_in_child():
+    ds = _FORKED["ds"]
+    inherited = dict(ds._files)  # the parent's handle, inherited with the fork
     seeds = ds.read_episode(0)["seed"], ds.read_episode(1)["seed"]
-    return (*seeds, all(ds._files[p] is not h for p, h in inherited.items()))
+    return (*seeds, len(inherited), all(ds._files[p] is not h for p, h in inherited.items()))
 
 
 # --------------------------------------------------------------------------------------------- policy
@@ -325,7 +341,8 @@ def test_collection_with_two_workers_keeps_every_stable_seed_once(tmp_path):
     assert ds.manifest["dropped"] == {"count": 1, "reasons": {"object left the table": 1},
                                       "seeds": {"12": "object left the table (step 2)"}}
     assert ds.manifest["env"] == {"type": "fake-push", "image_size": 16, "objects": ["cube"],
-                                  "unstable_seeds": [12], "step_delay_s": 0.0}
+                                  "unstable_seeds": [12], "step_delay_s": 0.0, "crash_seed": None,
+                                  "crash_marker": None}
     assert ds.manifest["env_details"] == {"catalogue": {"cube": {"size_m": 0.04}}}
     # an episode is a function of its seed: one in-process worker gives the same arrays
     collect(env, config(tmp_path / "one", workers=1, episodes_per_shard=5), progress=False)
@@ -339,6 +356,19 @@ def test_collection_with_two_workers_keeps_every_stable_seed_once(tmp_path):
     assert first["image"].shape == (5, 16, 16, 3) and first["actions"].shape == (5, 3)
     np.testing.assert_allclose(first["state"][1:, :2] - first["state"][:-1, :2], first["actions"][:-1, :2],
                                atol=1e-6)  # frame t+1 shows the outcome of action t
+
+
+def test_a_worker_that_dies_ends_the_collection_with_an_error_and_a_rerun_finishes_it(tmp_path):
+    env = {**ENV, "crash_seed": 13, "crash_marker": str(tmp_path / "crashed")}
+    cfg = config(tmp_path / "out", workers=2, episodes_per_shard=1)
+    with pytest.raises(WorkerLost, match=r"out: a collection worker died .* run the same command again"):
+        collect(env, cfg, progress=False)
+    assert (tmp_path / "crashed").exists()
+    before = data.open_dataset(tmp_path / "out").seeds  # what finished before the crash is in shards
+    assert 13 not in before and set(before) < set(range(10, 16))
+    again = collect(env, cfg, progress=False)  # the marker now exists: the same command finishes
+    assert again["skipped"] == len(before) and again["collected"] == 6 - len(before)
+    assert data.open_dataset(tmp_path / "out").seeds == list(range(10, 16))
 
 
 def test_rerun_skips_done_and_dropped_seeds_and_extends(tmp_path):
