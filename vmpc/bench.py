@@ -32,6 +32,7 @@ from pydantic import Field, field_validator
 from vmpc.errors import ConfigError, RecipeError, VmpcError
 from vmpc.files import write_json_atomic  # a killed bench leaves a finished episode or none
 from vmpc.interfaces import ComponentConfig, path_field
+from vmpc.workers import completed, process_pool
 
 METRICS = ("final_distance_px", "improvement_px", "stationary_improvement_px")
 GAP = "final_pixel_gap_px"  # per method: mean over episodes of the exploitation gap (episodes that measured it)
@@ -157,9 +158,9 @@ def _init_worker(parent_pid: int, threads: int) -> None:
 
     import torch
 
-    from vmpc.collect import _die_with_parent
+    from vmpc.workers import die_with_parent
 
-    _die_with_parent(parent_pid)
+    die_with_parent(parent_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     torch.set_num_threads(threads)  # workers share the cores instead of each claiming all of them
 
@@ -221,8 +222,13 @@ def run_jobs(jobs: list[dict], workers: int, executor: str = "multiprocessing"):
 
     threads = max(1, (os.cpu_count() or 1) // workers)
     ctx = multiprocessing.get_context("spawn")
-    with ctx.Pool(workers, _init_worker, (os.getpid(), threads)) as pool:
-        yield from pool.imap_unordered(run_job, jobs, chunksize=1)
+    executor = process_pool(ctx, workers, _init_worker, (os.getpid(), threads))
+    try:
+        yield from completed(executor, run_job, jobs, "a benchmark worker died (killed, or out of memory); the "
+                                                      "finished episodes are kept: run the same command again "
+                                                      "to run the rest")
+    finally:
+        executor.shutdown(wait=False, cancel_futures=True)
 
 
 # --- results ------------------------------------------------------------------------------------------

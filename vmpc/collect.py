@@ -16,12 +16,8 @@ import logging
 import multiprocessing
 import os
 import re
-import select
 import signal
-import threading
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Literal
 
@@ -29,8 +25,9 @@ import numpy as np
 from pydantic import Field
 
 from vmpc import data
-from vmpc.errors import ConfigError, DataError, RecipeError
+from vmpc.errors import ConfigError, DataError, RecipeError, WorkerLost
 from vmpc.interfaces import ComponentConfig, capability, offers, path_field
+from vmpc.workers import completed, die_with_parent, process_pool
 
 log = logging.getLogger("vmpc.collect")
 
@@ -129,35 +126,9 @@ _RUNNER: EpisodeRunner | None = None
 _RUNNER_ERROR: BaseException | None = None
 
 
-def _die_with_parent(main_pid: int) -> None:
-    """A pool worker must not outlive a collection killed with SIGKILL (it would still be simulating when
-    the rerun starts). Its parent is the fork server, which lives on while any worker does, so each worker
-    watches the main process itself and exits the moment it is gone."""
-    try:
-        handle = os.pidfd_open(main_pid)  # Linux: readable once the process has exited
-    except ProcessLookupError:  # the main process died before the worker started
-        os._exit(1)
-    except (AttributeError, OSError):  # no pidfd here: poll instead
-        handle = None
-    threading.Thread(target=_exit_when_gone, args=(main_pid, handle), daemon=True,
-                     name="vmpc-watch-main").start()
-
-
-def _exit_when_gone(main_pid: int, handle: int | None) -> None:
-    if handle is not None:
-        select.select([handle], [], [])
-        os._exit(1)
-    while True:
-        time.sleep(0.5)
-        try:
-            os.kill(main_pid, 0)
-        except ProcessLookupError:
-            os._exit(1)
-
-
 def _init_worker(main_pid: int, env_cls: type, env_config, config: CollectConfig, policy) -> None:
     global _RUNNER, _RUNNER_ERROR
-    _die_with_parent(main_pid)
+    die_with_parent(main_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     try:
         _RUNNER = EpisodeRunner(env_cls, env_config, config, policy)
@@ -208,29 +179,14 @@ def episode_results(env_cls: type, env_config, config: CollectConfig, seeds: lis
         # torch and vmpc once, so workers start fast.
         ctx = multiprocessing.get_context("forkserver")
         ctx.set_forkserver_preload(["vmpc.collect"])
-        # An executor, not multiprocessing.Pool: a worker that dies (killed, out of memory) breaks the
-        # executor and ends the collection with an error, where a Pool would replace the worker and wait
-        # forever for the episode it had.
-        pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker,
-                                   initargs=(os.getpid(), env_cls, env_config, config, policy))
+        # A worker that dies ends the collection with WorkerLost (vmpc.workers), not a wait forever.
+        executor = process_pool(ctx, workers, _init_worker, (os.getpid(), env_cls, env_config, config, policy))
         try:
-            yield _in_completion_order(pool, seeds, config.out)
+            yield completed(executor, _run_in_worker, seeds,
+                            f"{config.out}: a collection worker died (killed, or out of memory); the finished "
+                            f"episodes are kept: run the same command again to collect the rest")
         finally:
-            pool.shutdown(wait=False, cancel_futures=True)
-
-
-class WorkerLost(DataError):
-    """A collection worker process died; the episodes already finished are kept."""
-
-
-def _in_completion_order(pool: ProcessPoolExecutor, seeds: list[int], out):
-    futures = [pool.submit(_run_in_worker, seed) for seed in seeds]
-    try:
-        for future in as_completed(futures):
-            yield future.result()
-    except BrokenProcessPool:
-        raise WorkerLost(f"{out}: a collection worker died (killed, or out of memory); the finished episodes "
-                         f"are kept: run the same command again to collect the rest") from None
+            executor.shutdown(wait=False, cancel_futures=True)
 
 
 # ------------------------------------------------------------------------------------------ the folder

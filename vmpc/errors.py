@@ -31,3 +31,7 @@ class CheckpointError(VmpcError):
 
 class DataError(VmpcError):
     """A dataset that is missing, corrupt, or of another env configuration."""
+
+
+class WorkerLost(VmpcError):
+    """A worker process died (killed, out of memory); what finished before it is kept."""

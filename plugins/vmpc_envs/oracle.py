@@ -11,7 +11,7 @@ the MPC loop tracks true pixels. Frames are rendered only when asked for (the ch
 Candidates are rolled out by a small pool of persistent worker processes, each with its own simulator built
 from the env's config; a job carries the saved state (physics, controller goals, lift countdown, scene) and a
 chunk of action sequences, and returns object positions per step. `workers: 0` or `1` rolls out in process,
-and so does an oracle inside a daemonic process (a `vmpc bench` worker), which may not start processes.
+and so does an oracle inside a pool worker (of `vmpc bench`), where the cores are already shared out.
 
 Importing this module imports neither robosuite nor mujoco (the workers' envs import them when built).
 """
@@ -29,6 +29,7 @@ from pydantic import Field
 from vmpc.errors import ConfigError
 from vmpc.interfaces import ComponentConfig, Prediction, VideoPredictor
 from vmpc.pixel_maps import expected_positions, point_maps
+from vmpc.workers import in_worker, mapped, process_pool
 
 
 class SimOracle(VideoPredictor):
@@ -60,10 +61,8 @@ class SimOracle(VideoPredictor):
             raise ConfigError("env.type", f"env '{getattr(env, 'name', type(env).__name__)}' cannot save and "
                                           f"restore its simulator state, which predictor 'sim-oracle' needs")
         self._env, self._objects = env, list(task.objects)
-        import multiprocessing
-
-        # a daemonic process (a `vmpc bench` pool worker) may not start processes: roll out in it instead
-        if self.config.workers > 1 and not multiprocessing.current_process().daemon:
+        # in a pool worker (of `vmpc bench`), roll out in the worker itself
+        if self.config.workers > 1 and not in_worker():
             self._ensure_pool(env)
 
     def forward(self, images, states, actions, pixel_dists=None, *, ground_truth=None, sampling_prob=0.0,
@@ -95,7 +94,8 @@ class SimOracle(VideoPredictor):
             return np.stack([self._designated_positions(self._env.rollout(plan)) for plan in plans])
         state = self._env.save_state()
         chunks = np.array_split(plans, min(self.config.workers, len(plans)))
-        results = self._pool.map(_worker_rollouts, [(state, chunk) for chunk in chunks])
+        results = mapped(self._pool, _worker_rollouts, [(state, chunk) for chunk in chunks],
+                         "sim-oracle: a roll-out worker died (killed, or out of memory)")
         return np.concatenate([[self._designated_positions(objects) for objects in result]
                                for result in results])
 
@@ -128,17 +128,20 @@ class SimOracle(VideoPredictor):
 
         # spawn, not fork: this process holds a simulator with a GL context (and maybe CUDA)
         ctx = multiprocessing.get_context("spawn")
-        self._pool = ctx.Pool(self.config.workers, _init_worker, (os.getpid(), env.name, key[1]))
+        self._pool = process_pool(ctx, self.config.workers, _init_worker, (os.getpid(), env.name, key[1]))
         self._pool_key = key
-        self._finalizer = weakref.finalize(self, self._pool.terminate)
+        self._finalizer = weakref.finalize(self, _stop, self._pool)
 
     def close(self) -> None:
         """Stop the worker processes (a later attach() starts new ones)."""
         if self._pool is not None:
             self._finalizer.detach()
-            self._pool.terminate()
-            self._pool.join()
+            _stop(self._pool)
             self._pool = self._pool_key = None
+
+
+def _stop(executor) -> None:
+    executor.shutdown(wait=True, cancel_futures=True)
 
 
 _WORKER_ENV = None
@@ -148,10 +151,10 @@ def _init_worker(parent_pid: int, env_name: str, config_json: str) -> None:
     import signal
 
     from vmpc import registry
-    from vmpc.collect import _die_with_parent
+    from vmpc.workers import die_with_parent
 
     global _WORKER_ENV
-    _die_with_parent(parent_pid)
+    die_with_parent(parent_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     torch.set_num_threads(1)
     _WORKER_ENV = registry.create("env", env_name, json.loads(config_json))

@@ -20,8 +20,8 @@ from pydantic import Field
 from vmpc_envs.random_policy import PolicyConfig, PushPolicy
 
 from vmpc import data, registry
-from vmpc.collect import CollectConfig, WorkerLost, collect, main_collect, random_policy_config
-from vmpc.errors import ConfigError, DataError, RecipeError
+from vmpc.collect import CollectConfig, collect, main_collect, random_policy_config
+from vmpc.errors import ConfigError, DataError, RecipeError, WorkerLost
 from vmpc.interfaces import ComponentConfig, Env, Observation
 from vmpc.recipe import load_recipe
 

@@ -1,0 +1,42 @@
+"""vmpc.workers: a pool whose lost worker is an error, and workers that know they are workers."""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+
+import pytest
+
+from vmpc.errors import WorkerLost
+from vmpc.workers import completed, die_with_parent, in_worker, mapped, process_pool
+
+
+def _square_or_die(x: int) -> int:
+    if x == 3:
+        os._exit(1)  # as a worker killed by the kernel: no exception reaches the parent
+    return x * x
+
+
+def _whoami(_) -> tuple[bool, int]:
+    return in_worker(), os.getpid()
+
+
+@pytest.fixture
+def executor():
+    pool = process_pool(multiprocessing.get_context("spawn"), 2, die_with_parent, (os.getpid(),))
+    yield pool
+    pool.shutdown(wait=True, cancel_futures=True)
+
+
+def test_results_arrive_in_completion_order_or_in_order_and_workers_know_they_are_workers(executor):
+    assert sorted(completed(executor, _square_or_die, [0, 1, 2, 4], "lost")) == [0, 1, 4, 16]
+    assert mapped(executor, _square_or_die, [4, 2, 1], "lost") == [16, 4, 1]
+    flags = mapped(executor, _whoami, range(4), "lost")
+    assert all(flag for flag, _ in flags) and os.getpid() not in {pid for _, pid in flags}
+    assert not in_worker()
+
+
+@pytest.mark.parametrize("collect", [completed, mapped])
+def test_a_worker_that_dies_is_an_error_not_a_wait(executor, collect):
+    with pytest.raises(WorkerLost, match=r"^out: a worker died$"):
+        list(collect(executor, _square_or_die, range(6), "out: a worker died"))
