@@ -25,6 +25,7 @@ class PlanRecord:
     cost: float | None = None  # the cost of the chosen plan
     true_pixels: np.ndarray | None = None  # (T, P, 2) the designated pixels when the plan runs in the simulator
     true_cost: float | None = None  # the cost on one-hot maps at true_pixels
+    tracked: np.ndarray | None = None  # (P,) bool: the next P_0 came from the camera's match (vmpc.tracking)
 
 
 @dataclass

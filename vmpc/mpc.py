@@ -8,7 +8,8 @@ One episode:
      The designated pixels are given in the reset image; a zero action does not move the objects.
   2. P_0 is one-hot at the designated pixels at the first real step; at every later step it is the chosen
      plan's prediction for the frame that was actually reached (the 1-step-ahead prediction when one action
-     is executed per plan), the carry-over of the paper.
+     is executed per plan), the carry-over of the paper; with `pixel_tracking: appearance` that map is
+     corrected by what the camera shows (vmpc.tracking).
   3. Plan: objective(actions (n, T, A)) -> predictor -> pixel_dists (n, T, P, H, W) -> cost(., goals) (n,).
      The optimizer returns the best sequence (T, A); `execute_steps` of it are executed (1 in the paper; set
      it to the sampler's repeat to execute a whole repeated block), then the loop replans. An env with
@@ -65,6 +66,10 @@ class MpcConfig(ComponentConfig):
                             "distribution (the baseline; needs no predictor, cost or optimizer); expert: the "
                             "env's scripted pusher that reads the true state (a reference; env.expert_action)")
     execute_steps: int = Field(1, ge=1, description="actions of each plan executed before replanning")
+    pixel_tracking: Literal["model", "appearance"] = Field(
+        "model", description="how P_0 follows the designated pixels between replannings: model: the chosen "
+                             "plan's predicted map (the paper); appearance: that map corrected by matching each "
+                             "pixel's first-frame patch in the frame reached (vmpc.tracking)")
     context: Literal["zero-actions", "repeat"] = Field(
         "zero-actions", description="how the predictor's context frames are filled at the start")
     exploitation_gap: bool | None = Field(
@@ -343,6 +348,12 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
     p0 = torch.from_numpy(one_hot_pixels(task.designated, obs.image.shape[:2])).to(device)  # (P, H, W)
     moving = ~task.stationary
     plans, timing = [], []
+    tracker = None
+    if planning and mpc.pixel_tracking == "appearance":
+        from vmpc.tracking import AppearanceTracker
+
+        tracker = AppearanceTracker()
+        tracker.start(track.frames[0], task.designated)  # the designated pixels are given in the reset image
     gap = _GapRecorder(env, track, cost, goals, obs.image.shape[:2]) if _gap_enabled(env, mpc) else None
     project = getattr(env, "feasible_actions", None)
     bar = tqdm(total=mpc.steps, desc=f"{task.name} {mpc.policy}", unit="step", disable=not progress,
@@ -373,7 +384,10 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
             track.add(env.step(action), action)
         clock.seconds["env_s"] = time.perf_counter() - env_start
         if planning:  # carry-over: the plan's prediction of the frame just reached is the next P_0
-            p0 = torch.from_numpy(plan.pixel_dists[executed - 1]).to(device)  # (P, H, W)
+            carried = torch.from_numpy(plan.pixel_dists[executed - 1]).to(device)  # (P, H, W)
+            if tracker is not None:  # ... unless the camera shows where the designated pixels are
+                carried, plan.tracked = tracker.correct(track.frames[-1], carried, p0)
+            p0 = carried
             getattr(optimizer, "advance", lambda n: None)(executed)  # a warm start shifts the plan it carries
         # A plan's seconds are spread over the steps it executed, so every step has one timing entry.
         timing.extend({k: v / executed for k, v in clock.seconds.items()} for _ in range(executed))
@@ -392,6 +406,9 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
     episode.metrics = episode_metrics(task.designated, task.goals, true_pixels[-1])
     if gap is not None:
         episode.metrics["exploitation"] = gap.summary()
+    if tracker is not None:  # how often the camera's match replaced the model's carried map
+        tracked = np.stack([p.tracked for p in plans if p.tracked is not None])  # (replannings, P)
+        episode.metrics["tracking"] = {"method": "appearance", "matched_fraction": float(tracked.mean())}
     return episode
 
 
