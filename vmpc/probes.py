@@ -101,18 +101,33 @@ def predict_maps(predictor, episode: ScriptedEpisode, context_frames: int) -> np
     return predict(predictor, episode.frames[:c0], episode.states[:c0], episode.actions, p0)
 
 
-def closed_loop_maps(predictor, episode: ScriptedEpisode, context_frames: int) -> np.ndarray:
+def closed_loop_maps(predictor, episode: ScriptedEpisode, context_frames: int, tracked: bool = False) -> np.ndarray:
     """Closed loop, as replanning after every step sees it (vmpc/mpc.py): for each frame t = C0-1 .. T-1 the
     predictor gets the real frames t-C0+1 .. t with their states, the actions from t-C0+1 to the one executed
     at t, and P_0 = the map it predicted for frame t at the previous step (the one-hot designated pixel at
     the first); -> its maps (T', H, W) for frames C0 .. T. Later actions are left out: a prediction of frame
-    t+1 does not depend on them."""
+    t+1 does not depend on them. `tracked`: each carried map is first corrected with the real frame t+1, as
+    `mpc.pixel_tracking: appearance` does (vmpc.tracking); the maps returned are those corrected ones."""
     c0 = context_frames
     p0 = _one_hot(designated_pixel(episode, c0), episode.frames.shape[1:3])
+    tracker = None
+    if tracked:
+        import torch
+
+        from vmpc.tracking import AppearanceTracker
+
+        tracker = AppearanceTracker()
+        tracker.start(episode.frames[c0 - 1], designated_pixel(episode, c0)[None])
     maps = []
     for t in range(c0 - 1, len(episode.actions)):
         window = slice(t - c0 + 1, t + 1)
-        p0 = predict(predictor, episode.frames[window], episode.states[window], episode.actions[window], p0)[0]
+        predicted = predict(predictor, episode.frames[window], episode.states[window], episode.actions[window],
+                            p0)[0]
+        if tracker is not None:
+            corrected, _ = tracker.correct(episode.frames[t + 1], torch.from_numpy(predicted)[None],
+                                           torch.from_numpy(p0)[None])
+            predicted = corrected[0].numpy()
+        p0 = predicted
         maps.append(p0)  # carried over to the next step
     return np.stack(maps)
 
@@ -162,7 +177,7 @@ def follow(predictor, env, episodes=8, steps=14, min_motion_px=2.0, margin_px=1.
     return summary
 
 
-STAYS_PUT_MODES = ("open_loop", "closed_loop")
+STAYS_PUT_MODES = ("open_loop", "closed_loop", "closed_loop_tracked")
 
 
 def drift_summary(rows: list, mode: str) -> dict:
@@ -198,7 +213,8 @@ def stays_put(predictor, env, episodes=8, steps=14, max_motion_mm=1.0, seed=STAY
                                                               axis=-1).max()),
                "hidden_steps": int((~episode.visible[c0:]).sum())}  # predicted frames the arm hides it in
         for mode, maps in (("open_loop", predict_maps(predictor, episode, c0)),
-                           ("closed_loop", closed_loop_maps(predictor, episode, c0))):
+                           ("closed_loop", closed_loop_maps(predictor, episode, c0)),
+                           ("closed_loop_tracked", closed_loop_maps(predictor, episode, c0, tracked=True))):
             drift = drift_px(maps, reference)
             row[mode] = {"drift_px": drift.tolist(), "worst_px": float(drift.max())}
         rows.append(row)
@@ -263,12 +279,12 @@ def occlusion_plot(results: dict, path) -> None:
 
 def stays_put_plot(results: dict, path) -> None:
     """Mean drift of the designated pixel's expected position per predicted step, one colour per predictor:
-    open loop solid, closed loop dashed."""
+    open loop solid, closed loop dashed, closed loop with appearance tracking dotted."""
     # one line per predictor and mode: the legend goes beside the axes
     with _step_plot(path, "drift of the expected position (px)", width_in=9.0, fontsize=7, loc="upper left",
                     bbox_to_anchor=(1.01, 1.0)) as ax:
         for i, (name, res) in enumerate(results.items()):
-            for mode, style in zip(STAYS_PUT_MODES, ("-", "--"), strict=True):
+            for mode, style in zip(STAYS_PUT_MODES, ("-", "--", ":"), strict=True):
                 drift = res[mode]["mean_drift_px"]
                 ax.plot(np.arange(1, len(drift) + 1), drift, style, color=f"C{i}", marker="o", ms=3,
                         label=f"{name} ({mode.replace('_', ' ')})")

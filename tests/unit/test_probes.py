@@ -73,6 +73,17 @@ def test_closed_loop_carries_the_one_step_prediction_over():
     np.testing.assert_allclose(maps.sum((1, 2)), 1.0, atol=1e-6)
 
 
+def test_closed_loop_tracked_keeps_the_map_on_an_object_the_model_moves_away():
+    episode = fake_episode(steps=6)
+    episode.frames[:] = (235, 235, 225)  # a plain table with a blue square on the designated pixel (10, 8)
+    episode.frames[:, 8:13, 6:11] = (25, 75, 240)
+    maps = probes.closed_loop_maps(ShiftPredictor(2), episode, 2, tracked=True)
+    assert maps.shape == (5, SIZE, SIZE)
+    # untracked: 2, 4, 6, ...; tracked: within the square's plain face, where every 3 x 3 patch matches
+    np.testing.assert_allclose(probes.drift_px(maps, episode.pixels[2:]), 0.0, atol=1.0)
+    np.testing.assert_allclose(maps.sum((1, 2)), 1.0, atol=1e-5)
+
+
 def test_drift_summary():
     rows = [{"seed": s, "m": {"worst_px": w, "drift_px": [w / 2, w]}} for s, w in ((5, 1.0), (6, 3.0), (7, 2.0))]
     summary = probes.drift_summary(rows, "m")
@@ -114,9 +125,10 @@ def test_stays_put_skips_touched_and_hidden_objects(tmp_path):
     assert [r["seed"] for r in result["episodes"]] == [32, 35]
     assert result["skipped_seeds"] == [30, 31, 33, 34]
     assert result["predicted_steps"] == 4
-    for mode in probes.STAYS_PUT_MODES:
+    for mode in ("open_loop", "closed_loop"):  # (frames of one colour: nothing for tracking to match)
         assert result[mode]["mean_worst_px"] == pytest.approx(4.0)  # 1 px per step, worst at the last
         assert result[mode]["mean_drift_px"] == pytest.approx([1, 2, 3, 4])
+    assert len(result["closed_loop_tracked"]["mean_drift_px"]) == 4
     assert all(r["object_moved_mm"] < 1.0 and r["hidden_steps"] == 0 for r in result["episodes"])
 
 
