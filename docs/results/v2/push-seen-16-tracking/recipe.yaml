@@ -1,0 +1,18 @@
+# vmpc bench recipes/bench/push-seen.yaml --episodes 16 --set bench.out=runs/bench/track-seen16 --set 'bench.methods={sna-track: {recipe: recipes/sna_expdist.yaml, overrides: [mpc.pixel_tracking=appearance]}}'
+vmpc: 1
+name: bench-push-seen
+description: 'Table 1, seen objects: 20 single-object pushes; random, expert and oracle
+  references, and SNA'
+bench:
+  suite: push-seen
+  methods:
+    sna-track:
+      recipe: recipes/sna_expdist.yaml
+      overrides:
+      - mpc.pixel_tracking=appearance
+  episodes: 16
+  workers: 2
+  executor: multiprocessing
+  overrides: []
+  out: /work/main/runs/bench/track-seen16
+  media: false
