@@ -13,13 +13,13 @@ where the camera's match replaced the carried map. Printed and written as JSON:
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from vmpc.files import write_json_atomic
 from vmpc.mpc import TaskConfig, _Tracker, resolve_task
 from vmpc.pixel_maps import expected_positions, point_maps
 from vmpc.recipe import load_recipe
@@ -98,8 +98,7 @@ def main(argv=None) -> int:
         print(f"{m}: error mean {s['mean_error_px']:.2f} px, p95 {s['p95_error_px']:.2f}, "
               f"max {s['max_error_px']:.2f}; camera matched in {100 * s['matched_fraction']:.0f} % of steps")
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(result, indent=1) + "\n")
-    print(f"written: {args.out}")
+    print(f"written: {write_json_atomic(args.out, result)}")
     return 0
 
 
