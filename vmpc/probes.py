@@ -109,7 +109,8 @@ def closed_loop_maps(predictor, episode: ScriptedEpisode, context_frames: int, t
     t+1 does not depend on them. `tracked`: each carried map is first corrected with the real frame t+1, as
     `mpc.pixel_tracking: appearance` does (vmpc.tracking); the maps returned are those corrected ones."""
     c0 = context_frames
-    p0 = _one_hot(designated_pixel(episode, c0), episode.frames.shape[1:3])
+    designated = designated_pixel(episode, c0)
+    p0 = _one_hot(designated, episode.frames.shape[1:3])
     tracker = None
     if tracked:
         import torch
@@ -117,7 +118,7 @@ def closed_loop_maps(predictor, episode: ScriptedEpisode, context_frames: int, t
         from vmpc.tracking import AppearanceTracker
 
         tracker = AppearanceTracker()
-        tracker.start(episode.frames[c0 - 1], designated_pixel(episode, c0)[None])
+        tracker.start(episode.frames[c0 - 1], designated[None])
     maps = []
     for t in range(c0 - 1, len(episode.actions)):
         window = slice(t - c0 + 1, t + 1)

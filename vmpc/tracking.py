@@ -36,11 +36,10 @@ class AppearanceTracker:
         """Take each designated pixel's template from `frame` (the reset image)."""
         import torch
 
-        self._templates = self._patches(frame)  # (H*W, 3k^2)
-        h, w = frame.shape[:2]
-        index = [int(np.clip(round(r), 0, h - 1)) * w + int(np.clip(round(c), 0, w - 1))
-                 for r, c in np.asarray(designated)]
-        self._templates = self._templates[torch.as_tensor(index)]  # (P, 3k^2)
+        from vmpc.pixel_maps import one_hot_pixels
+
+        index = one_hot_pixels(designated, frame.shape[:2]).reshape(len(designated), -1).argmax(1)  # (P,)
+        self._templates = self._patches(frame)[torch.from_numpy(index)]  # (P, 3k^2)
 
     def _patches(self, frame):  # (H, W, 3) uint8 -> (H*W, 3k^2) float patches, edges replicated
         import torch
