@@ -32,7 +32,7 @@ from pydantic import Field, field_validator
 from vmpc.errors import ConfigError, RecipeError, VmpcError
 from vmpc.files import write_json_atomic  # a killed bench leaves a finished episode or none
 from vmpc.interfaces import ComponentConfig, path_field
-from vmpc.workers import completed, process_pool
+from vmpc.workers import completed, process_pool, start_worker
 
 METRICS = ("final_distance_px", "improvement_px", "stationary_improvement_px")
 GAP = "final_pixel_gap_px"  # per method: mean over episodes of the exploitation gap (episodes that measured it)
@@ -153,16 +153,6 @@ def run_job(job: dict, write: bool = True) -> dict:
     return record
 
 
-def _init_worker(parent_pid: int, threads: int) -> None:
-    import signal
-
-    import torch
-
-    from vmpc.workers import die_with_parent
-
-    die_with_parent(parent_pid)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
-    torch.set_num_threads(threads)  # workers share the cores instead of each claiming all of them
 
 
 def _run_ray_job(job: dict, threads: int) -> dict:
@@ -222,7 +212,7 @@ def run_jobs(jobs: list[dict], workers: int, executor: str = "multiprocessing"):
 
     threads = max(1, (os.cpu_count() or 1) // workers)
     ctx = multiprocessing.get_context("spawn")
-    executor = process_pool(ctx, workers, _init_worker, (os.getpid(), threads))
+    executor = process_pool(ctx, workers, start_worker, (os.getpid(), threads))
     try:
         yield from completed(executor, run_job, jobs, "a benchmark worker died (killed, or out of memory); the "
                                                       "finished episodes are kept: run the same command again "

@@ -27,7 +27,7 @@ from pydantic import Field
 from vmpc import data
 from vmpc.errors import ConfigError, DataError, RecipeError, WorkerLost
 from vmpc.interfaces import ComponentConfig, capability, offers, path_field
-from vmpc.workers import completed, die_with_parent, process_pool
+from vmpc.workers import completed, process_pool, start_worker
 
 log = logging.getLogger("vmpc.collect")
 
@@ -128,8 +128,7 @@ _RUNNER_ERROR: BaseException | None = None
 
 def _init_worker(main_pid: int, env_cls: type, env_config, config: CollectConfig, policy) -> None:
     global _RUNNER, _RUNNER_ERROR
-    die_with_parent(main_pid)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    start_worker(main_pid)
     try:
         _RUNNER = EpisodeRunner(env_cls, env_config, config, policy)
     except BaseException as exc:  # reported per task, with the env's own error, not as a broken pool

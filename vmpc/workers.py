@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import select
+import signal
 import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
@@ -42,6 +43,18 @@ def die_with_parent(main_pid: int) -> None:
         handle = None
     threading.Thread(target=_exit_when_gone, args=(main_pid, handle), daemon=True,
                      name="vmpc-watch-main").start()
+
+
+def start_worker(main_pid: int, threads: int | None = None) -> None:
+    """The first lines of every pool initializer: exit with the main process (die_with_parent), leave
+    Ctrl-C to the main process, and use `threads` torch threads, so that the workers share the cores
+    instead of each claiming all of them (None: leave torch as it is)."""
+    die_with_parent(main_pid)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if threads is not None:
+        import torch  # only workers that run models pay for the import
+
+        torch.set_num_threads(threads)
 
 
 def _exit_when_gone(main_pid: int, handle: int | None) -> None:

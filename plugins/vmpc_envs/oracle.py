@@ -29,7 +29,7 @@ from pydantic import Field
 from vmpc.errors import ConfigError
 from vmpc.interfaces import ComponentConfig, Prediction, VideoPredictor
 from vmpc.pixel_maps import expected_positions, point_maps
-from vmpc.workers import in_worker, mapped, process_pool
+from vmpc.workers import in_worker, mapped, process_pool, start_worker
 
 
 class SimOracle(VideoPredictor):
@@ -148,15 +148,10 @@ _WORKER_ENV = None
 
 
 def _init_worker(parent_pid: int, env_name: str, config_json: str) -> None:
-    import signal
-
     from vmpc import registry
-    from vmpc.workers import die_with_parent
 
     global _WORKER_ENV
-    die_with_parent(parent_pid)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
-    torch.set_num_threads(1)
+    start_worker(parent_pid, threads=1)
     _WORKER_ENV = registry.create("env", env_name, json.loads(config_json))
     _WORKER_ENV.reset(seed=0)  # builds the simulator; restore_state then sets the scene and everything else
 

@@ -8,7 +8,7 @@ import os
 import pytest
 
 from vmpc.errors import WorkerLost
-from vmpc.workers import completed, die_with_parent, in_worker, mapped, process_pool
+from vmpc.workers import completed, die_with_parent, in_worker, mapped, process_pool, start_worker
 
 
 def _square_or_die(x: int) -> int:
@@ -19,6 +19,14 @@ def _square_or_die(x: int) -> int:
 
 def _whoami(_) -> tuple[bool, int]:
     return in_worker(), os.getpid()
+
+
+def _worker_settings(_) -> tuple[bool, int, bool]:
+    import signal
+
+    import torch
+
+    return in_worker(), torch.get_num_threads(), signal.getsignal(signal.SIGINT) == signal.SIG_IGN
 
 
 @pytest.fixture
@@ -40,3 +48,11 @@ def test_results_arrive_in_completion_order_or_in_order_and_workers_know_they_ar
 def test_a_worker_that_dies_is_an_error_not_a_wait(executor, collect):
     with pytest.raises(WorkerLost, match=r"^out: a worker died$"):
         list(collect(executor, _square_or_die, range(6), "out: a worker died"))
+
+
+def test_start_worker_sets_threads_and_leaves_ctrl_c_to_the_main_process():
+    pool = process_pool(multiprocessing.get_context("spawn"), 1, start_worker, (os.getpid(), 1))
+    try:
+        assert mapped(pool, _worker_settings, [0], "lost") == [(True, 1, True)]
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
