@@ -20,7 +20,8 @@ import numpy as np
 import torch
 
 from vmpc.files import write_json_atomic
-from vmpc.mpc import TaskConfig, _Tracker, resolve_task
+from vmpc.ground_truth import EpisodeTrack
+from vmpc.mpc import TaskConfig, resolve_task
 from vmpc.pixel_maps import expected_positions, point_maps
 from vmpc.recipe import load_recipe
 from vmpc.tracking import AppearanceTracker
@@ -49,7 +50,7 @@ def run(suite: str, tasks: int, steps: int, fooled_px: float) -> dict:
         for index in range(tasks):
             task = resolve_task(TaskConfig(suite=suite, index=index), env)
             obs = env.reset(seed=task.seed, task=task)
-            track = _Tracker(env, task, obs)
+            track = EpisodeTrack(env, task, obs)
             size_hw = obs.image.shape[:2]
             goals = torch.as_tensor(np.asarray(task.goals), dtype=torch.float32)
             trackers, p0 = {}, {}
