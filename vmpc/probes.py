@@ -27,10 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
+from vmpc.drawing import expected_pixels
 from vmpc.errors import VmpcError
 from vmpc.files import write_json_atomic
 from vmpc.interfaces import ScriptedEpisode
-from vmpc.report import expected_pixels
 
 HELD_OUT_SEED = 9_000_000  # follow: seeds 9,000,000 + i; occlusion: 9,500,000 + i; stays-put: 9,700,000 + i
 STAYS_PUT_SEED = HELD_OUT_SEED + 700_000

@@ -65,7 +65,7 @@ def task_line(seed: int, scene: dict) -> str | None:
 def main_scene(recipe, args) -> int:
     """`vmpc scene RECIPE [--seed N] [--objects a,b]`: scene.png and scene.json in --out (default
     runs/scene-<seed>/), and the object pixels and a ready task line on stdout."""
-    from vmpc import report
+    from vmpc import drawing
     from vmpc.mpc import resolve_task
 
     if "env" not in recipe.data:
@@ -93,10 +93,10 @@ def main_scene(recipe, args) -> int:
 
     out = Path(args.out) if args.out else Path("runs") / f"scene-{seed}"
     out.mkdir(parents=True, exist_ok=True)
-    picture = report.scene_picture(scene["image"], scene["objects"],
-                                   designated=None if task is None else task.designated,
-                                   goals=None if task is None else task.goals)
-    report.write_png(out / "scene.png", picture)
+    picture = drawing.scene_picture(scene["image"], scene["objects"],
+                                    designated=None if task is None else task.designated,
+                                    goals=None if task is None else task.goals)
+    drawing.write_png(out / "scene.png", picture)
     record = {"seed": seed, "image_size": list(scene["image"].shape[:2]),
               "objects": {n: (None if p is None else {"row": p[0], "col": p[1], "visible": bool(p[2])})
                           for n, p in scene["objects"].items()}}

@@ -304,7 +304,8 @@ class _Run:
                           self.run_dir / STATE_FILE)
 
     def save_gif(self, iteration: int) -> None:
-        from vmpc.report import prediction_frames, write_gif
+        from vmpc.drawing import write_gif
+        from vmpc.report import prediction_frames
 
         write_gif(self.run_dir / f"prediction-{iteration:07d}.gif",
                   prediction_frames(self.model, self.gif_window, self.dist.device), 0.25)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from vmpc import report
+from vmpc import drawing, report
 from vmpc.errors import VmpcError
 from vmpc.interfaces import Task
 from vmpc.mpc import TIMING_KEYS, Episode, PlanRecord, episode_metrics, save_episode
@@ -111,16 +111,16 @@ def test_heat_map_paints_the_mass_in_the_pixel_colour():
     dists = np.zeros((2, H, W), np.float32)
     dists[0, 3, 5] = 1.0
     dists[1, 10, 2] = dists[1, 10, 3] = 0.5
-    out = report.overlay_pixel_dists(frame, dists, scale=4)
+    out = drawing.overlay_pixel_dists(frame, dists, scale=4)
     assert out.shape == (4 * H, 4 * W, 3)
-    np.testing.assert_array_equal(out[3 * 4 + 1, 5 * 4 + 1], report.COLORS[0])
-    np.testing.assert_array_equal(out[10 * 4 + 2, 2 * 4 + 2], report.COLORS[1])
+    np.testing.assert_array_equal(out[3 * 4 + 1, 5 * 4 + 1], drawing.COLORS[0])
+    np.testing.assert_array_equal(out[10 * 4 + 2, 2 * 4 + 2], drawing.COLORS[1])
     np.testing.assert_array_equal(out[0, 15 * 4], [80, 80, 80])  # no mass: the frame in dark grey
-    np.testing.assert_allclose(report.expected_pixels(dists), [[3.0, 5.0], [10.0, 2.5]])
+    np.testing.assert_allclose(drawing.expected_pixels(dists), [[3.0, 5.0], [10.0, 2.5]])
 
 
 def test_markers_sit_on_the_block_centre():
-    image = report.draw_markers(np.zeros((4 * H, 4 * W, 3), np.uint8), 4, goals=[[2, 9]], current=[[12, 3]])
-    np.testing.assert_array_equal(image[2 * 4 + 2, 9 * 4 + 2], report.COLORS[0])  # cross centre
-    np.testing.assert_array_equal(image[12 * 4 + 2, 3 * 4 + 2], report.COLORS[0])  # dot
+    image = drawing.draw_markers(np.zeros((4 * H, 4 * W, 3), np.uint8), 4, goals=[[2, 9]], current=[[12, 3]])
+    np.testing.assert_array_equal(image[2 * 4 + 2, 9 * 4 + 2], drawing.COLORS[0])  # cross centre
+    np.testing.assert_array_equal(image[12 * 4 + 2, 3 * 4 + 2], drawing.COLORS[0])  # dot
     assert image[8 * 4, 8 * 4].sum() == 0  # nothing drawn elsewhere
