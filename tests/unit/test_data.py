@@ -136,7 +136,7 @@ def synthetic_episode(seed, steps=5, size=16):
 
 def write_dataset(folder, seed_groups, identity=None):
     """A dataset made of synthetic episodes, one shard per group of seeds, through the collector's folder."""
-    from vmpc.collect import DatasetFolder
+    from vmpc.dataset_folder import DatasetFolder
 
     target = DatasetFolder(folder, identity or {"env": {"type": "synthetic"}, "collect": {}})
     target.open()
@@ -428,10 +428,10 @@ def test_folder_of_another_env_config_is_refused_untouched(tmp_path, monkeypatch
 def test_a_second_collection_into_a_locked_folder_fails(tmp_path, monkeypatch):
     import fcntl
 
-    from vmpc import collect as collect_module
+    from vmpc import dataset_folder
 
     collect(ENV, config(tmp_path, episodes=2), progress=False)
-    monkeypatch.setattr(collect_module, "LOCK_WAIT_S", 0.3)
+    monkeypatch.setattr(dataset_folder, "LOCK_WAIT_S", 0.3)
     with open(tmp_path / ".lock") as held:
         fcntl.flock(held, fcntl.LOCK_EX)  # as a running collection holds it
         with pytest.raises(DataError, match=f"^{tmp_path}: another `vmpc collect` is writing"):

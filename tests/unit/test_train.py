@@ -44,7 +44,7 @@ def square_episode(seed: int, steps: int = STEPS, size: int = SIZE_PX) -> dict:
 
 
 def make_dataset(folder, episodes: int = 8, size: int = SIZE_PX):
-    from vmpc.collect import DatasetFolder
+    from vmpc.dataset_folder import DatasetFolder
 
     target = DatasetFolder(folder, {"env": {"type": "synthetic", "image_size": size}, "collect": {}})
     target.open()
