@@ -26,22 +26,13 @@ import time
 from pathlib import Path
 from typing import Literal, NamedTuple
 
-import numpy as np
 from pydantic import Field, field_validator
 
+from vmpc.bench_results import write_results
 from vmpc.errors import ConfigError, RecipeError, VmpcError
 from vmpc.files import write_json_atomic  # a killed bench leaves a finished episode or none
 from vmpc.interfaces import ComponentConfig, path_field
 from vmpc.workers import completed, process_pool, start_worker
-
-METRICS = ("final_distance_px", "improvement_px", "stationary_improvement_px")
-GAP = "final_pixel_gap_px"  # per method: mean over episodes of the exploitation gap (episodes that measured it)
-
-
-def _gap(record: dict) -> float | None:
-    """An episode's mean |predicted - true| final designated pixel over its plans (None if not measured)."""
-    gap = record["metrics"].get("exploitation")
-    return None if not gap else gap["mean_final_pixel_gap_px"]
 
 
 class MethodConfig(ComponentConfig):
@@ -224,84 +215,6 @@ def run_jobs(jobs: list[dict], workers: int, executor: str = "multiprocessing"):
 # --- results ------------------------------------------------------------------------------------------
 
 
-def summarize(suite: str, records: dict) -> dict:
-    """results.json (docs/interfaces.md) from {method: [episode record, ...]}; std is the population std."""
-    methods = {}
-    for method, recs in records.items():
-        entry = {}
-        for key in METRICS:
-            values = [r["metrics"][key] for r in recs if key in r["metrics"]]
-            if values:
-                entry[key] = {"mean": float(np.mean(values)), "std": float(np.std(values))}
-        gaps = [g for g in map(_gap, recs) if g is not None]
-        if gaps:
-            entry[GAP] = {"mean": float(np.mean(gaps)), "std": float(np.std(gaps))}
-        entry["episodes"] = len(recs)
-        methods[method] = entry
-    return {"suite": suite, "methods": methods}
-
-
-def _seconds_per_step(recs: list) -> float:
-    steps = sum(r["steps"] for r in recs)
-    return sum(sum(r["timing"].values()) for r in recs) / max(1, steps)
-
-
-def results_markdown(results: dict, records: dict) -> str:
-    stationary = any("stationary_improvement_px" in m for m in results["methods"].values())
-    header = ["method", "final distance (px)", "improvement (px)"]
-    header += ["stationary improvement (px)"] if stationary else []
-    gap = any(GAP in m for m in results["methods"].values())
-    header += ["plan gap (px)"] if gap else []
-    header += ["episodes", "s / step"]
-    lines = [f"# {results['suite']}", "",
-             "Mean ± std (population) over the suite's tasks; distances are true (simulator) positions of the "
-             "designated pixels in the 64×64 image. Stationary improvement: minus how far a pixel that had to "
-             "stay put was pushed." + (" Plan gap: how far each chosen plan's predicted final designated pixel "
-                                       "was from where the simulator puts it for the same actions (the "
-                                       "exploitation gap; mean over plans, then episodes)." if gap else ""), "",
-             "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-
-    def cell(entry, key):
-        return f"{entry[key]['mean']:.2f} ± {entry[key]['std']:.2f}" if key in entry else "–"
-
-    for method, entry in results["methods"].items():
-        row = [method, cell(entry, "final_distance_px"), cell(entry, "improvement_px")]
-        row += [cell(entry, "stationary_improvement_px")] if stationary else []
-        row += [cell(entry, GAP)] if gap else []
-        row += [str(entry["episodes"]), f"{_seconds_per_step(records[method]):.2f}"]
-        lines.append("| " + " | ".join(row) + " |")
-    return "\n".join(lines) + "\n"
-
-
-def results_plot(results: dict, records: dict, path: Path) -> None:
-    """Per metric, one bar per method (mean ± std) with every episode as a dot."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    keys = [k for k in METRICS if any(k in e for e in results["methods"].values())]
-    names = list(results["methods"])
-    fig, axes = plt.subplots(1, len(keys), figsize=(4 * len(keys), 3.6), dpi=100, squeeze=False)
-    for ax, key in zip(axes[0], keys, strict=True):
-        for i, name in enumerate(names):
-            entry = results["methods"][name].get(key)
-            if entry is None:
-                continue
-            ax.bar(i, entry["mean"], yerr=entry["std"], color="#9ecae1", edgecolor="#3182bd", capsize=4)
-            values = [r["metrics"][key] for r in records[name] if key in r["metrics"]]
-            jitter = np.linspace(-0.15, 0.15, len(values)) if len(values) > 1 else [0.0]
-            ax.scatter(i + np.asarray(jitter), values, s=8, color="#08519c", zorder=3)
-        ax.axhline(0, color="black", lw=0.6)
-        ax.set_xticks(range(len(names)), names, rotation=30, ha="right", fontsize=8)
-        ax.set_title(key.replace("_px", " (px)").replace("_", " "), fontsize=9)
-        ax.grid(axis="y", alpha=0.3)
-    fig.suptitle(results["suite"], fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-
-
 def load_records(out: Path, methods, indices) -> dict:
     """{method: [record, ...]} of the finished episodes among `indices`."""
     records = {}
@@ -309,14 +222,6 @@ def load_records(out: Path, methods, indices) -> dict:
         paths = [episode_path(out, method, i) for i in indices]
         records[method] = [json.loads(p.read_text()) for p in paths if p.is_file()]
     return records
-
-
-def write_results(out: Path, suite: str, records: dict) -> dict:
-    results = summarize(suite, records)
-    write_json_atomic(out / "results.json", results, indent=2)
-    (out / "results.md").write_text(results_markdown(results, records))
-    results_plot(results, records, out / "results.png")
-    return results
 
 
 # --- CLI ----------------------------------------------------------------------------------------------

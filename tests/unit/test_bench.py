@@ -9,7 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from vmpc import bench
+from vmpc import bench, bench_results
 from vmpc.errors import RecipeError, VmpcError
 from vmpc.mpc import TIMING_KEYS, episode_metrics
 from vmpc.recipe import load_recipe
@@ -122,12 +122,13 @@ def test_the_exploitation_gap_gets_its_own_column_for_the_methods_that_measured_
         return {"metrics": metrics, "steps": 2, "timing": dict.fromkeys(TIMING_KEYS, 0.25)}
 
     records = {"random": [record(9.0), record(8.0)], "sna": [record(2.0, 1.5), record(4.0, 2.5)]}
-    results = bench.summarize("push-seen", records)
-    assert results["methods"]["sna"][bench.GAP] == {"mean": 2.0, "std": 0.5}
-    assert bench.GAP not in results["methods"]["random"]
-    table = bench.results_markdown(results, records)
+    results = bench_results.summarize("push-seen", records)
+    assert results["methods"]["sna"][bench_results.GAP] == {"mean": 2.0, "std": 0.5}
+    assert bench_results.GAP not in results["methods"]["random"]
+    table = bench_results.results_markdown(results, records)
     assert "| method | final distance (px) | improvement (px) | plan gap (px) | episodes | s / step |" in table
     assert "| sna | 3.00 ± 1.00 | 7.00 ± 1.00 | 2.00 ± 0.50 | 2 | 0.50 |" in table
     assert "| random | 8.50 ± 0.50 | 1.50 ± 0.50 | – | 2 | 0.50 |" in table
     only_random = {"random": records["random"]}
-    assert "plan gap" not in bench.results_markdown(bench.summarize("push-seen", only_random), only_random)
+    summary = bench_results.summarize("push-seen", only_random)
+    assert "plan gap" not in bench_results.results_markdown(summary, only_random)
