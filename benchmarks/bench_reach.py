@@ -43,9 +43,7 @@ def task_reach(env, sampler, task, candidates: int, generator) -> dict:
     actions = sampler.to_actions(sampler.sample(mean, cov, candidates, generator)).numpy()  # (n, T, A)
     moved, finals = [], []
     for plan in actions:
-        objects = env.rollout(plan)  # name -> (T+1, 3)
-        pixels = np.stack([track.pixels_of({name: pos[t] for name, pos in objects.items()})
-                           for t in range(HORIZON + 1)])  # (T+1, P, 2)
+        pixels = track.rollout_pixels(plan)  # (T+1, P, 2)
         moved.append(float(np.linalg.norm(pixels - pixels[0], axis=-1).max()))
         finals.append(float(np.linalg.norm(pixels[-1] - goals, axis=-1).mean()))
     moved, finals = np.asarray(moved), np.asarray(finals)

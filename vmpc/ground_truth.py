@@ -47,6 +47,13 @@ class EpisodeTrack:
         """Where the designated pixels are with the objects at `objects`."""
         return self.designated + self._projected(objects) - self._start_px
 
+    def rollout_pixels(self, actions) -> np.ndarray:  # (T, A) -> (T+1, P, 2), row 0 = now
+        """Where the designated pixels would be after each action of `actions`, executed from the env's
+        current state in the simulator (env.rollout: nothing rendered, the env left as it was)."""
+        objects = self.env.rollout(actions)  # name -> (T+1, 3)
+        return np.stack([self.pixels_of({name: positions[t] for name, positions in objects.items()})
+                         for t in range(len(actions) + 1)])
+
     def context(self, frames: int):
         """The last `frames` frames (C0, 3, H, W) in [0, 1], states (C0, S), and the C0-1 actions between."""
         import torch
@@ -61,13 +68,13 @@ class EpisodeTrack:
 class GapRecorder:
     """The exploitation gap: each chosen plan's prediction against the real simulator for the same actions.
 
-    The plan is rolled out from the env's current state (env.rollout restores it afterwards); the true
+    The plan is rolled out from the env's current state (`EpisodeTrack.rollout_pixels`); the true
     designated pixels follow their objects as in `EpisodeTrack`, and the true cost is the recipe's cost on
     one-hot maps at those pixels. Per plan: predicted and true pixels at the first executed step reached
     (`executed`) and at the last predicted step, their gaps (mean over designated pixels), both costs."""
 
-    def __init__(self, env, track: EpisodeTrack, cost, goals, size_hw):
-        self.env, self.track, self.cost, self.goals, self.size_hw = env, track, cost, goals, size_hw
+    def __init__(self, track: EpisodeTrack, cost, goals, size_hw):
+        self.track, self.cost, self.goals, self.size_hw = track, cost, goals, size_hw
         self.per_plan: list[dict] = []
         self.seconds = 0.0
 
@@ -75,9 +82,7 @@ class GapRecorder:
         import torch
 
         start = time.perf_counter()
-        objects = self.env.rollout(plan.actions)  # name -> (T+1, 3), row 0 = now
-        true_px = np.stack([self.track.pixels_of({name: positions[t] for name, positions in objects.items()})
-                            for t in range(1, len(plan.actions) + 1)])  # (T, P, 2)
+        true_px = self.track.rollout_pixels(plan.actions)[1:]  # (T, P, 2)
         maps = point_maps(torch.from_numpy(true_px), self.size_hw).to(self.goals.device)  # (T, P, H, W)
         with torch.inference_mode():
             true_cost = float(self.cost(maps[None], self.goals)[0])

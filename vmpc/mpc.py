@@ -266,7 +266,7 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
 
         tracker = AppearanceTracker()
         tracker.start(track.frames[0], task.designated)  # the designated pixels are given in the reset image
-    gap = GapRecorder(env, track, cost, goals, obs.image.shape[:2]) if _gap_enabled(env, mpc) else None
+    gap = GapRecorder(track, cost, goals, obs.image.shape[:2]) if _gap_enabled(env, mpc) else None
     project = getattr(env, "feasible_actions", None)
     bar = tqdm(total=mpc.steps, desc=f"{task.name} {mpc.policy}", unit="step", disable=not progress,
                file=sys.stderr)
