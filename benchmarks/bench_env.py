@@ -18,8 +18,8 @@ import time
 from pathlib import Path
 
 import numpy as np
-from vmpc_envs.env import make_robosuite_task
 from vmpc_envs.layout import sample_layout
+from vmpc_envs.robosuite_build import make_robosuite_task
 
 import vmpc.registry
 

@@ -11,96 +11,28 @@ the next n - 1 steps, after which it comes back down. One env step is one robosu
 
 from __future__ import annotations
 
-import contextlib
 import json
-import logging
-import os
-from typing import Literal
 
 import numpy as np
-from pydantic import Field, field_validator, model_validator
 
 from vmpc.errors import VmpcError
-from vmpc.interfaces import ComponentConfig, Env, Observation, Task
+from vmpc.interfaces import Env, Observation, Task
+from vmpc_envs.env_config import SawyerPushConfig, check_object_names
 from vmpc_envs.layout import sample_layout, stream
 from vmpc_envs.objects import CATALOGUE, OBJECT_SETS
 from vmpc_envs.random_policy import PolicyConfig, PushPolicy
+from vmpc_envs.robosuite_build import make_robosuite_task, sim_timestep
 
 _GRIP_CLOSED = 1.0  # closed fingers make a compact pusher
-
-
-def _check_object_names(names) -> None:
-    unknown = [n for n in names if n not in CATALOGUE]
-    if unknown:
-        raise ValueError(f"unknown object '{unknown[0]}'; valid objects: {', '.join(CATALOGUE)}")
 
 
 class SawyerPushEnv(Env):
     name = "sawyer-push"
     can_save_state = True  # save_state / restore_state / rollout (sim-oracle, the exploitation gap)
 
-    class Config(ComponentConfig):
-        image_size: int = Field(64, ge=16, le=256, description="square camera image side in pixels")
-        objects: list[str] | None = Field(
-            None, description="fixed objects of every scene (e.g. [cube]); None: draw from object_set")
-        object_set: Literal["seen", "unseen"] = Field(
-            "seen", description="catalogue set scenes are drawn from when `objects` is not given")
-        num_objects: tuple[int, int] = Field((1, 3), description="[min, max] objects per drawn scene")
-        max_step_m: float = Field(0.035, gt=0, le=0.15, description="clip of |dx|, |dy| per step (metres); "
-                                  "0.035 m moves the arm 3-5 px at 64x64, within the predictors' kernels")
-        lift_values: int = Field(4, ge=1, le=10, description="lift takes integers 0..lift_values-1")
-        workspace_xy: tuple[tuple[float, float], tuple[float, float]] = Field(
-            ((-0.15, 0.15), (-0.17, 0.17)), description="((xmin, xmax), (ymin, ymax)) world metres on the table")
-        push_height_m: float = Field(0.03, ge=0.02, le=0.1,
-                                     description="end-effector height above the table while pushing")
-        lift_height_m: float = Field(0.12, ge=0.05, le=0.3,
-                                     description="end-effector height above the table while lifted")
-        object_settle_s: float | None = Field(
-            0.05, gt=0, le=1.0, description="time constant of the objects' viscous damping: a released object "
-                                            "stops within a step (quasi-static pushing); null: undamped")
-        sliding_friction: float = Field(
-            0.5, gt=0, le=2.0, description="sliding friction of table and objects; below the objects' half-width "
-                                           "over the push height, so pushed objects slide instead of tipping")
-        control_period_s: float = Field(0.2, gt=0, le=1.0, description="simulated seconds per env step")
-        sim_timestep_s: float = Field(0.004, gt=0, le=0.005, description="MuJoCo integration step")
-        controller_kp: float = Field(1500.0, gt=0, le=5000, description="OSC position stiffness")
-        # Far and narrow: the arm's links, much nearer the camera than the table, then hide less of the scene.
-        camera_pos_m: tuple[float, float, float] = Field((0.9, 0.0, 1.9), description="camera position")
-        camera_target_m: tuple[float, float, float] = Field((0.0, 0.0, 0.8), description="point looked at")
-        camera_fovy_deg: float = Field(22.0, gt=5, lt=120, description="vertical field of view")
+    Config = SawyerPushConfig
 
-        @field_validator("objects")
-        @classmethod
-        def _known_objects(cls, names):
-            if names is not None:
-                _check_object_names(names)
-                if not 1 <= len(names) <= 3:
-                    raise ValueError(f"must name 1 to 3 objects (got {len(names)})")
-                if len(set(names)) != len(names):
-                    raise ValueError(f"must not repeat an object (got {names})")
-            return names
-
-        @field_validator("num_objects")
-        @classmethod
-        def _object_range(cls, rng):
-            if not 1 <= rng[0] <= rng[1] <= 3:
-                raise ValueError(f"must be [min, max] with 1 <= min <= max <= 3 (got {list(rng)})")
-            return rng
-
-        @field_validator("workspace_xy")
-        @classmethod
-        def _workspace_order(cls, ws):
-            if not all(lo < hi for lo, hi in ws):
-                raise ValueError(f"each range must be (min, max) with min < max (got {ws})")
-            return ws
-
-        @model_validator(mode="after")
-        def _heights(self):
-            if self.lift_height_m <= self.push_height_m:
-                raise ValueError(f"lift_height_m must be > push_height_m (got {self.lift_height_m})")
-            return self
-
-    def __init__(self, config: SawyerPushEnv.Config):
+    def __init__(self, config: SawyerPushConfig):
         self.config = config
         self.workspace_xy = config.workspace_xy
         self.max_step_m = config.max_step_m
@@ -154,7 +86,7 @@ class SawyerPushEnv(Env):
         env.placements = {name: (layout.xy[name], layout.yaw[name]) for name in scene}
         import robosuite.macros as macros
 
-        with _sim_timestep(macros, self.config.sim_timestep_s):  # the reset rebuilds the controllers
+        with sim_timestep(macros, self.config.sim_timestep_s):  # the reset rebuilds the controllers
             env.reset()
         self._lift_steps_left = 0
         self._move_to_start(layout.ee_xy)
@@ -413,67 +345,8 @@ _KINEMATICS = ("xpos", "xquat", "xmat", "xipos", "ximat", "geom_xpos", "geom_xma
                "cam_xpos", "cam_xmat", "light_xpos", "light_xdir")
 
 
-def make_robosuite_task(config: SawyerPushEnv.Config, **overrides):
-    """The robosuite SawyerPush task for `config` (`robosuite.make`, like robosuite's own tasks).
-
-    `overrides` go to robosuite (the benchmark turns robosuite's own camera observation on with them).
-    """
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    with _quiet_robosuite():
-        import robosuite
-        import robosuite.macros as macros
-        from robosuite.controllers import load_composite_controller_config
-
-        import vmpc_envs.sawyer_push_task  # noqa: F401  (defining the class registers it with robosuite)
-
-        controller = load_composite_controller_config(robot="Sawyer")
-        # Absolute world-frame goals: the env computes each step's target itself (dx, dy, lift height).
-        controller["body_parts"]["right"].update(
-            type="OSC_POSITION", input_type="absolute", input_ref_frame="world",
-            kp=[config.controller_kp] * 3 + [150.0] * 3, kp_limits=[0, max(300.0, config.controller_kp)])
-        kwargs = dict(
-            object_specs=list(CATALOGUE.values()), camera_pos=config.camera_pos_m,
-            camera_target=config.camera_target_m, camera_fovy=config.camera_fovy_deg,
-            object_settle_s=config.object_settle_s, sliding_friction=config.sliding_friction,
-            controller_configs=controller, control_freq=1.0 / config.control_period_s,
-            initialization_noise=None, use_camera_obs=False, has_renderer=False, has_offscreen_renderer=False,
-            hard_reset=False,  # one model holds every object, so a soft reset suffices (and is much faster)
-            ignore_done=True, horizon=10**9)
-        kwargs.update(overrides)
-        with _sim_timestep(macros, config.sim_timestep_s):
-            return robosuite.make("SawyerPush", **kwargs)
-
-
 def _check_scene(names) -> None:
     try:
-        _check_object_names(names)
+        check_object_names(names)
     except ValueError as exc:
         raise VmpcError(f"task objects: {exc}") from None
-
-
-@contextlib.contextmanager
-def _quiet_robosuite():
-    # robosuite's import and controller loading log set-up nags (private macro file, optional robot
-    # packages, "loading controller configuration") on every build; keep its errors only.
-    logger = logging.getLogger("robosuite_logs")
-
-    def errors_only(record):
-        return record.levelno >= logging.ERROR
-
-    logger.addFilter(errors_only)
-    try:
-        yield
-    finally:
-        logger.removeFilter(errors_only)
-
-
-@contextlib.contextmanager
-def _sim_timestep(macros, timestep_s: float):
-    # robosuite reads its global SIMULATION_TIMESTEP while building the model and controllers; restore it
-    # so other robosuite envs in the process keep their default.
-    saved = macros.SIMULATION_TIMESTEP
-    macros.SIMULATION_TIMESTEP = timestep_s
-    try:
-        yield
-    finally:
-        macros.SIMULATION_TIMESTEP = saved
