@@ -71,7 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
                             description="Verify every shard of a dataset folder (checksums, shapes) and print "
                                         "its statistics.", epilog="Example: vmpc data check data/push-seen")
     q.add_argument("dir", help="dataset folder (with manifest.json)")
-    q.set_defaults(func="vmpc.data:main_data_check")
+    q.set_defaults(func="vmpc.data_check:main_data_check")
     p.set_defaults(subparser=p)
 
     p = _command(sub, "train", "train a video predictor (also under torchrun)",

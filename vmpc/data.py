@@ -22,7 +22,6 @@ import hashlib
 import json
 import os
 import re
-from collections.abc import Iterable
 from pathlib import Path
 
 import h5py
@@ -343,83 +342,3 @@ def open_dataset(folder, verify: bool = True) -> Dataset:
     if manifest["shards"] and manifest.get("image_size") is None:
         raise DataError(f"{folder / MANIFEST}: has shards but no image_size")
     return Dataset(folder, manifest)
-
-
-def check_dataset(folder) -> dict:
-    """Verify every shard (sha256, then every array with its checksums) and summarise the dataset."""
-    folder = Path(folder)
-    dataset = open_dataset(folder, verify=True)
-    manifest = dataset.manifest
-    frames, lengths, actions, moved = 0, [], [], 0
-    for name in manifest["shards"]:
-        info = inspect_shard(folder / name)  # decodes every chunk: catches damage the sha cannot explain
-        if info["seeds"] != sorted(manifest["shards"][name]["seeds"]):
-            raise DataError(f"{folder / name}: episodes differ from those listed in {MANIFEST}")
-    for index in range(len(dataset)):
-        ep = dataset.read_episode(index)
-        lengths.append(len(ep["actions"]))
-        actions.append(ep["actions"])
-        frames += len(ep["actions"])
-        moved += episode_moved_object(ep["objects"])
-    dataset.close()
-    all_actions = np.concatenate(actions) if actions else np.zeros((0, 3), np.float32)  # (N*T, A)
-    dropped = manifest.get("dropped", {})
-    return {
-        "folder": str(folder),
-        "episodes": len(dataset),
-        "shards": len(manifest["shards"]),
-        "frames": frames,
-        "steps_per_episode": [min(lengths), max(lengths)] if lengths else [0, 0],
-        "bytes_on_disk": sum(entry["bytes"] for entry in manifest["shards"].values()),
-        "image_size": manifest.get("image_size"),
-        "env": manifest["env"],
-        "action_mean": all_actions.mean(0).round(5).tolist() if len(all_actions) else [],
-        "action_std": all_actions.std(0).round(5).tolist() if len(all_actions) else [],
-        "action_min": all_actions.min(0).round(5).tolist() if len(all_actions) else [],
-        "action_max": all_actions.max(0).round(5).tolist() if len(all_actions) else [],
-        "episodes_moving_an_object": moved,
-        "dropped": int(dropped.get("count", 0)),
-        "dropped_reasons": dict(dropped.get("reasons", {})),
-        "rejected_files": len(manifest.get("rejected", [])),
-    }
-
-
-OBJECT_MOVED_M = 0.01  # an object displaced this far during an episode counts as pushed
-
-
-def episode_moved_object(objects: dict) -> bool:
-    return any(float(np.linalg.norm(pos[-1, :2] - pos[0, :2])) > OBJECT_MOVED_M for pos in objects.values())
-
-
-def format_stats(stats: dict) -> str:
-    mib = stats["bytes_on_disk"] / 2**20
-    frames = max(stats["frames"], 1)
-    episodes = max(stats["episodes"], 1)
-    lines = [
-        f"dataset      {stats['folder']}",
-        f"env          {canonical_json(stats['env'])}",
-        f"episodes     {stats['episodes']} in {stats['shards']} shards "
-        f"({stats['steps_per_episode'][0]}-{stats['steps_per_episode'][1]} steps each, {stats['frames']} frames)",
-        f"images       {stats['image_size']}x{stats['image_size']} px",
-        f"size         {mib:.1f} MiB on disk ({stats['bytes_on_disk'] / frames / 1024:.1f} KiB/frame)",
-        f"pushes       {stats['episodes_moving_an_object']} episodes moved an object > {OBJECT_MOVED_M} m "
-        f"({100 * stats['episodes_moving_an_object'] / episodes:.0f} %)",
-        f"actions      mean {_fmt(stats['action_mean'])}  std {_fmt(stats['action_std'])}",
-        f"             min  {_fmt(stats['action_min'])}  max {_fmt(stats['action_max'])}",
-        f"dropped      {stats['dropped']} unstable episodes",
-    ]
-    lines += [f"             {count:5d}  {reason}" for reason, count in sorted(stats["dropped_reasons"].items())]
-    if stats["rejected_files"]:
-        lines.append(f"rejected     {stats['rejected_files']} damaged files set aside during collection")
-    return "\n".join(lines)
-
-
-def _fmt(values: Iterable[float]) -> str:
-    return "[" + ", ".join(f"{v:+.4f}" for v in values) + "]"
-
-
-def main_data_check(args) -> int:
-    """`vmpc data check DIR`: verify a dataset and print its statistics. A damaged dataset raises DataError
-    (the CLI prints the one-line message and exits 2)."""
-    print(format_stats(check_dataset(args.dir)))
-    return 0

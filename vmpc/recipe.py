@@ -29,7 +29,7 @@ CORE_SECTIONS = {
     "mpc": "vmpc.mpc:MpcConfig",
     "task": "vmpc.mpc:TaskConfig",
     "collect": "vmpc.collect:CollectConfig",
-    "train": "vmpc.train:TrainConfig",
+    "train": "vmpc.train_config:TrainConfig",
     "bench": "vmpc.bench:BenchConfig",
 }
 SCALARS = {"vmpc": int, "name": str, "seed": int, "device": str, "description": str}

@@ -10,18 +10,16 @@ and, at the end, the predictor checkpoint through vmpc.checkpoint.save plus a me
 from __future__ import annotations
 
 import json
-import math
 import signal
 import time
 from pathlib import Path
 
 import numpy as np
 import torch
-from pydantic import Field, field_validator
 
 from vmpc.errors import CheckpointError, DataError, RecipeError, VmpcError
-from vmpc.interfaces import ComponentConfig, path_field
 from vmpc.objective import RunningMeans, WindowLoss, evaluate
+from vmpc.train_config import TrainConfig, ground_truth_probability, scaled_sampling_k
 from vmpc.train_state import (
     STATE_FILE,
     STATE_FORMAT,
@@ -46,74 +44,6 @@ from vmpc.windows import (
 )
 
 FINAL_FILE = "predictor.pt"  # the final checkpoint in the run folder when train.output is not set
-
-
-class TrainConfig(ComponentConfig):
-    """The `train:` section of a recipe."""
-
-    # Not an "input" path: `vmpc validate` must pass before the data is collected; train checks it exists.
-    data: str = path_field("data/push-seen", kind="dataset", description="dataset folder (HDF5 shards)")
-    iterations: int = Field(66000, ge=1, description="optimizer steps (paper: 66k)")
-    batch_size: int = Field(32, ge=1, description="windows per step, summed over all processes")
-    lr: float = Field(1e-3, gt=0, description="Adam learning rate")
-    sequence_length: int = Field(15, ge=2, description="frames per training window (context + predicted)")
-    sampling_k: float | None = Field(
-        900.0, gt=1, description="scheduled sampling: P(ground truth) = k / (k + exp(i / k)) (Finn 2016); "
-                                 "null feeds the model its own predictions from the start")
-    sampling_reference_iterations: int | None = Field(
-        66000, ge=1, description="rescale k so the ground-truth probability halves at the same fraction of "
-                                 "the run as k does over this many iterations; null uses k as given")
-    state_loss_weight: float = Field(1e-4, ge=0, description="weight of the end-effector state MSE")
-    pixel_loss_weight: float = Field(
-        0.0, ge=0, description="weight of the pixel-tracking loss: the expected distance (px) of each object's "
-                               "moved one-hot map to its true pixel (labels from the data's pixels/); 0: the "
-                               "paper's image loss only")
-    val_fraction: float = Field(0.05, ge=0, lt=1, description="episodes held out for validation")
-    val_windows: int = Field(256, ge=1, description="fixed validation windows evaluated each time")
-    val_every: int = Field(1000, ge=1, description="validate every N iterations (and at the end)")
-    num_workers: int = Field(1, ge=0, description="DataLoader worker processes per training process")
-    threads: int | None = Field(None, ge=1, description="torch CPU threads per process (default: torch's, one "
-                                                        "per core); 1 avoids stalls on a CPU shared with others")
-    checkpoint_every: int = Field(500, ge=1, description="write the resumable train_state.pt every N iterations")
-    log_every: int = Field(50, ge=1, description="TensorBoard / log.jsonl scalars every N iterations")
-    gif_every: int = Field(2000, ge=0, description="prediction GIF with the pixel overlay every N (0: only at end)")
-    bf16: bool = Field(False, description="autocast the forward pass to bfloat16")
-    output: str | None = path_field(
-        None, kind="output", description="final predictor checkpoint, a .metrics.json beside it (default: "
-                                         "predictor.pt in the run folder); an existing file needs --force")
-
-    @field_validator("output")
-    @classmethod
-    def _output_is_a_file(cls, value: str | None) -> str | None:
-        if value is not None and not value.endswith(".pt"):
-            raise ValueError(f"must be a .pt file path (got {value})")
-        return value
-
-
-# --------------------------------------------------------------------------------------------------- schedule
-
-def scaled_sampling_k(k: float, iterations: int, reference_iterations: int | None) -> float:
-    """k' such that P(ground truth) halves at the same fraction of an `iterations` run as k over the reference.
-
-    P = k / (k + exp(i / k)) is 1/2 at i = k ln k, so solve k' ln k' = (iterations / reference) * k ln k."""
-    if reference_iterations is None:
-        return float(k)
-    target = iterations / reference_iterations * k * math.log(k)
-    lo, hi = 1.0, max(float(k), 2.0)
-    while hi * math.log(hi) < target:
-        hi *= 2
-    for _ in range(100):  # bisection: k ln k is increasing for k >= 1
-        mid = (lo + hi) / 2
-        lo, hi = (mid, hi) if mid * math.log(mid) < target else (lo, mid)
-    return (lo + hi) / 2
-
-
-def ground_truth_probability(iteration: int, k: float | None) -> float:
-    """Inverse-sigmoid decay of the probability of feeding a true frame instead of the model's own."""
-    if k is None:
-        return 0.0
-    exponent = iteration / k
-    return 0.0 if exponent > 700 else k / (k + math.exp(exponent))  # exp overflows past ~709
 
 
 class ScalarLog:

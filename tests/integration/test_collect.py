@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from conftest import ROOT, run_vmpc
 
-from vmpc import data
+from vmpc import data, data_check
 from vmpc.collect import CollectConfig, EpisodeRunner, env_identity
 
 pytestmark = pytest.mark.integration
@@ -121,7 +121,7 @@ def test_sigkill_mid_collection_then_the_same_command_finishes_exactly(tmp_path)
     assert ds.seeds == expected_seeds(ds, episodes)  # sorted and each seed once
     assert len(ds.seeds) == len(set(ds.seeds))
     assert set(partial.seeds) <= set(ds.seeds)
-    assert data.check_dataset(out)["episodes"] == len(ds)  # every shard verifies and decodes
+    assert data_check.check_dataset(out)["episodes"] == len(ds)  # every shard verifies and decodes
     assert not list(out.glob("*.tmp"))
 
 

@@ -19,7 +19,7 @@ import pytest
 from pydantic import Field
 from vmpc_envs.random_policy import PolicyConfig, PushPolicy
 
-from vmpc import data, registry
+from vmpc import data, data_check, registry
 from vmpc.collect import CollectConfig, collect, main_collect, random_policy_config
 from vmpc.errors import ConfigError, DataError, RecipeError, WorkerLost
 from vmpc.interfaces import ComponentConfig, Env, Observation
@@ -251,17 +251,17 @@ def test_missing_or_corrupt_data_raise_one_line_errors_naming_the_file(tmp_path)
 
 def test_check_dataset_statistics_and_cli_exit_path(tmp_path, capsys):
     write_dataset(tmp_path, [[1, 2], [3]])
-    stats = data.check_dataset(tmp_path)
+    stats = data_check.check_dataset(tmp_path)
     actions = np.concatenate([synthetic_episode(s)["actions"] for s in (1, 2, 3)])
     assert (stats["episodes"], stats["shards"], stats["frames"], stats["image_size"]) == (3, 2, 15, 16)
     np.testing.assert_allclose(stats["action_mean"], actions.mean(0), atol=1e-5)
     np.testing.assert_allclose(stats["action_std"], actions.std(0), atol=1e-5)
     assert stats["bytes_on_disk"] == sum(p.stat().st_size for p in tmp_path.glob("shard-*.h5"))
-    assert data.main_data_check(SimpleNamespace(dir=str(tmp_path))) == 0
+    assert data_check.main_data_check(SimpleNamespace(dir=str(tmp_path))) == 0
     assert "3 in 2 shards" in capsys.readouterr().out
     flip_image_byte(tmp_path / "shard-00001.h5", "demo_3")
     with pytest.raises(DataError) as err:
-        data.main_data_check(SimpleNamespace(dir=str(tmp_path)))
+        data_check.main_data_check(SimpleNamespace(dir=str(tmp_path)))
     assert str(tmp_path / "shard-00001.h5") in str(err.value) and "\n" not in str(err.value)
 
 
@@ -321,7 +321,7 @@ def test_heading_for_objects_pushes_them_far_more_often_than_random_moves():
             start, policy = obs.objects["cube"].copy(), PushPolicy(cfg, env, seed)
             for _ in range(30):
                 obs = env.step(policy(obs))
-            moved += np.linalg.norm(obs.objects["cube"][:2] - start[:2]) > data.OBJECT_MOVED_M
+            moved += np.linalg.norm(obs.objects["cube"][:2] - start[:2]) > data_check.OBJECT_MOVED_M
         return moved / 40
 
     biased, unbiased = moved_fraction(0.5), moved_fraction(0.0)
@@ -397,7 +397,7 @@ def test_orphan_shard_is_adopted_and_damaged_ones_are_recollected(tmp_path):
     assert sorted(ds.manifest["shards"]) == ["shard-00000.h5", "shard-00002.h5", "shard-00003.h5"]
     assert (tmp_path / "shard-00001.h5.rejected").exists()
     assert ds.manifest["rejected"][0]["file"] == "shard-00001.h5"
-    assert data.check_dataset(tmp_path)["episodes"] == 6
+    assert data_check.check_dataset(tmp_path)["episodes"] == 6
 
 
 def test_a_lost_manifest_is_rebuilt_from_the_shards(tmp_path):
@@ -502,4 +502,4 @@ def test_sigkill_mid_collection_then_rerun_loses_and_duplicates_nothing(tmp_path
     assert ds.seeds == list(range(10, 22))
     adopted = [seed for name in summary["adopted"] for seed in ds.manifest["shards"][name]["seeds"]]
     assert sorted(summary["collected_seeds"] + partial.seeds + adopted) == list(range(10, 22))
-    assert data.check_dataset(out)["episodes"] == 12
+    assert data_check.check_dataset(out)["episodes"] == 12

@@ -19,7 +19,8 @@ from vmpc.data import open_dataset
 from vmpc.errors import CheckpointError, DataError
 from vmpc.objective import expected_distance_px, psnr, start_maps
 from vmpc.recipe import load_recipe
-from vmpc.train import STATE_FILE, ground_truth_probability, main_train, scaled_sampling_k
+from vmpc.train import STATE_FILE, main_train
+from vmpc.train_config import ground_truth_probability, scaled_sampling_k
 from vmpc.windows import EpisodeWindows, batch_generator, fixed_windows, sample_windows, split_episodes
 
 SIZE_PX, STEPS = 16, 12
