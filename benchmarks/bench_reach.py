@@ -9,7 +9,7 @@ share that end more than 2 px closer to the goal, the best final distance, and h
 the object. Printed and written as JSON:
 
     MUJOCO_GL=egl .venv/bin/python benchmarks/bench_reach.py [--suite push-seen] [--tasks 8] [--candidates 100]
-        [--recipe recipes/oracle_expdist.yaml] [--out benchmarks/results/reach-push-seen.json]
+        [--recipe recipes/oracle_expdist.yaml] [--set sampler.initial_std_m=0.06] [--out reach.json]
 """
 
 from __future__ import annotations
@@ -63,10 +63,12 @@ def main(argv=None) -> int:
     parser.add_argument("--candidates", type=int, default=100)
     parser.add_argument("--recipe", type=Path, default=ROOT / "recipes" / "oracle_expdist.yaml",
                         help="the recipe whose env and sampler are used")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a recipe value, e.g. --set sampler.initial_std_m=0.06 (repeatable)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=None, help="default: benchmarks/results/reach-<suite>.json")
     args = parser.parse_args(argv)
-    recipe = load_recipe(args.recipe)
+    recipe = load_recipe(args.recipe, args.overrides)
     env, sampler = recipe.build("env"), recipe.build("sampler")
     generator = torch.Generator().manual_seed(args.seed)
     start, rows = time.perf_counter(), []
@@ -90,7 +92,8 @@ def main(argv=None) -> int:
           f"{summary['tasks_with_a_closer_candidate']} of {len(rows)} tasks have such a candidate")
     out = args.out or ROOT / "benchmarks" / "results" / f"reach-{args.suite}.json"
     result = {"suite": args.suite, "tasks": len(rows), "candidates": args.candidates, "horizon": HORIZON,
-              "recipe": str(args.recipe), "seed": args.seed, "summary": summary, "per_task": rows,
+              "recipe": str(args.recipe), "overrides": args.overrides, "seed": args.seed, "summary": summary,
+              "per_task": rows,
               "seconds": time.perf_counter() - start, "load_average_before": load_before,
               "date": time.strftime("%Y-%m-%d")}
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -9,13 +9,13 @@ predictor: {type: sna, checkpoint: checkpoints/sna-push64.pt}
 cost:      {type: expected-distance}
 sampler:   {type: hybrid-lift, lift_values: 4}
 # warm_start: each replanning starts around the rest of the previous plan (the paper starts afresh:
-# `--set optimizer.warm_start=false`); on push-seen 00-07 as good or better (docs/results.md)
+# `--set optimizer.warm_start=false`); on push-seen-anywhere 00-07 as good or better (docs/results.md)
 optimizer: {type: cem, iterations: 3, samples: 200, elites: 10, warm_start: true}
 # 3 actions of each plan run before replanning (the paper replans after every action): as good or better on
-# push-seen 00-03 and a third of the planning per step (docs/results.md). `--set mpc.execute_steps=1`: the paper's.
+# push-seen-anywhere 00-03 and a third of the planning per step (docs/results.md).
+# `--set mpc.execute_steps=1`: the paper's.
 mpc:       {horizon: 15, steps: 15, execute_steps: 3}
-# push-seen/05: 12.08 -> 0.30 px with this recipe (seed 0); docs/results.md has all eight first tasks
-# (six of them pushed closer, with other planner seeds)
+# push-seen/05: 18.00 -> 0.73 px with this recipe (seed 0); docs/results.md has all forty push tasks
 task:      {suite: push-seen, index: 5}
 # or an explicit task (the seed fixes the scene; pixels are (row, col) in the 64x64 reset image):
 # task:    {seed: 3, objects: [cube], designated: [[22, 29]], goals: [[22, 44]]}

@@ -5,7 +5,11 @@ using the pure layout function, then resets the simulator on it: designated pixe
 the objects' true top centres after the reset (visible in the frame, checked with the segmentation
 render), goals are projections of reachable table points. No hand labelling.
 
-- push-seen / push-unseen: 20 each, one object, its designated pixel 10-25 px from its goal.
+- push-seen / push-unseen: 20 each, one object, its designated pixel 10-25 px from its goal; the arm starts
+  within reach of the object (at most 15 cm from its centre) on the side away from the goal (within 60 degrees
+  of the line from the goal through the object), so that the first plan's candidates already touch it.
+- push-seen-anywhere / push-unseen-anywhere: the same without the arm condition (the arm starts anywhere clear
+  of the object, 9-30 cm away): many first candidates never touch the object, so a planner must first find it.
 - stationary-seen / stationary-unseen: 4 each, push object A past object B, whose pixel must stay put.
 - lift-over: 4, objects A and B side by side form a wall between the end-effector and A's far side; A must
   come towards the end-effector, so the arm goes over (or around) the wall, and B must stay put.
@@ -22,9 +26,13 @@ from vmpc_envs.objects import CATALOGUE, OBJECT_SETS
 
 GOAL_PX = (10.0, 25.0)  # allowed designated-to-goal distance at 64x64 (scaled with image_size)
 SEEDS_PER_TASK = 4000  # layout candidates tried per task; the pure filters make this cheap
+NEAR_M = 0.15  # push suites: largest end-effector start distance from the object's centre
+BEHIND_DEG = 60.0  # push suites: largest angle between the push direction and the arm-to-object line
 SUITES = {  # suite -> (first seed, object set, number of tasks, generator name)
-    "push-seen": (100_000, "seen", 20, "push"),
-    "push-unseen": (200_000, "unseen", 20, "push"),
+    "push-seen": (600_000, "seen", 20, "push_near"),
+    "push-unseen": (700_000, "unseen", 20, "push_near"),
+    "push-seen-anywhere": (100_000, "seen", 20, "push"),
+    "push-unseen-anywhere": (200_000, "unseen", 20, "push"),
     "stationary-seen": (300_000, "seen", 4, "stationary"),
     "stationary-unseen": (400_000, "unseen", 4, "stationary"),
     "lift-over": (500_000, "seen", 4, "lift_over"),
@@ -36,10 +44,10 @@ def build_suite(env, suite: str) -> list[Task]:
         raise VmpcError(f"unknown task suite '{suite}'; valid suites: {', '.join(SUITES)}")
     first_seed, object_set, count, kind = SUITES[suite]
     pool = [spec.name for spec in OBJECT_SETS[object_set]]
-    generator = {"push": _push, "stationary": _stationary, "lift_over": _lift_over}[kind]
+    generator = {"push": _push, "push_near": _push_near, "stationary": _stationary, "lift_over": _lift_over}[kind]
     tasks = []
     for index in range(count):
-        names = [pool[index % len(pool)]] if kind == "push" else [pool[index % len(pool)],
+        names = [pool[index % len(pool)]] if kind.startswith("push") else [pool[index % len(pool)],
                                                                   pool[(index + 1) % len(pool)]]
         for seed in range(first_seed + index * SEEDS_PER_TASK, first_seed + (index + 1) * SEEDS_PER_TASK):
             task = _realise(env, f"{suite}/{index:02d}", seed, names, generator)
@@ -74,11 +82,24 @@ def _realise(env, name, seed, objects, generator) -> Task | None:
 
 
 def _push(env, layout, objects, rng):
+    return _push_goal(env, layout, objects, rng, (0.0, 2 * np.pi))
+
+
+def _push_near(env, layout, objects, rng):
+    """A push whose arm starts behind the object: within NEAR_M of it, the goal within BEHIND_DEG of straight on."""
+    offset = layout.xy[objects[0]] - layout.ee_xy
+    if np.linalg.norm(offset) > NEAR_M:
+        return None
+    ahead, spread = np.arctan2(offset[1], offset[0]), np.deg2rad(BEHIND_DEG)
+    return _push_goal(env, layout, objects, rng, (ahead - spread, ahead + spread))
+
+
+def _push_goal(env, layout, objects, rng, angles):
+    """A goal 6-20 cm from the object in a direction drawn from `angles` (radians), reachable, 10-25 px away."""
     (obj,) = objects
     for _ in range(20):
-        angle = rng.uniform(0, 2 * np.pi)
-        direction = np.array([np.cos(angle), np.sin(angle)])
-        goal = layout.xy[obj] + rng.uniform(0.06, 0.2) * direction
+        angle = rng.uniform(*angles)
+        goal = layout.xy[obj] + rng.uniform(0.06, 0.2) * np.array([np.cos(angle), np.sin(angle)])
         if _reachable(env, obj, layout.xy[obj], goal) and _px_distance_ok(env, layout, obj, goal):
             return {obj: goal}
     return None

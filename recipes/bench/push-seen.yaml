@@ -1,8 +1,9 @@
-# Table 1, seen objects: 20 single-object pushes; random actions, the scripted expert and the true-physics oracle
+# Table 1, seen objects: 20 single-object pushes, the arm starting within 15 cm of the object, behind it;
+# random actions, the scripted expert, the true-physics oracle and SNA
 # Run: vmpc bench recipes/bench/push-seen.yaml [--episodes N] [--workers N]   (rerun to resume)
 vmpc: 1
 name: bench-push-seen
-description: "Table 1, seen objects: 20 single-object pushes; random, expert and oracle references, and SNA"
+description: "Table 1, seen objects: 20 single-object pushes, the arm starting behind the object"
 bench:
   suite: push-seen
   out: runs/bench/push-seen

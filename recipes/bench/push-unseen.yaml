@@ -1,8 +1,9 @@
-# Table 1, unseen objects: 20 single-object pushes of objects absent from the training data
+# Table 1, unseen objects: 20 single-object pushes of objects absent from the training data, the arm
+# starting within 15 cm of the object, behind it
 # Run: vmpc bench recipes/bench/push-unseen.yaml [--episodes N] [--workers N]   (rerun to resume)
 vmpc: 1
 name: bench-push-unseen
-description: "Table 1, unseen objects: 20 single-object pushes of objects absent from the training data"
+description: "Table 1, unseen objects: 20 pushes of objects absent from the training data, the arm starting behind the object"
 bench:
   suite: push-unseen
   out: runs/bench/push-unseen

@@ -156,7 +156,7 @@ def test_unstable_is_none_on_normal_steps_and_flags_an_object_off_the_table(env)
 
 
 def test_push_suites_are_deterministic_and_well_posed(env):
-    for suite in ("push-seen", "push-unseen"):
+    for suite in ("push-seen", "push-unseen", "push-seen-anywhere", "push-unseen-anywhere"):
         tasks = env.tasks(suite)
         assert len(tasks) == 20
         assert len({t.seed for t in tasks}) == 20
@@ -165,7 +165,16 @@ def test_push_suites_are_deterministic_and_well_posed(env):
             assert task.designated.shape == (1, 2) and np.all((10 <= distance) & (distance <= 25))
             assert np.all((task.goals >= 0) & (task.goals < 64))
         unseen_objects = {o for t in tasks for o in t.objects}
-        assert (suite == "push-unseen") == unseen_objects.isdisjoint({"cube", "block", "cylinder", "small-cube"})
+        assert suite.startswith("push-unseen") == unseen_objects.isdisjoint({"cube", "block", "cylinder",
+                                                                            "small-cube"})
+    # push-seen / push-unseen: the arm starts within 15 cm of the object, behind it as seen from the goal.
+    for task in env.tasks("push-unseen")[:3]:
+        obs = env.reset(seed=task.seed, task=task)
+        arm, obj = np.asarray(obs.state[:2]), np.asarray(obs.objects[task.objects[0]][:2])
+        assert np.linalg.norm(obj - arm) <= 0.15 + 0.005
+        top = _top_centre(obs, task.objects[0])
+        arm_px, obj_px = env.project([(*arm, top[2]), top])  # the camera's view keeps the angle below 90 degrees
+        assert np.dot(obj_px - arm_px, task.goals[0] - task.designated[0]) > 0
     # Recreated from the task alone: the designated pixel is the object's projection and lies on it.
     for task in env.tasks("push-seen")[:3]:
         obs = env.reset(seed=task.seed, task=task)

@@ -63,7 +63,7 @@ def test_random_baseline_episode(tmp_path):
 
 
 def test_scripted_expert_pushes_the_object_to_its_goal(tmp_path):
-    """The true-state pusher on push-seen/02 (22 px to go): it must get the object most of the way."""
+    """The true-state pusher on push-seen/02: it must get the object most of the way."""
     out = tmp_path / "expert"
     assert main(["run", str(ROOT / "recipes" / "expert.yaml"), "--out", str(out), "--set", "task.index=2"]) == 0
     metrics = json.loads((out / "metrics.json").read_text())

@@ -1,0 +1,17 @@
+# push-seen with the arm starting anywhere clear of the object (9-30 cm away): a planner must first find the
+# object; the suite of the earlier push-seen tables in docs/results.md
+# Run: vmpc bench recipes/bench/push-seen-anywhere.yaml [--episodes N] [--workers N]   (rerun to resume)
+vmpc: 1
+name: bench-push-seen-anywhere
+description: "push-seen, the arm starting anywhere (9-30 cm from the object)"
+bench:
+  suite: push-seen-anywhere
+  out: runs/bench/push-seen-anywhere
+  workers: 2
+  # The scene's second version: the SNA retrained on its data; the other shipped checkpoints plan in the
+  # first version (their own recipes) and return here once retrained (recipes/train_*.yaml).
+  methods:
+    random: recipes/random.yaml
+    expert: recipes/expert.yaml
+    oracle-expdist: recipes/oracle_expdist.yaml
+    sna-expdist: recipes/sna_expdist.yaml
