@@ -7,7 +7,7 @@ distance of the tracked pixel from the simulator's true one, over all steps; `ma
 where the camera's match replaced the carried map. Printed and written as JSON:
 
     MUJOCO_GL=egl .venv/bin/python benchmarks/bench_tracking.py [--suite push-seen] [--tasks 8] [--steps 15]
-        [--out benchmarks/results/tracking.json]
+        [--out benchmarks/results/tracking-push-seen.json]
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from vmpc.pixel_maps import expected_positions, point_maps
 from vmpc.recipe import load_recipe
 from vmpc.tracking import AppearanceTracker
 
-RESULTS = Path(__file__).parent / "results" / "tracking.json"
+RESULTS = Path(__file__).parent / "results"
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -91,15 +91,16 @@ def main(argv=None) -> int:
     parser.add_argument("--tasks", type=int, default=8)
     parser.add_argument("--steps", type=int, default=15)
     parser.add_argument("--fooled-px", type=float, default=8.0)
-    parser.add_argument("--out", type=Path, default=RESULTS)
+    parser.add_argument("--out", type=Path, default=None, help="default: benchmarks/results/tracking-<suite>.json")
     args = parser.parse_args(argv)
     result = run(args.suite, args.tasks, args.steps, args.fooled_px)
     result["date"] = time.strftime("%Y-%m-%d")
     for m, s in result["summary"].items():
         print(f"{m}: error mean {s['mean_error_px']:.2f} px, p95 {s['p95_error_px']:.2f}, "
               f"max {s['max_error_px']:.2f}; camera matched in {100 * s['matched_fraction']:.0f} % of steps")
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    print(f"written: {write_json_atomic(args.out, result)}")
+    out = args.out or RESULTS / f"tracking-{args.suite}.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    print(f"written: {write_json_atomic(out, result)}")
     return 0
 
 

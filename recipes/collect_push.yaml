@@ -15,7 +15,7 @@ collect:
   executor: multiprocessing # or ray (pip install 'vmpc[ray]')
   out: data/push-seen       # git-ignored
   episodes_per_shard: 50
-  base_seed: 1000000        # clear of the benchmark task seeds (100,000-516,000)
+  base_seed: 1000000        # clear of the benchmark task seeds (100,000-780,000)
   compression: gzip
   policy:
     towards_object_prob: 0.5  # half of the moves head for (and past) a random object

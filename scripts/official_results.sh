@@ -18,8 +18,8 @@ for suite in $SUITES; do
     probes)
       $VMPC probe follow $CKPTS --episodes 8 --out docs/results/follow
       $VMPC probe occlusion $CKPTS --episodes 8 --out docs/results/occlusion ;;
-    push-seen) $VMPC bench recipes/bench/push-seen.yaml --episodes "$TASKS_PUSH" --out docs/results/push-seen ;;
-    push-unseen) $VMPC bench recipes/bench/push-unseen.yaml --episodes "$TASKS_UNSEEN" --out docs/results/push-unseen ;;
+    push-seen) $VMPC bench recipes/bench/push-seen-anywhere.yaml --episodes "$TASKS_PUSH" --out docs/results/push-seen ;;
+    push-unseen) $VMPC bench recipes/bench/push-unseen-anywhere.yaml --episodes "$TASKS_UNSEEN" --out docs/results/push-unseen ;;
     *) $VMPC bench "recipes/bench/$suite.yaml" --out "docs/results/$suite" ;;
   esac
 done

@@ -41,7 +41,7 @@ class CollectConfig(ComponentConfig):
     out: str = path_field("data/push-seen", kind="output", description="dataset folder")
     episodes_per_shard: int = Field(50, ge=1, description="episodes per HDF5 shard")
     base_seed: int = Field(1_000_000, ge=0, description="seed of episode 0; the default keeps training "
-                           "scenes apart from the built-in env's benchmark task seeds (100,000-516,000)")
+                           "scenes apart from the built-in env's benchmark task seeds (100,000-780,000)")
     compression: Literal["gzip", "lzf", "none"] = Field("gzip", description="HDF5 filter for the arrays")
     policy: dict = Field(default_factory=dict, description="options of the env's random policy "
                          "(its random_policy_config; the built-in pusher's: docs/data.md), defaults filled in by it")

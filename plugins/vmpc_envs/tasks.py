@@ -7,9 +7,10 @@ render), goals are projections of reachable table points. No hand labelling.
 
 - push-seen / push-unseen: 20 each, one object, its designated pixel 10-25 px from its goal; the arm starts
   within reach of the object (at most 15 cm from its centre) on the side away from the goal (within 60 degrees
-  of the line from the goal through the object), so that the first plan's candidates already touch it.
+  of the line from the goal through the object), so that many of the first plan's candidates touch it.
 - push-seen-anywhere / push-unseen-anywhere: the same without the arm condition (the arm starts anywhere clear
-  of the object, 9-30 cm away): many first candidates never touch the object, so a planner must first find it.
+  of the object, up to 30 cm away): many first candidates never touch the object, so a planner must first
+  find it.
 - stationary-seen / stationary-unseen: 4 each, push object A past object B, whose pixel must stay put.
 - lift-over: 4, objects A and B side by side form a wall between the end-effector and A's far side; A must
   come towards the end-effector, so the arm goes over (or around) the wall, and B must stay put.
