@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from vmpc.augment import random_hue
 from vmpc.errors import CheckpointError, DataError, RecipeError, VmpcError
 from vmpc.objective import RunningMeans, WindowLoss, evaluate
 from vmpc.train_config import TrainConfig, ground_truth_probability, scaled_sampling_k
@@ -242,6 +243,7 @@ class _Run:
 
     def step(self, batch: dict, iteration: int) -> tuple[dict, float]:
         batch = to_model_batch(batch, self.dist.device)
+        batch["image"] = random_hue(batch["image"], self.cfg.hue_augment)
         sampling_prob = ground_truth_probability(iteration, self.k)
         out = self.step_objective(batch["image"], batch["state"], batch["actions"], sampling_prob,
                                   batch.get("pixels"))

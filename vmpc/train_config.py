@@ -29,6 +29,10 @@ class TrainConfig(ComponentConfig):
         0.0, ge=0, description="weight of the pixel-tracking loss: the expected distance (px) of each object's "
                                "moved one-hot map to its true pixel (labels from the data's pixels/); 0: the "
                                "paper's image loss only")
+    hue_augment: float = Field(
+        0.0, ge=0, le=1, description="share of training windows whose colours are turned by a random hue "
+                                     "rotation (vmpc.augment; greys kept), so that unseen colours move like "
+                                     "seen ones; 0: none (the paper)")
     val_fraction: float = Field(0.05, ge=0, lt=1, description="episodes held out for validation")
     val_windows: int = Field(256, ge=1, description="fixed validation windows evaluated each time")
     val_every: int = Field(1000, ge=1, description="validate every N iterations (and at the end)")

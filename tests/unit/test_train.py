@@ -210,9 +210,12 @@ def test_pixel_loss_makes_the_moved_map_follow_the_object(tmp_path, dataset):
     assert results[0.05]["pixel_dist_px"] < 0.9 * results[0.0]["pixel_dist_px"], results
 
 
-def test_resume_continues_at_the_saved_iteration_with_identical_optimizer_state(tmp_path, dataset):
+@pytest.mark.parametrize("hue_augment", [0.0, 0.5])
+def test_resume_continues_at_the_saved_iteration_with_identical_optimizer_state(tmp_path, dataset, hue_augment):
     # Fixed k: the schedule of a 2-iteration run must equal the first half of the 4-iteration one.
-    recipe = write_recipe(tmp_path / "r.yaml", dataset, sampling_reference_iterations=None, sampling_k=3.0)
+    # With hue augmentation the resumed run must draw the same rotation angles as the uninterrupted one.
+    recipe = write_recipe(tmp_path / "r.yaml", dataset, sampling_reference_iterations=None, sampling_k=3.0,
+                          hue_augment=hue_augment)
     assert train_once(recipe, tmp_path / "straight") == 0
     assert train_once(recipe, tmp_path / "split", iterations=2) == 0
     halfway = torch.load(tmp_path / "split" / STATE_FILE, weights_only=True)
@@ -232,6 +235,15 @@ def test_resume_continues_at_the_saved_iteration_with_identical_optimizer_state(
     logged = [json.loads(line)["iteration"] for line in (tmp_path / "split" / "log.jsonl").read_text().splitlines()
               if "train/mse" in line]
     assert logged == [1, 2, 3, 4]  # the resumed part starts at 3, not at 1
+
+
+def test_hue_augmentation_changes_what_the_model_is_trained_on(tmp_path, dataset):
+    weights = {}
+    for share in (0.0, 1.0):
+        recipe = write_recipe(tmp_path / f"r{share}.yaml", dataset, hue_augment=share)
+        assert train_once(recipe, tmp_path / f"run{share}", iterations=2) == 0
+        weights[share] = torch.load(tmp_path / f"run{share}" / STATE_FILE, weights_only=True)["model"]
+    assert any(not torch.equal(w, weights[1.0][name]) for name, w in weights[0.0].items())
 
 
 def test_resume_applies_the_recipes_learning_rate(tmp_path, dataset):
