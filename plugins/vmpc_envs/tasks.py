@@ -45,11 +45,11 @@ def build_suite(env, suite: str) -> list[Task]:
         raise VmpcError(f"unknown task suite '{suite}'; valid suites: {', '.join(SUITES)}")
     first_seed, object_set, count, kind = SUITES[suite]
     pool = [spec.name for spec in OBJECT_SETS[object_set]]
-    generator = {"push": _push, "push_near": _push_near, "stationary": _stationary, "lift_over": _lift_over}[kind]
+    generator, per_task = {"push": (_push, 1), "push_near": (_push_near, 1), "stationary": (_stationary, 2),
+                           "lift_over": (_lift_over, 2)}[kind]  # -> (generator, objects per task)
     tasks = []
     for index in range(count):
-        names = [pool[index % len(pool)]] if kind.startswith("push") else [pool[index % len(pool)],
-                                                                  pool[(index + 1) % len(pool)]]
+        names = [pool[(index + k) % len(pool)] for k in range(per_task)]
         for seed in range(first_seed + index * SEEDS_PER_TASK, first_seed + (index + 1) * SEEDS_PER_TASK):
             task = _realise(env, f"{suite}/{index:02d}", seed, names, generator)
             if task is not None:
