@@ -15,8 +15,8 @@ optimizer: {type: cem, iterations: 3, samples: 200, elites: 10, warm_start: true
 # push-seen-anywhere 00-03 and a third of the planning per step (docs/results.md).
 # `--set mpc.execute_steps=1`: the paper's.
 mpc:       {horizon: 15, steps: 15, execute_steps: 3}
-# push-seen/05: 18.00 -> 0.73 px with this recipe (seed 0); docs/results.md has all forty push tasks
-task:      {suite: push-seen, index: 5}
+# push-seen/03: 15.00 -> 1.14 px with this recipe (seed 0); docs/results.md has all forty push tasks
+task:      {suite: push-seen, index: 3}
 # or an explicit task (the seed fixes the scene; pixels are (row, col) in the 64x64 reset image):
 # task:    {seed: 3, objects: [cube], designated: [[22, 29]], goals: [[22, 44]]}
 # (see a scene and where its objects are: vmpc scene RECIPE --seed 3 --objects cube)

@@ -1,4 +1,4 @@
-# vmpc train recipes/train_sna.yaml --resume --iterations 9000 --out runs/train-sna-v3 --set train.threads=2 --set train.num_workers=0 --set train.checkpoint_every=100 --set train.val_every=500 --set predictor.autocast=none --set train.lr=0.00025 --set train.output=runs/train-sna-v3/sna-push64.pt
+# vmpc train recipes/train_sna.yaml --resume --iterations 11000 --out runs/train-sna-hue --set train.lr=0.00025 --set train.hue_augment=0.5 --set train.threads=2 --set train.num_workers=0 --set train.checkpoint_every=100 --set train.val_every=500 --set predictor.autocast=none --set train.output=runs/train-sna-hue/sna-push64.pt
 vmpc: 1
 name: train-sna
 description: train sna on the seen-objects pushing data
@@ -29,7 +29,7 @@ predictor:
   checkpoint: null
 train:
   data: /work/main/data/push-seen
-  iterations: 9000
+  iterations: 11000
   batch_size: 32
   lr: 0.00025
   sequence_length: 15
@@ -37,6 +37,7 @@ train:
   sampling_reference_iterations: 66000
   state_loss_weight: 0.0001
   pixel_loss_weight: 0.005
+  hue_augment: 0.5
   val_fraction: 0.05
   val_windows: 256
   val_every: 500
@@ -46,4 +47,4 @@ train:
   log_every: 50
   gif_every: 2000
   bf16: false
-  output: /work/main/runs/train-sna-v3/sna-push64.pt
+  output: /work/main/runs/train-sna-hue/sna-push64.pt
