@@ -6,7 +6,9 @@
 Measures, on the same task, controller and control period:
   raw robosuite steps/s with robosuite's own camera observation (the baseline the wrapper must keep >= 80%
   of), raw robosuite steps/s without a camera, vmpc env steps/s (its fast renderer included), frames/s of the
-  renderer alone, one 30-step episode (reset + 30 steps + frames), and soft vs hard reset time.
+  renderer alone, one 30-step episode (reset + 30 steps + frames), soft vs hard reset time, and one 15-step
+  candidate roll-out (what sim-oracle runs per candidate) with the env's lean control step against
+  robosuite's own step (alternated, medians of --rollouts; the two give the same simulation bit for bit).
 """
 
 from __future__ import annotations
@@ -61,6 +63,28 @@ def _hard_reset_s(config, repeats=3) -> float:
     return elapsed
 
 
+def _rollout_seconds(image_size, repeats, rng) -> dict:
+    """Median wall seconds of one 15-step roll-out, lean control step vs robosuite's step, alternated."""
+    envs = {}
+    for lean in (True, False):
+        env = vmpc.registry.create("env", "sawyer-push", {"objects": SCENE, "image_size": image_size})
+        env.lean_control = lean
+        env.reset(seed=0)
+        envs["lean" if lean else "robosuite"] = env
+    times = {name: [] for name in envs}
+    for _ in range(repeats):
+        plan = np.concatenate([rng.normal(0, 0.035, (15, 2)), rng.integers(0, 2, (15, 1))], axis=1)
+        for name, env in envs.items():
+            start = time.perf_counter()
+            env.rollout(plan)
+            times[name].append(time.perf_counter() - start)
+    for env in envs.values():
+        env.close()
+    lean, robosuite = (float(np.median(times[name])) for name in ("lean", "robosuite"))
+    return {"rollout_15_lean_s": lean, "rollout_15_robosuite_s": robosuite,
+            "ratio_rollout_robosuite_to_lean": robosuite / lean}
+
+
 def save_picture(path: Path, scale: int = 4) -> None:
     """First frames of push-seen/00, push-unseen/00, stationary-seen/00 and lift-over/00, side by side;
     white circles: designated pixels, black crosses: goals (a stationary pixel's goal is its start)."""
@@ -91,6 +115,7 @@ def main(argv=None) -> int:
     parser.add_argument("--steps", type=int, default=60, help="timed steps per measurement")
     parser.add_argument("--image-size", type=int, default=64)
     parser.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "env.json")
+    parser.add_argument("--rollouts", type=int, default=5, help="timed roll-outs per control-step kind")
     parser.add_argument("--picture", type=Path, default=None,
                         help="also save frames of four tasks (x4 nearest-neighbour) with start/goal marks")
     args = parser.parse_args(argv)
@@ -135,6 +160,8 @@ def main(argv=None) -> int:
     results["soft_reset_s"] = (time.perf_counter() - start) / 5
     env.close()
     results["hard_reset_s"] = _hard_reset_s(config)
+
+    results.update(_rollout_seconds(args.image_size, args.rollouts, rng))
 
     results["ratio_vmpc_to_raw_camera"] = results["vmpc_steps_per_s"] / results["raw_camera_steps_per_s"]
     results["ratio_vmpc_to_raw_no_camera"] = results["vmpc_steps_per_s"] / results["raw_no_camera_steps_per_s"]

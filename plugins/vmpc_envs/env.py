@@ -44,6 +44,8 @@ class SawyerPushEnv(Env):
         self._last_warning_count = 0
         self._scene: list[str] = []
         self._suites: dict = {}  # suite -> list[Task], built once per env
+        self._control_step = None  # ControlStep of the current controllers, or None: robosuite's own step
+        self.lean_control = True  # False: every control step through robosuite's env.step
 
     # -- construction ---------------------------------------------------------------------------------
 
@@ -88,6 +90,12 @@ class SawyerPushEnv(Env):
 
         with sim_timestep(macros, self.config.sim_timestep_s):  # the reset rebuilds the controllers
             env.reset()
+        self._control_step = None
+        if self.lean_control:
+            from vmpc_envs.control_step import ControlStep
+
+            if ControlStep.supports(env):
+                self._control_step = ControlStep(env)  # bound to the controllers this reset built
         self._lift_steps_left = 0
         self._move_to_start(layout.ee_xy)
         self._last_warning_count = self._warning_count()
@@ -329,7 +337,10 @@ class SawyerPushEnv(Env):
     def _command(self, target_xy, lifted: bool, steps: int = 1) -> None:
         goal = np.array([target_xy[0], target_xy[1], self.ee_height(lifted), _GRIP_CLOSED])
         for _ in range(steps):
-            self._sim.step(goal)
+            if self._control_step is not None:
+                self._control_step.step(goal)
+            else:
+                self._sim.step(goal)
 
     def _move_to_start(self, start_xy) -> None:
         # Over the start point at lift height first, so the arm does not sweep through objects, then down.
