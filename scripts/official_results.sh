@@ -1,25 +1,40 @@
 #!/usr/bin/env bash
-# Rebuild docs/results/: the probes, then every benchmark suite (resumable: rerun after a stop and finished
-# episodes are kept). Task counts per suite come from the environment, default: what fitted one 2-core CPU
-# session (see docs/results.md); TASKS_PUSH=20 TASKS_UNSEEN=20 run the whole Table 1 suites.
-#   bash scripts/official_results.sh            # everything, ~1 h on 2 idle cores
-#   SUITES="stationary-seen" bash scripts/official_results.sh
+# Rebuild the reference ladder of docs/results.md on the push suites: random and the scripted expert, the
+# true-physics oracle, the shipped SNA, then its probes. Resumable: every bench keeps its finished episodes,
+# so rerun after a stop. Each step's output folder is printed; docs/results.md quotes the committed copies
+# under docs/results/v2/.
+#   bash scripts/official_results.sh                       # everything: ~5 h on 2 idle cores (the oracle ~4 h)
+#   STEPS="refs sna" bash scripts/official_results.sh      # only some steps
+#   SUITES=push-unseen ORACLE_TASKS=8 bash scripts/official_results.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export MUJOCO_GL=${MUJOCO_GL:-egl}
 VMPC=${VMPC:-.venv/bin/vmpc}
-TASKS_PUSH=${TASKS_PUSH:-8}
-TASKS_UNSEEN=${TASKS_UNSEEN:-4}
-SUITES=${SUITES:-"probes stationary-seen push-seen lift-over stationary-unseen push-unseen"}
-CKPTS="checkpoints/dna-push64.pt checkpoints/sna-push64.pt"
+OUT=${OUT:-runs/official}
+SUITES=${SUITES:-"push-seen push-unseen"}
+STEPS=${STEPS:-"refs oracle sna probes"}
+ORACLE_TASKS=${ORACLE_TASKS:-20}  # the oracle's episodes take 5-15 min each on one core
+CKPT=${CKPT:-checkpoints/sna-push64.pt}
 
-for suite in $SUITES; do
-  case $suite in
-    probes)
-      $VMPC probe follow $CKPTS --episodes 8 --out docs/results/follow
-      $VMPC probe occlusion $CKPTS --episodes 8 --out docs/results/occlusion ;;
-    push-seen) $VMPC bench recipes/bench/push-seen-anywhere.yaml --episodes "$TASKS_PUSH" --out docs/results/push-seen ;;
-    push-unseen) $VMPC bench recipes/bench/push-unseen-anywhere.yaml --episodes "$TASKS_UNSEEN" --out docs/results/push-unseen ;;
-    *) $VMPC bench "recipes/bench/$suite.yaml" --out "docs/results/$suite" ;;
-  esac
+for step in $STEPS; do
+  for suite in $SUITES; do
+    dir="$OUT/$suite"
+    case $step in
+      refs) $VMPC bench "recipes/bench/$suite.yaml" --set "bench.out=$dir/refs" \
+              --set 'bench.methods={random: recipes/random.yaml, expert: recipes/expert.yaml}' ;;
+      oracle) $VMPC bench "recipes/bench/$suite.yaml" --episodes "$ORACLE_TASKS" --set "bench.out=$dir/oracle" \
+                --set 'bench.methods={oracle-expdist: recipes/oracle_expdist.yaml}' ;;
+      sna) $VMPC bench "recipes/bench/$suite.yaml" --set "bench.out=$dir/sna" \
+             --set "bench.methods={sna-expdist: {recipe: recipes/sna_expdist.yaml, overrides: [predictor.checkpoint=$CKPT]}}" ;;
+      probes) ;;  # once, below
+      *) echo "unknown step '$step' (refs, oracle, sna, probes)" >&2; exit 2 ;;
+    esac
+    [ "$step" = probes ] || echo "$step $suite -> $dir/$step"
+  done
+  if [ "$step" = probes ]; then
+    $VMPC probe follow "$CKPT" --episodes 8 --threads 2 --out "$OUT/probes"
+    $VMPC probe follow "$CKPT" --episodes 8 --threads 2 --object-set unseen --out "$OUT/probes/unseen"
+    $VMPC probe stays-put "$CKPT" --episodes 4 --threads 2 --out "$OUT/probes"
+    echo "probes -> $OUT/probes"
+  fi
 done
