@@ -2,8 +2,8 @@
 # as its predictor (privileged: every candidate is rolled out in MuJoCo), the ceiling a learned model is read
 # against. A candidate is a real 15-step roll-out, 0.2-0.4 s of CPU (an OSC controller computed in Python
 # at every 4 ms physics step), so this recipe plans with 60 samples x 3 iterations instead of 200 x 3 and
-# executes a whole repeated block (3 actions) per plan: on an idle 2-core machine ~65-90 s of roll-outs per plan
-# on the 2 worker processes, i.e. about 20-30 s per executed step (docs/benchmarks.md has the measured times).
+# executes a whole repeated block (3 actions) per plan: with the lean control step, 15-30 s per plan in a
+# 2-worker bench on the 2-core machine, 5-10 s per executed step (docs/benchmarks.md has the measured times).
 # Run: vmpc run recipes/oracle_expdist.yaml   (add --set task.index=3, --set predictor.workers=4, ...)
 vmpc: 1
 name: oracle-expdist
