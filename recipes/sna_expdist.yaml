@@ -14,7 +14,10 @@ optimizer: {type: cem, iterations: 3, samples: 200, elites: 10, warm_start: true
 # 3 actions of each plan run before replanning (the paper replans after every action): as good or better on
 # push-seen-anywhere 00-03 and a third of the planning per step (docs/results.md).
 # `--set mpc.execute_steps=1`: the paper's.
-mpc:       {horizon: 15, steps: 15, execute_steps: 3}
+# pixel_tracking: appearance corrects the carried designated-pixel map with the camera between replannings
+# (the paper carries the model's map: `--set mpc.pixel_tracking=model`); on push-seen and push-unseen, with
+# two planner seeds each, it ends closer in all four runs (docs/results.md).
+mpc:       {horizon: 15, steps: 15, execute_steps: 3, pixel_tracking: appearance}
 # push-seen/03: 15.00 -> 1.14 px with this recipe (seed 0); docs/results.md has all forty push tasks
 task:      {suite: push-seen, index: 3}
 # or an explicit task (the seed fixes the scene; pixels are (row, col) in the 64x64 reset image):

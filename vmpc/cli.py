@@ -103,6 +103,19 @@ def build_parser() -> argparse.ArgumentParser:
                  episodes="limit the number of tasks per method")
     p.set_defaults(func="vmpc.bench:main_bench", needs_recipe=True)
 
+    p = _command(sub, "compare", "read benchmark folders of one suite side by side, against a reference",
+                 "Merges the episode records of several `vmpc bench` folders and prints, per method, its mean "
+                 "final distance and improvement, its share of the reference's improvement and its final "
+                 "distance over the baseline's, each over the tasks the two share.",
+                 "vmpc compare runs/bench/near-seen-refs runs/bench/near-seen-oracle runs/bench/near-seen-sna")
+    p.add_argument("folders", nargs="+", help="benchmark folders (each with episodes/<method>/NNN.json)")
+    p.add_argument("--reference", default=None,
+                   help="method whose improvement the shares divide by (default: oracle-expdist, if present)")
+    p.add_argument("--baseline", default=None,
+                   help="method whose final distance the ratios divide by (default: random, if present)")
+    p.add_argument("--out", default=None, help="folder for compare.json, compare.md and compare.png")
+    p.set_defaults(func="vmpc.compare:main_compare")
+
     p = _command(sub, "probe", "probe trained predictors on scripted held-out episodes",
                  "follow, occlusion and stays-put, each in the env the checkpoint's training data came from.",
                  "vmpc probe stays-put checkpoints/sna-push64.pt --episodes 4")

@@ -42,7 +42,8 @@ def _run(tmp_path, recipe, *overrides) -> dict:
 def test_sna_expected_distance_episode_with_the_shipped_checkpoint(tmp_path):
     checkpoint = ROOT / "checkpoints" / "sna-push64.pt"
     assert checkpoint.is_file(), f"{checkpoint} is missing: the training run (`vmpc train`) produces it"
-    run = _run(tmp_path, "sna_expdist.yaml", *SMALL_CEM, "--set", "mpc.execute_steps=1")  # a plan per step
+    run = _run(tmp_path, "sna_expdist.yaml", *SMALL_CEM, "--set", "mpc.execute_steps=1",  # a plan per step
+               "--set", "mpc.pixel_tracking=model")  # the paper's carry-over (the recipe tracks by appearance)
     episode = run["episode"]
     assert episode["frames"].shape == (1 + 1 + 3, 64, 64, 3)  # reset, one zero-action context step, 3 steps
     assert episode["plan_images"].shape == (3, 15, 64, 64, 3)

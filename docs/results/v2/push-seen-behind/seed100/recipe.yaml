@@ -1,0 +1,23 @@
+# vmpc bench recipes/bench/push-seen.yaml --set bench.out=runs/bench/near-seen-seed100 --set 'bench.methods={sna-hue-track-s100: {recipe: recipes/sna_expdist.yaml, overrides: [mpc.pixel_tracking=appearance, seed=100]}, sna-hue-s100: {recipe: recipes/sna_expdist.yaml, overrides: [seed=100]}}'
+vmpc: 1
+name: bench-push-seen
+description: 'Table 1, seen objects: 20 single-object pushes, the arm starting behind
+  the object'
+bench:
+  suite: push-seen
+  methods:
+    sna-hue-track-s100:
+      recipe: recipes/sna_expdist.yaml
+      overrides:
+      - mpc.pixel_tracking=appearance
+      - seed=100
+    sna-hue-s100:
+      recipe: recipes/sna_expdist.yaml
+      overrides:
+      - seed=100
+  episodes: null
+  workers: 2
+  executor: multiprocessing
+  overrides: []
+  out: /work/main/runs/bench/near-seen-seed100
+  media: false

@@ -1,0 +1,23 @@
+# vmpc bench recipes/bench/push-unseen.yaml --set bench.out=runs/bench/near-unseen-seed100 --set 'bench.methods={sna-hue-track-s100: {recipe: recipes/sna_expdist.yaml, overrides: [mpc.pixel_tracking=appearance, seed=100]}, sna-hue-s100: {recipe: recipes/sna_expdist.yaml, overrides: [seed=100]}}'
+vmpc: 1
+name: bench-push-unseen
+description: 'Table 1, unseen objects: 20 pushes of objects absent from the training
+  data, the arm starting behind the object'
+bench:
+  suite: push-unseen
+  methods:
+    sna-hue-track-s100:
+      recipe: recipes/sna_expdist.yaml
+      overrides:
+      - mpc.pixel_tracking=appearance
+      - seed=100
+    sna-hue-s100:
+      recipe: recipes/sna_expdist.yaml
+      overrides:
+      - seed=100
+  episodes: null
+  workers: 2
+  executor: multiprocessing
+  overrides: []
+  out: /work/main/runs/bench/near-unseen-seed100
+  media: false
