@@ -87,12 +87,16 @@ def _common_mean(a: dict, b: dict, key: str) -> tuple[float, float, int]:
             float(np.mean([b[i]["metrics"][key] for i in common])), len(common))
 
 
+def _in_task_order(methods: dict) -> dict:
+    """{method: [record, ...]} in task order, the form vmpc.bench_results takes."""
+    return {m: [recs[i] for i in sorted(recs)] for m, recs in methods.items()}
+
+
 def compare(suite: str, methods: dict, reference: str | None, baseline: str | None) -> dict:
     """compare.json: the bench summary of every method plus, where the reference / baseline is present,
     `share` (mean improvement / the reference's) and `final_ratio` (mean final / the baseline's), each over
     the tasks the two have in common (`tasks` says how many)."""
-    lists = {m: [recs[i] for i in sorted(recs)] for m, recs in methods.items()}
-    result = summarize(suite, lists)
+    result = summarize(suite, _in_task_order(methods))
     result["reference"], result["baseline"] = reference, baseline
     for method, entry in result["methods"].items():
         entry["tasks"] = sorted(methods[method])
@@ -151,7 +155,6 @@ def main_compare(args) -> int:
         out.mkdir(parents=True, exist_ok=True)
         write_json_atomic(out / "compare.json", result, indent=2)
         (out / "compare.md").write_text(table)
-        results_plot(result, {m: [recs[i] for i in sorted(recs)] for m, recs in methods.items()},
-                     out / "compare.png")
+        results_plot(result, _in_task_order(methods), out / "compare.png")
         print(f"compare: {out / 'compare.json'}")
     return 0
