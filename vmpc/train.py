@@ -153,6 +153,9 @@ class _Run:
         self.ds = _open_data(cfg, verify=dist.is_main)  # one verification is enough
         torch.manual_seed(seed)  # the same initial weights on every rank (DDP also broadcasts rank 0's)
         self.model = build_model().to(dist.device)
+        self.init_from = None  # what `train.init_from` gave this run (recorded in the final checkpoint)
+        if cfg.init_from and not resume:  # before the run folder exists: a bad file leaves nothing behind
+            self.init_from = initialise_from(self.model, cfg.init_from, verbose=dist.is_main)
         self.lengths = self._check_inputs()
         self.train_ids, self.val_ids = split_episodes([key for _, key in self.ds.episodes], cfg.val_fraction)
         self.run_dir = Path(run_dir() if callable(run_dir) else run_dir)
@@ -199,6 +202,7 @@ class _Run:
         for group in self.optimizer.param_groups:  # the recipe's rate applies from here on (lower it to anneal)
             group["lr"] = self.cfg.lr
         self.start, self.val_metrics = int(state["iteration"]), state.get("val")
+        self.init_from = state.get("init_from")
         if self.dist.is_main:
             set_rng_states(state["rng"])
         else:
@@ -231,7 +235,8 @@ class _Run:
     def save_state(self, iteration: int) -> None:
         atomic_torch_save({"format": STATE_FORMAT, "iteration": iteration, "model": self.model.state_dict(),
                            "optimizer": self.optimizer.state_dict(), "rng": rng_states(), "val": self.val_metrics,
-                           "predictor": {"type": self.predictor_type, "params": self.predictor_params}},
+                           "predictor": {"type": self.predictor_type, "params": self.predictor_params},
+                           "init_from": self.init_from},
                           self.run_dir / STATE_FILE)
 
     def save_gif(self, iteration: int) -> None:
@@ -331,7 +336,30 @@ def _finish(run: _Run, iteration: int, stopped_by: int | None, seed: int, starte
         "env": run.ds.manifest.get("env"),  # what `vmpc run` checks a recipe's env against
         "batch_size": cfg.batch_size, "sequence_length": cfg.sequence_length, "lr": cfg.lr, "sampling_k": run.k,
         "seed": seed, "world_size": dist.world_size, "device": str(dist.device),
-        "wall_s": round(time.time() - started, 1), "val": run.val_metrics})
+        "wall_s": round(time.time() - started, 1), "val": run.val_metrics,
+        **({"init_from": run.init_from} if run.init_from else {})})
+
+
+def initialise_from(model, path, verbose: bool = True) -> dict:
+    """Copy into `model` every tensor of the checkpoint at `path` whose name and shape match its own; the
+    rest keep their fresh initialisation. -> {"checkpoint", "predictor", "copied", "fresh"} (tensor names).
+    A checkpoint that shares no tensor with the model is a CheckpointError naming `train.init_from`."""
+    from vmpc.checkpoint import read
+
+    ckpt = read(path)
+    own = model.state_dict()
+    copied = {name: tensor for name, tensor in ckpt["state_dict"].items()
+              if name in own and tuple(own[name].shape) == tuple(tensor.shape)}
+    if not copied:
+        raise CheckpointError(f"train.init_from: {path}: its '{ckpt['name']}' weights share no tensor (name "
+                              "and shape) with this predictor")
+    model.load_state_dict(copied, strict=False)
+    fresh = sorted(set(own) - set(copied))
+    if verbose:
+        share = sum(own[name].numel() for name in copied) / max(1, sum(t.numel() for t in own.values()))
+        print(f"vmpc train: started from {path} ({ckpt['name']}): {len(copied)} of {len(own)} tensors, "
+              f"{share:.1%} of the weights; fresh: {', '.join(fresh) or 'none'}", flush=True)
+    return {"checkpoint": str(path), "predictor": ckpt["name"], "copied": sorted(copied), "fresh": fresh}
 
 
 def _save_final(model, cfg: TrainConfig, run_dir: Path, training: dict) -> None:

@@ -43,6 +43,10 @@ class TrainConfig(ComponentConfig):
     log_every: int = Field(50, ge=1, description="TensorBoard / log.jsonl scalars every N iterations")
     gif_every: int = Field(2000, ge=0, description="prediction GIF with the pixel overlay every N (0: only at end)")
     bf16: bool = Field(False, description="autocast the forward pass to bfloat16")
+    init_from: str | None = path_field(
+        None, description="a predictor checkpoint whose weights start a new run wherever a tensor's name and "
+                          "shape match (another predictor type's trunk, say); the rest start fresh. Ignored "
+                          "with --resume")
     output: str | None = path_field(
         None, kind="output", description="final predictor checkpoint, a .metrics.json beside it (default: "
                                          "predictor.pt in the run folder); an existing file needs --force")

@@ -61,14 +61,16 @@ class SamplingOptimizer(Optimizer):
         self._last = None
 
     def carried(self, best_raw: Tensor, mean: Tensor) -> Tensor:  # the raw vector of what `result` returns
-        return best_raw
+        return best_raw if self.config.select == "best" else mean
 
     def update(self, raw: Tensor, costs: Tensor, mean: Tensor, cov: Tensor,
                initial_cov: Tensor) -> tuple[Tensor, Tensor]:
         raise NotImplementedError  # raw (n, D), costs (n,) -> new mean (D,), cov (D, D)
 
     def result(self, best_actions: Tensor, mean: Tensor, sampler: ActionSampler, steps: int) -> Tensor:
-        return best_actions
+        if self.config.select == "best":
+            return best_actions
+        return sampler.to_actions(mean.reshape(1, steps, -1))[0]
 
     def optimize(self, objective: Objective, sampler: ActionSampler, horizon: int,
                  generator: torch.Generator | None = None) -> Tensor:  # (T, A) executable
@@ -126,12 +128,17 @@ class SamplingOptimizer(Optimizer):
 
 class CEM(SamplingOptimizer):
     """Cross-entropy method: keep the `elites` lowest-cost samples and refit mean and full covariance to
-    their raw (real-valued, unrounded) vectors. Returns the best executable sequence seen in any iteration."""
+    their raw (real-valued, unrounded) vectors. `select: best` (the paper's) returns the best executable
+    sequence seen in any iteration; `select: mean` the executable mean of the last refit (the elites'
+    mean, not itself evaluated), which a model's single most optimistic prediction cannot pick alone."""
 
     name = "cem"
 
     class Config(SamplingOptimizer.Config):
         elites: int = Field(10, ge=2, description="lowest-cost samples the Gaussian is refitted to")
+        select: Literal["best", "mean"] = Field("best", description="return the best evaluated sample seen "
+                                                                    "or the last refit's mean (the elites' "
+                                                                    "mean)")
 
         @field_validator("elites")
         @classmethod
@@ -178,11 +185,3 @@ class MPPI(SamplingOptimizer):
         if self.config.covariance == "fixed":
             return new_mean, initial_cov
         return new_mean, weighted_covariance(raw, weights, new_mean, self.config.jitter)
-
-    def carried(self, best_raw, mean):
-        return best_raw if self.config.select == "best" else mean
-
-    def result(self, best_actions, mean, sampler, steps):
-        if self.config.select == "best":
-            return best_actions
-        return sampler.to_actions(mean.reshape(1, steps, -1))[0]

@@ -121,6 +121,32 @@ def test_mppi_options():
     assert err.value.key == "covariance"
 
 
+def test_cem_select_mean_returns_the_last_elites_mean():
+    sampler = registry.create("sampler", "hybrid-lift", WIDE)
+    objective = Recording(quadratic(TARGET_XY, target_lift=0.0))
+    optimizer = registry.create("optimizer", "cem", {"select": "mean", "samples": 64, "elites": 8})
+    plan = optimizer.optimize(objective, sampler, 15, torch.Generator().manual_seed(0))
+    # the elites of the last batch, by cost, in raw space: the sampler's actions invert to raw exactly for
+    # the continuous dimensions; the returned plan is their mean, made executable
+    last = objective.batches[-1]
+    elites = last[torch.topk(objective.objective(last), 8, largest=False).indices]
+    assert elites[..., :2].abs().max() < WIDE["clip_m"]  # unclipped, so their raw mean is their actions' mean
+    torch.testing.assert_close(plan[:, :2], elites[:, :, :2].mean(0), atol=1e-6, rtol=0)
+    assert set(plan[:, 2].tolist()) <= set(sampler_lifts(sampler))  # the lift is rounded to an executable one
+    best = registry.create("optimizer", "cem", {"samples": 64, "elites": 8})
+    chosen = best.optimize(objective, sampler, 15, torch.Generator().manual_seed(0))
+    assert objective.objective(chosen[None]).item() == pytest.approx(best.last_info["best_cost_overall"])
+    with pytest.raises(ConfigError) as err:
+        registry.create("optimizer", "cem", {"select": "median"})
+    assert err.value.key == "select"
+
+
+def sampler_lifts(sampler):
+    mean, cov = sampler.initial(15)
+    raw = sampler.sample(mean, cov * 100, 256, torch.Generator().manual_seed(1))
+    return sorted(set(sampler.to_actions(raw)[..., 2].reshape(-1).tolist()))
+
+
 @pytest.mark.parametrize("name, params", [("cem", {}), ("mppi", {"select": "best"})])
 def test_nan_costs_are_never_chosen(name, params):
     optimizer = registry.create("optimizer", name, params)

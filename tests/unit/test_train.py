@@ -371,3 +371,33 @@ def test_torchrun_two_cpu_processes_train_with_ddp_and_only_rank_0_writes(tmp_pa
     assert [line["iteration"] for line in lines if "train/mse" in line] == [1, 2, 3]  # one writer
     assert torch.load(run / STATE_FILE, weights_only=True)["iteration"] == 3
     assert checkpoint.load(tmp_path / "ckpt" / "sna-tiny.pt").checkpoint_metadata["training"]["world_size"] == 2
+
+
+def test_init_from_copies_the_tensors_that_fit_and_is_recorded(tmp_path, dataset):
+    sna = write_recipe(tmp_path / "sna.yaml", dataset, output=str(tmp_path / "sna.pt"))
+    assert train_once(sna, tmp_path / "sna-run") == 0
+    source = torch.load(tmp_path / "sna.pt", weights_only=True)["state_dict"]
+    dna_predictor = TINY_PREDICTOR.replace("sna", "dna") % SIZE_PX
+    # no training step: what the run starts from is what its first state holds
+    dna = write_recipe(tmp_path / "dna.yaml", dataset, predictor=dna_predictor, iterations=1, lr=1e-12,
+                       init_from=str(tmp_path / "sna.pt"), output=str(tmp_path / "dna.pt"))
+    assert train_once(dna, tmp_path / "dna-run") == 0
+    trained = checkpoint.load(tmp_path / "dna.pt")
+    record = trained.checkpoint_metadata["training"]["init_from"]
+    assert record["predictor"] == "sna" and record["fresh"] == ["head.bias", "head.weight"]
+    state = trained.state_dict()
+    assert set(record["copied"]) == set(state) - {"head.bias", "head.weight"}
+    for name in record["copied"]:  # Adam moves each weight by about lr: nothing visible at 1e-12
+        torch.testing.assert_close(state[name], source[name], atol=1e-8, rtol=0)
+    assert state["head.weight"].shape != source["head.weight"].shape  # DNA: one mask fewer
+    # resumed, the record stays; a checkpoint that shares nothing is refused before a run folder exists
+    assert train_once(dna, tmp_path / "dna-run", resume=True, iterations=2, force=True) == 0
+    assert checkpoint.load(tmp_path / "dna.pt").checkpoint_metadata["training"]["init_from"] == record
+    payload = torch.load(tmp_path / "dna.pt", weights_only=True)  # the same weights under other names
+    payload["state_dict"] = {f"other.{name}": t for name, t in payload["state_dict"].items()}
+    torch.save(payload, tmp_path / "renamed.pt")
+    other = write_recipe(tmp_path / "other.yaml", dataset, predictor=dna_predictor,
+                         init_from=str(tmp_path / "renamed.pt"))
+    with pytest.raises(CheckpointError, match=r"^train.init_from: .*renamed.pt: its 'dna' weights share no tensor"):
+        train_once(other, tmp_path / "other-run")
+    assert not (tmp_path / "other-run").exists()
