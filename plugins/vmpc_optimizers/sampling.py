@@ -40,6 +40,9 @@ class SamplingOptimizer(Optimizer):
                                                     "by the actions executed since (and score that plan too); "
                                                     "false: every replanning starts from the sampler's "
                                                     "initial distribution, as in the paper")
+        # read by `carried` and `result`; a subclass may change the default (MPPI: mean)
+        select: Literal["best", "mean"] = Field("best", description="return the best evaluated sample seen "
+                                                                    "or the last refit's mean")
 
     def __init__(self, config):
         self.config = config
@@ -136,9 +139,6 @@ class CEM(SamplingOptimizer):
 
     class Config(SamplingOptimizer.Config):
         elites: int = Field(10, ge=2, description="lowest-cost samples the Gaussian is refitted to")
-        select: Literal["best", "mean"] = Field("best", description="return the best evaluated sample seen "
-                                                                    "or the last refit's mean (the elites' "
-                                                                    "mean)")
 
         @field_validator("elites")
         @classmethod
