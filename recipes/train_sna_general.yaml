@@ -18,6 +18,9 @@ train:
   sampling_k: 900             # scheduled sampling, P(ground truth) = k / (k + exp(i / k)) (Finn 2016)
   sampling_reference_iterations: 66000   # shorter runs get a proportionally faster schedule
   state_loss_weight: 0.0001
+  pixel_loss_weight: 0.005     # move each object's one-hot map with it (0: the paper's image loss only)
+  hue_augment: 0.5            # recolour half the windows by a random hue rotation (0: none, the paper)
+  # init_from: checkpoints/sna-push64.pt   # start from the SNA's trunk (how the shipped checkpoint was trained)
   val_fraction: 0.05
   val_windows: 256
   val_every: 1000

@@ -8,11 +8,12 @@ bench:
   suite: push-unseen
   out: runs/bench/push-unseen
   workers: 2
-  # The scene's second version: the SNA and the DNA retrained on its data; the other shipped checkpoints
-  # plan in the first version (their own recipes) and return here once retrained (recipes/train_*.yaml).
+  # The scene's second version: the SNA, the DNA and sna-transformed retrained on its data; cdna and
+  # sna-general plan in the first version (their own recipes) and return here once retrained.
   methods:
     random: recipes/random.yaml
     expert: recipes/expert.yaml
     oracle-expdist: recipes/oracle_expdist.yaml
     sna-expdist: recipes/sna_expdist.yaml
     dna-expdist: recipes/dna_expdist.yaml
+    sna-transformed-expdist: recipes/sna_transformed_expdist.yaml
