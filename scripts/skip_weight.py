@@ -3,7 +3,7 @@
     .venv/bin/python scripts/skip_weight.py checkpoints/sna-push64.pt [--episodes 8] [--out skip.json]
 
 For the follow probe's held-out pushes (vmpc/probes.py, seen and unseen objects) it records, at every
-predicted step, the weight of the last compositing mask (the skip candidate: I_0 for sna, the transformed
+predicted frame, the weight of the last compositing mask (the skip candidate: I_0 for sna, the transformed
 I_0 for sna-transformed) at the object's true pixel, at its start pixel, and over the whole image. A weight
 near 1 at the start pixel would keep the object's designated-pixel mass where it was; near 0 means the
 prediction there is made from the moved previous frame, as a DNA's is.
@@ -33,10 +33,11 @@ def skip_weights(predictor, env, episodes: int, recorded: list) -> list[dict]:
         probes.predict_maps(predictor, episode, c0)
         size = episode.frames.shape[1]
         at_true, at_start, image = [], [], []
-        for t, masks in enumerate(recorded):  # masks (1, M, h, w); the skip is the last candidate
+        # the roll-out's step t composes frame t + 1; frames before c0 are replaced by the real context
+        for frame, masks in enumerate(recorded[c0 - 1:], start=c0):  # masks (1, M, h, w); skip: the last
             stride = size // masks.shape[-1]
             skip = masks[0, -1]
-            at_true.append(float(skip[_block(episode.pixels[min(c0 + t, len(episode.pixels) - 1)], stride, size)]))
+            at_true.append(float(skip[_block(episode.pixels[frame], stride, size)]))
             at_start.append(float(skip[_block(episode.pixels[c0 - 1], stride, size)]))
             image.append(float(skip.mean()))
         rows.append({"seed": episode.seed, "object": episode.obj,
@@ -61,26 +62,26 @@ def main() -> int:
     if predictor.name not in ("sna", "sna-transformed"):
         parser.error(f"{args.checkpoint}: a '{predictor.name}' predictor; only sna and sna-transformed compose "
                      "from a skip to the context frame")
-    recorded: list = []
+    recorded: list = []  # the masks of every roll-out step, in order
     cls = type(predictor)
-    original = cls.composite
+    heads = cls.heads
 
-    def composite(self, out, current, anchor, history, frames):
-        recorded.append(self.heads(out).masks.detach().float())
-        return original(self, out, current, anchor, history, frames)
+    def recording_heads(self, out):
+        predicted = heads(self, out)
+        recorded.append(predicted.masks.detach().float())
+        return predicted
 
-    cls.composite = composite
+    cls.heads = recording_heads
     result = {"checkpoint": args.checkpoint}
     for object_set in ("seen", "unseen"):
         env = probes.probe_env(predictor, args.checkpoint, object_set=object_set)
         rows = skip_weights(predictor, env, args.episodes, recorded)
-        # the first predicted step is left out of the means: its P_0 and frame are the real last context frame
-        means = {key: float(np.mean([np.mean(r[key][1:]) for r in rows]))
+        means = {key: float(np.mean([np.mean(r[key]) for r in rows]))
                  for key in ("at_true_pixel", "at_start_pixel", "image_mean")}
         result[object_set] = {"episodes": rows, "mean": means}
         print(f"{object_set}: skip weight at the true pixel {means['at_true_pixel']:.4f}, at the start pixel "
               f"{means['at_start_pixel']:.4f}, over the image {means['image_mean']:.4f} "
-              f"({len(rows)} pushes, steps 2-13)", flush=True)
+              f"({len(rows)} pushes, their predicted frames)", flush=True)
     if args.out:
         with open(args.out, "w") as f:
             json.dump(result, f, indent=1)
