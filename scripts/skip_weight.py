@@ -27,7 +27,8 @@ def skip_weights(predictor, env, episodes: int, recorded: list) -> list[dict]:
 
     c0 = predictor.context_frames
     rows = []
-    for episode in probes.held_out_episodes(probes._script(env, "push", 14, c0), probes.HELD_OUT_SEED, episodes,
+    pushes = probes.scripted_episodes(env, "push", 14, c0)
+    for episode in probes.held_out_episodes(pushes, probes.HELD_OUT_SEED, episodes,
                                             lambda e: probes.shows_object(e, c0), "skip weight"):
         recorded.clear()
         probes.predict_maps(predictor, episode, c0)

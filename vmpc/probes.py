@@ -36,7 +36,7 @@ HELD_OUT_SEED = 9_000_000  # follow: seeds 9,000,000 + i; occlusion: 9,500,000 +
 STAYS_PUT_SEED = HELD_OUT_SEED + 700_000
 
 
-def _script(env, script: str, steps: int, context_frames: int):
+def scripted_episodes(env, script: str, steps: int, context_frames: int):
     """seed -> the env's scripted episode `script` (a ScriptedEpisode, None where the layout has no room)."""
     from vmpc.interfaces import offers
 
@@ -152,7 +152,7 @@ def follow(predictor, env, episodes=8, steps=14, min_motion_px=2.0, margin_px=1.
     `follows`: the mean predicted error is below the mean start error by more than `margin_px`."""
     c0 = predictor.context_frames
     rows, skipped = [], []
-    usable = held_out_episodes(_script(env, "push", steps, c0), seed, episodes,
+    usable = held_out_episodes(scripted_episodes(env, "push", steps, c0), seed, episodes,
                                lambda e: shows_object(e, c0), "follow", skipped)
     for episode in usable:
         maps = predict_maps(predictor, episode, c0)
@@ -203,7 +203,7 @@ def stays_put(predictor, env, episodes=8, steps=14, max_motion_mm=1.0, seed=STAY
         moved_mm = 1000 * np.linalg.norm(episode.positions - episode.positions[0], axis=-1).max()
         return moved_mm < max_motion_mm and shows_object(episode, c0)
 
-    usable = held_out_episodes(_script(env, "away", steps, c0), seed, episodes, untouched,
+    usable = held_out_episodes(scripted_episodes(env, "away", steps, c0), seed, episodes, untouched,
                                "stays-put", skipped)
     for episode in usable:
         designated = designated_pixel(episode, c0)
@@ -231,7 +231,7 @@ def occlusion(predictor, env, episodes=4, steps=14, radius=1, seed=HELD_OUT_SEED
     c0 = predictor.context_frames
     rows = []
     # skipped: no room for the pass, or the pixel is hidden in the context or never
-    usable = held_out_episodes(_script(env, "occlusion", steps, c0), seed, episodes,
+    usable = held_out_episodes(scripted_episodes(env, "occlusion", steps, c0), seed, episodes,
                                lambda e: e.visible[:c0].all() and not e.visible.all(), "occlusion")
     for episode in usable:
         maps = predict_maps(predictor, episode, c0)

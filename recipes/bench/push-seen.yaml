@@ -8,8 +8,8 @@ bench:
   suite: push-seen
   out: runs/bench/push-seen
   workers: 2
-  # The scene's second version: the SNA, the DNA and sna-transformed retrained on its data; cdna and
-  # sna-general plan in the first version (their own recipes) and return here once retrained.
+  # The scene's second version: the SNA, the DNA, sna-transformed and cdna retrained on its data;
+  # sna-general plans in the first version (its own recipe) and returns here once retrained.
   methods:
     random: recipes/random.yaml
     expert: recipes/expert.yaml
@@ -17,3 +17,4 @@ bench:
     sna-expdist: recipes/sna_expdist.yaml
     dna-expdist: recipes/dna_expdist.yaml
     sna-transformed-expdist: recipes/sna_transformed_expdist.yaml
+    cdna-expdist: recipes/cdna_expdist.yaml

@@ -1,4 +1,4 @@
-# vmpc train recipes/train_cdna.yaml --iterations 3000 --out runs/train-cdna-v2 --set train.init_from=checkpoints/sna-push64.pt --set train.lr=0.0005 --set train.threads=2 --set train.num_workers=0 --set train.checkpoint_every=100 --set train.val_every=500 --set predictor.autocast=none --set train.output=runs/train-cdna-v2/cdna-push64.pt
+# vmpc train recipes/train_cdna.yaml --resume --iterations 3000 --out runs/train-cdna-v2 --set train.lr=0.00025 --force --set train.threads=2 --set train.num_workers=0 --set train.checkpoint_every=100 --set train.val_every=500 --set predictor.autocast=none --set train.output=runs/train-cdna-v2/cdna-push64.pt
 vmpc: 1
 name: train-cdna
 description: train cdna on the seen-objects pushing data
@@ -31,7 +31,7 @@ train:
   data: /work/main/data/push-seen
   iterations: 3000
   batch_size: 32
-  lr: 0.0005
+  lr: 0.00025
   sequence_length: 15
   sampling_k: 900.0
   sampling_reference_iterations: 66000
@@ -47,5 +47,5 @@ train:
   log_every: 50
   gif_every: 2000
   bf16: false
-  init_from: /work/main/checkpoints/sna-push64.pt
+  init_from: null
   output: /work/main/runs/train-cdna-v2/cdna-push64.pt
