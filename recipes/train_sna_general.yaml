@@ -20,7 +20,7 @@ train:
   state_loss_weight: 0.0001
   pixel_loss_weight: 0.005     # move each object's one-hot map with it (0: the paper's image loss only)
   hue_augment: 0.5            # recolour half the windows by a random hue rotation (0: none, the paper)
-  # init_from: checkpoints/sna-push64.pt   # start from the SNA's trunk (as the retrained DNA and sna-transformed did)
+  # init_from: checkpoints/sna-push64.pt   # start from the SNA's trunk (how the shipped checkpoint was trained)
   val_fraction: 0.05
   val_windows: 256
   val_every: 1000

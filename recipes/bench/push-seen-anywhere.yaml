@@ -8,8 +8,8 @@ bench:
   suite: push-seen-anywhere
   out: runs/bench/push-seen-anywhere
   workers: 2
-  # The scene's second version: the SNA retrained on its data; the other shipped checkpoints plan in the
-  # first version (their own recipes) and return here once retrained (recipes/train_*.yaml).
+  # The scene's second version: the SNA; the other predictors' planners (recipes/*_expdist.yaml, all
+  # trained on this scene) have not been benchmarked on this suite: add them as in push-seen.yaml.
   methods:
     random: recipes/random.yaml
     expert: recipes/expert.yaml

@@ -8,8 +8,7 @@ bench:
   suite: push-unseen
   out: runs/bench/push-unseen
   workers: 2
-  # The scene's second version: the SNA, the DNA, sna-transformed and cdna retrained on its data;
-  # sna-general plans in the first version (its own recipe) and returns here once retrained.
+  # The scene's second version: all five predictors retrained on its data, one planner for all.
   methods:
     random: recipes/random.yaml
     expert: recipes/expert.yaml
@@ -18,3 +17,4 @@ bench:
     dna-expdist: recipes/dna_expdist.yaml
     sna-transformed-expdist: recipes/sna_transformed_expdist.yaml
     cdna-expdist: recipes/cdna_expdist.yaml
+    sna-general-expdist: recipes/sna_general_expdist.yaml

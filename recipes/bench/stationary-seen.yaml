@@ -7,8 +7,8 @@ bench:
   suite: stationary-seen
   out: runs/bench/stationary-seen
   workers: 2
-  # The scene's second version: the learned predictors return here once retrained on its data
-  # (recipes/train_*.yaml); the shipped checkpoints plan in the first version (their own recipes).
+  # The scene's second version: the references only; the learned planners (recipes/*_expdist.yaml, all
+  # trained on this scene) have not been benchmarked on this suite: add them as in push-seen.yaml.
   methods:
     random: recipes/random.yaml
     expert: recipes/expert.yaml
