@@ -56,6 +56,8 @@ def build_parser() -> argparse.ArgumentParser:
                  "task's suite, index and objects, a training recipe's dataset folder, and a suite recipe's "
                  "methods (recursively, checkpoints included).", "vmpc validate recipes/bench/push-seen.yaml")
     _recipe_args(p, "recipes/sna_expdist.yaml")
+    p.add_argument("--show", action="store_true",
+                   help="print the recipe as it will run: `extends:` bases merged, overrides and defaults applied")
     p.set_defaults(func="vmpc.cli:cmd_validate")
 
     p = _command(sub, "collect", "collect random pushing episodes into HDF5 shards (resumable)",
@@ -222,6 +224,10 @@ def cmd_validate(args) -> int:
         from vmpc.train import check_train_recipe
 
         check_train_recipe(recipe)
+    if getattr(args, "show", False):
+        import yaml
+
+        print(yaml.safe_dump(recipe.data, sort_keys=False), end="")
     sections = [s for s in recipe.data if isinstance(recipe.data[s], dict)]
     print(f"{recipe.path}: ok ({', '.join(sections)})")
     return 0

@@ -5,6 +5,11 @@ each component in the registry; stage two lets the component's own pydantic `Con
 unknown option is reported in the component's own terms. Every error is one line naming the file and key path:
 
     recipes/x.yaml: optimizer.elites: must be <= samples (got 300)
+
+A recipe may start from another with `extends: FILE` (a path like any other: the recipe's folder, then the
+repository root): the base's sections are taken, and every section the recipe writes replaces the base's section
+whole (so its options never mix with another component's). Bases may extend bases; the run folder's recipe.yaml
+holds the merged result.
 """
 
 from __future__ import annotations
@@ -103,10 +108,29 @@ class Recipe:
 def load_recipe(path: str | Path, overrides: list[str] | None = None) -> Recipe:
     """Read, override, and validate a recipe. Raises RecipeError with a one-line message."""
     path = Path(path)
-    data = read_yaml(path)
+    data = read_recipe(path)
     for item in overrides or []:
         apply_override(path, data, item)
     return validate(path, data)
+
+
+def read_recipe(path: Path, _chain: tuple[Path, ...] = ()) -> dict:
+    """A recipe file's mapping with its `extends:` bases merged in (a section written here replaces the base's)."""
+    data = read_yaml(path)
+    if "extends" not in data:
+        return data
+    base = data.pop("extends")
+    if not isinstance(base, str) or not base.strip():
+        raise RecipeError(f"{path}: extends: must be the path of a recipe file (got {base!r})")
+    base_path = resolve_path(path, base, "extends", must_exist=True)
+    if not base_path.is_file():
+        raise RecipeError(f"{path}: extends: is a folder, not a recipe file: {base}")
+    chain = (*_chain, path.resolve())
+    if base_path.resolve() in chain:
+        raise RecipeError(f"{path}: extends: {base} leads back to this recipe (a cycle)")
+    merged = {**read_recipe(base_path, chain), **data}
+    rank = {key: i for i, key in enumerate(TOP_LEVEL)}  # the usual order, whichever file set a section
+    return dict(sorted(merged.items(), key=lambda item: rank.get(item[0], len(rank))))
 
 
 def read_yaml(path: Path) -> dict:

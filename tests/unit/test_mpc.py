@@ -14,7 +14,6 @@ import pydantic
 import pytest
 import torch
 import torch.nn.functional as F
-import yaml
 
 from vmpc import registry
 from vmpc.errors import ConfigError, RecipeError, VmpcError
@@ -36,7 +35,7 @@ from vmpc.mpc import (
     run_episode,
     validate,
 )
-from vmpc.recipe import load_recipe
+from vmpc.recipe import load_recipe, read_recipe
 
 PX_PER_M = 100.0
 SIZE = 64
@@ -373,7 +372,7 @@ def test_main_run_index_error_names_the_recipe(tmp_path):
 
 
 # the `vmpc run` recipes (collection and training recipes have no task)
-RECIPES = [p for p in sorted((Path(__file__).parents[2] / "recipes").glob("*.yaml")) if "\ntask:" in p.read_text()]
+RECIPES = [p for p in sorted((Path(__file__).parents[2] / "recipes").glob("*.yaml")) if "task" in read_recipe(p)]
 
 
 @pytest.mark.parametrize("path", RECIPES, ids=[p.name for p in RECIPES])
@@ -381,8 +380,9 @@ def test_shipped_recipes_validate(path, tmp_path):
     # Checkpoints are produced by training later; point at a stand-in file so the rest is validated now.
     stand_in = tmp_path / "weights.pt"
     stand_in.write_bytes(b"")
-    has_predictor = "predictor:" in path.read_text()
-    trained = "checkpoint:" in path.read_text()  # a predictor with weights (not the simulator oracle)
+    data = read_recipe(path)  # with its `extends:` base merged in
+    has_predictor = "predictor" in data
+    trained = "checkpoint" in data.get("predictor", {})  # a predictor with weights (not the simulator oracle)
     recipe = load_recipe(path, [f"predictor.checkpoint={stand_in}"] if trained else [])
     mpc, task = recipe.config("mpc"), recipe.config("task")
     assert isinstance(mpc, MpcConfig) and isinstance(task, TaskConfig)
@@ -390,7 +390,7 @@ def test_shipped_recipes_validate(path, tmp_path):
     assert (mpc.policy == "plan") == has_predictor
     if trained:
         name = recipe.data["predictor"]["type"]
-        assert Path(yaml.safe_load(path.read_text())["predictor"]["checkpoint"]).name == f"{name}-push64.pt"
+        assert Path(data["predictor"]["checkpoint"]).name == f"{name}-push64.pt"
 
 
 def test_missing_checkpoint_is_a_one_line_recipe_error(tmp_path):

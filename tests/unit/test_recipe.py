@@ -37,6 +37,9 @@ BAD = [
     ("- just\n- a list\n", "a recipe must be a mapping of sections (got list)"),
     ("vmpc: 1\npredictor: {type: sna, checkpoint: checkpoints/no-such.pt}\n",
      "predictor.checkpoint: file not found: checkpoints/no-such.pt"),
+    ("vmpc: 1\nextends: no-such-base.yaml\n", "extends: file not found: no-such-base.yaml"),
+    ("vmpc: 1\nextends: [a.yaml]\n", "extends: must be the path of a recipe file"),
+    ("vmpc: 1\nextends: bad.yaml\n", "extends: bad.yaml leads back to this recipe (a cycle)"),
 ]
 
 
@@ -50,6 +53,37 @@ def test_bad_recipe_message(tmp_path, text, message):
     assert "\n" not in msg
     assert msg.startswith(f"{path}: "), msg
     assert message in msg, msg
+
+
+def test_extends_takes_the_base_sections_and_replaces_those_it_writes(tmp_path):
+    (tmp_path / "base").mkdir()
+    (tmp_path / "base" / "planner.yaml").write_text(GOOD + "mpc: {horizon: 15, steps: 15, execute_steps: 3}\n")
+    (tmp_path / "mppi.yaml").write_text("vmpc: 1\nextends: base/planner.yaml\nname: m\nseed: 5\n"
+                                        "optimizer: {type: mppi, samples: 50}\n")
+    (tmp_path / "more.yaml").write_text("vmpc: 1\nextends: mppi.yaml\nsampler: {type: continuous}\n")
+    base = load_recipe(tmp_path / "base" / "planner.yaml")
+    child = load_recipe(tmp_path / "mppi.yaml")
+    assert child.seed == 5 and child.name == "m" and child.data["cost"] == base.data["cost"]
+    assert child.data["mpc"] == base.data["mpc"] and child.config("mpc").execute_steps == 3
+    # the section written replaces the base's whole: no CEM `elites` left under MPPI
+    assert child.data["optimizer"]["type"] == "mppi" and "elites" not in child.data["optimizer"]
+    assert child.config("optimizer").samples == 50
+    grandchild = load_recipe(tmp_path / "more.yaml", ["optimizer.iterations=2"])
+    assert grandchild.data["sampler"]["type"] == "continuous" and grandchild.name == "m"
+    assert grandchild.config("optimizer").iterations == 2 and "extends" not in grandchild.data
+    # the run folder's recipe holds the merged result and loads on its own
+    again = load_recipe(grandchild.run_dir(tmp_path / "run") / "recipe.yaml")
+    assert again.data == grandchild.data
+
+
+def test_a_bad_key_in_a_base_is_named_and_a_cycle_through_a_base_stops(tmp_path):
+    (tmp_path / "base.yaml").write_text("vmpc: 1\noptimizer: {type: cem, elite: 5}\n")
+    (tmp_path / "a.yaml").write_text("vmpc: 1\nextends: base.yaml\n")
+    with pytest.raises(RecipeError, match=r"a\.yaml: optimizer\.elite: unknown key"):
+        load_recipe(tmp_path / "a.yaml")
+    (tmp_path / "base.yaml").write_text("vmpc: 1\nextends: a.yaml\n")
+    with pytest.raises(RecipeError, match=r"base\.yaml: extends: a\.yaml leads back to this recipe"):
+        load_recipe(tmp_path / "a.yaml")
 
 
 def test_bad_recipe_via_cli_exit_2_one_line_nothing_written(tmp_path, vmpc_cli):
@@ -259,3 +293,16 @@ def test_every_subcommand_has_a_description_and_an_example_of_its_own(capsys):
     assert "--out" not in " ".join(a for act in commands["validate"]._actions for a in act.option_strings)
     assert main(["data"]) == 2
     assert "usage: vmpc data" in capsys.readouterr().out  # the data commands, not the top-level help
+
+
+def test_validate_show_prints_the_merged_recipe(root, capsys):
+    import yaml
+
+    from vmpc.cli import main
+
+    assert main(["validate", str(root / "recipes" / "sna_mppi.yaml"), "--show", "--set", "seed=4"]) == 0
+    out = capsys.readouterr().out
+    shown = yaml.safe_load(out[:out.rindex("\n", 0, len(out) - 1)])  # all but the closing "ok" line
+    assert shown["name"] == "sna-mppi" and shown["seed"] == 4 and "extends" not in shown
+    assert shown["optimizer"]["type"] == "mppi" and shown["predictor"]["type"] == "sna"
+    assert shown["mpc"]["pixel_tracking"] == "appearance"  # from recipes/base/planner.yaml, two bases up

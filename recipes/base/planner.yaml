@@ -1,0 +1,19 @@
+# The planner every shipped learned-model recipe uses: expected-distance cost, warm-started CEM over
+# (dx, dy, lift), 3 actions executed per plan, the designated pixel tracked by appearance. A recipe takes it
+# with `extends: recipes/base/planner.yaml` and adds its `predictor:`; any section it writes replaces the one here.
+vmpc: 1
+seed: 0
+env:       {type: sawyer-push, image_size: 64}
+cost:      {type: expected-distance}
+sampler:   {type: hybrid-lift, lift_values: 4}
+# warm_start: each replanning starts around the rest of the previous plan (the paper starts afresh:
+# `--set optimizer.warm_start=false`); on push-seen-anywhere 00-07 as good or better (docs/results.md)
+optimizer: {type: cem, iterations: 3, samples: 200, elites: 10, warm_start: true}
+# 3 actions of each plan run before replanning (the paper replans after every action): as good or better on
+# push-seen-anywhere 00-03 and a third of the planning per step (docs/results.md).
+# `--set mpc.execute_steps=1`: the paper's.
+# pixel_tracking: appearance corrects the carried designated-pixel map with the camera between replannings
+# (the paper carries the model's map: `--set mpc.pixel_tracking=model`); on push-seen and push-unseen, with
+# two planner seeds each, it ends closer in all four runs (docs/results.md).
+mpc:       {horizon: 15, steps: 15, execute_steps: 3, pixel_tracking: appearance}
+task:      {suite: push-seen, index: 3}
