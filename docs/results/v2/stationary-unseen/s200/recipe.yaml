@@ -1,0 +1,30 @@
+# vmpc bench recipes/bench/stationary-unseen.yaml --set bench.out=runs/bench/stationary-unseen-v2-s200 --set 'bench.methods={sna-expdist-s200: {recipe: recipes/sna_expdist.yaml, overrides: [seed=200]}, dna-expdist-s200: {recipe: recipes/dna_expdist.yaml, overrides: [seed=200]}, sna-expdist-s300: {recipe: recipes/sna_expdist.yaml, overrides: [seed=300]}, dna-expdist-s300: {recipe: recipes/dna_expdist.yaml, overrides: [seed=300]}}'
+vmpc: 1
+name: bench-stationary-unseen
+description: 'Table 2, unseen objects: push one object while a second one''s pixel
+  must stay put'
+bench:
+  suite: stationary-unseen
+  methods:
+    sna-expdist-s200:
+      recipe: recipes/sna_expdist.yaml
+      overrides:
+      - seed=200
+    dna-expdist-s200:
+      recipe: recipes/dna_expdist.yaml
+      overrides:
+      - seed=200
+    sna-expdist-s300:
+      recipe: recipes/sna_expdist.yaml
+      overrides:
+      - seed=300
+    dna-expdist-s300:
+      recipe: recipes/dna_expdist.yaml
+      overrides:
+      - seed=300
+  episodes: null
+  workers: 2
+  executor: multiprocessing
+  overrides: []
+  out: /work/main/runs/bench/stationary-unseen-v2-s200
+  media: false
