@@ -1,6 +1,6 @@
 # DNA + expected-distance cost (Table 1, row 3): the SNA's planner with the DNA, which has no skip
 # connection to the context frame
-# Run: vmpc run recipes/dna_expdist.yaml   (add --set task.index=3, --set optimizer.samples=50, ...)
+# Run: vmpc run recipes/dna_expdist.yaml   (add --set task.index=5, --set optimizer.samples=50, ...)
 # The planner (env, cost, sampler, warm-started CEM, 3 actions per plan, appearance tracking, the task) is
 # recipes/base/planner.yaml's; a section written here replaces its whole (`--set` changes one option).
 # (`--set optimizer.warm_start=false --set mpc.execute_steps=1 --set mpc.pixel_tracking=model`: the paper's)
@@ -9,6 +9,7 @@ extends: recipes/base/planner.yaml
 name: dna-expdist
 description: DNA + expected-distance cost (Table 1, row 3), warm-started CEM over (dx, dy, lift)
 predictor: {type: dna, checkpoint: checkpoints/dna-push64.pt}
-# or an explicit task (the seed fixes the scene; pixels are (row, col) in the 64x64 reset image):
+# the task is the base's (push-seen/03); or an explicit task (the seed fixes the scene; pixels are (row, col)
+# in the 64x64 reset image):
 # task:    {seed: 3, objects: [cube], designated: [[22, 29]], goals: [[22, 44]]}
 # (see a scene and where its objects are: vmpc scene RECIPE --seed 3 --objects cube)

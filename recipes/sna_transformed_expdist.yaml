@@ -1,6 +1,6 @@
 # SNA with the transformed context frame in the skip (Ĩ_0: I_0 moved by its own predicted kernel) +
 # expected-distance cost: the SNA's planner with this predictor
-# Run: vmpc run recipes/sna_transformed_expdist.yaml   (add --set task.index=3, --set optimizer.samples=50, ...)
+# Run: vmpc run recipes/sna_transformed_expdist.yaml   (add --set task.index=5, --set optimizer.samples=50, ...)
 # The planner (env, cost, sampler, warm-started CEM, 3 actions per plan, appearance tracking, the task) is
 # recipes/base/planner.yaml's; a section written here replaces its whole (`--set` changes one option).
 # (`--set optimizer.warm_start=false --set mpc.execute_steps=1 --set mpc.pixel_tracking=model`: the paper's)
@@ -9,6 +9,7 @@ extends: recipes/base/planner.yaml
 name: sna-transformed-expdist
 description: SNA with the transformed context frame in the skip + expected-distance cost, warm-started CEM over (dx, dy, lift)
 predictor: {type: sna-transformed, checkpoint: checkpoints/sna-transformed-push64.pt}
-# or an explicit task (the seed fixes the scene; pixels are (row, col) in the 64x64 reset image):
+# the task is the base's (push-seen/03); or an explicit task (the seed fixes the scene; pixels are (row, col)
+# in the 64x64 reset image):
 # task:    {seed: 3, objects: [cube], designated: [[22, 29]], goals: [[22, 44]]}
 # (see a scene and where its objects are: vmpc scene RECIPE --seed 3 --objects cube)

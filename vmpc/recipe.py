@@ -108,29 +108,57 @@ class Recipe:
 def load_recipe(path: str | Path, overrides: list[str] | None = None) -> Recipe:
     """Read, override, and validate a recipe. Raises RecipeError with a one-line message."""
     path = Path(path)
-    data = read_recipe(path)
+    data, origin = _read_merged(path, ())
     for item in overrides or []:
         apply_override(path, data, item)
-    return validate(path, data)
+        origin.pop(item.partition("=")[0].strip().split(".")[0], None)  # set on the command line now
+    try:
+        return validate(path, data)
+    except RecipeError as exc:  # a section that came from a base: say which file to edit
+        section = str(exc).removeprefix(f"{path}: ").split(":")[0].split(".")[0]
+        if origin.get(section, path) == path:
+            raise
+        raise RecipeError(f"{exc} (set in {origin[section]})") from None
 
 
-def read_recipe(path: Path, _chain: tuple[Path, ...] = ()) -> dict:
+def read_recipe(path: str | Path) -> dict:
     """A recipe file's mapping with its `extends:` bases merged in (a section written here replaces the base's)."""
+    return _read_merged(Path(path), ())[0]
+
+
+# the order of a merged recipe's keys (that of the shipped files), whichever file set each
+_ORDER = {key: i for i, key in enumerate(dict.fromkeys(["vmpc", "name", "description", "seed", "device", *TOP_LEVEL]))}
+
+
+def _read_merged(path: Path, chain: tuple[Path, ...]) -> tuple[dict, dict[str, Path]]:
+    """(merged mapping, {top-level key: the file that set it})."""
     data = read_yaml(path)
     if "extends" not in data:
-        return data
+        if chain:  # a base is checked on its own, so its errors name it
+            _check_version(path, data)
+        return data, {key: path for key in data}
+    _check_version(path, data)
     base = data.pop("extends")
     if not isinstance(base, str) or not base.strip():
         raise RecipeError(f"{path}: extends: must be the path of a recipe file (got {base!r})")
     base_path = resolve_path(path, base, "extends", must_exist=True)
     if not base_path.is_file():
         raise RecipeError(f"{path}: extends: is a folder, not a recipe file: {base}")
-    chain = (*_chain, path.resolve())
+    chain = (*chain, path.resolve())
     if base_path.resolve() in chain:
-        raise RecipeError(f"{path}: extends: {base} leads back to this recipe (a cycle)")
-    merged = {**read_recipe(base_path, chain), **data}
-    rank = {key: i for i, key in enumerate(TOP_LEVEL)}  # the usual order, whichever file set a section
-    return dict(sorted(merged.items(), key=lambda item: rank.get(item[0], len(rank))))
+        raise RecipeError(f"{path}: extends: {base} leads back to a recipe that extends it (a cycle)")
+    merged, origin = _read_merged(base_path, chain)
+    merged.update(data)
+    origin.update({key: path for key in data})
+    return dict(sorted(merged.items(), key=lambda item: _ORDER.get(item[0], len(_ORDER)))), origin
+
+
+def _check_version(path: Path, data: dict) -> None:
+    version = data.get("vmpc")
+    if version is None:
+        raise RecipeError(f"{path}: vmpc: missing schema version (add `vmpc: {SCHEMA_VERSION}` at the top)")
+    if version != SCHEMA_VERSION or isinstance(version, bool):
+        raise RecipeError(f"{path}: vmpc: unknown schema version {version!r} (this vmpc reads {SCHEMA_VERSION})")
 
 
 def read_yaml(path: Path) -> dict:
@@ -203,14 +231,12 @@ def validate(path: Path, data: dict) -> Recipe:
     from vmpc import registry
 
     data = copy.deepcopy(data)
-    version = data.get("vmpc")
-    if version is None:
-        raise RecipeError(f"{path}: vmpc: missing schema version (add `vmpc: {SCHEMA_VERSION}` at the top)")
-    if version != SCHEMA_VERSION or isinstance(version, bool):
-        raise RecipeError(f"{path}: vmpc: unknown schema version {version!r} (this vmpc reads {SCHEMA_VERSION})")
+    _check_version(path, data)
     for key in data:
+        if key == "extends":
+            raise RecipeError(f"{path}: extends: only a recipe file can extend another (not --set)")
         if key not in TOP_LEVEL:
-            raise RecipeError(f"{path}: {key}: unknown section{did_you_mean(key, TOP_LEVEL)}")
+            raise RecipeError(f"{path}: {key}: unknown section{did_you_mean(key, [*TOP_LEVEL, 'extends'])}")
     for key, typ in SCALARS.items():
         if key in data and (not isinstance(data[key], typ) or isinstance(data[key], bool)):
             raise RecipeError(f"{path}: {key}: must be {typ.__name__} (got {data[key]!r})")

@@ -1,12 +1,13 @@
 """Recipe validation: two stages, one-line errors naming file and key, exit status 2, nothing executed."""
 
+import re
 from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
 
 from vmpc.errors import RecipeError
-from vmpc.recipe import load_recipe, with_options
+from vmpc.recipe import load_recipe, read_recipe, with_options
 
 GOOD = """\
 vmpc: 1
@@ -39,7 +40,10 @@ BAD = [
      "predictor.checkpoint: file not found: checkpoints/no-such.pt"),
     ("vmpc: 1\nextends: no-such-base.yaml\n", "extends: file not found: no-such-base.yaml"),
     ("vmpc: 1\nextends: [a.yaml]\n", "extends: must be the path of a recipe file"),
-    ("vmpc: 1\nextends: bad.yaml\n", "extends: bad.yaml leads back to this recipe (a cycle)"),
+    ("vmpc: 1\nextends: bad.yaml\n", "extends: bad.yaml leads back to a recipe that extends it (a cycle)"),
+    ("vmpc: 1\nextends: .\n", "extends: is a folder, not a recipe file: ."),
+    ("extends: bad.yaml\n", "vmpc: missing schema version"),
+    ("vmpc: 1\nextend: base.yaml\n", "extend: unknown section (did you mean 'extends'?)"),
 ]
 
 
@@ -70,20 +74,39 @@ def test_extends_takes_the_base_sections_and_replaces_those_it_writes(tmp_path):
     assert child.config("optimizer").samples == 50
     grandchild = load_recipe(tmp_path / "more.yaml", ["optimizer.iterations=2"])
     assert grandchild.data["sampler"]["type"] == "continuous" and grandchild.name == "m"
-    assert grandchild.config("optimizer").iterations == 2 and "extends" not in grandchild.data
+    assert grandchild.config("optimizer").iterations == 2
+    # merged in the shipped files' order, whichever file set a key
+    assert list(grandchild.data) == ["vmpc", "name", "seed", "cost", "sampler", "optimizer", "mpc"]
     # the run folder's recipe holds the merged result and loads on its own
     again = load_recipe(grandchild.run_dir(tmp_path / "run") / "recipe.yaml")
     assert again.data == grandchild.data
 
 
 def test_a_bad_key_in_a_base_is_named_and_a_cycle_through_a_base_stops(tmp_path):
-    (tmp_path / "base.yaml").write_text("vmpc: 1\noptimizer: {type: cem, elite: 5}\n")
-    (tmp_path / "a.yaml").write_text("vmpc: 1\nextends: base.yaml\n")
-    with pytest.raises(RecipeError, match=r"a\.yaml: optimizer\.elite: unknown key"):
-        load_recipe(tmp_path / "a.yaml")
-    (tmp_path / "base.yaml").write_text("vmpc: 1\nextends: a.yaml\n")
-    with pytest.raises(RecipeError, match=r"base\.yaml: extends: a\.yaml leads back to this recipe"):
-        load_recipe(tmp_path / "a.yaml")
+    base, child = tmp_path / "base.yaml", tmp_path / "a.yaml"
+    base.write_text("vmpc: 1\noptimizer: {type: cem, elite: 5}\n")
+    child.write_text("vmpc: 1\nextends: base.yaml\n")
+    with pytest.raises(RecipeError) as info:
+        load_recipe(child)
+    message = str(info.value)
+    assert message.startswith(f"{child}: optimizer.elite: unknown key (did you mean 'elites'?)"), message
+    assert message.endswith(f" (set in {base})") and "\n" not in message
+    # the same key set with --set is the command line's, not the base's
+    with pytest.raises(RecipeError) as info:
+        load_recipe(child, ["optimizer={type: cem, elite: 4}"])
+    assert "set in" not in str(info.value)
+    base.write_text("vmpc: 2\n")
+    with pytest.raises(RecipeError, match=rf"^{re.escape(str(base))}: vmpc: unknown schema version 2"):
+        load_recipe(child)
+    base.write_text("vmpc: 1\ncost: {type: expected-distance\n")
+    with pytest.raises(RecipeError, match=rf"^{re.escape(str(base))}: line \d+: malformed YAML"):
+        load_recipe(child)
+    base.write_text(GOOD)
+    with pytest.raises(RecipeError, match=r"extends: only a recipe file can extend another"):
+        load_recipe(child, ["extends=base.yaml"])
+    base.write_text("vmpc: 1\nextends: a.yaml\n")
+    with pytest.raises(RecipeError, match=r"base\.yaml: extends: a\.yaml leads back to a recipe that extends it"):
+        load_recipe(child)
 
 
 def test_bad_recipe_via_cli_exit_2_one_line_nothing_written(tmp_path, vmpc_cli):
@@ -173,14 +196,13 @@ def test_shipped_checkpoints_are_there(root):
 
 
 def test_every_shipped_recipe_validates(root, tmp_path):
-    import yaml
 
     recipes = sorted((root / "recipes").rglob("*.yaml"))
     assert len(recipes) >= 5
     stand_in = tmp_path / "not-yet-trained.pt"
     stand_in.write_bytes(b"")
     for path in recipes:
-        checkpoint = (yaml.safe_load(path.read_text()).get("predictor") or {}).get("checkpoint")
+        checkpoint = (read_recipe(path).get("predictor") or {}).get("checkpoint")  # bases merged in
         missing = checkpoint is not None and Path(checkpoint).name not in SHIPPED_CHECKPOINTS
         recipe = load_recipe(path, [f"predictor.checkpoint={stand_in}"] if missing else [])
         assert recipe.data["vmpc"] == 1
@@ -303,6 +325,6 @@ def test_validate_show_prints_the_merged_recipe(root, capsys):
     assert main(["validate", str(root / "recipes" / "sna_mppi.yaml"), "--show", "--set", "seed=4"]) == 0
     out = capsys.readouterr().out
     shown = yaml.safe_load(out[:out.rindex("\n", 0, len(out) - 1)])  # all but the closing "ok" line
-    assert shown["name"] == "sna-mppi" and shown["seed"] == 4 and "extends" not in shown
+    assert shown["name"] == "sna-mppi" and shown["seed"] == 4
     assert shown["optimizer"]["type"] == "mppi" and shown["predictor"]["type"] == "sna"
     assert shown["mpc"]["pixel_tracking"] == "appearance"  # from recipes/base/planner.yaml, two bases up
