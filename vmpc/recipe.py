@@ -133,11 +133,10 @@ _ORDER = {key: i for i, key in enumerate(dict.fromkeys(["vmpc", "name", "descrip
 def _read_merged(path: Path, chain: tuple[Path, ...]) -> tuple[dict, dict[str, Path]]:
     """(merged mapping, {top-level key: the file that set it})."""
     data = read_yaml(path)
+    if chain or "extends" in data:  # each file of a chain is checked on its own, so its errors name it
+        _check_version(path, data)
     if "extends" not in data:
-        if chain:  # a base is checked on its own, so its errors name it
-            _check_version(path, data)
         return data, {key: path for key in data}
-    _check_version(path, data)
     base = data.pop("extends")
     if not isinstance(base, str) or not base.strip():
         raise RecipeError(f"{path}: extends: must be the path of a recipe file (got {base!r})")
