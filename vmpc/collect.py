@@ -1,7 +1,9 @@
-"""Random pushing data collection (`vmpc collect`), resumable after a kill at any moment.
+"""Pushing data collection (`vmpc collect`), resumable after a kill at any moment.
 
 Episode i uses seed `base_seed + i`; `env.reset(seed=...)` fixes the scene and the policy draws from its own
-generator seeded by the same number, so an episode is a pure function of its seed. Workers only simulate;
+generator seeded by the same number, so an episode is a pure function of its seed. The policy is the env's
+random pusher, or (`collect.planner: RECIPE`) a visual-MPC planner pushing towards goals the env draws from
+the seed (`env.practice_task`): data where the model's own favourite plans meet the true physics. Workers only simulate;
 the parent process alone writes shards and the manifest (each atomically), so a killed run leaves at worst
 temp files (removed on the next run) and a finished shard not yet in the manifest (verified and adopted).
 A rerun skips every seed that is in a verified shard or was dropped as unstable.
@@ -45,6 +47,12 @@ class CollectConfig(ComponentConfig):
     compression: Literal["gzip", "lzf", "none"] = Field("gzip", description="HDF5 filter for the arrays")
     policy: dict = Field(default_factory=dict, description="options of the env's random policy "
                          "(its random_policy_config; the built-in pusher's: docs/data.md), defaults filled in by it")
+    planner: str | None = path_field(
+        None, kind="input", description="a planning recipe (vmpc run's): its predictor, cost, sampler, optimizer "
+        "and mpc push each episode towards the goal of env.practice_task(seed) instead of the random policy "
+        "(its env and task sections are not used: this recipe's env runs); null: the random policy")
+    planner_overrides: list[str] = Field(default_factory=list, description="`--set` style overrides of the "
+                                         "planner recipe, e.g. [optimizer.samples=100]")
 
 
 # ----------------------------------------------------------------------------------------------- workers
@@ -75,6 +83,7 @@ class EpisodeRunner:
         self.config = config
         # `policy`: the validated options (collect() checks them once for all workers)
         self.policy_config = policy if policy is not None else random_policy_config(env_cls, config.policy)
+        self.planner = Planner(config) if config.planner else None
 
     def run(self, seed: int) -> dict:
         """An episode dict (image, state, actions, objects, seed) or {"seed", "dropped": reason}, with
@@ -85,6 +94,8 @@ class EpisodeRunner:
         return result
 
     def _simulate(self, seed: int) -> dict:
+        if self.planner is not None:
+            return self.planner.episode(self.env, seed, self.config.steps)
         env, steps = self.env, self.config.steps
         unstable = getattr(env, "unstable", lambda: None)  # an optional Env method (the interface's says None)
         obs = env.reset(seed=seed)
@@ -117,6 +128,48 @@ class EpisodeRunner:
 
     def close(self) -> None:
         self.env.close()
+
+
+class Planner:
+    """collect.planner's components, built once per process: episodes of visual MPC on practice tasks."""
+
+    def __init__(self, config: CollectConfig):
+        import torch
+
+        from vmpc.mpc import build_predictor
+        from vmpc.recipe import load_recipe
+
+        recipe = load_recipe(config.planner, config.planner_overrides)
+        torch.set_num_threads(max(1, (os.cpu_count() or 1) // config.workers))  # workers share the cores
+        self.mpc = recipe.config("mpc")
+        self.parts = {"sampler": recipe.build("sampler"), "predictor": build_predictor(recipe),
+                      "cost": recipe.build("cost"), "optimizer": recipe.build("optimizer")}
+        self.recipe_path = recipe.path
+
+    def episode(self, env, seed: int, steps: int) -> dict:
+        """An episode dict of `steps` frames: the context frames, then the planner's executed actions."""
+        from vmpc.mpc import run_episode
+
+        context = int(getattr(self.parts["predictor"], "context_frames", 1))
+        mpc = self.mpc.model_copy(update={"steps": steps - context, "exploitation_gap": False})
+        labels = env.object_pixels if offers(env, "object_pixels") else dict
+        unstable = getattr(env, "unstable", lambda: None)
+        task = env.practice_task(seed)
+        try:
+            episode = run_episode(env, task, mpc, seed=seed, progress=False,
+                                  observe=lambda: (labels(), unstable()), **self.parts)
+        except ConfigError as exc:
+            raise RecipeError(f"{self.recipe_path}: {exc}") from None
+        reasons = [reason for _, reason in episode.observed[1:] if reason]
+        if reasons:
+            return {"seed": seed, "dropped": str(reasons[0])}
+        actions = np.concatenate([episode.actions, np.zeros_like(episode.actions[:1])])  # the last frame's: unused
+        pixels = {name: np.stack([frame[name] for frame, _ in episode.observed]).astype(np.float32)
+                  for name in episode.observed[0][0]}
+        return {"seed": seed, "image": episode.frames.astype(np.uint8, copy=False), "state": episode.states,
+                "actions": actions.astype(np.float32),
+                "objects": {name: pos.astype(np.float32) for name, pos in episode.objects.items()},
+                "pixels": pixels}
 
 
 _RUNNER: EpisodeRunner | None = None
@@ -219,6 +272,8 @@ def collect(env_section: dict, config: CollectConfig, *, progress: bool = True, 
         policy = random_policy_config(env_cls, config.policy)
     identity["collect"] = {"steps": config.steps, "base_seed": config.base_seed,
                            "policy": policy.model_dump(mode="json")}
+    if config.planner:
+        identity["collect"]["planner"] = planner_identity(config)
     folder = DatasetFolder(Path(config.out).resolve(), identity)
     try:
         repaired = folder.open()
@@ -267,6 +322,21 @@ def collect(env_section: dict, config: CollectConfig, *, progress: bool = True, 
             **repaired}
 
 
+def planner_identity(config: CollectConfig) -> dict:
+    """What makes a planner's episodes what they are: its merged recipe (with overrides) and the sha256 of
+    its checkpoint, so a dataset folder refuses to be continued by another planner."""
+    import hashlib
+
+    from vmpc.recipe import load_recipe
+
+    recipe = load_recipe(config.planner, config.planner_overrides)
+    sections = {key: recipe.data.get(key) for key in ("seed", "predictor", "cost", "sampler", "optimizer", "mpc")}
+    checkpoint = (recipe.data.get("predictor") or {}).get("checkpoint")
+    if checkpoint:
+        sections["checkpoint_sha256"] = hashlib.sha256(Path(checkpoint).read_bytes()).hexdigest()
+    return json.loads(data.canonical_json(sections))
+
+
 def steady_rate(arrivals_s: list[float], workers: int) -> float | None:
     """Episodes/s once every worker has finished its first episode (which pays for imports and building
     the simulator): (n - workers) episodes over the time from the workers-th to the last arrival."""
@@ -301,7 +371,26 @@ def check_collect_recipe(recipe) -> tuple[CollectConfig, ComponentConfig]:
         policy = random_policy_config(get_class("env", recipe.data["env"]["type"]), config.policy)
     except ConfigError as exc:
         raise RecipeError(f"{recipe.path}: {exc.key}: {exc.message}") from None
+    if config.planner:
+        check_planner(recipe, config)
     return config, policy
+
+
+def check_planner(recipe, config: CollectConfig) -> None:
+    """collect.planner: a recipe that plans, with an env that draws practice tasks; one-line RecipeErrors."""
+    from vmpc.recipe import load_recipe
+    from vmpc.registry import get_class
+
+    planner = load_recipe(config.planner, config.planner_overrides)  # its own errors name its file
+    if planner.config("mpc").policy != "plan":
+        raise RecipeError(f"{recipe.path}: collect.planner: {config.planner} does not plan "
+                          f"(mpc.policy {planner.config('mpc').policy!r}); collect random data without planner")
+    env_type = recipe.data["env"]["type"]
+    if not offers(get_class("env", env_type), "practice_task"):
+        raise RecipeError(f"{recipe.path}: collect.planner: env '{env_type}' draws no practice tasks "
+                          f"(it declares no practice_task)")
+    if "predictor" not in planner.data:
+        raise RecipeError(f"{recipe.path}: collect.planner: {config.planner} has no predictor section")
 
 
 def main_collect(recipe, args) -> int:

@@ -41,6 +41,7 @@ class Episode:
     timing: list = field(default_factory=list)  # per executed step: TIMING_KEYS -> seconds
     metrics: dict = field(default_factory=dict)
     policy: str = "plan"
+    observed: list = field(default_factory=list)  # per real frame: what run_episode's `observe` returned
 
 
 def episode_metrics(designated, goals, final_pixels) -> dict:

@@ -19,8 +19,10 @@ from vmpc.pixel_maps import expected_positions, point_maps
 class EpisodeTrack:
     """Real frames, states, actions and true designated-pixel positions as the episode unfolds."""
 
-    def __init__(self, env, task: Task, obs):
-        self.env, self.task = env, task
+    def __init__(self, env, task: Task, obs, observe=None):
+        # observe: optional () -> anything, called at every real frame (its results in `observed`)
+        self.env, self.task, self._observe = env, task, observe
+        self.observed = []
         self.designated = np.asarray(task.designated, dtype=np.float64)
         self.frames, self.states, self.actions = [], [], []
         self.objects = {name: [] for name in obs.objects}
@@ -38,6 +40,8 @@ class EpisodeTrack:
         if self._start_px is None:  # the designated pixels are given in the reset image
             self._start_px = self._projected(obs.objects)
         self.true_pixels.append(self.pixels_of(obs.objects))
+        if self._observe is not None:
+            self.observed.append(self._observe())
 
     def _projected(self, objects) -> np.ndarray:  # (P, 2) projection of each designated pixel's object
         return np.stack([np.asarray(self.env.project(objects[name]), dtype=np.float64)

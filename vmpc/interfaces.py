@@ -238,6 +238,11 @@ class Env:  # kind "env"; wraps robosuite
         """Object name -> (H, W) bool: where the object is visible in the current frame."""
         raise NotImplementedError
 
+    # Optional capability: `vmpc collect` with `collect.planner` plans towards these goals to record data.
+    def practice_task(self, seed: int) -> Task:
+        """A task drawn deterministically from `seed`, apart from the benchmark suites' (it may reset the env)."""
+        raise NotImplementedError
+
     # Optional capability: the whole simulator state can be saved and restored. Privileged predictors
     # (`sim-oracle`) and the MPC loop's exploitation gap (a chosen plan rolled out in the real simulator)
     # need it.

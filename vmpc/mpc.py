@@ -225,9 +225,10 @@ def _random_plan(sampler, horizon, generator) -> PlanRecord:
 
 
 def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cost=None, optimizer=None,
-                seed: int = 0, progress: bool = True, validated: bool = False) -> Episode:
+                seed: int = 0, progress: bool = True, validated: bool = False, observe=None) -> Episode:
     """Run one visual-MPC episode (see the module docstring) and return its record with metrics.
-    `validated`: the caller has already run `validate` on these components and this task."""
+    `validated`: the caller has already run `validate` on these components and this task. `observe`:
+    optional () -> anything, called at every real frame; its results are the episode's `observed`."""
     import torch
     from tqdm import tqdm
 
@@ -248,7 +249,7 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
         getattr(optimizer, "reset", lambda: None)()  # nothing carries over from another episode
         if getattr(predictor, "needs_env", False):
             predictor.attach(env, task)
-    track = EpisodeTrack(env, task, obs)
+    track = EpisodeTrack(env, task, obs, observe)
     for _ in range(context_frames - 1):
         if mpc.context == "zero-actions":
             obs = env.step(zero_action)
@@ -314,7 +315,7 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
     episode = Episode(task=task, frames=np.stack(track.frames), states=np.stack(track.states),
                       actions=np.stack(track.actions), first_step=first_step,
                       objects={k: np.stack(v) for k, v in track.objects.items()}, true_pixels=true_pixels,
-                      plans=plans, timing=timing, policy=mpc.policy)
+                      plans=plans, timing=timing, policy=mpc.policy, observed=track.observed)
     episode.metrics = episode_metrics(task.designated, task.goals, true_pixels[-1])
     if gap is not None:
         episode.metrics["exploitation"] = gap.summary()

@@ -33,6 +33,7 @@ from vmpc.train_state import (
     stop_on_signals,
 )
 from vmpc.windows import (
+    ConcatEpisodes,
     EpisodeWindows,
     WindowBatches,
     batch_generator,
@@ -104,10 +105,14 @@ def check_train_recipe(recipe) -> None:
     """`vmpc validate` of a training recipe: a predictor section, and a dataset folder that is there."""
     if "predictor" not in recipe.data:
         raise RecipeError(f"{recipe.path}: predictor: section missing (e.g. `predictor: {{type: sna}}`)")
-    data = Path(recipe.config("train").data)
-    if not (data / "manifest.json").is_file():
-        what = "dataset folder not found" if not data.exists() else "not a dataset folder (no manifest.json)"
-        raise RecipeError(f"{recipe.path}: train.data: {what}: {data} (collect one with `vmpc collect`)")
+    train = recipe.config("train")
+    for key, data in (("data", train.data), ("mix_data", train.mix_data)):
+        if data is None:
+            continue
+        data = Path(data)
+        if not (data / "manifest.json").is_file():
+            what = "dataset folder not found" if not data.exists() else "not a dataset folder (no manifest.json)"
+            raise RecipeError(f"{recipe.path}: train.{key}: {what}: {data} (collect one with `vmpc collect`)")
 
 
 def _run_dir(recipe, out, resume: bool, dist: Distributed) -> Path:
@@ -135,6 +140,20 @@ def _open_data(cfg: TrainConfig, verify: bool):
     return open_dataset(cfg.data, verify=verify)
 
 
+def _open_mix(cfg: TrainConfig, ds, verify: bool):
+    """train.mix_data, opened: a dataset of the same env (and image size) as train.data."""
+    from vmpc.data import open_dataset
+
+    if not Path(cfg.mix_data).is_dir():
+        raise DataError(f"{cfg.mix_data}: train.mix_data: dataset folder not found")
+    mix = open_dataset(cfg.mix_data, verify=verify)
+    for key in ("env", "env_details", "image_size"):
+        if mix.manifest.get(key) != ds.manifest.get(key):
+            raise DataError(f"{cfg.mix_data}: train.mix_data: its {key} differs from train.data's ({cfg.data}); "
+                            "both folders must come from the same env")
+    return mix
+
+
 def _model_image_size(model) -> int | None:
     size = getattr(model, "image_size", None)
     if size is None:
@@ -158,6 +177,12 @@ class _Run:
             self.init_from = initialise_from(self.model, cfg.init_from, verbose=dist.is_main)
         self.lengths = self._check_inputs()
         self.train_ids, self.val_ids = split_episodes([key for _, key in self.ds.episodes], cfg.val_fraction)
+        self.mix_ds, self.mix_ids, source = None, [], self.ds
+        if cfg.mix_data:  # every episode of the mixed-in folder trains; validation stays on `data`'s
+            self.mix_ds = _open_mix(cfg, self.ds, verify=dist.is_main)
+            source = ConcatEpisodes(self.ds, self.mix_ds)
+            self.mix_ids = source.ids(1)
+            self.lengths = np.concatenate([self.lengths, self._check_lengths(self.mix_ds, cfg.mix_data)])
         self.run_dir = Path(run_dir() if callable(run_dir) else run_dir)
         self.objective = WindowLoss(self.model, cfg.state_loss_weight, cfg.bf16, cfg.pixel_loss_weight)
         self.optimizer = torch.optim.Adam(self.model.parameters(), lr=cfg.lr)
@@ -171,7 +196,7 @@ class _Run:
             device = dist.device
             self.step_objective = torch.nn.parallel.DistributedDataParallel(
                 self.objective, device_ids=[device] if device.type == "cuda" else None)
-        self.windows = EpisodeWindows(self.ds, cfg.sequence_length)
+        self.windows = EpisodeWindows(source, cfg.sequence_length)
         self.loader = self._loader(seed)
         self.val_set = self.gif_window = None
         if dist.is_main:
@@ -189,9 +214,12 @@ class _Run:
         if length <= model.context_frames:
             raise VmpcError(f"train.sequence_length: must exceed the predictor's {model.context_frames} "
                             f"context frames (got {length})")
-        lengths = episode_lengths(ds.episodes)
+        return self._check_lengths(ds, cfg.data)
+
+    def _check_lengths(self, ds, folder) -> np.ndarray:
+        lengths, length = episode_lengths(ds.episodes), self.cfg.sequence_length
         if int(lengths.min()) < length:
-            raise DataError(f"{cfg.data}: an episode has {int(lengths.min())} frames, fewer than "
+            raise DataError(f"{folder}: an episode has {int(lengths.min())} frames, fewer than "
                             f"train.sequence_length {length}")
         return lengths
 
@@ -213,7 +241,8 @@ class _Run:
         return torch.utils.data.DataLoader(
             self.windows, num_workers=cfg.num_workers, pin_memory=dist.device.type == "cuda",
             batch_sampler=WindowBatches(self.lengths, self.train_ids, cfg.batch_size // dist.world_size,
-                                        cfg.sequence_length, seed, self.start, cfg.iterations, dist.rank),
+                                        cfg.sequence_length, seed, self.start, cfg.iterations, dist.rank,
+                                        mix_ids=self.mix_ids, mix_share=cfg.mix_share),
             worker_init_fn=ignore_signals_in_worker if cfg.num_workers else None,
             # Its own generator: starting an iterator must not draw from the global RNG that scheduled
             # sampling uses, or a resumed run would diverge from an uninterrupted one.
@@ -333,6 +362,8 @@ def _finish(run: _Run, iteration: int, stopped_by: int | None, seed: int, starte
     _save_final(run.model, cfg, run.run_dir, {
         "predictor": run.predictor_type, "iterations": iteration, "dataset": str(cfg.data),
         "dataset_episodes": len(run.ds), "train_episodes": len(run.train_ids), "val_episodes": len(run.val_ids),
+        **({"mix_data": str(cfg.mix_data), "mix_episodes": len(run.mix_ids), "mix_share": cfg.mix_share}
+           if cfg.mix_data else {}),
         "env": run.ds.manifest.get("env"),  # what `vmpc run` checks a recipe's env against
         "batch_size": cfg.batch_size, "sequence_length": cfg.sequence_length, "lr": cfg.lr, "sampling_k": run.k,
         "seed": seed, "world_size": dist.world_size, "device": str(dist.device),

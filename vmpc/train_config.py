@@ -33,6 +33,11 @@ class TrainConfig(ComponentConfig):
         0.0, ge=0, le=1, description="share of training windows whose colours are turned by a random hue "
                                      "rotation (vmpc.augment; greys kept), so that unseen colours move like "
                                      "seen ones; 0: none (the paper)")
+    mix_data: str | None = path_field(
+        None, kind="dataset", description="a second dataset folder of the same env (e.g. a planner's practice "
+                                          "episodes, recipes/collect_practice.yaml) that every batch mixes in; "
+                                          "all its episodes train, validation stays on `data`'s")
+    mix_share: float = Field(0.25, gt=0, lt=1, description="share of each batch's windows drawn from mix_data")
     val_fraction: float = Field(0.05, ge=0, lt=1, description="episodes held out for validation")
     val_windows: int = Field(256, ge=1, description="fixed validation windows evaluated each time")
     val_every: int = Field(1000, ge=1, description="validate every N iterations (and at the end)")

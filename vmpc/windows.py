@@ -81,14 +81,23 @@ def batch_generator(seed: int, iteration: int, rank: int) -> torch.Generator:
     return torch.Generator().manual_seed(mixed_seed("batch", seed, iteration, rank))
 
 
+def mix_count(batch_size: int, share: float) -> int:
+    """Windows of a batch drawn from the mixed-in dataset: share x batch, rounded, at least 1 and at most all
+    but one."""
+    return min(batch_size - 1, max(1, round(share * batch_size))) if batch_size > 1 else 0
+
+
 class WindowBatches(torch.utils.data.Sampler):
-    """Yields, for iterations start..stop-1, the list of (episode, start) windows of this rank's batch."""
+    """Yields, for iterations start..stop-1, the list of (episode, start) windows of this rank's batch. With
+    `mix_ids`, mix_count(batch, mix_share) of each batch's windows come from those episodes instead."""
 
     def __init__(self, lengths, episode_ids, batch_size: int, window: int, seed: int, start: int, stop: int,
-                 rank: int = 0):
+                 rank: int = 0, mix_ids=None, mix_share: float = 0.0):
         self.lengths, self.episode_ids = lengths, episode_ids
         self.batch_size, self.window, self.seed, self.rank = batch_size, window, seed, rank
         self.start, self.stop = start, stop
+        self.mix_ids = list(mix_ids or [])
+        self.mix = mix_count(batch_size, mix_share) if self.mix_ids else 0
 
     def __len__(self):
         return max(0, self.stop - self.start)
@@ -96,7 +105,34 @@ class WindowBatches(torch.utils.data.Sampler):
     def __iter__(self):
         for iteration in range(self.start, self.stop):
             gen = batch_generator(self.seed, iteration, self.rank)
-            yield sample_windows(self.lengths, self.episode_ids, self.batch_size, self.window, gen)
+            batch = sample_windows(self.lengths, self.episode_ids, self.batch_size - self.mix, self.window, gen)
+            if self.mix:
+                batch += sample_windows(self.lengths, self.mix_ids, self.mix, self.window, gen)
+            yield batch
+
+
+class ConcatEpisodes:
+    """Two (or more) vmpc.data.Dataset objects read as one: episode indices run through each in turn."""
+
+    def __init__(self, *datasets):
+        self.datasets = datasets
+        self.offsets = np.cumsum([0] + [len(ds) for ds in datasets])
+        self.episodes = [episode for ds in datasets for episode in ds.episodes]
+
+    def __len__(self) -> int:
+        return int(self.offsets[-1])
+
+    def ids(self, part: int) -> list[int]:
+        """The combined indices of dataset `part`'s episodes."""
+        return list(range(int(self.offsets[part]), int(self.offsets[part + 1])))
+
+    def read_episode(self, index: int) -> dict:
+        part = int(np.searchsorted(self.offsets, index, side="right")) - 1
+        return self.datasets[part].read_episode(index - int(self.offsets[part]))
+
+    def close(self) -> None:
+        for ds in self.datasets:
+            getattr(ds, "close", lambda: None)()
 
 
 class EpisodeWindows(torch.utils.data.Dataset):

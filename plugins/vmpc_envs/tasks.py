@@ -14,6 +14,10 @@ render), goals are projections of reachable table points. No hand labelling.
 - stationary-seen / stationary-unseen: 4 each, push object A past object B, whose pixel must stay put.
 - lift-over: 4, objects A and B side by side form a wall between the end-effector and A's far side; A must
   come towards the end-effector, so the arm goes over (or around) the wall, and B must stay put.
+
+`practice_task(env, seed)` draws one more push of the push-* kind from any seed, on the env's own object set,
+for a planner to collect training data on (`vmpc collect` with `collect.planner`); its layouts come from seeds
+far from every suite's and from the random data's.
 """
 
 from __future__ import annotations
@@ -58,6 +62,23 @@ def build_suite(env, suite: str) -> list[Task]:
         else:
             raise RuntimeError(f"{suite}: no layout found for task {index} in {SEEDS_PER_TASK} seeds")
     return tasks
+
+
+PRACTICE_STREAM = 0x9AC7  # the practice tasks' layout-seed stream
+PRACTICE_SEEDS = (2_000_000_000, 2**32 - 1)  # layout seeds of practice tasks: clear of suites and random data
+
+
+def practice_task(env, seed: int) -> Task:
+    """A push-near task (one object of the env's object set, the arm behind it, a goal 10-25 px away) drawn
+    deterministically from `seed`: the object cycles through the set, the layout seeds are the seed's own."""
+    pool = [spec.name for spec in OBJECT_SETS[env.config.object_set]]
+    names = [pool[int(seed) % len(pool)]]
+    candidates = np.random.default_rng([PRACTICE_STREAM, int(seed)]).integers(*PRACTICE_SEEDS, SEEDS_PER_TASK)
+    for candidate in candidates:
+        task = _realise(env, f"practice/{seed}", int(candidate), names, _push_near)
+        if task is not None:
+            return task
+    raise RuntimeError(f"practice task {seed}: no layout found for {names[0]} in {SEEDS_PER_TASK} seeds")
 
 
 def _realise(env, name, seed, objects, generator) -> Task | None:

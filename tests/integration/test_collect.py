@@ -138,3 +138,49 @@ def test_ray_executor_writes_the_same_episodes(small_dataset, tmp_path):
         first, again = pool.read_episode(pool.seeds.index(seed)), by_ray.read_episode(index)
         for key in ("image", "state", "actions"):
             np.testing.assert_array_equal(again[key], first[key])
+
+
+FAST_PLANNER = ("optimizer.samples=8", "optimizer.elites=2", "optimizer.iterations=1")
+
+
+def practice_recipe(tmp_path, planner="recipes/sna_expdist.yaml", overrides=FAST_PLANNER):
+    path = tmp_path / "practice.yaml"
+    path.write_text("vmpc: 1\nseed: 0\n"
+                    "env: {type: sawyer-push, object_set: seen, num_objects: [1, 3], image_size: 64}\n"
+                    f"collect: {{episodes: 2, steps: 5, workers: 1, out: {tmp_path / 'practice'}, "
+                    f"episodes_per_shard: 1, base_seed: 3000000, planner: {ROOT / planner}, "
+                    f"planner_overrides: [{', '.join(overrides)}]}}\n")
+    return path
+
+
+def test_a_planner_collects_its_own_pushes_on_practice_tasks_and_resumes(tmp_path):
+    recipe = practice_recipe(tmp_path)
+    done = run_vmpc("collect", recipe)
+    assert done.returncode == 0, done.stderr[-2000:]
+    ds = data.open_dataset(tmp_path / "practice")
+    assert ds.seeds == [3_000_000, 3_000_001]
+    planner = ds.manifest["collect"]["planner"]
+    assert planner["optimizer"]["samples"] == 8 and planner["predictor"]["type"] == "sna"
+    assert len(planner["checkpoint_sha256"]) == 64
+    for index in range(2):
+        ep = ds.read_episode(index)
+        assert ep["image"].shape == (5, 64, 64, 3) and ep["actions"].shape == (5, 3)
+        (name,) = ep["objects"]  # a practice task pushes one seen object
+        assert name in SEEN and set(ep["pixels"]) == {name}
+        assert ep["pixels"][name].shape == (5, 3) and ep["pixels"][name][0, 2] == 1.0  # visible at the start
+        assert np.all(ep["actions"][0] == 0) and np.all(ep["actions"][-1] == 0)  # context step; unused last
+        assert np.abs(ep["actions"][1:4, :2]).max() <= 0.035 + 1e-6  # the planned (feasible) moves
+        assert np.any(ep["actions"][1:4, :2] != 0)
+    assert run_vmpc("data", "check", tmp_path / "practice").returncode == 0
+    again = run_vmpc("collect", recipe)  # finished: nothing to do
+    assert again.returncode == 0 and "0 collected" in again.stdout and "2 already done" in again.stdout
+    other = run_vmpc("collect", recipe, "--set", "collect.planner_overrides=[optimizer.samples=9, optimizer.elites=2]")
+    assert other.returncode == 2 and "collect.planner" in other.stderr, other.stderr
+
+
+def test_a_planner_that_does_not_plan_is_refused_before_anything_runs(tmp_path):
+    recipe = practice_recipe(tmp_path, planner="recipes/random.yaml", overrides=())
+    refused = run_vmpc("collect", recipe)
+    assert refused.returncode == 2 and len(refused.stderr.strip().splitlines()) == 1
+    assert "collect.planner: " in refused.stderr and "does not plan" in refused.stderr, refused.stderr
+    assert not (tmp_path / "practice").exists()

@@ -186,6 +186,21 @@ def test_push_suites_are_deterministic_and_well_posed(env):
         assert env.object_mask()[name][tuple(task.designated[0])]
 
 
+def test_practice_tasks_are_deterministic_pushes_of_the_object_set_on_seeds_of_their_own(env):
+    tasks = [env.practice_task(seed) for seed in range(3_000_000, 3_000_004)]
+    assert [t.objects for t in tasks] == [["cube"], ["block"], ["cylinder"], ["small-cube"]]  # the seen set, cycled
+    suite_seeds = {t.seed for suite in env.suites() for t in env.tasks(suite)}
+    for seed, task in zip(range(3_000_000, 3_000_004), tasks):
+        assert task.seed >= 2_000_000_000 and task.seed not in suite_seeds
+        distance = np.linalg.norm(task.goals - task.designated, axis=1)
+        assert task.designated.shape == (1, 2) and np.all((10 <= distance) & (distance <= 25))
+        again = env.practice_task(seed)
+        assert again.seed == task.seed and np.array_equal(again.goals, task.goals)
+        obs = env.reset(seed=task.seed, task=task)
+        arm, obj = np.asarray(obs.state[:2]), np.asarray(obs.objects[task.objects[0]][:2])
+        assert np.linalg.norm(obj - arm) <= 0.15 + 0.005  # the arm starts near it, as in push-seen
+
+
 def test_stationary_and_lift_over_suites(env):
     for suite, count in (("stationary-seen", 4), ("stationary-unseen", 4), ("lift-over", 4)):
         tasks = env.tasks(suite)

@@ -21,7 +21,16 @@ from vmpc.objective import expected_distance_px, psnr, start_maps
 from vmpc.recipe import load_recipe
 from vmpc.train import STATE_FILE, main_train
 from vmpc.train_config import ground_truth_probability, scaled_sampling_k
-from vmpc.windows import EpisodeWindows, batch_generator, fixed_windows, sample_windows, split_episodes
+from vmpc.windows import (
+    ConcatEpisodes,
+    EpisodeWindows,
+    WindowBatches,
+    batch_generator,
+    fixed_windows,
+    mix_count,
+    sample_windows,
+    split_episodes,
+)
 
 SIZE_PX, STEPS = 16, 12
 TINY_PREDICTOR = "{type: sna, widths: [4, 4, 4], kernel_size: 3, dna_kernel: 3, image_size: %d, autocast: none}"
@@ -44,14 +53,14 @@ def square_episode(seed: int, steps: int = STEPS, size: int = SIZE_PX) -> dict:
             "pixels": {"cube": np.c_[centres, np.ones(steps, np.float32)]}}  # row, col, visible
 
 
-def make_dataset(folder, episodes: int = 8, size: int = SIZE_PX):
+def make_dataset(folder, episodes: int = 8, size: int = SIZE_PX, first_seed: int = 0, env_type: str = "synthetic"):
     from vmpc.dataset_folder import DatasetFolder
 
-    target = DatasetFolder(folder, {"env": {"type": "synthetic", "image_size": size}, "collect": {}})
+    target = DatasetFolder(folder, {"env": {"type": env_type, "image_size": size}, "collect": {}})
     target.open()
     half = episodes // 2
     for seeds in (range(half), range(half, episodes)):  # two shards
-        target.add_shard([square_episode(s, size=size) for s in seeds], "gzip")
+        target.add_shard([square_episode(first_seed + s, size=size) for s in seeds], "gzip")
     target.close()
     return folder
 
@@ -116,6 +125,42 @@ def test_episode_windows_return_the_stored_frames(dataset):
     assert np.array_equal(item["image"].numpy(), episode["image"][4:9])
     assert np.array_equal(item["actions"].numpy(), episode["actions"][4:9])
     assert np.array_equal(item["state"].numpy(), episode["state"][4:9])
+
+
+def test_mixed_batches_take_their_share_from_the_second_dataset_and_unmixed_batches_are_unchanged(tmp_path,
+                                                                                                   dataset):
+    lengths = np.array([20, 12, 30, 15, 16])
+    plain = list(WindowBatches(lengths, [0, 1, 2], 8, 10, seed=3, start=5, stop=9))
+    assert plain == [sample_windows(lengths, [0, 1, 2], 8, 10, batch_generator(3, i, 0)) for i in range(5, 9)]
+    mixed = list(WindowBatches(lengths, [0, 1, 2], 8, 10, seed=3, start=5, stop=9, mix_ids=[3, 4], mix_share=0.25))
+    assert mix_count(8, 0.25) == 2 and mix_count(8, 0.01) == 1 and mix_count(8, 0.99) == 7 and mix_count(1, 0.5) == 0
+    for batch in mixed:
+        assert len(batch) == 8 and [e >= 3 for e, _ in batch] == [False] * 6 + [True] * 2
+        assert all(0 <= start <= lengths[e] - 10 for e, start in batch)
+    assert mixed == list(WindowBatches(lengths, [0, 1, 2], 8, 10, seed=3, start=5, stop=9, mix_ids=[3, 4],
+                                       mix_share=0.25))  # a pure function of (seed, iteration, rank)
+    second = open_dataset(make_dataset(tmp_path / "mix", episodes=4, first_seed=100))
+    both = ConcatEpisodes(open_dataset(dataset), second)
+    assert len(both) == 12 and both.ids(1) == [8, 9, 10, 11]
+    assert np.array_equal(both.read_episode(9)["image"], second.read_episode(1)["image"])
+    assert np.array_equal(both.read_episode(9)["image"], square_episode(101)["image"])
+
+
+def test_mix_data_trains_on_both_folders_validates_on_the_first_and_refuses_another_env(tmp_path, dataset):
+    mix = make_dataset(tmp_path / "mix", episodes=4, first_seed=100)
+    recipe = write_recipe(tmp_path / "r.yaml", dataset, mix_data=str(mix), mix_share=0.5)
+    assert train_once(recipe, tmp_path / "run") == 0
+    meta = checkpoint.load(tmp_path / "run" / "predictor.pt").checkpoint_metadata["training"]
+    assert meta["mix_episodes"] == 4 and meta["mix_share"] == 0.5 and meta["mix_data"] == str(mix)
+    assert meta["train_episodes"] == 6 and meta["val_episodes"] == 2  # the split is the first folder's alone
+    other = make_dataset(tmp_path / "other", episodes=4, env_type="another-env")
+    recipe = write_recipe(tmp_path / "r2.yaml", dataset, mix_data=str(other))
+    with pytest.raises(DataError, match=r"other: train.mix_data: its env differs from train.data's"):
+        train_once(recipe, tmp_path / "run2")
+    assert not (tmp_path / "run2").exists()
+    recipe = write_recipe(tmp_path / "r3.yaml", dataset, mix_data=str(tmp_path / "nowhere"))
+    with pytest.raises(DataError, match=r"nowhere: train.mix_data: dataset folder not found"):
+        train_once(recipe, tmp_path / "run3")
 
 
 # ----------------------------------------------------------------------------------------------- schedule
