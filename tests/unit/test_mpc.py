@@ -371,8 +371,8 @@ def test_main_run_index_error_names_the_recipe(tmp_path):
     assert not (tmp_path / "run").exists()
 
 
-# the `vmpc run` recipes (collection and training recipes have no task)
-RECIPES = [p for p in sorted((Path(__file__).parents[2] / "recipes").glob("*.yaml")) if "task" in read_recipe(p)]
+# every top-level recipe; read in the test, so a broken one fails its own case rather than the collection
+RECIPES = sorted((Path(__file__).parents[2] / "recipes").glob("*.yaml"))
 
 
 @pytest.mark.parametrize("path", RECIPES, ids=[p.name for p in RECIPES])
@@ -381,6 +381,9 @@ def test_shipped_recipes_validate(path, tmp_path):
     stand_in = tmp_path / "weights.pt"
     stand_in.write_bytes(b"")
     data = read_recipe(path)  # with its `extends:` base merged in
+    if "task" not in data:  # not a `vmpc run` recipe: collection and training recipes have no task
+        assert {"collect", "train"} & set(data), f"{path.name}: neither a run, a collection nor a training recipe"
+        return
     has_predictor = "predictor" in data
     trained = "checkpoint" in data.get("predictor", {})  # a predictor with weights (not the simulator oracle)
     recipe = load_recipe(path, [f"predictor.checkpoint={stand_in}"] if trained else [])
