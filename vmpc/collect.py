@@ -145,13 +145,13 @@ class Planner:
         self.parts = {"sampler": recipe.build("sampler"), "predictor": build_predictor(recipe),
                       "cost": recipe.build("cost"), "optimizer": recipe.build("optimizer")}
         self.recipe_path = recipe.path
+        self.context = int(getattr(self.parts["predictor"], "context_frames", 1))  # check_planner: < steps
 
     def episode(self, env, seed: int, steps: int) -> dict:
         """An episode dict of `steps` frames: the context frames, then the planner's executed actions."""
         from vmpc.mpc import run_episode
 
-        context = int(getattr(self.parts["predictor"], "context_frames", 1))
-        mpc = self.mpc.model_copy(update={"steps": steps - context, "exploitation_gap": False})
+        mpc = self.mpc.model_copy(update={"steps": steps - self.context, "exploitation_gap": False})
         labels = env.object_pixels if offers(env, "object_pixels") else dict
         unstable = getattr(env, "unstable", lambda: None)
         task = env.practice_task(seed)
@@ -391,6 +391,12 @@ def check_planner(recipe, config: CollectConfig) -> None:
                           f"(it declares no practice_task)")
     if "predictor" not in planner.data:
         raise RecipeError(f"{recipe.path}: collect.planner: {config.planner} has no predictor section")
+    from vmpc.mpc import build_predictor
+
+    context = int(getattr(build_predictor(planner), "context_frames", 1))
+    if config.steps <= context:
+        raise RecipeError(f"{recipe.path}: collect.steps: {config.steps} frames leave no planned step after the "
+                          f"{context} context frames of {config.planner}'s predictor")
 
 
 def main_collect(recipe, args) -> int:

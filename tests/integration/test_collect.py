@@ -178,9 +178,13 @@ def test_a_planner_collects_its_own_pushes_on_practice_tasks_and_resumes(tmp_pat
     assert other.returncode == 2 and "collect.planner" in other.stderr, other.stderr
 
 
-def test_a_planner_that_does_not_plan_is_refused_before_anything_runs(tmp_path):
+def test_a_planner_that_does_not_plan_or_has_no_step_to_plan_is_refused_before_anything_runs(tmp_path):
     recipe = practice_recipe(tmp_path, planner="recipes/random.yaml", overrides=())
     refused = run_vmpc("collect", recipe)
     assert refused.returncode == 2 and len(refused.stderr.strip().splitlines()) == 1
     assert "collect.planner: " in refused.stderr and "does not plan" in refused.stderr, refused.stderr
+    assert not (tmp_path / "practice").exists()
+    too_short = run_vmpc("collect", practice_recipe(tmp_path), "--set", "collect.steps=2")
+    assert too_short.returncode == 2 and len(too_short.stderr.strip().splitlines()) == 1
+    assert "practice.yaml: collect.steps: 2 frames leave no planned step" in too_short.stderr, too_short.stderr
     assert not (tmp_path / "practice").exists()

@@ -190,7 +190,7 @@ def test_practice_tasks_are_deterministic_pushes_of_the_object_set_on_seeds_of_t
     tasks = [env.practice_task(seed) for seed in range(3_000_000, 3_000_004)]
     assert [t.objects for t in tasks] == [["cube"], ["block"], ["cylinder"], ["small-cube"]]  # the seen set, cycled
     suite_seeds = {t.seed for suite in env.suites() for t in env.tasks(suite)}
-    for seed, task in zip(range(3_000_000, 3_000_004), tasks):
+    for seed, task in zip(range(3_000_000, 3_000_004), tasks, strict=True):
         assert task.seed >= 2_000_000_000 and task.seed not in suite_seeds
         distance = np.linalg.norm(task.goals - task.designated, axis=1)
         assert task.designated.shape == (1, 2) and np.all((10 <= distance) & (distance <= 25))
