@@ -177,12 +177,12 @@ class _Run:
             self.init_from = initialise_from(self.model, cfg.init_from, verbose=dist.is_main)
         self.lengths = self._check_inputs()
         self.train_ids, self.val_ids = split_episodes([key for _, key in self.ds.episodes], cfg.val_fraction)
-        self.mix_ds, self.mix_ids, source = None, [], self.ds
+        self.mix_ids, source = [], self.ds
         if cfg.mix_data:  # every episode of the mixed-in folder trains; validation stays on `data`'s
-            self.mix_ds = _open_mix(cfg, self.ds, verify=dist.is_main)
-            source = ConcatEpisodes(self.ds, self.mix_ds)
+            mix = _open_mix(cfg, self.ds, verify=dist.is_main)
+            source = ConcatEpisodes(self.ds, mix)
             self.mix_ids = source.ids(1)
-            self.lengths = np.concatenate([self.lengths, self._check_lengths(self.mix_ds, cfg.mix_data)])
+            self.lengths = np.concatenate([self.lengths, self._check_lengths(mix, cfg.mix_data)])
         self.run_dir = Path(run_dir() if callable(run_dir) else run_dir)
         self.objective = WindowLoss(self.model, cfg.state_loss_weight, cfg.bf16, cfg.pixel_loss_weight)
         self.optimizer = torch.optim.Adam(self.model.parameters(), lr=cfg.lr)

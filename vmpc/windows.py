@@ -117,7 +117,6 @@ class ConcatEpisodes:
     def __init__(self, *datasets):
         self.datasets = datasets
         self.offsets = np.cumsum([0] + [len(ds) for ds in datasets])
-        self.episodes = [episode for ds in datasets for episode in ds.episodes]
 
     def __len__(self) -> int:
         return int(self.offsets[-1])
@@ -129,10 +128,6 @@ class ConcatEpisodes:
     def read_episode(self, index: int) -> dict:
         part = int(np.searchsorted(self.offsets, index, side="right")) - 1
         return self.datasets[part].read_episode(index - int(self.offsets[part]))
-
-    def close(self) -> None:
-        for ds in self.datasets:
-            getattr(ds, "close", lambda: None)()
 
 
 class EpisodeWindows(torch.utils.data.Dataset):

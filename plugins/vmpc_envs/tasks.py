@@ -54,14 +54,21 @@ def build_suite(env, suite: str) -> list[Task]:
     tasks = []
     for index in range(count):
         names = [pool[(index + k) % len(pool)] for k in range(per_task)]
-        for seed in range(first_seed + index * SEEDS_PER_TASK, first_seed + (index + 1) * SEEDS_PER_TASK):
-            task = _realise(env, f"{suite}/{index:02d}", seed, names, generator)
-            if task is not None:
-                tasks.append(task)
-                break
-        else:
+        seeds = range(first_seed + index * SEEDS_PER_TASK, first_seed + (index + 1) * SEEDS_PER_TASK)
+        task = _first_realised(env, f"{suite}/{index:02d}", seeds, names, generator)
+        if task is None:
             raise RuntimeError(f"{suite}: no layout found for task {index} in {SEEDS_PER_TASK} seeds")
+        tasks.append(task)
     return tasks
+
+
+def _first_realised(env, name, seeds, objects, generator) -> Task | None:
+    """The task of the first of `seeds` whose layout the generator accepts (None if none does)."""
+    for seed in seeds:
+        task = _realise(env, name, int(seed), objects, generator)
+        if task is not None:
+            return task
+    return None
 
 
 PRACTICE_STREAM = 0x9AC7  # the practice tasks' layout-seed stream
@@ -74,10 +81,9 @@ def practice_task(env, seed: int) -> Task:
     pool = [spec.name for spec in OBJECT_SETS[env.config.object_set]]
     names = [pool[int(seed) % len(pool)]]
     candidates = np.random.default_rng([PRACTICE_STREAM, int(seed)]).integers(*PRACTICE_SEEDS, SEEDS_PER_TASK)
-    for candidate in candidates:
-        task = _realise(env, f"practice/{seed}", int(candidate), names, _push_near)
-        if task is not None:
-            return task
+    task = _first_realised(env, f"practice/{seed}", candidates, names, _push_near)
+    if task is not None:
+        return task
     raise RuntimeError(f"practice task {seed}: no layout found for {names[0]} in {SEEDS_PER_TASK} seeds")
 
 
