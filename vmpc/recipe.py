@@ -306,6 +306,10 @@ def resolve_paths(path: Path, section: str, config_cls, params: dict) -> None:
         extra = info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
         kind = extra.get("vmpc_path")
         value = params.get(key)
+        if kind and isinstance(value, list):  # a list of paths: each resolved, `section.key[i]` in errors
+            params[key] = [str(resolve_path(path, item, f"{section}.{key}[{i}]", must_exist=(kind == "input")))
+                           if isinstance(item, str) and item else item for i, item in enumerate(value)]
+            continue
         if not kind or not isinstance(value, str) or not value:
             continue
         params[key] = str(resolve_path(path, value, f"{section}.{key}", must_exist=(kind == "input")))

@@ -18,4 +18,6 @@ def vmpc_components():
                       "SNA with the context frame moved by its own predicted kernel"),
         ComponentSpec("predictor", "sna-general", f"{_HEADS}:SNAGeneral",
                       "general SNA, paper eq. 1: masks over every past frame in a window"),
+        ComponentSpec("predictor", "ensemble", "vmpc_predictors.ensemble:Ensemble",
+                      "several trained checkpoints as one: the mean of their pixel maps and frames"),
     ]

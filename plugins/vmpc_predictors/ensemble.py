@@ -1,0 +1,100 @@
+"""`ensemble`: several trained predictors as one. Each member rolls out the same action sequences from the
+same context; the ensemble's pixel maps (and frames) are the members' means, so an expected-distance cost of
+the ensemble is the mean of the members' costs. A plan only one member believes in scores worse than under
+that member alone: the planner is fooled less by any one model's mistakes.
+
+    predictor:
+      type: ensemble
+      checkpoints: [checkpoints/sna-push64.pt, checkpoints/training/sna-v2-practice/sna-push64.pt]
+"""
+
+from __future__ import annotations
+
+import json
+from typing import ClassVar
+
+import torch
+from pydantic import Field, field_validator
+from torch import nn
+
+from vmpc.errors import CheckpointError
+from vmpc.interfaces import ComponentConfig, Prediction, VideoPredictor, path_field
+
+
+class Ensemble(VideoPredictor):
+    name: ClassVar[str] = "ensemble"
+    batch_one_context: ClassVar[bool] = True
+    can_skip_images: ClassVar[bool] = True
+
+    class Config(ComponentConfig):
+        checkpoints: list[str] = path_field(..., min_length=2, description="predictor checkpoints (two or "
+                                            "more) trained on the same env, with the same context frames")
+        device: str = Field("cpu", description="torch device every member is built on: cpu, cuda, auto")
+
+        @field_validator("checkpoints")
+        @classmethod
+        def _distinct(cls, value: list[str]) -> list[str]:
+            if len(set(value)) != len(value):
+                raise ValueError("each checkpoint once (a repeated member only weighs it more)")
+            return value
+
+    def __init__(self, config: Ensemble.Config):
+        super().__init__()
+        from vmpc import checkpoint
+
+        self.config = config
+        device = config.device
+        if device == "auto":
+            device = "cuda" if torch.cuda.is_available() else "cpu"
+        self.members = nn.ModuleList(checkpoint.load(path, device=device) for path in config.checkpoints)
+        first, path = self.members[0], config.checkpoints[0]
+        for other, other_path in zip(self.members[1:], config.checkpoints[1:], strict=True):
+            for field in ("context_frames", "image_size", "action_dim", "state_dim"):
+                mine, theirs = _read(first, field), _read(other, field)
+                if mine != theirs:
+                    raise CheckpointError(f"{other_path}: its {field} is {theirs}, but {path}'s is {mine}; "
+                                          "an ensemble's members must agree")
+            if json.dumps(_trained_env(other), sort_keys=True) != json.dumps(_trained_env(first), sort_keys=True):
+                raise CheckpointError(f"{other_path}: trained on data of another env than {path} "
+                                      f"({_trained_env(other)} vs {_trained_env(first)})")
+        self.context_frames = first.context_frames
+        self.image_size, self.action_dim, self.state_dim = (_read(first, f) for f in ("image_size", "action_dim",
+                                                                                      "state_dim"))
+        # what `vmpc run` checks the env against: the members' (equal) training env
+        self.checkpoint_metadata = {"training": {"env": _trained_env(first)},
+                                    "members": [getattr(m, "checkpoint_metadata", {}) for m in self.members]}
+
+    def forward(self, images, states, actions, pixel_dists=None, *, ground_truth=None, sampling_prob=0.0,
+                with_images=True) -> Prediction:
+        frames, maps = None, None
+        for member in self.members:
+            context, context_states, maps_now = _context_for(member, images, states, pixel_dists,
+                                                             actions.shape[0])
+            one = member(context, context_states, actions, maps_now, ground_truth=ground_truth,
+                         sampling_prob=sampling_prob, **_images_option(member, with_images))
+            maps = one.pixel_dists if maps is None else maps + one.pixel_dists
+            if with_images and one.images is not None:
+                frames = one.images if frames is None else frames + one.images
+        count = len(self.members)
+        return Prediction(None if frames is None else frames / count, maps / count)
+
+
+def _read(predictor, field: str):
+    """A predictor's declared size (on the predictor or its config; None if it says nothing)."""
+    value = getattr(predictor, field, None)
+    return value if value is not None else getattr(getattr(predictor, "config", None), field, None)
+
+
+def _trained_env(predictor) -> dict | None:
+    return ((getattr(predictor, "checkpoint_metadata", None) or {}).get("training") or {}).get("env")
+
+
+def _context_for(member, images, states, pixel_dists, batch: int):
+    """The shared context as the member takes it: batch 1 for those that say so, else B copies."""
+    if images.shape[0] != 1 or getattr(member, "batch_one_context", False):
+        return images, states, pixel_dists
+    return tuple(None if t is None else t.expand(batch, *t.shape[1:]) for t in (images, states, pixel_dists))
+
+
+def _images_option(member, with_images: bool) -> dict:
+    return {} if with_images or not getattr(member, "can_skip_images", False) else {"with_images": False}

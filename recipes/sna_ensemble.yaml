@@ -1,0 +1,12 @@
+# Two SNAs as one predictor (`ensemble`: the mean of their pixel maps, so the expected-distance cost is the
+# mean of the two models' costs): the shipped SNA and the same model trained on with its own planner's pushes
+# (docs/training.md, "An SNA trained on its own planner's pushes"). A plan only one of them believes in costs
+# more than under that model alone. Twice the predictor's work per MPC step.
+# Run: vmpc run recipes/sna_ensemble.yaml   (the planner is recipes/base/planner.yaml's, as for sna_expdist)
+vmpc: 1
+extends: recipes/sna_expdist.yaml
+name: sna-ensemble
+description: SNA ensemble (shipped + practice-trained) + expected-distance cost, warm-started CEM
+predictor:
+  type: ensemble
+  checkpoints: [checkpoints/sna-push64.pt, checkpoints/training/sna-v2-practice/sna-push64.pt]
