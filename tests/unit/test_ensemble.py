@@ -119,3 +119,26 @@ def test_export_checkpoint_rebuilds_a_runs_final_checkpoint_from_its_state(tmp_p
     (run / "metrics.json").write_text(json.dumps({**metrics, "iterations": 30}))  # the state went on
     done = subprocess.run(script, capture_output=True, text=True)
     assert done.returncode == 2 and "iterations 30 differ from the state's 40" in done.stderr
+
+
+def test_members_without_a_shared_context_get_one_copy_per_action_sequence(tmp_path):
+    # the example plugin's predictor (installed by `make test`) takes B copies of the context
+    paths = []
+    for seed in (0, 1):
+        model = registry.create("predictor", "global-kernel", {"image_size": 16})
+        torch.manual_seed(seed)
+        with torch.no_grad():
+            for p in model.parameters():
+                p.add_(torch.randn(p.shape) * 0.3)
+        paths.append(str(checkpoint.save(model, tmp_path / f"gk-{seed}.pt", {})))
+    ensemble = registry.create("predictor", "ensemble", {"checkpoints": paths})
+    assert ensemble.context_frames == 1
+    images, states, maps = context()
+    images, states = images[:, -1:], states[:, -1:]
+    actions = torch.rand(4, 3, 3, generator=torch.Generator().manual_seed(5))
+    copies = [t.expand(4, *t.shape[1:]) for t in (images, states, maps)]
+    with torch.no_grad():
+        mean = ensemble(images, states, actions, maps)
+        alone = [checkpoint.load(path)(copies[0], copies[1], actions, copies[2]) for path in paths]
+    assert mean.pixel_dists.shape == (4, 3, 1, 16, 16)
+    torch.testing.assert_close(mean.pixel_dists, (alone[0].pixel_dists + alone[1].pixel_dists) / 2)
