@@ -54,9 +54,13 @@ class Ensemble(VideoPredictor):
                 if mine != theirs:
                     raise CheckpointError(f"{other_path}: its {field} is {theirs}, but {path}'s is {mine}; "
                                           "an ensemble's members must agree")
-            if json.dumps(_trained_env(other), sort_keys=True) != json.dumps(_trained_env(first), sort_keys=True):
+            mine, theirs = _trained_env(first) or {}, _trained_env(other) or {}
+            differ = sorted(key for key in set(mine) | set(theirs)
+                            if json.dumps(mine.get(key)) != json.dumps(theirs.get(key)))
+            if differ:
+                key = differ[0]
                 raise CheckpointError(f"{other_path}: trained on data of another env than {path} "
-                                      f"({_trained_env(other)} vs {_trained_env(first)})")
+                                      f"(env.{key} {theirs.get(key)!r} there, {mine.get(key)!r} here)")
         self.context_frames = first.context_frames
         self.image_size, self.action_dim, self.state_dim = (_read(first, f) for f in ("image_size", "action_dim",
                                                                                       "state_dim"))
@@ -67,16 +71,24 @@ class Ensemble(VideoPredictor):
     def forward(self, images, states, actions, pixel_dists=None, *, ground_truth=None, sampling_prob=0.0,
                 with_images=True) -> Prediction:
         frames, maps = None, None
-        for member in self.members:
+        for i, member in enumerate(self.members):
             context, context_states, maps_now = _context_for(member, images, states, pixel_dists,
                                                              actions.shape[0])
             one = member(context, context_states, actions, maps_now, ground_truth=ground_truth,
                          sampling_prob=sampling_prob, **_images_option(member, with_images))
-            maps = one.pixel_dists if maps is None else maps + one.pixel_dists
+            maps = _accumulate(maps, one.pixel_dists, first=i <= 1)
             if with_images and one.images is not None:
-                frames = one.images if frames is None else frames + one.images
+                frames = _accumulate(frames, one.images, first=i <= 1)
         count = len(self.members)
-        return Prediction(None if frames is None else frames / count, maps / count)
+        return Prediction(None if frames is None else frames.div_(count), maps.div_(count))
+
+
+def _accumulate(total, part, first: bool):
+    """total + part: a new tensor while `total` may still be a member's own output (which may view its
+    inputs), in place once it is the ensemble's."""
+    if total is None:
+        return part
+    return total + part if first else total.add_(part)
 
 
 def _read(predictor, field: str):

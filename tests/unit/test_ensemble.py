@@ -86,7 +86,8 @@ def test_members_that_disagree_are_refused_naming_the_file(tmp_path):
         registry.create("predictor", "ensemble", {"checkpoints": [first, other_size]})
     other_env = saved(tmp_path, "dna", 3, metadata={"training": {"env": {"type": "sawyer-push", "image_size": 16,
                                                                          "max_step_m": 0.07}}})
-    with pytest.raises(CheckpointError, match=r"dna-3.pt: trained on data of another env than .*sna-0.pt"):
+    refused = r"dna-3.pt: trained on data of another env than .*sna-0.pt \(env.max_step_m 0.07 there, None here\)"
+    with pytest.raises(CheckpointError, match=refused):
         registry.create("predictor", "ensemble", {"checkpoints": [first, other_env]})
 
 
