@@ -165,13 +165,19 @@ def resolve_config(config_cls, config, ckpt: dict, path):
 SCENE_FIELDS = ("objects", "object_set", "num_objects")
 
 
+def trained_env(predictor) -> dict | None:
+    """The env section a predictor's checkpoint says its training data came from (metadata `training.env`),
+    or None where it says nothing."""
+    return ((getattr(predictor, "checkpoint_metadata", None) or {}).get("training") or {}).get("env")
+
+
 def check_env(predictor, env) -> None:
     """Refuse to plan with a checkpoint in an env that renders or moves differently from its training data.
 
     Compares the env section the checkpoint's dataset was collected with (training metadata `env`) to
     `env.config`, field by field, skipping SCENE_FIELDS and fields the checkpoint does not record. Raises
     ConfigError("env.<field>", ...) on the first difference; a predictor without that metadata passes."""
-    trained = ((getattr(predictor, "checkpoint_metadata", None) or {}).get("training") or {}).get("env")
+    trained = trained_env(predictor)
     config = getattr(env, "config", None)
     if not isinstance(trained, dict) or config is None or not hasattr(config, "model_dump"):
         return

@@ -299,9 +299,10 @@ def probe_env_config(predictor, object_set: str | None = None, single: bool = Fa
     `probe_params` (where it has one): `object_set` draws the scenes from that set, `single` keeps one
     object per scene."""
     from vmpc import registry
+    from vmpc.checkpoint import trained_env
     from vmpc.errors import CheckpointError, PluginError
 
-    trained = ((getattr(predictor, "checkpoint_metadata", None) or {}).get("training") or {}).get("env")
+    trained = trained_env(predictor)
     if not isinstance(trained, dict) or not trained.get("type"):
         raise CheckpointError(f"{path}: training.env: missing (the checkpoint does not say which env its data "
                               f"came from, so there is nothing to probe it in)")

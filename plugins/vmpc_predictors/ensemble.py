@@ -41,6 +41,7 @@ class Ensemble(VideoPredictor):
     def __init__(self, config: Ensemble.Config):
         super().__init__()
         from vmpc import checkpoint
+        from vmpc.checkpoint import trained_env
 
         self.config = config
         device = config.device
@@ -54,7 +55,7 @@ class Ensemble(VideoPredictor):
                 if mine != theirs:
                     raise CheckpointError(f"{other_path}: its {field} is {theirs}, but {path}'s is {mine}; "
                                           "an ensemble's members must agree")
-            mine, theirs = _trained_env(first) or {}, _trained_env(other) or {}
+            mine, theirs = trained_env(first) or {}, trained_env(other) or {}
             differ = sorted(key for key in set(mine) | set(theirs)
                             if json.dumps(mine.get(key)) != json.dumps(theirs.get(key)))
             if differ:
@@ -65,7 +66,7 @@ class Ensemble(VideoPredictor):
         self.image_size, self.action_dim, self.state_dim = (_read(first, f) for f in ("image_size", "action_dim",
                                                                                       "state_dim"))
         # what `vmpc run` checks the env against: the members' (equal) training env
-        self.checkpoint_metadata = {"training": {"env": _trained_env(first)},
+        self.checkpoint_metadata = {"training": {"env": trained_env(first)},
                                     "members": [getattr(m, "checkpoint_metadata", {}) for m in self.members]}
 
     def forward(self, images, states, actions, pixel_dists=None, *, ground_truth=None, sampling_prob=0.0,
@@ -95,10 +96,6 @@ def _read(predictor, field: str):
     """A predictor's declared size (on the predictor or its config; None if it says nothing)."""
     value = getattr(predictor, field, None)
     return value if value is not None else getattr(getattr(predictor, "config", None), field, None)
-
-
-def _trained_env(predictor) -> dict | None:
-    return ((getattr(predictor, "checkpoint_metadata", None) or {}).get("training") or {}).get("env")
 
 
 def _context_for(member, images, states, pixel_dists, batch: int):
