@@ -141,17 +141,31 @@ def _open_data(cfg: TrainConfig, verify: bool):
 
 
 def _open_mix(cfg: TrainConfig, ds, verify: bool):
-    """train.mix_data, opened: a dataset of the same env (and image size) as train.data."""
+    """train.mix_data, opened: a dataset of the same env (and image size) as train.data. Only the scenes may
+    differ (which objects: SCENE_FIELDS and the catalogue entries they draw from), not how the env renders
+    or moves."""
     from vmpc.data import open_dataset
 
     if not Path(cfg.mix_data).is_dir():
         raise DataError(f"{cfg.mix_data}: train.mix_data: dataset folder not found")
     mix = open_dataset(cfg.mix_data, verify=verify)
     for key in ("env", "env_details", "image_size"):
-        if mix.manifest.get(key) != ds.manifest.get(key):
+        if _without_scene(mix.manifest.get(key)) != _without_scene(ds.manifest.get(key)):
             raise DataError(f"{cfg.mix_data}: train.mix_data: its {key} differs from train.data's ({cfg.data}); "
-                            "both folders must come from the same env")
+                            "both folders must come from the same env (only its objects may differ)")
     return mix
+
+
+def _without_scene(section):
+    """A manifest's env section (or env_details) without what only chooses the scene's objects."""
+    from vmpc.checkpoint import SCENE_FIELDS
+
+    if not isinstance(section, dict):
+        return section
+    section = {key: value for key, value in section.items() if key not in SCENE_FIELDS}
+    if isinstance(section.get("config"), dict):  # env_details: {"env", "config", "objects"}
+        section["config"] = _without_scene(section["config"])
+    return section
 
 
 def _model_image_size(model) -> int | None:

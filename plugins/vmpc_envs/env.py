@@ -19,7 +19,7 @@ from vmpc.errors import VmpcError
 from vmpc.interfaces import Env, Observation, Task
 from vmpc_envs.env_config import SawyerPushConfig, check_object_names
 from vmpc_envs.layout import sample_layout, stream
-from vmpc_envs.objects import CATALOGUE, OBJECT_SETS
+from vmpc_envs.objects import CATALOGUE, OBJECT_SETS, model_objects
 from vmpc_envs.random_policy import PolicyConfig, PushPolicy
 from vmpc_envs.robosuite_build import make_robosuite_task, sim_timestep
 
@@ -82,7 +82,7 @@ class SawyerPushEnv(Env):
             seed = task.seed if task is not None else int(np.random.SeedSequence().generate_state(1)[0])
         env = self.sim_env
         scene = list(dict.fromkeys(task.objects)) if task is not None else self.scene_objects(seed)
-        _check_scene(scene)
+        _check_scene(scene, self.object_names())
         self._scene = scene
         layout = sample_layout(seed, scene, self.workspace_xy)
         env.placements = {name: (layout.xy[name], layout.yaw[name]) for name in scene}
@@ -257,7 +257,8 @@ class SawyerPushEnv(Env):
         return {name: spec[2] for name, spec in SUITES.items()}
 
     def object_names(self) -> list:
-        return list(CATALOGUE)
+        """The objects this env's simulator holds (what a task may name)."""
+        return [spec.name for spec in model_objects(self.config.object_set, self.config.objects)]
 
     def object_mask(self) -> dict:
         """Object name -> (H, W) bool: where the object is visible in the current frame."""
@@ -363,8 +364,13 @@ _KINEMATICS = ("xpos", "xquat", "xmat", "xipos", "ximat", "geom_xpos", "geom_xma
                "cam_xpos", "cam_xmat", "light_xpos", "light_xdir")
 
 
-def _check_scene(names) -> None:
+def _check_scene(names, held) -> None:
+    """Scene objects that the catalogue knows and this env's simulator holds (`held`)."""
     try:
         check_object_names(names)
     except ValueError as exc:
         raise VmpcError(f"task objects: {exc}") from None
+    missing = [n for n in names if n not in held]
+    if missing:
+        raise VmpcError(f"task objects: '{missing[0]}' is a training-only object of the varied set; this env "
+                        "holds it only with env.object_set: varied")

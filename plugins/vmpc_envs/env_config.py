@@ -22,8 +22,9 @@ class SawyerPushConfig(ComponentConfig):
     image_size: int = Field(64, ge=16, le=256, description="square camera image side in pixels")
     objects: list[str] | None = Field(
         None, description="fixed objects of every scene (e.g. [cube]); None: draw from object_set")
-    object_set: Literal["seen", "unseen"] = Field(
-        "seen", description="catalogue set scenes are drawn from when `objects` is not given")
+    object_set: Literal["seen", "unseen", "varied"] = Field(
+        "seen", description="catalogue set scenes are drawn from when `objects` is not given (varied: more "
+                            "sizes and proportions of the seen boxes and cylinders, for training data)")
     num_objects: tuple[int, int] = Field((1, 3), description="[min, max] objects per drawn scene")
     max_step_m: float = Field(0.035, gt=0, le=0.15, description="clip of |dx|, |dy| per step (metres); "
                               "0.035 m moves the arm 3-5 px at 64x64, within the predictors' kernels")

@@ -1,4 +1,5 @@
-"""The object catalogue: a "seen" set for training data and an "unseen" set kept out of it.
+"""The object catalogue: a "seen" set for training data, an "unseen" set kept out of it, and a "varied" set
+that only widens training data (more sizes and proportions of the seen set's boxes and cylinders).
 
 Pure data (no robosuite import) so that config validation can check names cheaply. Sizes are MuJoCo
 half-sizes in metres; colours avoid the Sawyer's red and black and the white table.
@@ -48,5 +49,27 @@ UNSEEN = (
     ObjectSpec("long-box", "box", (0.055, 0.02, 0.022), (0.95, 0.60, 0.10, 1)),
 )
 
-OBJECT_SETS = {"seen": SEEN, "unseen": UNSEEN}
-CATALOGUE = {spec.name: spec for spec in SEEN + UNSEEN}
+# Training-only: the seen set's two shapes (box, cylinder) in other sizes, proportions and colours. No ball, no
+# capsule, no flat disk, no box longer than twice its width: the unseen objects stay unlike anything trained on.
+# The simulator holds these only in envs that draw from them (`model_objects`), so the scenes of every other
+# env, and their physics, are the same with or without this set.
+VARIED = (
+    ObjectSpec("big-cube", "box", (0.037, 0.037, 0.026), (0.15, 0.20, 0.55, 1)),
+    ObjectSpec("flat-box", "box", (0.035, 0.028, 0.015), (0.50, 0.33, 0.18, 1)),
+    ObjectSpec("short-block", "box", (0.040, 0.030, 0.020), (0.00, 0.55, 0.50, 1)),
+    ObjectSpec("slim-cylinder", "cylinder", (0.021, 0.030), (0.45, 0.55, 0.75, 1)),
+    ObjectSpec("wide-cylinder", "cylinder", (0.036, 0.022), (0.55, 0.55, 0.10, 1)),
+    ObjectSpec("small-cylinder", "cylinder", (0.020, 0.020), (0.20, 0.80, 0.55, 1)),
+)
+
+OBJECT_SETS = {"seen": SEEN, "unseen": UNSEEN, "varied": VARIED}
+CATALOGUE = {spec.name: spec for spec in SEEN + UNSEEN + VARIED}
+
+
+def model_objects(object_set: str, objects=None) -> tuple:
+    """The ObjectSpecs the simulator of an env holds: the seen and unseen sets, and the varied set only where
+    the env draws from it (`object_set: varied`) or names one of its objects."""
+    varied = {spec.name for spec in VARIED}
+    if object_set == "varied" or any(name in varied for name in objects or ()):
+        return SEEN + UNSEEN + VARIED
+    return SEEN + UNSEEN

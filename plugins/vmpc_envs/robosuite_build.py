@@ -8,7 +8,7 @@ import logging
 import os
 
 from vmpc_envs.env_config import SawyerPushConfig
-from vmpc_envs.objects import CATALOGUE
+from vmpc_envs.objects import model_objects
 
 
 def make_robosuite_task(config: SawyerPushConfig, **overrides):
@@ -30,7 +30,7 @@ def make_robosuite_task(config: SawyerPushConfig, **overrides):
             type="OSC_POSITION", input_type="absolute", input_ref_frame="world",
             kp=[config.controller_kp] * 3 + [150.0] * 3, kp_limits=[0, max(300.0, config.controller_kp)])
         kwargs = dict(
-            object_specs=list(CATALOGUE.values()), camera_pos=config.camera_pos_m,
+            object_specs=list(model_objects(config.object_set, config.objects)), camera_pos=config.camera_pos_m,
             camera_target=config.camera_target_m, camera_fovy=config.camera_fovy_deg,
             object_settle_s=config.object_settle_s, sliding_friction=config.sliding_friction,
             controller_configs=controller, control_freq=1.0 / config.control_period_s,

@@ -9,6 +9,7 @@ from vmpc_envs.objects import CATALOGUE
 
 import vmpc.registry
 from vmpc.errors import VmpcError
+from vmpc.interfaces import Task
 
 pytestmark = pytest.mark.integration
 
@@ -218,3 +219,33 @@ def test_stationary_and_lift_over_suites(env):
         np.testing.assert_array_equal(a.goals, b.goals)
     with pytest.raises(VmpcError, match="valid suites: push-seen"):
         env.tasks("push-everything")
+
+
+def test_varied_objects_are_drawn_rendered_and_pushed_only_where_the_env_holds_them(env):
+    from vmpc_envs.objects import SEEN, UNSEEN, VARIED
+
+    assert list(env.sim_env.objects) == [spec.name for spec in SEEN + UNSEEN]  # the model of every other env
+    varied = vmpc.registry.create("env", "sawyer-push", {"object_set": "varied"})
+    try:
+        assert list(varied.sim_env.objects) == [spec.name for spec in SEEN + UNSEEN + VARIED]
+        seen_shapes = set()
+        for seed in range(4):
+            obs = varied.reset(seed=seed)
+            scene = varied.scene_objects(seed)
+            assert set(obs.objects) == set(scene) and set(scene) <= {spec.name for spec in VARIED}
+            masks = varied.object_mask()
+            shown = [name for name in scene if masks[name].sum() >= 15]  # (the arm may hide one)
+            assert shown, f"seed {seed}: no object in view"
+            for name in shown:
+                row, col = np.rint(varied.project(_top_centre(obs, name))).astype(int)
+                assert masks[name][row, col], f"projection of {name} misses it"
+                seen_shapes.add(CATALOGUE[name].shape)
+            for _ in range(3):
+                obs = varied.step([0.02, 0.0, 0])
+            assert varied.unstable() is None
+        assert seen_shapes == {"box", "cylinder"}
+    finally:
+        varied.close()
+    with pytest.raises(VmpcError, match="'flat-box' is a training-only object of the varied set"):
+        env.reset(task=Task(name="flat", seed=1, designated=np.zeros((1, 2)), goals=np.zeros((1, 2)),
+                            objects=["flat-box"]))

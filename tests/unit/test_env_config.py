@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 from vmpc_envs.layout import sample_layout
-from vmpc_envs.objects import CATALOGUE, SEEN, UNSEEN
+from vmpc_envs.objects import CATALOGUE, SEEN, UNSEEN, VARIED, model_objects
 
 import vmpc.registry
 from vmpc.errors import ConfigError, VmpcError
@@ -34,6 +34,36 @@ def test_defaults_and_attributes():
     assert env.config.image_size == 64 and env.max_step_m == 0.035 and env.lift_values == 4
     (x0, x1), (y0, y1) = env.workspace_xy
     assert x0 < x1 and y0 < y1
+
+
+def test_the_varied_training_set_is_held_only_by_envs_that_draw_from_it_and_is_unlike_the_unseen_set():
+    assert model_objects("seen") == model_objects("unseen") == model_objects("seen", ["cube"]) == SEEN + UNSEEN
+    assert model_objects("varied") == model_objects("seen", ["flat-box"]) == SEEN + UNSEEN + VARIED
+    assert {spec.shape for spec in VARIED} <= {spec.shape for spec in SEEN}  # boxes and cylinders only
+    for spec in VARIED:
+        if spec.shape == "box":  # no long box: at most twice as long as wide
+            assert max(spec.size_m[:2]) <= 2 * min(spec.size_m[:2])
+        else:  # no flat disk: radius at most twice the half-length
+            assert spec.size_m[0] <= 2 * spec.size_m[1]
+    assert len(CATALOGUE) == len(SEEN) + len(UNSEEN) + len(VARIED)  # names are unique
+    plain = vmpc.registry.create("env", "sawyer-push", {})
+    assert plain.object_names() == [spec.name for spec in SEEN + UNSEEN]
+    varied = vmpc.registry.create("env", "sawyer-push", {"object_set": "varied"})
+    assert varied.object_names() == [spec.name for spec in SEEN + UNSEEN + VARIED]
+    names = {spec.name for spec in VARIED}
+    assert all(set(varied.scene_objects(seed)) <= names for seed in range(20))
+    assert set(varied.config_fingerprint()["objects"]) == names
+
+
+def test_a_task_naming_a_varied_object_in_an_env_without_them_is_refused_before_simulating():
+    from vmpc.mpc import TaskConfig
+    from vmpc.validation import check_task_names
+
+    task = TaskConfig(seed=1, objects=["flat-box"], designated=[[30, 30]], goals=[[30, 40]])
+    with pytest.raises(ConfigError) as info:
+        check_task_names(task, vmpc.registry.create("env", "sawyer-push", {}))
+    assert info.value.key == "task.objects" and "flat-box" in str(info.value)
+    check_task_names(task, vmpc.registry.create("env", "sawyer-push", {"object_set": "varied"}))
 
 
 def test_unknown_object_is_a_config_error_listing_the_choices():

@@ -53,10 +53,12 @@ def square_episode(seed: int, steps: int = STEPS, size: int = SIZE_PX) -> dict:
             "pixels": {"cube": np.c_[centres, np.ones(steps, np.float32)]}}  # row, col, visible
 
 
-def make_dataset(folder, episodes: int = 8, size: int = SIZE_PX, first_seed: int = 0, env_type: str = "synthetic"):
+def make_dataset(folder, episodes: int = 8, size: int = SIZE_PX, first_seed: int = 0, env_type: str = "synthetic",
+                 env_extra=None):
     from vmpc.dataset_folder import DatasetFolder
 
-    target = DatasetFolder(folder, {"env": {"type": env_type, "image_size": size}, "collect": {}})
+    env = {"type": env_type, "image_size": size, **(env_extra or {})}
+    target = DatasetFolder(folder, {"env": env, "collect": {}})
     target.open()
     half = episodes // 2
     for seeds in (range(half), range(half, episodes)):  # two shards
@@ -146,7 +148,7 @@ def test_mixed_batches_take_their_share_from_the_second_dataset_and_unmixed_batc
     assert np.array_equal(both.read_episode(9)["image"], square_episode(101)["image"])
 
 
-def test_mix_data_trains_on_both_folders_validates_on_the_first_and_refuses_another_env(tmp_path, dataset):
+def test_mix_data_trains_on_both_validates_on_the_first_refuses_another_env_not_other_objects(tmp_path, dataset):
     mix = make_dataset(tmp_path / "mix", episodes=4, first_seed=100)
     recipe = write_recipe(tmp_path / "r.yaml", dataset, mix_data=str(mix), mix_share=0.5)
     assert train_once(recipe, tmp_path / "run") == 0
@@ -158,6 +160,13 @@ def test_mix_data_trains_on_both_folders_validates_on_the_first_and_refuses_anot
     with pytest.raises(DataError, match=r"other: train.mix_data: its env differs from train.data's"):
         train_once(recipe, tmp_path / "run2")
     assert not (tmp_path / "run2").exists()
+    scenes = make_dataset(tmp_path / "scenes", episodes=4, env_extra={"object_set": "varied", "objects": None})
+    recipe = write_recipe(tmp_path / "r4.yaml", dataset, mix_data=str(scenes))
+    assert train_once(recipe, tmp_path / "run4") == 0  # other objects, the same env: mixed in
+    moved = make_dataset(tmp_path / "moved", episodes=4, env_extra={"max_step_m": 0.07})
+    recipe = write_recipe(tmp_path / "r5.yaml", dataset, mix_data=str(moved))
+    with pytest.raises(DataError, match=r"moved: train.mix_data: its env differs"):
+        train_once(recipe, tmp_path / "run5")
     recipe = write_recipe(tmp_path / "r3.yaml", dataset, mix_data=str(tmp_path / "nowhere"))
     with pytest.raises(DataError, match=r"nowhere: train.mix_data: dataset folder not found"):
         train_once(recipe, tmp_path / "run3")
