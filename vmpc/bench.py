@@ -18,6 +18,7 @@ parent writes results.json (docs/interfaces.md), results.md and results.png from
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
@@ -32,7 +33,7 @@ from vmpc.bench_results import write_results
 from vmpc.errors import ConfigError, RecipeError, VmpcError
 from vmpc.files import write_json_atomic  # a killed bench leaves a finished episode or none
 from vmpc.interfaces import ComponentConfig, path_field
-from vmpc.workers import completed, process_pool, start_worker
+from vmpc.workers import close_pool, completed, process_pool, start_worker
 
 
 class MethodConfig(ComponentConfig):
@@ -204,12 +205,14 @@ def run_jobs(jobs: list[dict], workers: int, executor: str = "multiprocessing"):
     threads = max(1, (os.cpu_count() or 1) // workers)
     ctx = multiprocessing.get_context("spawn")
     executor = process_pool(ctx, workers, start_worker, (os.getpid(), threads))
+    interrupted = True
     try:
         yield from completed(executor, run_job, jobs, "a benchmark worker died (killed, or out of memory); the "
                                                       "finished episodes are kept: run the same command again "
                                                       "to run the rest")
+        interrupted = False
     finally:
-        executor.shutdown(wait=False, cancel_futures=True)
+        close_pool(executor, interrupted=interrupted)
 
 
 # --- results ------------------------------------------------------------------------------------------
@@ -340,8 +343,11 @@ def main_bench(recipe, args) -> int:
     done = len(methods) * episodes - len(jobs)
     print(f"{config.suite}: {len(methods)} methods x {episodes} tasks -> {out} ({done} done, {len(jobs)} to run, "
           f"{workers} workers)", file=sys.stderr)
-    with tqdm(total=len(jobs), desc=config.suite, unit="episode", file=sys.stderr) as bar:
-        for record in run_jobs(jobs, min(workers, max(1, len(jobs))), config.executor):
+    records = run_jobs(jobs, min(workers, max(1, len(jobs))), config.executor)
+    # (closing: an interruption ends the workers at once, not when the generator is collected)
+    with tqdm(total=len(jobs), desc=config.suite, unit="episode", file=sys.stderr) as bar, \
+            contextlib.closing(records):
+        for record in records:
             bar.update(1)
             bar.set_postfix(last=f"{record['method']} {record['metrics'].get('final_distance_px', 0):.1f}px")
     write_results(out, config.suite, load_records(out, methods, indices))

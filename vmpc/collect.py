@@ -28,7 +28,7 @@ from vmpc import data
 from vmpc.dataset_folder import DatasetFolder
 from vmpc.errors import ConfigError, RecipeError, WorkerLost
 from vmpc.interfaces import ComponentConfig, capability, offers, path_field
-from vmpc.workers import completed, process_pool, start_worker
+from vmpc.workers import close_pool, completed, process_pool, start_worker
 
 log = logging.getLogger("vmpc.collect")
 
@@ -230,12 +230,14 @@ def episode_results(env_cls: type, env_config, config: CollectConfig, seeds: lis
         ctx.set_forkserver_preload(["vmpc.collect"])
         # A worker that dies ends the collection with WorkerLost (vmpc.workers), not a wait forever.
         executor = process_pool(ctx, workers, _init_worker, (os.getpid(), env_cls, env_config, config, policy))
+        interrupted = True
         try:
             yield completed(executor, _run_in_worker, seeds,
                             f"{config.out}: a collection worker died (killed, or out of memory); the finished "
                             f"episodes are kept: run the same command again to collect the rest")
+            interrupted = False
         finally:
-            executor.shutdown(wait=False, cancel_futures=True)
+            close_pool(executor, interrupted=interrupted)
 
 
 # ------------------------------------------------------------------------------------------- collection

@@ -74,6 +74,22 @@ def process_pool(ctx, workers: int, initializer: Callable, initargs: tuple) -> P
     return ProcessPoolExecutor(workers, mp_context=ctx, initializer=initializer, initargs=initargs)
 
 
+def close_pool(executor: ProcessPoolExecutor, *, interrupted: bool) -> None:
+    """Shut a pool down without waiting: queued tasks are cancelled and, after an interruption (Ctrl-C,
+    SIGTERM, a lost worker), the running ones are abandoned too: their workers are terminated, since a
+    resumable run keeps only what has finished and would otherwise wait at exit for results it discards."""
+    terminate = getattr(executor, "terminate_workers", None)  # Python >= 3.14
+    if interrupted and terminate is not None:
+        terminate()
+        return
+    processes = list((getattr(executor, "_processes", None) or {}).values())  # (shutdown forgets them)
+    executor.shutdown(wait=False, cancel_futures=True)
+    if interrupted:
+        for process in processes:
+            if process.is_alive():
+                process.terminate()
+
+
 def completed(executor: ProcessPoolExecutor, fn: Callable, items: Iterable, lost: str) -> Iterator:
     """fn(item) for every item, in the order the workers finish them. A worker that dies raises
     WorkerLost(`lost`): say what is kept and how to go on."""

@@ -4,17 +4,23 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import time
 
 import pytest
 
 from vmpc.errors import WorkerLost
-from vmpc.workers import completed, die_with_parent, in_worker, mapped, process_pool, start_worker
+from vmpc.workers import close_pool, completed, die_with_parent, in_worker, mapped, process_pool, start_worker
 
 
 def _square_or_die(x: int) -> int:
     if x == 3:
         os._exit(1)  # as a worker killed by the kernel: no exception reaches the parent
     return x * x
+
+
+def _sleep(seconds: float) -> float:
+    time.sleep(seconds)
+    return seconds
 
 
 def _whoami(_) -> tuple[bool, int]:
@@ -56,3 +62,36 @@ def test_start_worker_sets_threads_and_leaves_ctrl_c_to_the_main_process():
         assert mapped(pool, _worker_settings, [0], "lost") == [(True, 1, True)]
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _gone(pid: int, within_s: float = 30.0) -> bool:
+    """Whether process `pid` has exited (or is a zombie) within `within_s` seconds."""
+    deadline = time.monotonic() + within_s
+    while time.monotonic() < deadline:
+        try:
+            with open(f"/proc/{pid}/stat") as stat:
+                if stat.read().rsplit(")", 1)[1].split()[0] in ("Z", "X"):
+                    return True
+        except FileNotFoundError:
+            return True
+        time.sleep(0.1)
+    return False
+
+
+@pytest.mark.parametrize("interrupted", [False, True])
+def test_closing_a_pool_finishes_its_running_task_or_after_an_interruption_ends_its_workers(interrupted):
+    pool = process_pool(multiprocessing.get_context("spawn"), 1, die_with_parent, (os.getpid(),))
+    assert mapped(pool, _sleep, [0.0], "lost") == [0.0]  # started
+    running = pool.submit(_sleep, 2.0 if not interrupted else 600.0)
+    queued = [pool.submit(_sleep, 0.0) for _ in range(4)]  # (the first ones are already handed to the worker)
+    time.sleep(0.5)
+    pids = list(pool._processes)
+    close_pool(pool, interrupted=interrupted)
+    if interrupted:  # a 600 s task: its worker would still be running if it were waited for
+        assert all(_gone(pid) for pid in pids)
+    else:
+        assert running.result(timeout=30) == 2.0
+        deadline = time.monotonic() + 30  # (a cancelled future is not "done" for concurrent.futures.wait)
+        while not queued[-1].cancelled() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert queued[-1].cancelled()  # never started
