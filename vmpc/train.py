@@ -106,13 +106,13 @@ def check_train_recipe(recipe) -> None:
     if "predictor" not in recipe.data:
         raise RecipeError(f"{recipe.path}: predictor: section missing (e.g. `predictor: {{type: sna}}`)")
     train = recipe.config("train")
-    for key, data in (("data", train.data), ("mix_data", train.mix_data)):
-        if data is None:
-            continue
+    folders = [("train.data", train.data)] + [(_mix_key(train, i), folder)
+                                              for i, folder in enumerate(train.mix_folders)]
+    for key, data in folders:
         data = Path(data)
         if not (data / "manifest.json").is_file():
             what = "dataset folder not found" if not data.exists() else "not a dataset folder (no manifest.json)"
-            raise RecipeError(f"{recipe.path}: train.{key}: {what}: {data} (collect one with `vmpc collect`)")
+            raise RecipeError(f"{recipe.path}: {key}: {what}: {data} (collect one with `vmpc collect`)")
 
 
 def _run_dir(recipe, out, resume: bool, dist: Distributed) -> Path:
@@ -140,20 +140,29 @@ def _open_data(cfg: TrainConfig, verify: bool):
     return open_dataset(cfg.data, verify=verify)
 
 
-def _open_mix(cfg: TrainConfig, ds, verify: bool):
-    """train.mix_data, opened: a dataset of the same env (and image size) as train.data. Only the scenes may
-    differ (which objects: SCENE_FIELDS and the catalogue entries they draw from), not how the env renders
-    or moves."""
+def _mix_key(cfg: TrainConfig, index: int) -> str:
+    """The recipe key of mix folder `index`: train.mix_data, or train.mix_data[i] in a list."""
+    return "train.mix_data" if isinstance(cfg.mix_data, str) else f"train.mix_data[{index}]"
+
+
+def _open_mix(cfg: TrainConfig, ds, verify: bool) -> list:
+    """train.mix_data's folders, opened: datasets of the same env (and image size) as train.data. Only the
+    scenes may differ (which objects: SCENE_FIELDS and the catalogue entries they draw from), not how the env
+    renders or moves."""
     from vmpc.data import open_dataset
 
-    if not Path(cfg.mix_data).is_dir():
-        raise DataError(f"{cfg.mix_data}: train.mix_data: dataset folder not found")
-    mix = open_dataset(cfg.mix_data, verify=verify)
-    for key in ("env", "env_details", "image_size"):
-        if _without_scene(mix.manifest.get(key)) != _without_scene(ds.manifest.get(key)):
-            raise DataError(f"{cfg.mix_data}: train.mix_data: its {key} differs from train.data's ({cfg.data}); "
-                            "both folders must come from the same env (only its objects may differ)")
-    return mix
+    mixes = []
+    for i, folder in enumerate(cfg.mix_folders):
+        key = _mix_key(cfg, i)
+        if not Path(folder).is_dir():
+            raise DataError(f"{folder}: {key}: dataset folder not found")
+        mix = open_dataset(folder, verify=verify)
+        for part in ("env", "env_details", "image_size"):
+            if _without_scene(mix.manifest.get(part)) != _without_scene(ds.manifest.get(part)):
+                raise DataError(f"{folder}: {key}: its {part} differs from train.data's ({cfg.data}); both "
+                                "folders must come from the same env (only its objects may differ)")
+        mixes.append(mix)
+    return mixes
 
 
 def _without_scene(section):
@@ -192,11 +201,12 @@ class _Run:
         self.lengths = self._check_inputs()
         self.train_ids, self.val_ids = split_episodes([key for _, key in self.ds.episodes], cfg.val_fraction)
         self.mix_ids, source = [], self.ds
-        if cfg.mix_data:  # every episode of the mixed-in folder trains; validation stays on `data`'s
-            mix = _open_mix(cfg, self.ds, verify=dist.is_main)
-            source = ConcatEpisodes(self.ds, mix)
-            self.mix_ids = source.ids(1)
-            self.lengths = np.concatenate([self.lengths, self._check_lengths(mix, cfg.mix_data)])
+        if cfg.mix_folders:  # every episode of the mixed-in folders trains; validation stays on `data`'s
+            mixes = _open_mix(cfg, self.ds, verify=dist.is_main)
+            source = ConcatEpisodes(self.ds, *mixes)
+            self.mix_ids = [i for part in range(1, len(mixes) + 1) for i in source.ids(part)]
+            self.lengths = np.concatenate([self.lengths] + [
+                self._check_lengths(mix, folder) for mix, folder in zip(mixes, cfg.mix_folders, strict=True)])
         self.run_dir = Path(run_dir() if callable(run_dir) else run_dir)
         self.objective = WindowLoss(self.model, cfg.state_loss_weight, cfg.bf16, cfg.pixel_loss_weight)
         self.optimizer = torch.optim.Adam(self.model.parameters(), lr=cfg.lr)
@@ -376,8 +386,8 @@ def _finish(run: _Run, iteration: int, stopped_by: int | None, seed: int, starte
     _save_final(run.model, cfg, run.run_dir, {
         "predictor": run.predictor_type, "iterations": iteration, "dataset": str(cfg.data),
         "dataset_episodes": len(run.ds), "train_episodes": len(run.train_ids), "val_episodes": len(run.val_ids),
-        **({"mix_data": str(cfg.mix_data), "mix_episodes": len(run.mix_ids), "mix_share": cfg.mix_share}
-           if cfg.mix_data else {}),
+        **({"mix_data": cfg.mix_data, "mix_episodes": len(run.mix_ids), "mix_share": cfg.mix_share}
+           if cfg.mix_folders else {}),
         "env": run.ds.manifest.get("env"),  # what `vmpc run` checks a recipe's env against
         "batch_size": cfg.batch_size, "sequence_length": cfg.sequence_length, "lr": cfg.lr, "sampling_k": run.k,
         "seed": seed, "world_size": dist.world_size, "device": str(dist.device),

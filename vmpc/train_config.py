@@ -33,11 +33,13 @@ class TrainConfig(ComponentConfig):
         0.0, ge=0, le=1, description="share of training windows whose colours are turned by a random hue "
                                      "rotation (vmpc.augment; greys kept), so that unseen colours move like "
                                      "seen ones; 0: none (the paper)")
-    mix_data: str | None = path_field(
-        None, kind="dataset", description="a second dataset folder of the same env (e.g. a planner's practice "
-                                          "episodes, recipes/collect_practice.yaml) that every batch mixes in; "
-                                          "all its episodes train, validation stays on `data`'s")
-    mix_share: float = Field(0.25, gt=0, lt=1, description="share of each batch's windows drawn from mix_data")
+    mix_data: str | list[str] | None = path_field(
+        None, kind="dataset", description="another dataset folder of the same env, or a list of them (a planner's "
+                                          "practice episodes, recipes/collect_practice.yaml; the varied objects, "
+                                          "recipes/collect_varied.yaml) that every batch mixes in; all their "
+                                          "episodes train, validation stays on `data`'s")
+    mix_share: float = Field(0.25, gt=0, lt=1, description="share of each batch's windows drawn from mix_data "
+                                                           "(from all its folders' episodes alike)")
     val_fraction: float = Field(0.05, ge=0, lt=1, description="episodes held out for validation")
     val_windows: int = Field(256, ge=1, description="fixed validation windows evaluated each time")
     val_every: int = Field(1000, ge=1, description="validate every N iterations (and at the end)")
@@ -55,6 +57,23 @@ class TrainConfig(ComponentConfig):
     output: str | None = path_field(
         None, kind="output", description="final predictor checkpoint, a .metrics.json beside it (default: "
                                          "predictor.pt in the run folder); an existing file needs --force")
+
+    @property
+    def mix_folders(self) -> list[str]:
+        """mix_data as a list (empty: nothing mixed in)."""
+        if self.mix_data is None:
+            return []
+        return [self.mix_data] if isinstance(self.mix_data, str) else list(self.mix_data)
+
+    @field_validator("mix_data")
+    @classmethod
+    def _mix_folders(cls, value):
+        if isinstance(value, list):
+            if not value:
+                raise ValueError("must name at least one dataset folder (or be null)")
+            if len(set(value)) != len(value):
+                raise ValueError(f"must not name a folder twice (got {value})")
+        return value
 
     @field_validator("output")
     @classmethod

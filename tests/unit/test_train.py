@@ -16,7 +16,7 @@ import torch
 
 from vmpc import checkpoint
 from vmpc.data import open_dataset
-from vmpc.errors import CheckpointError, DataError
+from vmpc.errors import CheckpointError, DataError, RecipeError
 from vmpc.objective import expected_distance_px, psnr, start_maps
 from vmpc.recipe import load_recipe
 from vmpc.train import STATE_FILE, main_train
@@ -167,6 +167,16 @@ def test_mix_data_trains_on_both_validates_on_the_first_refuses_another_env_not_
     recipe = write_recipe(tmp_path / "r5.yaml", dataset, mix_data=str(moved))
     with pytest.raises(DataError, match=r"moved: train.mix_data: its env differs"):
         train_once(recipe, tmp_path / "run5")
+    recipe = write_recipe(tmp_path / "r6.yaml", dataset, mix_data=[str(mix), str(scenes)], mix_share=0.5)
+    assert train_once(recipe, tmp_path / "run6") == 0  # a list of folders: all their episodes mixed in
+    meta = checkpoint.load(tmp_path / "run6" / "predictor.pt").checkpoint_metadata["training"]
+    assert meta["mix_episodes"] == 8 and meta["mix_data"] == [str(mix), str(scenes)]
+    recipe = write_recipe(tmp_path / "r7.yaml", dataset, mix_data=[str(mix), str(moved)])
+    with pytest.raises(DataError, match=r"moved: train.mix_data\[1\]: its env differs"):
+        train_once(recipe, tmp_path / "run7")
+    for bad in ([], [str(mix), str(mix)]):
+        with pytest.raises(RecipeError, match=r"r8.yaml: train.mix_data: must"):
+            train_once(write_recipe(tmp_path / "r8.yaml", dataset, mix_data=bad), tmp_path / "run8")
     recipe = write_recipe(tmp_path / "r3.yaml", dataset, mix_data=str(tmp_path / "nowhere"))
     with pytest.raises(DataError, match=r"nowhere: train.mix_data: dataset folder not found"):
         train_once(recipe, tmp_path / "run3")
