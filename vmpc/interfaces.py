@@ -272,6 +272,12 @@ def offers(component, method: str) -> bool:
     return owner is not None and owner.__module__ != __name__
 
 
+def images_option(predictor, with_images: bool) -> dict:
+    """forward()'s keyword for a roll-out whose frames are not needed: {"with_images": False} for a predictor
+    that can skip them (`can_skip_images`), else {} (it returns its frames regardless)."""
+    return {} if with_images or not getattr(predictor, "can_skip_images", False) else {"with_images": False}
+
+
 def capability(component, method: str, *args):
     """component.<method>(*args) for an optional capability, None when the component does not offer it
     (the interface's default raises NotImplementedError)."""

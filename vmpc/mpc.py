@@ -45,7 +45,7 @@ from vmpc.episode import (  # noqa: F401  (the episode record's names are public
 )
 from vmpc.errors import ConfigError
 from vmpc.ground_truth import EpisodeTrack, GapRecorder
-from vmpc.interfaces import ComponentConfig, Task
+from vmpc.interfaces import ComponentConfig, Task, images_option
 from vmpc.pixel_maps import expected_positions, one_hot_pixels, point_maps  # noqa: F401  (public here too)
 from vmpc.validation import (  # noqa: F401  (check_recipe, check_task_names, suite_size: public names here too)
     check_index,
@@ -198,7 +198,7 @@ def _plan(predictor, cost, optimizer, sampler, mpc, context, p0, goals, generato
         actions = actions.to(device=device, dtype=torch.float32)
         full = torch.cat([history.expand(n, *history.shape), actions], 1) if history.numel() else actions
         # the candidates' costs read only pixel maps: a predictor that can skips storing their frames
-        kwargs = {} if with_images or not getattr(predictor, "can_skip_images", False) else {"with_images": False}
+        kwargs = images_option(predictor, with_images)
         if getattr(predictor, "batch_one_context", False):  # it runs the shared warm-up once
             return predictor(images[None], states[None], full, p0[None], **kwargs)  # full: (n, C0-1+T, A)
         return predictor(images.expand(n, *images.shape), states.expand(n, *states.shape), full,

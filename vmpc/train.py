@@ -178,9 +178,9 @@ def _without_scene(section):
 
 
 def _model_image_size(model) -> int | None:
-    size = getattr(model, "image_size", None)
-    if size is None:
-        size = getattr(getattr(model, "config", None), "image_size", None)
+    from vmpc.validation import attr_of
+
+    size = attr_of(model, "image_size")
     return None if size is None else int(size)
 
 

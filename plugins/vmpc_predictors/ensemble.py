@@ -18,7 +18,8 @@ from pydantic import Field, field_validator
 from torch import nn
 
 from vmpc.errors import CheckpointError
-from vmpc.interfaces import ComponentConfig, Prediction, VideoPredictor, path_field
+from vmpc.interfaces import ComponentConfig, Prediction, VideoPredictor, images_option, path_field
+from vmpc.validation import attr_of
 
 
 class Ensemble(VideoPredictor):
@@ -51,7 +52,7 @@ class Ensemble(VideoPredictor):
         first, path = self.members[0], config.checkpoints[0]
         for other, other_path in zip(self.members[1:], config.checkpoints[1:], strict=True):
             for field in ("context_frames", "image_size", "action_dim", "state_dim"):
-                mine, theirs = _read(first, field), _read(other, field)
+                mine, theirs = attr_of(first, field), attr_of(other, field)
                 if mine != theirs:
                     raise CheckpointError(f"{other_path}: its {field} is {theirs}, but {path}'s is {mine}; "
                                           "an ensemble's members must agree")
@@ -63,7 +64,7 @@ class Ensemble(VideoPredictor):
                 raise CheckpointError(f"{other_path}: trained on data of another env than {path} "
                                       f"(env.{key} {theirs.get(key)!r} there, {mine.get(key)!r} here)")
         self.context_frames = first.context_frames
-        self.image_size, self.action_dim, self.state_dim = (_read(first, f) for f in ("image_size", "action_dim",
+        self.image_size, self.action_dim, self.state_dim = (attr_of(first, f) for f in ("image_size", "action_dim",
                                                                                       "state_dim"))
         # what `vmpc run` checks the env against: the members' (equal) training env
         self.checkpoint_metadata = {"training": {"env": trained_env(first)},
@@ -76,7 +77,7 @@ class Ensemble(VideoPredictor):
             context, context_states, maps_now = _context_for(member, images, states, pixel_dists,
                                                              actions.shape[0])
             one = member(context, context_states, actions, maps_now, ground_truth=ground_truth,
-                         sampling_prob=sampling_prob, **_images_option(member, with_images))
+                         sampling_prob=sampling_prob, **images_option(member, with_images))
             maps = _accumulate(maps, one.pixel_dists, first=i <= 1)
             if with_images and one.images is not None:
                 frames = _accumulate(frames, one.images, first=i <= 1)
@@ -92,18 +93,9 @@ def _accumulate(total, part, first: bool):
     return total + part if first else total.add_(part)
 
 
-def _read(predictor, field: str):
-    """A predictor's declared size (on the predictor or its config; None if it says nothing)."""
-    value = getattr(predictor, field, None)
-    return value if value is not None else getattr(getattr(predictor, "config", None), field, None)
-
-
 def _context_for(member, images, states, pixel_dists, batch: int):
     """The shared context as the member takes it: batch 1 for those that say so, else B copies."""
     if images.shape[0] != 1 or getattr(member, "batch_one_context", False):
         return images, states, pixel_dists
     return tuple(None if t is None else t.expand(batch, *t.shape[1:]) for t in (images, states, pixel_dists))
 
-
-def _images_option(member, with_images: bool) -> dict:
-    return {} if with_images or not getattr(member, "can_skip_images", False) else {"with_images": False}

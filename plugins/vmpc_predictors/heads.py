@@ -4,6 +4,8 @@ kernels) and in `composite`: dna · cdna · sna (paper eq. 2) · sna-transformed
 
 from __future__ import annotations
 
+from typing import ClassVar, Literal
+
 import torch
 from pydantic import Field
 from torch import Tensor, nn
@@ -58,18 +60,32 @@ class CDNA(AdvectionPredictor):
         return frames.composite(frames.image_kernels(current, kernels), self.heads(out).masks)
 
 
+class SNAConfig(Config):
+    runtime_fields: ClassVar[tuple[str, ...]] = (*Config.runtime_fields, "skip")
+
+    skip: Literal["learned", "dropped"] = Field(
+        "learned", description="dropped: an ablation of a trained SNA (a recipe may set it for a checkpoint): the "
+                               "skip's mask is dropped and the other masks renormalised, as a softmax without "
+                               "the skip's logit, so nothing is copied from I_0")
+
+
 class SNA(AdvectionPredictor):
     """Paper eq. 2: Î_{t+1} = M_{N+1} I_0 + sum_i M_i Ĩ_t^(i) (Ĩ_t: DNA candidates); the skip also carries
     P_0, so a pixel that the arm occludes can come back."""
 
     name = "sna"
+    Config = SNAConfig
 
     def head_sizes(self, config):
         return config.num_masks + 1, config.num_masks - 1
 
     def composite(self, out, current, anchor, history, frames):
         masks, kernels = self.heads(out)
-        return frames.composite(transformed(current, kernels, frames) + [anchor], masks)
+        candidates = transformed(current, kernels, frames)
+        if self.config.skip == "dropped":
+            kept = masks[:, :-1]
+            return frames.composite(candidates, kept / kept.sum(1, keepdim=True).clamp_min(1e-12))
+        return frames.composite(candidates + [anchor], masks)
 
 
 class SNATransformed(AdvectionPredictor):

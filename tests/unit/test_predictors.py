@@ -442,3 +442,29 @@ def test_with_images_false_gives_the_same_pixel_maps_and_no_images(name, mode, m
     torch.testing.assert_close(maps_only.pixel_dists, full.pixel_dists, atol=1e-6, rtol=1e-5)
     torch.testing.assert_close(maps_only.pixel_dists, reference.pixel_dists, atol=1e-6, rtol=1e-4)
     torch.testing.assert_close(full.images, reference.images, atol=1e-5, rtol=1e-5)
+
+
+def test_sna_without_its_skip_is_a_softmax_without_the_skip_logit_in_training_and_planning():
+    model = randomise(registry.create("predictor", "sna", {**SMALL, "compile": False}), scale=0.25)
+    images, states, actions, maps = inputs(batch=8, frames=3)
+    skip = model.num_masks - 1  # the last mask weighs the anchor I_0
+
+    def predict(config_update, grad):
+        model.config = model.config.model_copy(update=config_update)
+        with torch.set_grad_enabled(grad):
+            pred = model(images, states, actions, maps)
+        return pred.images.detach(), pred.pixel_dists.detach()
+
+    for grad in (True, False):  # full frames (training), pixel phases (planning)
+        learned = predict({"skip": "learned"}, grad)
+        off = predict({"skip": "dropped"}, grad)
+        with torch.no_grad():
+            bias = model.head.bias[skip].item()
+            model.head.bias[skip] = -1e4  # the skip's logit gone: its mask is 0
+        suppressed = predict({"skip": "learned"}, grad)
+        with torch.no_grad():
+            model.head.bias[skip] = bias
+        for a, b, c in zip(off, suppressed, learned, strict=True):
+            assert torch.allclose(a, b, atol=1e-5)
+            assert (a - c).abs().max() > 1e-3  # the skip did weigh something
+    assert "skip" in type(model.config).runtime_fields  # a recipe may set it for a trained checkpoint
