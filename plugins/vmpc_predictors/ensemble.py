@@ -64,8 +64,8 @@ class Ensemble(VideoPredictor):
                 raise CheckpointError(f"{other_path}: trained on data of another env than {path} "
                                       f"(env.{key} {theirs.get(key)!r} there, {mine.get(key)!r} here)")
         self.context_frames = first.context_frames
-        self.image_size, self.action_dim, self.state_dim = (attr_of(first, f) for f in ("image_size", "action_dim",
-                                                                                      "state_dim"))
+        self.image_size, self.action_dim, self.state_dim = (attr_of(first, f)
+                                                            for f in ("image_size", "action_dim", "state_dim"))
         # what `vmpc run` checks the env against: the members' (equal) training env
         self.checkpoint_metadata = {"training": {"env": trained_env(first)},
                                     "members": [getattr(m, "checkpoint_metadata", {}) for m in self.members]}
