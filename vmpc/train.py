@@ -106,7 +106,7 @@ def check_train_recipe(recipe) -> None:
     if "predictor" not in recipe.data:
         raise RecipeError(f"{recipe.path}: predictor: section missing (e.g. `predictor: {{type: sna}}`)")
     train = recipe.config("train")
-    folders = [("train.data", train.data)] + [(_mix_key(train, i), folder)
+    folders = [("train.data", train.data)] + [(train.mix_key(i), folder)
                                               for i, folder in enumerate(train.mix_folders)]
     for key, data in folders:
         data = Path(data)
@@ -140,11 +140,6 @@ def _open_data(cfg: TrainConfig, verify: bool):
     return open_dataset(cfg.data, verify=verify)
 
 
-def _mix_key(cfg: TrainConfig, index: int) -> str:
-    """The recipe key of mix folder `index`: train.mix_data, or train.mix_data[i] in a list."""
-    return "train.mix_data" if isinstance(cfg.mix_data, str) else f"train.mix_data[{index}]"
-
-
 def _open_mix(cfg: TrainConfig, ds, verify: bool) -> list:
     """train.mix_data's folders, opened: datasets of the same env (and image size) as train.data. Only the
     scenes may differ (which objects: SCENE_FIELDS and the catalogue entries they draw from), not how the env
@@ -153,7 +148,7 @@ def _open_mix(cfg: TrainConfig, ds, verify: bool) -> list:
 
     mixes = []
     for i, folder in enumerate(cfg.mix_folders):
-        key = _mix_key(cfg, i)
+        key = cfg.mix_key(i)
         if not Path(folder).is_dir():
             raise DataError(f"{folder}: {key}: dataset folder not found")
         mix = open_dataset(folder, verify=verify)
@@ -200,11 +195,13 @@ class _Run:
             self.init_from = initialise_from(self.model, cfg.init_from, verbose=dist.is_main)
         self.lengths = self._check_inputs()
         self.train_ids, self.val_ids = split_episodes([key for _, key in self.ds.episodes], cfg.val_fraction)
-        self.mix_ids, source = [], self.ds
+        self.mix_groups, source = [], self.ds
         if cfg.mix_folders:  # every episode of the mixed-in folders trains; validation stays on `data`'s
             mixes = _open_mix(cfg, self.ds, verify=dist.is_main)
             source = ConcatEpisodes(self.ds, *mixes)
-            self.mix_ids = [i for part in range(1, len(mixes) + 1) for i in source.ids(part)]
+            parts = [source.ids(part) for part in range(1, len(mixes) + 1)]
+            # one group of episodes per share: every folder pooled under one mix_share, or one folder each
+            self.mix_groups = [sum(parts, [])] if len(cfg.mix_shares) == 1 else parts
             self.lengths = np.concatenate([self.lengths] + [
                 self._check_lengths(mix, folder) for mix, folder in zip(mixes, cfg.mix_folders, strict=True)])
         self.run_dir = Path(run_dir() if callable(run_dir) else run_dir)
@@ -266,7 +263,8 @@ class _Run:
             self.windows, num_workers=cfg.num_workers, pin_memory=dist.device.type == "cuda",
             batch_sampler=WindowBatches(self.lengths, self.train_ids, cfg.batch_size // dist.world_size,
                                         cfg.sequence_length, seed, self.start, cfg.iterations, dist.rank,
-                                        mix_ids=self.mix_ids, mix_share=cfg.mix_share),
+                                        mix_groups=list(zip(self.mix_groups, cfg.mix_shares, strict=True))
+                                        if self.mix_groups else []),
             worker_init_fn=ignore_signals_in_worker if cfg.num_workers else None,
             # Its own generator: starting an iterator must not draw from the global RNG that scheduled
             # sampling uses, or a resumed run would diverge from an uninterrupted one.
@@ -386,7 +384,7 @@ def _finish(run: _Run, iteration: int, stopped_by: int | None, seed: int, starte
     _save_final(run.model, cfg, run.run_dir, {
         "predictor": run.predictor_type, "iterations": iteration, "dataset": str(cfg.data),
         "dataset_episodes": len(run.ds), "train_episodes": len(run.train_ids), "val_episodes": len(run.val_ids),
-        **({"mix_data": cfg.mix_data, "mix_episodes": len(run.mix_ids), "mix_share": cfg.mix_share}
+        **({"mix_data": cfg.mix_data, "mix_episodes": sum(map(len, run.mix_groups)), "mix_share": cfg.mix_share}
            if cfg.mix_folders else {}),
         "env": run.ds.manifest.get("env"),  # what `vmpc run` checks a recipe's env against
         "batch_size": cfg.batch_size, "sequence_length": cfg.sequence_length, "lr": cfg.lr, "sampling_k": run.k,

@@ -38,8 +38,9 @@ class TrainConfig(ComponentConfig):
                                           "practice episodes, recipes/collect_practice.yaml; the varied objects, "
                                           "recipes/collect_varied.yaml) that every batch mixes in; all their "
                                           "episodes train, validation stays on `data`'s")
-    mix_share: float = Field(0.25, gt=0, lt=1, description="share of each batch's windows drawn from mix_data "
-                                                           "(from all its folders' episodes alike)")
+    mix_share: float | list[float] = Field(
+        0.25, description="share of each batch's windows drawn from mix_data: one number (from all its folders' "
+                          "episodes alike), or one per folder of a mix_data list (each folder its own share)")
     val_fraction: float = Field(0.05, ge=0, lt=1, description="episodes held out for validation")
     val_windows: int = Field(256, ge=1, description="fixed validation windows evaluated each time")
     val_every: int = Field(1000, ge=1, description="validate every N iterations (and at the end)")
@@ -73,6 +74,29 @@ class TrainConfig(ComponentConfig):
                 raise ValueError("must name at least one dataset folder (or be null)")
             if len(set(value)) != len(value):
                 raise ValueError(f"must not name a folder twice (got {value})")
+        return value
+
+    @property
+    def mix_shares(self) -> list[float]:
+        """One share per group of mixed-in episodes: [mix_share] (all folders pooled) or the list as given."""
+        return list(self.mix_share) if isinstance(self.mix_share, list) else [self.mix_share]
+
+    def mix_key(self, index: int) -> str:
+        """The recipe key of mix folder `index`: train.mix_data, or train.mix_data[i] in a list."""
+        return "train.mix_data" if isinstance(self.mix_data, str) else f"train.mix_data[{index}]"
+
+    @field_validator("mix_share")
+    @classmethod
+    def _mix_shares(cls, value, info):
+        shares = value if isinstance(value, list) else [value]
+        if not shares or any(not 0 < share < 1 for share in shares):
+            raise ValueError(f"must be a share between 0 and 1, or a list of them (got {value})")
+        if sum(shares) >= 1:
+            raise ValueError(f"the shares must leave part of each batch to train.data (sum {sum(shares):g} >= 1)")
+        folders = info.data.get("mix_data")
+        if isinstance(value, list) and len(value) != (len(folders) if isinstance(folders, list) else 1):
+            raise ValueError(f"a list needs one share per train.mix_data folder (got {len(value)} shares for "
+                             f"{len(folders) if isinstance(folders, list) else int(folders is not None)})")
         return value
 
     @field_validator("output")

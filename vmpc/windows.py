@@ -89,25 +89,30 @@ def mix_count(batch_size: int, share: float) -> int:
 
 class WindowBatches(torch.utils.data.Sampler):
     """Yields, for iterations start..stop-1, the list of (episode, start) windows of this rank's batch. With
-    `mix_ids`, mix_count(batch, mix_share) of each batch's windows come from those episodes instead."""
+    `mix_groups`, a list of (episode ids, share), mix_count(batch, share) of each batch's windows come from
+    each group's episodes instead (the groups' counts together leave at least one window to `episode_ids`)."""
 
     def __init__(self, lengths, episode_ids, batch_size: int, window: int, seed: int, start: int, stop: int,
-                 rank: int = 0, mix_ids=None, mix_share: float = 0.0):
+                 rank: int = 0, mix_groups=()):
         self.lengths, self.episode_ids = lengths, episode_ids
         self.batch_size, self.window, self.seed, self.rank = batch_size, window, seed, rank
         self.start, self.stop = start, stop
-        self.mix_ids = list(mix_ids or [])
-        self.mix = mix_count(batch_size, mix_share) if self.mix_ids else 0
+        self.mixes = [(list(ids), mix_count(batch_size, share)) for ids, share in mix_groups if len(ids)]
+        self.mixes = [(ids, count) for ids, count in self.mixes if count]
+        if sum(count for _, count in self.mixes) >= batch_size:
+            raise ValueError(f"mixed-in windows {[count for _, count in self.mixes]} leave none of a batch of "
+                             f"{batch_size} to the training data")
 
     def __len__(self):
         return max(0, self.stop - self.start)
 
     def __iter__(self):
+        own = self.batch_size - sum(count for _, count in self.mixes)
         for iteration in range(self.start, self.stop):
             gen = batch_generator(self.seed, iteration, self.rank)
-            batch = sample_windows(self.lengths, self.episode_ids, self.batch_size - self.mix, self.window, gen)
-            if self.mix:
-                batch += sample_windows(self.lengths, self.mix_ids, self.mix, self.window, gen)
+            batch = sample_windows(self.lengths, self.episode_ids, own, self.window, gen)
+            for ids, count in self.mixes:
+                batch += sample_windows(self.lengths, ids, count, self.window, gen)
             yield batch
 
 

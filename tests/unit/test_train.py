@@ -134,13 +134,19 @@ def test_mixed_batches_take_their_share_from_the_second_dataset_and_unmixed_batc
     lengths = np.array([20, 12, 30, 15, 16])
     plain = list(WindowBatches(lengths, [0, 1, 2], 8, 10, seed=3, start=5, stop=9))
     assert plain == [sample_windows(lengths, [0, 1, 2], 8, 10, batch_generator(3, i, 0)) for i in range(5, 9)]
-    mixed = list(WindowBatches(lengths, [0, 1, 2], 8, 10, seed=3, start=5, stop=9, mix_ids=[3, 4], mix_share=0.25))
+    mixed = list(WindowBatches(lengths, [0, 1, 2], 8, 10, seed=3, start=5, stop=9, mix_groups=[([3, 4], 0.25)]))
     assert mix_count(8, 0.25) == 2 and mix_count(8, 0.01) == 1 and mix_count(8, 0.99) == 7 and mix_count(1, 0.5) == 0
     for batch in mixed:
         assert len(batch) == 8 and [e >= 3 for e, _ in batch] == [False] * 6 + [True] * 2
         assert all(0 <= start <= lengths[e] - 10 for e, start in batch)
-    assert mixed == list(WindowBatches(lengths, [0, 1, 2], 8, 10, seed=3, start=5, stop=9, mix_ids=[3, 4],
-                                       mix_share=0.25))  # a pure function of (seed, iteration, rank)
+    assert mixed == list(WindowBatches(lengths, [0, 1, 2], 8, 10, seed=3, start=5, stop=9,
+                                       mix_groups=[([3, 4], 0.25)]))  # a pure function of (seed, iteration, rank)
+    groups = list(WindowBatches(lengths, [0, 1, 2], 8, 10, seed=3, start=5, stop=9,
+                                mix_groups=[([3], 0.25), ([4], 0.4)]))  # each group its own share: 2 and 3
+    for batch in groups:
+        assert [e for e, _ in batch][3:] == [3, 3, 4, 4, 4] and all(e < 3 for e, _ in batch[:3])
+    with pytest.raises(ValueError, match="leave none of a batch of 8"):
+        WindowBatches(lengths, [0, 1, 2], 8, 10, seed=3, start=5, stop=9, mix_groups=[([3], 0.5), ([4], 0.45)])
     second = open_dataset(make_dataset(tmp_path / "mix", episodes=4, first_seed=100))
     both = ConcatEpisodes(open_dataset(dataset), second)
     assert len(both) == 12 and both.ids(1) == [8, 9, 10, 11]
@@ -171,6 +177,16 @@ def test_mix_data_trains_on_both_validates_on_the_first_refuses_another_env_not_
     assert train_once(recipe, tmp_path / "run6") == 0  # a list of folders: all their episodes mixed in
     meta = checkpoint.load(tmp_path / "run6" / "predictor.pt").checkpoint_metadata["training"]
     assert meta["mix_episodes"] == 8 and meta["mix_data"] == [str(mix), str(scenes)]
+    recipe = write_recipe(tmp_path / "r9.yaml", dataset, mix_data=[str(mix), str(scenes)], mix_share=[0.25, 0.5])
+    assert train_once(recipe, tmp_path / "run9") == 0  # one share per folder
+    meta = checkpoint.load(tmp_path / "run9" / "predictor.pt").checkpoint_metadata["training"]
+    assert meta["mix_episodes"] == 8 and meta["mix_share"] == [0.25, 0.5]
+    for share, message in (([0.25], r"a list needs one share per train.mix_data folder \(got 1 shares for 2\)"),
+                           ([0.5, 0.5], r"the shares must leave part of each batch to train.data \(sum 1 >= 1\)"),
+                           ([0.5, 0.0], r"must be a share between 0 and 1")):
+        with pytest.raises(RecipeError, match=r"r10.yaml: train.mix_share: " + message):
+            train_once(write_recipe(tmp_path / "r10.yaml", dataset, mix_data=[str(mix), str(scenes)],
+                                    mix_share=share), tmp_path / "run10")
     recipe = write_recipe(tmp_path / "r7.yaml", dataset, mix_data=[str(mix), str(moved)])
     with pytest.raises(DataError, match=r"moved: train.mix_data\[1\]: its env differs"):
         train_once(recipe, tmp_path / "run7")
