@@ -15,11 +15,9 @@ import json
 import sys
 from pathlib import Path
 
-import torch
-
 from vmpc import checkpoint, registry
 from vmpc.errors import VmpcError
-from vmpc.train_state import load_train_state
+from vmpc.train_state import read_train_state
 
 
 def export(run: Path, out: Path | None = None) -> Path:
@@ -27,11 +25,10 @@ def export(run: Path, out: Path | None = None) -> Path:
     if not metrics_path.is_file():
         raise VmpcError(f"{metrics_path}: not found (the metadata of the run's final checkpoint)")
     metrics = json.loads(metrics_path.read_text())
-    saved = torch.load(state_path, map_location="cpu", weights_only=True) if state_path.is_file() else None
-    if saved is None:
+    if not state_path.is_file():
         raise VmpcError(f"{state_path}: no training state here")
-    predictor_type, params = saved["predictor"]["type"], dict(saved["predictor"]["params"])
-    state = load_train_state(state_path, predictor_type, params)
+    state = read_train_state(state_path)
+    predictor_type, params = state["predictor"]["type"], dict(state["predictor"]["params"])
     if state["iteration"] != metrics.get("iterations"):
         raise VmpcError(f"{metrics_path}: iterations {metrics.get('iterations')} differ from the state's "
                         f"{state['iteration']} (the state went on after this metadata was written)")

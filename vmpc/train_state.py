@@ -48,8 +48,8 @@ def set_rng_states(states: dict) -> None:
     random.setstate((version, tuple(internal), gauss))
 
 
-def load_train_state(path: Path, predictor_type: str, predictor_params: dict) -> dict:
-    """Read a resumable training state, refusing one of another predictor or configuration."""
+def read_train_state(path: Path) -> dict:
+    """Read a resumable training state (safely), refusing a file that is not one."""
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)
     except FileNotFoundError:
@@ -62,6 +62,13 @@ def load_train_state(path: Path, predictor_type: str, predictor_params: dict) ->
     saved = state.get("predictor")
     if not isinstance(saved, dict) or not {"type", "params"} <= set(saved):
         raise CheckpointError(f"{path}: predictor: missing from the training state (a damaged file)")
+    return state
+
+
+def load_train_state(path: Path, predictor_type: str, predictor_params: dict) -> dict:
+    """Read a resumable training state, refusing one of another predictor or configuration."""
+    state = read_train_state(path)
+    saved = state["predictor"]
     if saved["type"] != predictor_type:
         raise CheckpointError(f"{path}: is a training state of predictor '{saved['type']}', "
                               f"but the recipe trains '{predictor_type}'")
