@@ -54,14 +54,15 @@ def matmul_gflops(dtype, n=2048, repeats=5) -> float:
     return 2 * n ** 3 / best_of(lambda: a @ b, repeats) / 1e9
 
 
-def planning_inputs(samples, horizon, seed=0):
+def planning_inputs(samples, horizon, seed=0, pixels=2):
     g = torch.Generator().manual_seed(seed)
     images = torch.rand(1, CONTEXT, 3, 64, 64, generator=g)
     states = torch.rand(1, CONTEXT, 3, generator=g)
     actions = (torch.rand(samples, CONTEXT - 1 + horizon, 3, generator=g) - 0.5) * 0.1
     actions[:, :CONTEXT - 1] = actions[:1, :CONTEXT - 1]  # one shared past action
-    maps = torch.zeros(1, 2, 64, 64)
-    maps[0, 0, 30, 20] = maps[0, 1, 40, 44] = 1.0
+    maps = torch.zeros(1, pixels, 64, 64)
+    for p in range(pixels):  # one-hot maps at distinct pixels, 2 px apart in a column from (30, 20)
+        maps[0, p, 30 + 2 * (p // 8), 20 + 2 * (p % 8)] = 1.0
     return images, states, actions, maps
 
 
@@ -72,7 +73,7 @@ def flops_per_frame(model, horizon) -> float:
     return counter.get_total_flops() / actions.shape[1]
 
 
-def bench_planning(name, params, samples, horizon, repeats):
+def bench_planning(name, params, samples, horizon, repeats, pixels=2):
     """Eager fp32, eager bf16 and compiled bf16 (the default), the last two alternated `repeats` times
     (medians): this machine's speed drifts by +-20 % within minutes, so back-to-back pairs compare."""
     out = {}
@@ -80,7 +81,7 @@ def bench_planning(name, params, samples, horizon, repeats):
     for autocast in ("none", "bf16"):
         torch.manual_seed(0)  # the same weights for both precisions
         model = registry.create("predictor", name, {**params, "autocast": autocast}).eval()
-        images, states, actions, maps = planning_inputs(samples, horizon)
+        images, states, actions, maps = planning_inputs(samples, horizon, pixels=pixels)
         variants = [(autocast, False)] + ([("bf16+compile", True)] if autocast == "bf16" else [])
         with torch.inference_mode():
             def run():  # as the planner asks for its candidates: pixel maps only
@@ -144,6 +145,10 @@ def main(argv=None) -> int:
     parser.add_argument("--name", default="sna")
     parser.add_argument("--sizes", default="compact,paper", help="comma-separated presets to time")
     parser.add_argument("--repeats", type=int, default=5, help="alternated planning runs per variant (median)")
+    parser.add_argument("--pixels", type=int, default=2,
+                        help="designated-pixel maps moved with the frames (a designated patch of K pixels: K per "
+                             "designated pixel)")
+    parser.add_argument("--no-training", action="store_true", help="time planning only")
     args = parser.parse_args(argv)
     sizes = args.sizes.split(",")
     samples, horizon, iterations = 200, 15, 3
@@ -156,7 +161,7 @@ def main(argv=None) -> int:
         "matmul_2048_gflops": matmul,
         "cem_iteration": f"{samples} samples x {horizon} predicted frames, context at batch 1, pixel maps "
                          "only (with_images=False, as the planner asks for its candidates)",
-        "mpc_step": f"{iterations} CEM iterations", "configs": {},
+        "mpc_step": f"{iterations} CEM iterations", "pixel_maps": args.pixels, "configs": {},
     }
     plans = [(size, n) for size, n in (("compact", 8 if args.quick else samples), ("paper", 8 if args.quick else 10))
              if size in sizes]
@@ -166,7 +171,7 @@ def main(argv=None) -> int:
         params = {"size": size}
         fp32_model = registry.create("predictor", args.name, {**params, "autocast": "none"})
         flops = flops_per_frame(fp32_model, horizon)
-        timing, predictions = bench_planning(args.name, params, measured_samples, horizon, repeats)
+        timing, predictions = bench_planning(args.name, params, measured_samples, horizon, repeats, args.pixels)
         entry = {"gflop_per_frame": flops / 1e9, "planning": {}}
         for autocast, t in timing.items():
             scale = samples / measured_samples
@@ -198,21 +203,22 @@ def main(argv=None) -> int:
                                               "over_frames": horizon, "weights": "random init (untrained)"}
         print(f"{size:8s} bf16 vs fp32 over {horizon} frames: images {diff_images:.4f}, "
               f"maps {diff_maps:.2e}")
-        # The paper model trains on a batch of 4, scaled linearly to 32 (said in the JSON).
-        batch = 4 if args.quick or size == "paper" else 32
-        train_repeats = 1 if args.quick else 3
-        entry["training"] = {"batch": 32, "measured_batch": batch, "window_frames": horizon,
-                             "timed": f"best of {train_repeats} steps after a warm-up step",
-                             **bench_training(args.name, params, batch, horizon, train_repeats)}
-        for autocast in ("none", "bf16"):
-            timing = entry["training"][autocast]
-            timing["iteration_s"] *= 32 / batch
-            timing["single_thread_cpu_s"] *= 32 / batch
-            timing["iterations_per_s"] = 1 / timing["iteration_s"]
-            print(f"{size:8s} {autocast:5s} training {timing['iterations_per_s']:.2f} it/s (1-thread CPU "
-                  f"{timing['single_thread_cpu_s']:.2f} s/it) (batch 32 x "
-                  f"{horizon} frames" + (f", measured on batch {batch})" if batch != 32 else ")"))
         result["configs"][size] = entry
+        if not args.no_training:
+            # The paper model trains on a batch of 4, scaled linearly to 32 (said in the JSON).
+            batch = 4 if args.quick or size == "paper" else 32
+            train_repeats = 1 if args.quick else 3
+            entry["training"] = {"batch": 32, "measured_batch": batch, "window_frames": horizon,
+                                 "timed": f"best of {train_repeats} steps after a warm-up step",
+                                 **bench_training(args.name, params, batch, horizon, train_repeats)}
+            for autocast in ("none", "bf16"):
+                timing = entry["training"][autocast]
+                timing["iteration_s"] *= 32 / batch
+                timing["single_thread_cpu_s"] *= 32 / batch
+                timing["iterations_per_s"] = 1 / timing["iteration_s"]
+                print(f"{size:8s} {autocast:5s} training {timing['iterations_per_s']:.2f} it/s (1-thread CPU "
+                      f"{timing['single_thread_cpu_s']:.2f} s/it) (batch 32 x "
+                      f"{horizon} frames" + (f", measured on batch {batch})" if batch != 32 else ")"))
         result["load_average_after"] = os.getloadavg()
         out.write_text(json.dumps(result, indent=2) + "\n")  # after each config: partial runs keep data
     print(f"wrote {out}")

@@ -58,6 +58,8 @@ from vmpc.validation import (  # noqa: F401  (check_recipe, check_task_names, su
     validate,
 )
 
+Pixel = tuple[float, float]
+
 
 class MpcConfig(ComponentConfig):
     horizon: int = Field(15, ge=1, description="predicted frames per plan (T)")
@@ -73,6 +75,11 @@ class MpcConfig(ComponentConfig):
                              "pixel's first-frame patch in the frame reached (vmpc.tracking)")
     context: Literal["zero-actions", "repeat"] = Field(
         "zero-actions", description="how the predictor's context frames are filled at the start")
+    designated_patch: list[Pixel] = Field(
+        [], description="more pixels planned with beside each designated pixel, as (row, col) offsets from it, "
+                        "each with its goal moved by the same offset; the cost sums over the whole patch, so a "
+                        "plan must move all of it (default none: the designated pixel alone, the paper). "
+                        "Metrics, reports and the exploitation gap read the designated pixels themselves")
     exploitation_gap: bool | None = Field(
         None, description="roll every chosen plan out in the real simulator too and record where the model "
                           "was wrong (needs an env that can save its state); None: whenever the env can")
@@ -82,9 +89,6 @@ class MpcConfig(ComponentConfig):
         if self.execute_steps > self.horizon:
             raise ValueError(f"execute_steps must be <= horizon (got {self.execute_steps} > {self.horizon})")
         return self
-
-
-Pixel = tuple[float, float]
 
 
 class TaskConfig(ComponentConfig):
@@ -224,6 +228,16 @@ def _random_plan(sampler, horizon, generator) -> PlanRecord:
     return PlanRecord(step=0, actions=actions.float().cpu().numpy())
 
 
+def patch_pixels(designated, goals, patch, size_hw) -> tuple[np.ndarray, np.ndarray]:
+    """(P, 2) designated pixels and goals, (K-1, 2) patch offsets -> (P*K, 2) starts and goals: each designated
+    pixel, then its offsets, each goal moved as its start; clamped into the image."""
+    offsets = np.concatenate([np.zeros((1, 2)), np.asarray(patch, dtype=float).reshape(-1, 2)])  # (K, 2)
+    limit = np.asarray(size_hw, dtype=float) - 1
+    starts = np.clip(np.asarray(designated, dtype=float)[:, None] + offsets, 0, limit).reshape(-1, 2)
+    ends = np.clip(np.asarray(goals, dtype=float)[:, None] + offsets, 0, limit).reshape(-1, 2)
+    return starts, ends
+
+
 def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cost=None, optimizer=None,
                 seed: int = 0, progress: bool = True, validated: bool = False, observe=None) -> Episode:
     """Run one visual-MPC episode (see the module docstring) and return its record with metrics.
@@ -257,8 +271,11 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
     first_step = len(track.frames) - 1
     setup_env_s = time.perf_counter() - env_start
 
-    goals = torch.as_tensor(np.asarray(task.goals), dtype=torch.float32, device=device)  # (P, 2)
-    p0 = torch.from_numpy(one_hot_pixels(task.designated, obs.image.shape[:2])).to(device)  # (P, H, W)
+    size_hw = obs.image.shape[:2]
+    starts, patch_goals = patch_pixels(task.designated, task.goals, mpc.designated_patch, size_hw)  # (P*K, 2)
+    own = np.arange(len(task.designated)) * (len(mpc.designated_patch) + 1)  # each designated pixel's own maps
+    goals = torch.as_tensor(patch_goals, dtype=torch.float32, device=device)  # (P*K, 2)
+    p0 = torch.from_numpy(one_hot_pixels(starts, size_hw)).to(device)  # (P*K, H, W)
     moving = ~task.stationary
     plans, timing = [], []
     tracker = None
@@ -266,8 +283,8 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
         from vmpc.tracking import AppearanceTracker
 
         tracker = AppearanceTracker()
-        tracker.start(track.frames[0], task.designated)  # the designated pixels are given in the reset image
-    gap = GapRecorder(track, cost, goals, obs.image.shape[:2]) if _gap_enabled(env, mpc) else None
+        tracker.start(track.frames[0], starts)  # the designated pixels are given in the reset image
+    gap = GapRecorder(track, cost, goals[own], size_hw) if _gap_enabled(env, mpc) else None
     project = getattr(env, "feasible_actions", None)
     bar = tqdm(total=mpc.steps, desc=f"{task.name} {mpc.policy}", unit="step", disable=not progress,
                file=sys.stderr)
@@ -280,6 +297,11 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
             feasible = partial(project, state=track.states[-1]) if project is not None else None
             plan = _plan(predictor, cost, optimizer, sampler, mpc, track.context(context_frames), p0, goals,
                          generator, clock, feasible=feasible)
+            patch_maps = plan.pixel_dists  # (T, P*K, H, W): all of them carry over
+            if len(own) < len(starts):  # the record keeps the designated pixels' own maps and their cost
+                plan.pixel_dists, plan.p0 = patch_maps[:, own], plan.p0[own]
+                with torch.inference_mode():
+                    plan.cost = float(cost(torch.from_numpy(plan.pixel_dists)[None].to(device), goals[own])[0])
         elif mpc.policy == "expert":
             plan = PlanRecord(step=0, actions=np.asarray(env.expert_action(task), dtype=np.float32)[None])
         else:
@@ -297,9 +319,10 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
             track.add(env.step(action), action)
         clock.seconds["env_s"] = time.perf_counter() - env_start
         if planning:  # carry-over: the plan's prediction of the frame just reached is the next P_0
-            carried = torch.from_numpy(plan.pixel_dists[executed - 1]).to(device)  # (P, H, W)
+            carried = torch.from_numpy(patch_maps[executed - 1]).to(device)  # (P*K, H, W)
             if tracker is not None:  # ... unless the camera shows where the designated pixels are
-                carried, plan.tracked = tracker.correct(track.frames[-1], carried, p0)
+                carried, tracked = tracker.correct(track.frames[-1], carried, p0)
+                plan.tracked = tracked[own]
             p0 = carried
             getattr(optimizer, "advance", lambda n: None)(executed)  # a warm start shifts the plan it carries
         # A plan's seconds are spread over the steps it executed, so every step has one timing entry.

@@ -683,3 +683,46 @@ def test_a_designated_pixel_must_show_its_object():
     with pytest.raises(ConfigError, match="pixel 0 .9, 2. is not on 'cube' in the first image; it is hidden"):
         check_designated(env, outside)
     check_designated(Env(), off)  # an env without object masks is not checked
+
+
+# --- a designated patch -------------------------------------------------------------------------------------
+
+
+def test_patch_pixels_keeps_each_designated_pixel_first_and_moves_its_goal_with_it():
+    from vmpc.mpc import patch_pixels
+
+    starts, goals = patch_pixels([[10, 10], [0, 63]], [[20, 30], [0, 63]], [[2, 0], [0, -2]], (64, 64))
+    np.testing.assert_array_equal(starts, [[10, 10], [12, 10], [10, 8], [0, 63], [2, 63], [0, 61]])
+    np.testing.assert_array_equal(goals, [[20, 30], [22, 30], [20, 28], [0, 63], [2, 63], [0, 61]])
+    starts, goals = patch_pixels([[63, 1]], [[5, 5]], [[2, -2]], (64, 64))  # clamped into the image
+    np.testing.assert_array_equal(starts, [[63, 1], [63, 0]])
+    np.testing.assert_array_equal(goals, [[5, 5], [7, 3]])
+    assert patch_pixels([[4, 5]], [[6, 7]], [], (64, 64))[0].shape == (1, 2)
+
+
+def test_a_designated_patch_is_planned_with_and_the_record_keeps_the_designated_pixel():
+    env = SimFakeEnv()
+    task = env.tasks("push-seen")[0]
+    patch = [[1.0, 0.0], [0.0, -2.0]]
+    parts = components()
+    parts["predictor"].moves = torch.tensor([True, True, True])  # the patch sits on the cube too
+    mpc = MpcConfig(horizon=3, steps=6, designated_patch=patch, pixel_tracking="appearance")
+    episode = run_episode(env, task, mpc, seed=0, progress=False, **parts)
+    # the predictor moved all three maps, starting from one-hot maps at the patch's pixels
+    first_p0 = parts["predictor"].calls[0][3]  # (P*K, H, W)
+    np.testing.assert_array_equal(first_p0.numpy(), one_hot_pixels(task.designated[0] + np.array(
+        [[0.0, 0.0], *patch]), (SIZE, SIZE)))
+    for plan in episode.plans:  # ... and the record holds the designated pixel's own maps, cost and gap
+        assert plan.p0.shape == (1, SIZE, SIZE) and plan.pixel_dists.shape == (3, 1, SIZE, SIZE)
+        own = torch.from_numpy(plan.pixel_dists)[None]
+        assert plan.cost == pytest.approx(float(parts["cost"](own, torch.tensor(task.goals).float())[0]))
+        assert plan.tracked.shape == (1,)
+    np.testing.assert_array_equal(episode.plans[0].p0, one_hot_pixels(task.designated, (SIZE, SIZE)))
+    # the wall at column 37 leaves the cube 7 px short of its goal at best (from 24 px)
+    assert episode.metrics["final_distance_px"] < 7.5 and episode.metrics["initial_distance_px"] == 24.0
+    assert len(episode.metrics["exploitation"]["per_plan"][0]["true_final_px"]) == 1
+
+
+def test_a_patch_offset_must_be_a_pixel_pair():
+    with pytest.raises(pydantic.ValidationError):
+        MpcConfig(designated_patch=[[1.0, 2.0, 3.0]])
