@@ -73,16 +73,22 @@ def flops_per_frame(model, horizon) -> float:
     return counter.get_total_flops() / actions.shape[1]
 
 
+def default_variant() -> str:
+    """What the planner's defaults (`autocast: auto`, `compile: true`) run on this CPU: bf16 where the CPU
+    has native bf16 (AMX or AVX-512 BF16), else float32 (emulated bf16 is several times slower)."""
+    return "bf16+compile" if compiled_module.fast_bf16("cpu") else "none+compile"
+
+
 def bench_planning(name, params, samples, horizon, repeats, pixels=2):
-    """Eager fp32, eager bf16 and compiled bf16 (the default), the last two alternated `repeats` times
-    (medians): this machine's speed drifts by +-20 % within minutes, so back-to-back pairs compare."""
+    """Eager and compiled, fp32 and bf16, each precision's two alternated `repeats` times (medians): this
+    machine's speed drifts by +-20 % within minutes, so back-to-back pairs compare."""
     out = {}
     predictions = {}
     for autocast in ("none", "bf16"):
         torch.manual_seed(0)  # the same weights for both precisions
         model = registry.create("predictor", name, {**params, "autocast": autocast}).eval()
         images, states, actions, maps = planning_inputs(samples, horizon, pixels=pixels)
-        variants = [(autocast, False)] + ([("bf16+compile", True)] if autocast == "bf16" else [])
+        variants = [(autocast, False), (f"{autocast}+compile", True)]
         with torch.inference_mode():
             def run():  # as the planner asks for its candidates: pixel maps only
                 return model(images, states, actions, maps, with_images=False)  # noqa: B023
@@ -188,14 +194,15 @@ def main(argv=None) -> int:
             print(f"{size:8s} {autocast:12s} CEM iteration {iteration_s:7.2f} s (1-thread CPU {cpu_text} s)  MPC step "
                   f"{iteration_s * iterations:7.2f} s  ({achieved:.1f} GFLOP/s, {achieved / peak:.1%} of "
                   "matmul)" + (f"  [measured on {measured_samples} samples, x{scale:.0f}]" * (scale != 1)))
-        default = entry["planning"]["bf16+compile"]
+        entry["default_variant"] = default_variant()
+        default = entry["planning"][entry["default_variant"]]
         if size == "compact":  # the issue's target is for the compact default on this CPU
             entry["mpc_step_target_s"] = 3.0
             entry["mpc_step_target_met"] = default["mpc_step_s"] <= 3.0
             verdict = f"vs target <= 3 s: {'met' if entry['mpc_step_target_met'] else 'NOT met'}"
         else:
             verdict = "(the 3 s target is for the compact default; this size is for GPUs)"
-        print(f"{size:8s} default (bf16+compile): MPC step {default['mpc_step_s']:.2f} s {verdict}; first call "
+        print(f"{size:8s} default ({entry['default_variant']}): MPC step {default['mpc_step_s']:.2f} s {verdict}; first call "
               f"{default['first_call_s']:.1f} s (compiling, at {measured_samples} samples)")
         diff_images = (predictions["none"].images - predictions["bf16"].images).abs().max().item()
         diff_maps = (predictions["none"].pixel_dists - predictions["bf16"].pixel_dists).abs().max().item()
