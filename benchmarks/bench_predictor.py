@@ -202,8 +202,8 @@ def main(argv=None) -> int:
             verdict = f"vs target <= 3 s: {'met' if entry['mpc_step_target_met'] else 'NOT met'}"
         else:
             verdict = "(the 3 s target is for the compact default; this size is for GPUs)"
-        print(f"{size:8s} default ({entry['default_variant']}): MPC step {default['mpc_step_s']:.2f} s {verdict}; first call "
-              f"{default['first_call_s']:.1f} s (compiling, at {measured_samples} samples)")
+        print(f"{size:8s} default ({entry['default_variant']}): MPC step {default['mpc_step_s']:.2f} s {verdict}; "
+              f"first call {default['first_call_s']:.1f} s (compiling, at {measured_samples} samples)")
         diff_images = (predictions["none"].images - predictions["bf16"].images).abs().max().item()
         diff_maps = (predictions["none"].pixel_dists - predictions["bf16"].pixel_dists).abs().max().item()
         entry["bf16_vs_fp32_max_abs_diff"] = {"images": diff_images, "pixel_dists": diff_maps,
