@@ -61,8 +61,10 @@ def planning_inputs(samples, horizon, seed=0, pixels=2):
     actions = (torch.rand(samples, CONTEXT - 1 + horizon, 3, generator=g) - 0.5) * 0.1
     actions[:, :CONTEXT - 1] = actions[:1, :CONTEXT - 1]  # one shared past action
     maps = torch.zeros(1, pixels, 64, 64)
-    for p in range(pixels):  # one-hot maps at distinct pixels, 2 px apart in a column from (30, 20)
-        maps[0, p, 30 + 2 * (p // 8), 20 + 2 * (p % 8)] = 1.0
+    # one-hot maps: the first two at (30, 20) and (40, 44), any more 2 px apart in rows of 8 from (20, 20)
+    spots = [(30, 20), (40, 44)] + [(20 + 2 * (p // 8), 20 + 2 * (p % 8)) for p in range(max(0, pixels - 2))]
+    for p, (row, col) in enumerate(spots[:pixels]):
+        maps[0, p, row, col] = 1.0
     return images, states, actions, maps
 
 
