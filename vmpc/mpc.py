@@ -228,14 +228,15 @@ def _random_plan(sampler, horizon, generator) -> PlanRecord:
     return PlanRecord(step=0, actions=actions.float().cpu().numpy())
 
 
-def patch_pixels(designated, goals, patch, size_hw) -> tuple[np.ndarray, np.ndarray]:
-    """(P, 2) designated pixels and goals, (K-1, 2) patch offsets -> (P*K, 2) starts and goals: each designated
-    pixel, then its offsets, each goal moved as its start; clamped into the image."""
+def patch_pixels(designated, goals, patch, size_hw) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(P, 2) designated pixels and goals, (K-1, 2) patch offsets -> (P*K, 2) starts and goals (each designated
+    pixel, then its offsets, each goal moved as its start; clamped into the image) and the (P,) indices of the
+    designated pixels themselves among them."""
     offsets = np.concatenate([np.zeros((1, 2)), np.asarray(patch, dtype=float).reshape(-1, 2)])  # (K, 2)
     limit = np.asarray(size_hw, dtype=float) - 1
     starts = np.clip(np.asarray(designated, dtype=float)[:, None] + offsets, 0, limit).reshape(-1, 2)
     ends = np.clip(np.asarray(goals, dtype=float)[:, None] + offsets, 0, limit).reshape(-1, 2)
-    return starts, ends
+    return starts, ends, np.arange(len(designated)) * len(offsets)
 
 
 def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cost=None, optimizer=None,
@@ -272,8 +273,8 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
     setup_env_s = time.perf_counter() - env_start
 
     size_hw = obs.image.shape[:2]
-    starts, patch_goals = patch_pixels(task.designated, task.goals, mpc.designated_patch, size_hw)  # (P*K, 2)
-    own = np.arange(len(task.designated)) * (len(mpc.designated_patch) + 1)  # each designated pixel's own maps
+    # (P*K, 2) pixels planned with; `own`: where the designated pixels' own maps are among them
+    starts, patch_goals, own = patch_pixels(task.designated, task.goals, mpc.designated_patch, size_hw)
     goals = torch.as_tensor(patch_goals, dtype=torch.float32, device=device)  # (P*K, 2)
     p0 = torch.from_numpy(one_hot_pixels(starts, size_hw)).to(device)  # (P*K, H, W)
     moving = ~task.stationary

@@ -691,10 +691,11 @@ def test_a_designated_pixel_must_show_its_object():
 def test_patch_pixels_keeps_each_designated_pixel_first_and_moves_its_goal_with_it():
     from vmpc.mpc import patch_pixels
 
-    starts, goals = patch_pixels([[10, 10], [0, 63]], [[20, 30], [0, 63]], [[2, 0], [0, -2]], (64, 64))
+    starts, goals, own = patch_pixels([[10, 10], [0, 63]], [[20, 30], [0, 63]], [[2, 0], [0, -2]], (64, 64))
     np.testing.assert_array_equal(starts, [[10, 10], [12, 10], [10, 8], [0, 63], [2, 63], [0, 61]])
     np.testing.assert_array_equal(goals, [[20, 30], [22, 30], [20, 28], [0, 63], [2, 63], [0, 61]])
-    starts, goals = patch_pixels([[63, 1]], [[5, 5]], [[2, -2]], (64, 64))  # clamped into the image
+    np.testing.assert_array_equal(own, [0, 3])
+    starts, goals, _ = patch_pixels([[63, 1]], [[5, 5]], [[2, -2]], (64, 64))  # clamped into the image
     np.testing.assert_array_equal(starts, [[63, 1], [63, 0]])
     np.testing.assert_array_equal(goals, [[5, 5], [7, 3]])
     assert patch_pixels([[4, 5]], [[6, 7]], [], (64, 64))[0].shape == (1, 2)
