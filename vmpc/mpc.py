@@ -69,10 +69,11 @@ class MpcConfig(ComponentConfig):
                             "distribution (the baseline; needs no predictor, cost or optimizer); expert: the "
                             "env's scripted pusher that reads the true state (a reference; env.expert_action)")
     execute_steps: int = Field(1, ge=1, description="actions of each plan executed before replanning")
-    pixel_tracking: Literal["model", "appearance"] = Field(
+    pixel_tracking: Literal["model", "appearance", "colour"] = Field(
         "model", description="how P_0 follows the designated pixels between replannings: model: the chosen "
                              "plan's predicted map (the paper); appearance: that map corrected by matching each "
-                             "pixel's first-frame patch in the frame reached (vmpc.tracking)")
+                             "pixel's first-frame patch in the frame reached; colour: corrected by following "
+                             "the blob of each pixel's first-frame colour (vmpc.tracking)")
     context: Literal["zero-actions", "repeat"] = Field(
         "zero-actions", description="how the predictor's context frames are filled at the start")
     designated_patch: list[Pixel] = Field(
@@ -280,10 +281,10 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
     moving = ~task.stationary
     plans, timing = [], []
     tracker = None
-    if planning and mpc.pixel_tracking == "appearance":
-        from vmpc.tracking import AppearanceTracker
+    if planning and mpc.pixel_tracking != "model":
+        from vmpc.tracking import TRACKERS
 
-        tracker = AppearanceTracker()
+        tracker = TRACKERS[mpc.pixel_tracking]()
         tracker.start(track.frames[0], starts)  # the designated pixels are given in the reset image
     gap = GapRecorder(track, cost, goals[own], size_hw) if _gap_enabled(env, mpc) else None
     project = getattr(env, "feasible_actions", None)
@@ -345,7 +346,7 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
         episode.metrics["exploitation"] = gap.summary()
     if tracker is not None:  # how often the camera's match replaced the model's carried map
         tracked = np.stack([p.tracked for p in plans if p.tracked is not None])  # (replannings, P)
-        episode.metrics["tracking"] = {"method": "appearance", "matched_fraction": float(tracked.mean())}
+        episode.metrics["tracking"] = {"method": mpc.pixel_tracking, "matched_fraction": float(tracked.mean())}
     return episode
 
 

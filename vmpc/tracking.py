@@ -9,7 +9,15 @@ widened by a Gaussian, plus a small floor everywhere) times how well the patch a
 template. Where the best match is good (the object visible), P_0 becomes a one-hot map at its sub-pixel
 position; where nothing matches (the arm covers the object), the model's map is kept, as in the paper.
 
-Images only, no simulator state: it tracks objects that look different from what surrounds them (the
+`colour` tracks the object under each designated pixel instead of the patch around it: the connected region
+of the designated pixel's first-frame colour that holds it is the object's blob, and the pixel is followed as
+the blob's centroid plus its first-frame offset from it. A 3 x 3 patch on a plain face matches anywhere on that
+face, and one on an object's rim straddles a silhouette that shifts as the object moves; a blob's centroid
+does neither. Of the blobs of that colour in the frame reached, the one holding most of the prior's mass is
+the object; where it is much smaller or larger than at the start (the arm covers part of it, or it merged
+with something of its colour), the model's map is kept, as above.
+
+Images only, no simulator state: both track objects that look different from what surrounds them (the
 pushing scenes' solid-coloured objects on a plain table), not textureless or look-alike ones.
 """
 
@@ -65,9 +73,8 @@ class AppearanceTracker:
         from vmpc.pixel_maps import expected_positions, point_maps
 
         mismatch = self.mismatch(frame)  # (P, H, W)
-        predicted_cpu, previous_cpu = predicted.float().cpu(), previous.float().cpu()
-        prior = (0.4 * _widen(predicted_cpu, self.prior_sigma_px) + 0.4 * _widen(previous_cpu, self.prior_sigma_px)
-                 + 0.2 * _widen(previous_cpu, self.broad_sigma_px) + self.floor)
+        predicted_cpu = predicted.float().cpu()
+        prior = _prior(predicted_cpu, previous.float().cpu(), self.prior_sigma_px, self.broad_sigma_px, self.floor)
         log_post = torch.log(prior) - mismatch / (2 * self.match_rms**2)
         p, h, w = mismatch.shape
         mode = log_post.reshape(p, -1).argmax(1)  # (P,)
@@ -82,6 +89,97 @@ class AppearanceTracker:
         found = point_maps(expected_positions(window), (h, w))  # (P, H, W)
         out = torch.where(accepted[:, None, None], found, predicted_cpu)
         return out.to(device=predicted.device, dtype=predicted.dtype), accepted.numpy()
+
+
+@dataclass
+class ColourTracker:
+    """Blob tracking of designated pixels (see the module docstring). Images (H, W, 3) uint8."""
+
+    colour_rms: float = 0.15  # a pixel belongs to a blob when its colour differs from the designated pixel's
+    # first-frame colour by at most this (RMS over the channels, images in [0, 1])
+    min_area: float = 0.5  # the blob found must cover at least this share of its first-frame area ...
+    max_area: float = 2.0  # ... and at most this multiple of it
+    max_start_share: float = 0.1  # a first-frame blob larger than this share of the image is not an object (the
+    # pixel sits on the table or the background): that pixel is never tracked, the model's map always kept
+    prior_sigma_px: float = 2.0  # the prior that picks among blobs of the same colour, as AppearanceTracker's
+    broad_sigma_px: float = 8.0
+    floor: float = 1e-6
+
+    def start(self, frame, designated) -> None:
+        """Take each designated pixel's colour, blob area and offset from the blob's centroid from `frame`."""
+        image = _image(frame)
+        height, width = frame.shape[:2]
+        self._colours, self._areas, self._offsets = [], [], []
+        for row, col in np.asarray(designated, dtype=np.float64).reshape(-1, 2):
+            r, c = min(max(int(round(row)), 0), height - 1), min(max(int(round(col)), 0), width - 1)
+            colour = image[:, r, c]
+            labels = blob_labels(self._mask(image, colour))
+            rows, cols = np.nonzero(labels == labels[r, c])
+            area = len(rows)
+            self._colours.append(colour)
+            self._areas.append(area if area <= self.max_start_share * height * width else 0)
+            self._offsets.append((row - rows.mean(), col - cols.mean()))
+
+    def _mask(self, image, colour):  # (3, H, W) floats, (3,) -> (H, W) bool
+        return np.sqrt(((image - colour[:, None, None]) ** 2).mean(0)) <= self.colour_rms
+
+    def correct(self, frame, predicted, previous):
+        """As AppearanceTracker.correct: the next P_0 (P, H, W) and whether each pixel's blob was used."""
+        import torch
+
+        from vmpc.pixel_maps import point_maps
+
+        image = _image(frame)
+        predicted_cpu = predicted.float().cpu()
+        prior = _prior(predicted_cpu, previous.float().cpu(), self.prior_sigma_px, self.broad_sigma_px,
+                       self.floor).numpy()
+        out, accepted = predicted_cpu.clone(), np.zeros(len(self._colours), dtype=bool)
+        for i, (colour, area0, offset) in enumerate(zip(self._colours, self._areas, self._offsets, strict=True)):
+            if area0 == 0:
+                continue
+            labels = blob_labels(self._mask(image, colour))
+            if labels.max() == 0:
+                continue
+            mass = np.bincount(labels.ravel(), weights=prior[i].ravel())
+            mass[0] = -1.0  # not a blob
+            rows, cols = np.nonzero(labels == mass.argmax())
+            if not self.min_area * area0 <= len(rows) <= self.max_area * area0:
+                continue
+            found = np.array([[rows.mean() + offset[0], cols.mean() + offset[1]]], dtype=np.float32)
+            out[i] = point_maps(torch.from_numpy(found), frame.shape[:2])[0]
+            accepted[i] = True
+        return out.to(device=predicted.device, dtype=predicted.dtype), accepted
+
+
+def blob_labels(mask: np.ndarray) -> np.ndarray:
+    """(H, W) bool -> (H, W) int labels of its 8-connected regions (1, 2, ...; 0 outside the mask)."""
+    import torch
+    import torch.nn.functional as F
+
+    height, width = mask.shape
+    keep = torch.from_numpy(np.ascontiguousarray(mask)).float()
+    labels = torch.arange(1, height * width + 1, dtype=torch.float32).view(height, width) * keep
+    while True:  # every pixel takes its region's largest index: one step of the region's longest path per pass
+        grown = F.max_pool2d(labels[None, None], 3, stride=1, padding=1)[0, 0] * keep
+        if torch.equal(grown, labels):
+            break
+        labels = grown
+    found, compact = np.unique(labels.numpy().astype(np.int64), return_inverse=True)
+    return compact.reshape(height, width) + int(found[0] != 0)  # 0 stays the outside
+
+
+TRACKERS = {"appearance": AppearanceTracker, "colour": ColourTracker}
+
+
+def _image(frame):  # (H, W, 3) uint8 -> (3, H, W) float64 in [0, 1]
+    return np.asarray(frame, dtype=np.float64).transpose(2, 0, 1) / 255.0
+
+
+def _prior(predicted, previous, sigma_px: float, broad_sigma_px: float, floor: float):
+    """Where a designated pixel is likely before the camera is read: the model's carried maps and the last
+    P_0, each widened, a broad share around the last P_0 and a small floor everywhere. (P, H, W) torch."""
+    return (0.4 * _widen(predicted, sigma_px) + 0.4 * _widen(previous, sigma_px)
+            + 0.2 * _widen(previous, broad_sigma_px) + floor)
 
 
 def _widen(maps, sigma_px: float):  # (P, H, W) -> the maps convolved with a Gaussian, each summing to 1

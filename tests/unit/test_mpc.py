@@ -569,12 +569,12 @@ def test_exploitation_gap_is_zero_for_an_exact_model_and_large_for_a_wrong_one(t
     assert "Exploitation gap" in page and (tmp_path / "exploitation.png").stat().st_size > 0
 
 
-def test_appearance_tracking_puts_p0_back_on_the_object_a_wrong_model_lost():
+def test_camera_tracking_puts_p0_back_on_the_object_a_wrong_model_lost():
     from vmpc.pixel_maps import expected_positions
 
     task = FakeEnv().tasks("push-seen")[0]
     starts = {}
-    for tracking in ("model", "appearance"):
+    for tracking in ("model", "appearance", "colour"):
         wrong = components()
         wrong["predictor"].moves = torch.tensor([False, False])  # predicts that the cube never moves
         mpc = MpcConfig(horizon=3, steps=4, pixel_tracking=tracking)
@@ -582,10 +582,11 @@ def test_appearance_tracking_puts_p0_back_on_the_object_a_wrong_model_lost():
         truth = [episode.true_pixels[episode.first_step + plan.step] for plan in episode.plans]
         starts[tracking] = [np.abs(expected_positions(torch.from_numpy(plan.p0)).numpy() - t).max()
                             for plan, t in zip(episode.plans, truth, strict=True)]
-        assert episode.metrics.get("tracking", {}).get("matched_fraction") == (1.0 if tracking == "appearance"
-                                                                                else None)
+        tracked = episode.metrics.get("tracking")
+        assert tracked == (None if tracking == "model" else {"method": tracking, "matched_fraction": 1.0})
     assert max(starts["model"]) > 3.0  # the cube moved away from the map the model kept still
     assert max(starts["appearance"]) < 0.5  # every plan started from where the cube was
+    assert max(starts["colour"]) < 0.5
 
 
 class EnvReadingPredictor(AnalyticPredictor):
