@@ -2,28 +2,18 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
-from pathlib import Path
 
 import pytest
 
 pytestmark = pytest.mark.integration
 
-ROOT = Path(__file__).parents[2]
 
-
-def _bench_reach():
-    spec = importlib.util.spec_from_file_location("bench_reach", ROOT / "benchmarks" / "bench_reach.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def test_reach_of_the_first_candidates_is_written_with_its_overrides(tmp_path):
+def test_reach_of_the_first_candidates_is_written_with_its_overrides(load_benchmark, tmp_path):
     out = tmp_path / "reach.json"
-    assert _bench_reach().main(["--suite", "push-seen", "--tasks", "1", "--candidates", "4", "--out", str(out),
-                                "--set", "sampler.initial_std_m=0.05"]) == 0
+    bench = load_benchmark("bench_reach")
+    assert bench.main(["--suite", "push-seen", "--tasks", "1", "--candidates", "4", "--out", str(out),
+                       "--set", "sampler.initial_std_m=0.05"]) == 0
     result = json.loads(out.read_text())
     assert result["overrides"] == ["sampler.initial_std_m=0.05"] and result["candidates"] == 4
     (row,) = result["per_task"]
