@@ -28,17 +28,28 @@ from dataclasses import dataclass
 import numpy as np
 
 
+@dataclass(kw_only=True)
+class _CameraPrior:
+    """Where a designated pixel is likely before the camera is read, shared by the trackers: the model's carried
+    maps and the last P_0, each widened, a broad share around the last P_0 and a small floor everywhere."""
+
+    prior_sigma_px: float = 2.0  # how far the prior's maps are widened
+    broad_sigma_px: float = 8.0  # and a broad share around the last P_0 (ties on a plain face go to it)
+    floor: float = 1e-6  # prior mass per pixel anywhere in the image (re-finds an object the maps lost)
+
+    def prior(self, predicted, previous):  # torch (P, H, W) each, on the CPU -> (P, H, W)
+        return (0.4 * _widen(predicted, self.prior_sigma_px) + 0.4 * _widen(previous, self.prior_sigma_px)
+                + 0.2 * _widen(previous, self.broad_sigma_px) + self.floor)
+
+
 @dataclass
-class AppearanceTracker:
+class AppearanceTracker(_CameraPrior):
     """Template tracking of designated pixels (see the module docstring). Images (H, W, 3) uint8."""
 
     radius: int = 1  # template half-size: (2r+1)^2 pixels around each designated pixel (larger ones take in
     # the surroundings, which the arm changes as it comes near)
     match_rms: float = 0.05  # colour difference (RMS, images in [0, 1]) of a match one unit less likely
     accept_rms: float = 0.12  # the best match must differ from its template by less than this (RMS)
-    prior_sigma_px: float = 2.0  # how far the prior's maps are widened
-    broad_sigma_px: float = 8.0  # and a broad share around the last P_0 (ties on a plain face go to it)
-    floor: float = 1e-6  # prior mass per pixel anywhere in the image (re-finds an object the maps lost)
 
     def start(self, frame, designated) -> None:
         """Take each designated pixel's template from `frame` (the reset image)."""
@@ -74,7 +85,7 @@ class AppearanceTracker:
 
         mismatch = self.mismatch(frame)  # (P, H, W)
         predicted_cpu = predicted.float().cpu()
-        prior = _prior(predicted_cpu, previous.float().cpu(), self.prior_sigma_px, self.broad_sigma_px, self.floor)
+        prior = self.prior(predicted_cpu, previous.float().cpu())
         log_post = torch.log(prior) - mismatch / (2 * self.match_rms**2)
         p, h, w = mismatch.shape
         mode = log_post.reshape(p, -1).argmax(1)  # (P,)
@@ -92,7 +103,7 @@ class AppearanceTracker:
 
 
 @dataclass
-class ColourTracker:
+class ColourTracker(_CameraPrior):
     """Blob tracking of designated pixels (see the module docstring). Images (H, W, 3) uint8."""
 
     colour_rms: float = 0.15  # a pixel belongs to a blob when its colour differs from the designated pixel's
@@ -101,27 +112,30 @@ class ColourTracker:
     max_area: float = 2.0  # ... and at most this multiple of it
     max_start_share: float = 0.1  # a first-frame blob larger than this share of the image is not an object (the
     # pixel sits on the table or the background): that pixel is never tracked, the model's map always kept
-    prior_sigma_px: float = 2.0  # the prior that picks among blobs of the same colour, as AppearanceTracker's
-    broad_sigma_px: float = 8.0
-    floor: float = 1e-6
+    # (the prior picks among blobs of the same colour)
 
     def start(self, frame, designated) -> None:
         """Take each designated pixel's colour, blob area and offset from the blob's centroid from `frame`."""
-        image = _image(frame)
+        image, labelled = _image(frame), {}
         height, width = frame.shape[:2]
         self._colours, self._areas, self._offsets = [], [], []
         for row, col in np.asarray(designated, dtype=np.float64).reshape(-1, 2):
             r, c = min(max(int(round(row)), 0), height - 1), min(max(int(round(col)), 0), width - 1)
             colour = image[:, r, c]
-            labels = blob_labels(self._mask(image, colour))
+            labels = self._labels(image, colour, labelled)
             rows, cols = np.nonzero(labels == labels[r, c])
             area = len(rows)
             self._colours.append(colour)
             self._areas.append(area if area <= self.max_start_share * height * width else 0)
             self._offsets.append((row - rows.mean(), col - cols.mean()))
 
-    def _mask(self, image, colour):  # (3, H, W) floats, (3,) -> (H, W) bool
-        return np.sqrt(((image - colour[:, None, None]) ** 2).mean(0)) <= self.colour_rms
+    def _labels(self, image, colour, labelled: dict):  # (3, H, W) floats, (3,) -> (H, W) blob_labels
+        """The regions of `colour` in `image`, computed once per colour (`labelled` caches them for one frame:
+        the pixels of a designated patch share their object's colour)."""
+        key = colour.tobytes()
+        if key not in labelled:
+            labelled[key] = blob_labels(np.sqrt(((image - colour[:, None, None]) ** 2).mean(0)) <= self.colour_rms)
+        return labelled[key]
 
     def correct(self, frame, predicted, previous):
         """As AppearanceTracker.correct: the next P_0 (P, H, W) and whether each pixel's blob was used."""
@@ -129,15 +143,14 @@ class ColourTracker:
 
         from vmpc.pixel_maps import point_maps
 
-        image = _image(frame)
+        image, labelled = _image(frame), {}
         predicted_cpu = predicted.float().cpu()
-        prior = _prior(predicted_cpu, previous.float().cpu(), self.prior_sigma_px, self.broad_sigma_px,
-                       self.floor).numpy()
+        prior = self.prior(predicted_cpu, previous.float().cpu()).numpy()
         out, accepted = predicted_cpu.clone(), np.zeros(len(self._colours), dtype=bool)
         for i, (colour, area0, offset) in enumerate(zip(self._colours, self._areas, self._offsets, strict=True)):
             if area0 == 0:
                 continue
-            labels = blob_labels(self._mask(image, colour))
+            labels = self._labels(image, colour, labelled)
             if labels.max() == 0:
                 continue
             mass = np.bincount(labels.ravel(), weights=prior[i].ravel())
@@ -173,13 +186,6 @@ TRACKERS = {"appearance": AppearanceTracker, "colour": ColourTracker}
 
 def _image(frame):  # (H, W, 3) uint8 -> (3, H, W) float64 in [0, 1]
     return np.asarray(frame, dtype=np.float64).transpose(2, 0, 1) / 255.0
-
-
-def _prior(predicted, previous, sigma_px: float, broad_sigma_px: float, floor: float):
-    """Where a designated pixel is likely before the camera is read: the model's carried maps and the last
-    P_0, each widened, a broad share around the last P_0 and a small floor everywhere. (P, H, W) torch."""
-    return (0.4 * _widen(predicted, sigma_px) + 0.4 * _widen(previous, sigma_px)
-            + 0.2 * _widen(previous, broad_sigma_px) + floor)
 
 
 def _widen(maps, sigma_px: float):  # (P, H, W) -> the maps convolved with a Gaussian, each summing to 1
