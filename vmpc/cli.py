@@ -115,6 +115,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="method whose improvement the shares divide by (default: oracle-expdist, if present)")
     p.add_argument("--baseline", default=None,
                    help="method whose final distance the ratios divide by (default: random, if present)")
+    p.add_argument("--group", action="append", metavar="NAME=METHOD,...",
+                   help="pool methods (one planner under several seeds) into one more row: per task the mean "
+                        "over its members (repeatable)")
+    p.add_argument("--against", default=None, metavar="METHOD",
+                   help="add a paired column: per task, each row's final distance minus this method's "
+                        "(or group's)")
     p.add_argument("--out", default=None, help="folder for compare.json, compare.md and compare.png")
     p.set_defaults(func="vmpc.compare:main_compare")
 
@@ -131,6 +137,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="recorded steps per episode (default 14: 13 predicted after 2 context frames)")
     p.add_argument("--object-set", default=None, choices=["seen", "unseen"],
                    help="objects of the scenes (default: those of the checkpoint's training data)")
+    p.add_argument("--tracking", default=None, choices=["appearance", "colour"],
+                   help="stays-put: the camera tracker of its tracked closed loop, as mpc.pixel_tracking "
+                        "(default appearance)")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
     p.add_argument("--out", default=None, help="folder for <probe>.json (and <probe>.png for occlusion, stays-put)")
     p.set_defaults(func="vmpc.probes:main_probe")

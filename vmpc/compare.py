@@ -9,6 +9,12 @@ with the other method:
   `oracle-expdist`) on the same tasks, the fraction of what the task allows that the method reaches;
 - × baseline: the method's mean final distance divided by the baseline's (default `random`) on the same tasks.
 
+Each share comes with a 95 % interval from a bootstrap over those tasks (the tasks drawn with replacement, the
+ratio recomputed), since with twenty tasks which tasks a suite holds moves a share by several points.
+`--group NAME=A,B,...` pools methods that are one planner under several seeds into one more row, whose value
+per task is the mean over its members (on the tasks every member ran). `--against METHOD` adds a paired column:
+per task, the row's final distance minus METHOD's, as mean ± standard error and how many tasks ended closer.
+
 It writes compare.json, compare.md and compare.png (the bench plot of every method) into --out.
 """
 
@@ -25,6 +31,7 @@ from vmpc.files import write_json_atomic
 
 DEFAULT_REFERENCE = "oracle-expdist"  # the method name of recipes/oracle_expdist.yaml in the suite recipes
 DEFAULT_BASELINE = "random"
+BOOTSTRAP_SAMPLES = 2000  # task resamples per interval; seeded, so a table is the same on every run
 
 
 def load_bench_folder(folder: Path) -> dict:
@@ -79,33 +86,110 @@ def merge_folders(folders: list[Path]) -> tuple[str, dict]:
     return suite, merged
 
 
-def _common_mean(a: dict, b: dict, key: str) -> tuple[float, float, int]:
-    common = sorted(set(a) & set(b))
+def common_tasks(methods: dict, members: list[str]) -> set[int]:
+    """The task indices every one of `members` ran."""
+    return set.intersection(*(set(methods[m]) for m in members))
+
+
+def parse_groups(items: list[str] | None, methods: dict) -> dict[str, list[str]]:
+    """{name: [member method, ...]} from `--group NAME=A,B,...` options; one line naming the option if a
+    member is missing or a name is taken."""
+    groups = {}
+    for item in items or []:
+        name, sep, members = item.partition("=")
+        name, names = name.strip(), [m.strip() for m in members.split(",") if m.strip()]
+        if not sep or not name or not names:
+            raise VmpcError(f"--group {item}: expected NAME=METHOD,METHOD,...")
+        if name in methods or name in groups:
+            raise VmpcError(f"--group {item}: the name '{name}' is already a method or group")
+        missing = [m for m in names if m not in methods]
+        if missing:
+            raise VmpcError(f"--group {item}: no method '{missing[0]}' (methods: {', '.join(methods)})")
+        if len(set(names)) < len(names):
+            raise VmpcError(f"--group {item}: a method listed twice")
+        if not common_tasks(methods, names):
+            raise VmpcError(f"--group {item}: its methods share no task")
+        groups[name] = names
+    return groups
+
+
+def per_task(methods: dict, groups: dict, name: str, key: str) -> dict[int, float]:
+    """{task index: the metric} of a method, or of a group the mean over its members on the tasks all ran."""
+    members = groups.get(name, [name])
+    return {i: float(np.mean([methods[m][i]["metrics"][key] for m in members]))
+            for i in sorted(common_tasks(methods, members))}
+
+
+def bootstrap_ratio(num: np.ndarray, den: np.ndarray, samples: int = BOOTSTRAP_SAMPLES) -> list[float]:
+    """95 % interval of sum(num) / sum(den) with the (paired) tasks resampled; [nan, nan] under two tasks."""
+    if len(num) < 2:
+        return [float("nan"), float("nan")]
+    draws = np.random.default_rng(0).integers(0, len(num), size=(samples, len(num)))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratios = num[draws].sum(1) / den[draws].sum(1)
+    low, high = np.percentile(ratios, [2.5, 97.5])  # NaN if a value is: no interval beside a NaN share
+    return [float(low), float(high)]
+
+
+def _share(mine: dict, theirs: dict) -> dict:
+    common = sorted(set(mine) & set(theirs))
+    num, den = np.array([mine[i] for i in common]), np.array([theirs[i] for i in common])
+    value = num.sum() / den.sum() if common and den.sum() else float("nan")
+    return {"value": float(value), "tasks": len(common), "ci95": bootstrap_ratio(num, den)}
+
+
+def _ratio(mine: dict, theirs: dict) -> dict:
+    common = sorted(set(mine) & set(theirs))
     if not common:
-        return float("nan"), float("nan"), 0
-    return (float(np.mean([a[i]["metrics"][key] for i in common])),
-            float(np.mean([b[i]["metrics"][key] for i in common])), len(common))
+        return {"value": float("nan"), "tasks": 0}
+    a, b = np.mean([mine[i] for i in common]), np.mean([theirs[i] for i in common])
+    return {"value": float(a / b) if b else float("nan"), "tasks": len(common)}
 
 
-def _in_task_order(methods: dict) -> dict:
-    """{method: [record, ...]} in task order, the form vmpc.bench_results takes."""
-    return {m: [recs[i] for i in sorted(recs)] for m, recs in methods.items()}
+def _paired(mine: dict, theirs: dict) -> dict:
+    """Per-task final distance minus the other's: mean, its standard error, and tasks ended closer."""
+    common = sorted(set(mine) & set(theirs))
+    d = np.array([mine[i] - theirs[i] for i in common])
+    return {"mean": float(d.mean()) if common else float("nan"),
+            "se": float(d.std(ddof=1) / np.sqrt(len(d))) if len(d) > 1 else float("nan"),
+            "closer": int((d < 0).sum()), "tasks": len(common)}
 
 
-def compare(suite: str, methods: dict, reference: str | None, baseline: str | None) -> dict:
-    """compare.json: the bench summary of every method plus, where the reference / baseline is present,
-    `share` (mean improvement / the reference's) and `final_ratio` (mean final / the baseline's), each over
-    the tasks the two have in common (`tasks` says how many)."""
-    result = summarize(suite, _in_task_order(methods))
-    result["reference"], result["baseline"] = reference, baseline
-    for method, entry in result["methods"].items():
-        entry["tasks"] = sorted(methods[method])
-        if reference in methods:
-            mine, theirs, n = _common_mean(methods[method], methods[reference], "improvement_px")
-            entry["share"] = {"value": mine / theirs if theirs else float("nan"), "tasks": n}
-        if baseline in methods:
-            mine, theirs, n = _common_mean(methods[method], methods[baseline], "final_distance_px")
-            entry["final_ratio"] = {"value": mine / theirs if theirs else float("nan"), "tasks": n}
+def _in_task_order(methods: dict, groups: dict | None = None) -> dict:
+    """{method: [record, ...]} in task order, the form vmpc.bench_results takes; a group's rows are its
+    members' episodes on the tasks they all ran, pooled."""
+    rows = {m: [recs[i] for i in sorted(recs)] for m, recs in methods.items()}
+    for name, members in (groups or {}).items():
+        common = sorted(common_tasks(methods, members))
+        rows[name] = [methods[m][i] for m in members for i in common]
+    return rows
+
+
+def compare(suite: str, methods: dict, reference: str | None, baseline: str | None,
+            groups: dict | None = None, against: str | None = None) -> dict:
+    """compare.json: the bench summary of every method (and group) plus, where the reference / baseline is
+    present, `share` (mean improvement / the reference's, with its bootstrap `ci95`) and `final_ratio` (mean
+    final / the baseline's), each over the tasks the two have in common (`tasks` says how many); with
+    `against`, `paired` (final distance minus against's, per task)."""
+    groups = groups or {}
+    result = summarize(suite, _in_task_order(methods, groups))
+    result["reference"], result["baseline"], result["against"] = reference, baseline, against
+    known = set(methods) | set(groups)
+    improvement = {name: per_task(methods, groups, name, "improvement_px") for name in known}
+    final = {name: per_task(methods, groups, name, "final_distance_px") for name in known}
+    for name, entry in result["methods"].items():
+        entry["tasks"] = sorted(final[name])
+        if name in groups:
+            entry["members"] = groups[name]
+        if reference in known:
+            entry["share"] = _share(improvement[name], improvement[reference])
+            if name in groups:  # each member on the group's tasks, so they compare with the group's value
+                on_tasks = {i: improvement[reference][i] for i in improvement[name] if i in improvement[reference]}
+                entry["share"]["members"] = [_share(improvement[m], on_tasks)["value"] for m in groups[name]]
+        if baseline in known:
+            entry["final_ratio"] = _ratio(final[name], final[baseline])
+        if against in known and name != against:
+            entry["paired"] = _paired(final[name], final[against])
     return result
 
 
@@ -116,11 +200,19 @@ def compare_markdown(result: dict) -> str:
     header = ["method", "tasks", "final distance (px)", "improvement (px)", "plan gap (px)"]
     header += [f"share of {ref}'s improvement"] if has_share else []
     header += [f"final × {base}'s"] if has_ratio else []
-    note = "Mean ± std (population) over each method's tasks."
+    against = result.get("against")
+    has_paired = any("paired" in e for e in result["methods"].values())
+    header += [f"final − {against}'s (px)"] if has_paired else []
+    note = ("Mean ± std (population) over each method's tasks (a group: over its members' episodes on the tasks "
+            "they all ran, pooled).")
     if has_share:
-        note += f" Share: the method's mean improvement over {ref}'s, on the tasks both ran (how many in brackets)."
+        note += (f" Share: the method's mean improvement over {ref}'s, on the tasks both ran (how many in "
+                 "round brackets), with its 95 % interval from a bootstrap over those tasks [square brackets].")
     if has_ratio:
         note += f" Final ×: the method's mean final distance over {base}'s, on the tasks both ran."
+    if has_paired:
+        note += (f" Final − {against}'s: per task, the final distance minus {against}'s, mean ± standard "
+                 "error over the tasks both ran, and on how many the method ended closer.")
     lines = [f"# {result['suite']}", "", note, "",
              "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
 
@@ -128,26 +220,39 @@ def compare_markdown(result: dict) -> str:
         return f"{entry[key]['mean']:.2f} ± {entry[key]['std']:.2f}" if key in entry else "–"
 
     for method, e in result["methods"].items():
-        row = [method, str(e["episodes"]), cell(e, "final_distance_px"), cell(e, "improvement_px"),
+        row = [method, str(len(e["tasks"])), cell(e, "final_distance_px"), cell(e, "improvement_px"),
                cell(e, "final_pixel_gap_px")]
         if has_share:
-            row.append(f"{100 * e['share']['value']:.1f} % ({e['share']['tasks']})" if "share" in e else "–")
+            row.append(_share_cell(e["share"]) if "share" in e else "–")
         if has_ratio:
             row.append(f"{e['final_ratio']['value']:.2f} ({e['final_ratio']['tasks']})"
                        if "final_ratio" in e else "–")
+        if has_paired:
+            p = e.get("paired")
+            row.append(f"{p['mean']:+.2f} ± {p['se']:.2f} (closer on {p['closer']} of {p['tasks']})" if p else "–")
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _share_cell(share: dict) -> str:
+    low, high = share["ci95"]
+    interval = f" [{100 * low:.1f}, {100 * high:.1f}]" if np.isfinite(low) else ""
+    members = share.get("members")
+    seeds = f"; members {', '.join(f'{100 * v:.1f}' for v in members)}" if members else ""
+    return f"{100 * share['value']:.1f} %{interval} ({share['tasks']}{seeds})"
 
 
 def main_compare(args) -> int:
     """`vmpc compare DIR... [--reference METHOD] [--baseline METHOD] [--out DIR]`."""
     folders = [Path(f) for f in args.folders]
     suite, methods = merge_folders(folders)
-    for flag, name in (("--reference", args.reference), ("--baseline", args.baseline)):
-        if name is not None and name not in methods:  # named on the command line: it must be there
-            raise VmpcError(f"{flag}: no method '{name}' in {', '.join(map(str, folders))} "
+    groups = parse_groups(args.group, methods)
+    for flag, name in (("--reference", args.reference), ("--baseline", args.baseline), ("--against", args.against)):
+        if name is not None and name not in methods and name not in groups:  # named: it must be there
+            raise VmpcError(f"{flag}: no method or group '{name}' in {', '.join(map(str, folders))} "
                             f"(methods: {', '.join(methods)})")
-    result = compare(suite, methods, args.reference or DEFAULT_REFERENCE, args.baseline or DEFAULT_BASELINE)
+    result = compare(suite, methods, args.reference or DEFAULT_REFERENCE, args.baseline or DEFAULT_BASELINE,
+                     groups, args.against)
     table = compare_markdown(result)
     print(table, end="")
     if args.out:
@@ -155,6 +260,6 @@ def main_compare(args) -> int:
         out.mkdir(parents=True, exist_ok=True)
         write_json_atomic(out / "compare.json", result, indent=2)
         (out / "compare.md").write_text(table)
-        results_plot(result, _in_task_order(methods), out / "compare.png")
+        results_plot(result, _in_task_order(methods, groups), out / "compare.png")
         print(f"compare: {out / 'compare.json'}")
     return 0

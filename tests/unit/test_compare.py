@@ -1,5 +1,6 @@
-"""`vmpc compare`: benchmark folders merged, shares of the reference's improvement and ratios to the baseline's
-final distance over the tasks two methods share, and one-line errors for folders that do not fit together."""
+"""`vmpc compare`: benchmark folders merged, shares of the reference's improvement (with bootstrap intervals)
+and ratios to the baseline's final distance over the tasks two methods share, seeds pooled into groups, paired
+differences, and one-line errors for folders and options that do not fit together."""
 
 import json
 
@@ -35,11 +36,14 @@ def test_shares_and_ratios_are_taken_over_the_common_tasks(tmp_path, capsys):
     assert code == 0
     result = json.loads((tmp_path / "cmp" / "compare.json").read_text())
     sna = result["methods"]["sna"]
-    assert sna["share"] == {"value": pytest.approx(10 / 18), "tasks": 2}       # (5 + 5) / (10 + 8)
+    assert sna["share"]["value"] == pytest.approx(10 / 18) and sna["share"]["tasks"] == 2  # (5 + 5) / (10 + 8)
+    low, high = sna["share"]["ci95"]  # two tasks resampled: between 5/10 (task 0 twice) and 5/8 (task 1 twice)
+    assert 0.5 <= low < 10 / 18 < high <= 5 / 8
     assert sna["final_ratio"] == {"value": pytest.approx(3 / 9.5), "tasks": 4}  # mean 3 / mean 9.5
     assert sna["final_distance_px"]["mean"] == pytest.approx(3.0) and sna["tasks"] == [0, 1, 2, 3]
-    assert result["methods"]["random"]["share"] == {"value": pytest.approx(0.0), "tasks": 2}
-    assert "| sna | 4 | 3.00 ± 2.00 | 7.00 ± 2.00 | – | 55.6 % (2) | 0.32 (4) |" in out
+    assert result["methods"]["random"]["share"]["value"] == pytest.approx(0.0)
+    share = f"55.6 % [{100 * low:.1f}, {100 * high:.1f}] (2)"
+    assert f"| sna | 4 | 3.00 ± 2.00 | 7.00 ± 2.00 | – | {share} | 0.32 (4) |" in out
     assert (tmp_path / "cmp" / "compare.md").read_text() in out
     assert (tmp_path / "cmp" / "compare.png").stat().st_size > 1000
 
@@ -50,14 +54,50 @@ def test_without_the_default_reference_there_is_no_share_column(tmp_path, capsys
     code, out, _ = run(capsys, tmp_path / "a", tmp_path / "b")
     assert code == 0 and "share" not in out and "random" not in out
     code, out, _ = run(capsys, tmp_path / "a", tmp_path / "b", "--reference", "expert")
-    assert code == 0 and "| sna | 1 | 5.00 ± 0.00 | 5.00 ± 0.00 | – | 62.5 % (1) |" in out
+    assert code == 0 and "| sna | 1 | 5.00 ± 0.00 | 5.00 ± 0.00 | – | 62.5 % (1) |" in out  # no interval of one task
 
 
-@pytest.mark.parametrize("case", ["clash", "suite", "corrupt", "empty", "reference"])
+def test_a_share_that_is_the_same_on_every_task_has_no_spread(tmp_path, capsys):
+    write_method(tmp_path / "o", "oracle-expdist", [0.0, 2.0, 4.0, 6.0])  # improvements 10, 8, 6, 4
+    write_method(tmp_path / "m", "half", [5.0, 6.0, 7.0, 8.0])            # improvements 5, 4, 3, 2
+    write_method(tmp_path / "m", "uneven", [0.0, 10.0, 0.0, 10.0])        # improvements 10, 0, 10, 0
+    code, _, _ = run(capsys, tmp_path / "o", tmp_path / "m", "--out", tmp_path / "cmp")
+    assert code == 0
+    methods = json.loads((tmp_path / "cmp" / "compare.json").read_text())["methods"]
+    assert methods["half"]["share"]["ci95"] == pytest.approx([0.5, 0.5])
+    low, high = methods["uneven"]["share"]["ci95"]  # 20 / 28 over the four tasks; 0 to 10/6 per task
+    assert 0.0 <= low < 20 / 28 < high <= 10 / 6 and high - low > 0.5
+
+
+def test_seeds_pool_into_a_group_and_rows_pair_against_one(tmp_path, capsys):
+    write_method(tmp_path / "o", "oracle-expdist", [0.0, 0.0, 0.0])      # improvements 10, 10, 10
+    write_method(tmp_path / "s0", "sna", [4.0, 6.0, 8.0])
+    write_method(tmp_path / "s1", "sna-s100", [6.0, 6.0])                  # tasks 0-1 only
+    write_method(tmp_path / "d", "dna", [4.0, 5.0, 5.0])
+    code, out, _ = run(capsys, tmp_path / "o", tmp_path / "s0", tmp_path / "s1", tmp_path / "d",
+                       "--group", "sna-both=sna,sna-s100", "--against", "sna-both", "--out", tmp_path / "cmp")
+    assert code == 0
+    methods = json.loads((tmp_path / "cmp" / "compare.json").read_text())["methods"]
+    both = methods["sna-both"]
+    assert both["members"] == ["sna", "sna-s100"] and both["episodes"] == 4 and both["tasks"] == [0, 1]
+    assert both["share"]["value"] == pytest.approx((5 + 4) / 20)            # per task (6+4)/2, (4+4)/2 over 10+10
+    assert both["share"]["members"] == pytest.approx([(6 + 4) / 20, (4 + 4) / 20])  # on the group's tasks
+    assert both["final_distance_px"]["mean"] == pytest.approx((4 + 6 + 6 + 6) / 4)  # task 2 left out
+    assert "paired" not in both
+    assert methods["dna"]["paired"] == {"mean": pytest.approx(-1.0), "se": pytest.approx(0.0),
+                                        "closer": 2, "tasks": 2}            # 4 - (4+6)/2, 5 - (6+6)/2
+    assert methods["sna"]["paired"]["closer"] == 1 and methods["sna"]["paired"]["tasks"] == 2
+    assert "(2; members 50.0, 40.0)" in out and "final − sna-both's (px)" in out
+    assert "| sna-both | 2 |" in out  # tasks, not the 4 pooled episodes
+    assert "-1.00 ± 0.00 (closer on 2 of 2)" in out
+
+
+@pytest.mark.parametrize("case", ["clash", "suite", "corrupt", "empty", "reference", "member", "taken",
+                                  "against", "twice", "disjoint"])
 def test_folders_that_do_not_fit_together_give_one_line_naming_the_place(tmp_path, capsys, case):
     a, b = tmp_path / "a", tmp_path / "b"
     write_method(a, "sna", [5.0, 4.0])
-    argv = [a, b]
+    argv = [a] if case in ("member", "taken", "against", "twice", "disjoint") else [a, b]
     if case == "clash":
         write_method(b, "sna", [3.0])
         expected = f"{b}: method 'sna' is also in {a}"
@@ -71,10 +111,26 @@ def test_folders_that_do_not_fit_together_give_one_line_naming_the_place(tmp_pat
     elif case == "empty":
         b.mkdir()
         expected = f"{b}: not a benchmark folder (no episodes/"
-    else:
+    elif case == "reference":
         write_method(b, "expert", [3.0])
         argv += ["--reference", "oracle"]
-        expected = "--reference: no method 'oracle' in"
+        expected = "--reference: no method or group 'oracle' in"
+    elif case == "member":
+        argv += ["--group", "both=sna,sna-s100"]
+        expected = "--group both=sna,sna-s100: no method 'sna-s100' (methods: sna)"
+    elif case == "taken":
+        argv += ["--group", "sna=sna"]
+        expected = "--group sna=sna: the name 'sna' is already a method or group"
+    elif case == "twice":
+        argv += ["--group", "both=sna,sna"]
+        expected = "--group both=sna,sna: a method listed twice"
+    elif case == "disjoint":
+        write_method(a, "dna", [3.0], first=5)  # task 5 only: no task in common with sna's 0-1
+        argv += ["--group", "both=sna,dna"]
+        expected = "--group both=sna,dna: its methods share no task"
+    else:
+        argv += ["--against", "dna"]
+        expected = "--against: no method or group 'dna' in"
     code, out, err = run(capsys, *argv)
     assert code == 2 and out == ""
     assert err.startswith(f"vmpc: error: {expected}") and "\n" not in err, err
