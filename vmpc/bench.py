@@ -111,7 +111,7 @@ class MethodRunner:
         task = resolve_task(TaskConfig(suite=suite, index=index), self)  # it only asks for .tasks(suite)
         try:
             episode = run_episode(self.env, task, self.mpc, seed=self.recipe.seed + index, progress=False,
-                                  **self.parts)
+                                  simulator_frames=media_dir is not None, **self.parts)
         except ConfigError as exc:  # components that disagree: name the method's recipe file
             raise RecipeError(f"{self.recipe.path}: {exc}") from None
         if media_dir is not None:

@@ -25,6 +25,7 @@ class PlanRecord:
     cost: float | None = None  # the cost of the chosen plan
     true_pixels: np.ndarray | None = None  # (T, P, 2) the designated pixels when the plan runs in the simulator
     true_cost: float | None = None  # the cost on one-hot maps at true_pixels
+    true_images: np.ndarray | None = None  # (T, H, W, 3) uint8 the simulator's frames for the same actions
     tracked: np.ndarray | None = None  # (P,) bool: the next P_0 came from the camera's match (vmpc.tracking)
 
 
@@ -103,4 +104,6 @@ def save_episode(episode: Episode, run_dir) -> None:
     if episode.plans and episode.plans[0].true_pixels is not None:  # the exploitation gap
         arrays.update(plan_true_pixels=np.stack([p.true_pixels for p in episode.plans]),  # (K, T, P, 2)
                       plan_true_costs=np.array([p.true_cost for p in episode.plans], np.float64))
+    if episode.plans and all(p.true_images is not None for p in episode.plans):
+        arrays["plan_true_images"] = np.stack([p.true_images for p in episode.plans])  # (K, T, H, W, 3)
     np.savez_compressed(run_dir / "episode.npz", **arrays)

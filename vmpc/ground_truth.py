@@ -16,6 +16,16 @@ from vmpc.interfaces import Task
 from vmpc.pixel_maps import expected_positions, point_maps
 
 
+def stepped_rollout(env, actions) -> list:
+    """The observations after each action of `actions`, executed with env.step (so rendered) from the env's
+    current state, which is then restored: the env is left as it was. Needs `can_save_state`."""
+    state = env.save_state()
+    try:
+        return [env.step(action) for action in np.asarray(actions)]
+    finally:
+        env.restore_state(state)
+
+
 class EpisodeTrack:
     """Real frames, states, actions and true designated-pixel positions as the episode unfolds."""
 
@@ -58,6 +68,13 @@ class EpisodeTrack:
         return np.stack([self.pixels_of({name: positions[t] for name, positions in objects.items()})
                          for t in range(len(actions) + 1)])
 
+    def rollout_frames(self, actions) -> tuple[np.ndarray, np.ndarray]:
+        """rollout_pixels with the simulator's frames too (`stepped_rollout`).
+        -> ((T+1, P, 2), (T, H, W, 3) uint8)."""
+        observations = stepped_rollout(self.env, actions)
+        pixels = [self.true_pixels[-1]] + [self.pixels_of(obs.objects) for obs in observations]
+        return np.stack(pixels), np.stack([np.asarray(obs.image, dtype=np.uint8) for obs in observations])
+
     def context(self, frames: int):
         """The last `frames` frames (C0, 3, H, W) in [0, 1], states (C0, S), and the C0-1 actions between."""
         import torch
@@ -72,13 +89,17 @@ class EpisodeTrack:
 class GapRecorder:
     """The exploitation gap: each chosen plan's prediction against the real simulator for the same actions.
 
-    The plan is rolled out from the env's current state (`EpisodeTrack.rollout_pixels`); the true
+    The plan is rolled out from the env's current state (`EpisodeTrack.rollout_pixels`, or with `frames`
+    `EpisodeTrack.rollout_frames`, which renders); the true
     designated pixels follow their objects as in `EpisodeTrack`, and the true cost is the recipe's cost on
     one-hot maps at those pixels. Per plan: predicted and true pixels at the first executed step reached
-    (`executed`) and at the last predicted step, their gaps (mean over designated pixels), both costs."""
+    (`executed`) and at the last predicted step, their gaps (mean over designated pixels), both costs. With
+    `frames`, each plan also gets the simulator's frames for the same actions (`true_images`), so a report can
+    show them beneath the predicted ones."""
 
-    def __init__(self, track: EpisodeTrack, cost, goals, size_hw):
+    def __init__(self, track: EpisodeTrack, cost, goals, size_hw, frames: bool = False):
         self.track, self.cost, self.goals, self.size_hw = track, cost, goals, size_hw
+        self.frames = frames
         self.per_plan: list[dict] = []
         self.seconds = 0.0
 
@@ -86,7 +107,11 @@ class GapRecorder:
         import torch
 
         start = time.perf_counter()
-        true_px = self.track.rollout_pixels(plan.actions)[1:]  # (T, P, 2)
+        if self.frames:
+            true_px, plan.true_images = self.track.rollout_frames(plan.actions)
+            true_px = true_px[1:]  # (T, P, 2)
+        else:
+            true_px = self.track.rollout_pixels(plan.actions)[1:]
         maps = point_maps(torch.from_numpy(true_px), self.size_hw).to(self.goals.device)  # (T, P, H, W)
         with torch.inference_mode():
             true_cost = float(self.cost(maps[None], self.goals)[0])

@@ -241,10 +241,13 @@ def patch_pixels(designated, goals, patch, size_hw) -> tuple[np.ndarray, np.ndar
 
 
 def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cost=None, optimizer=None,
-                seed: int = 0, progress: bool = True, validated: bool = False, observe=None) -> Episode:
+                seed: int = 0, progress: bool = True, validated: bool = False, observe=None,
+                simulator_frames: bool = False) -> Episode:
     """Run one visual-MPC episode (see the module docstring) and return its record with metrics.
     `validated`: the caller has already run `validate` on these components and this task. `observe`:
-    optional () -> anything, called at every real frame; its results are the episode's `observed`."""
+    optional () -> anything, called at every real frame; its results are the episode's `observed`.
+    `simulator_frames`: the exploitation gap's roll-out of each chosen plan also renders what the simulator
+    shows (`PlanRecord.true_images`, for a report; off by default, it costs a render per predicted step)."""
     import torch
     from tqdm import tqdm
 
@@ -286,7 +289,8 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
 
         tracker = TRACKERS[mpc.pixel_tracking]()
         tracker.start(track.frames[0], starts)  # the designated pixels are given in the reset image
-    gap = GapRecorder(track, cost, goals[own], size_hw) if _gap_enabled(env, mpc) else None
+    gap = GapRecorder(track, cost, goals[own], size_hw, frames=simulator_frames and planning) \
+        if _gap_enabled(env, mpc) else None
     project = getattr(env, "feasible_actions", None)
     bar = tqdm(total=mpc.steps, desc=f"{task.name} {mpc.policy}", unit="step", disable=not progress,
                file=sys.stderr)
@@ -393,7 +397,8 @@ def main_run(recipe, args) -> int:
             raise prefixed(recipe, exc) from None
         run_dir = recipe.run_dir(getattr(args, "out", None))
         try:
-            episode = run_episode(env, task, mpc, predictor=predictor, seed=recipe.seed, validated=True, **parts)
+            episode = run_episode(env, task, mpc, predictor=predictor, seed=recipe.seed, validated=True,
+                                  simulator_frames=True, **parts)
         except ConfigError as exc:  # checks that need the first observation
             raise prefixed(recipe, exc) from None
     finally:

@@ -100,9 +100,12 @@ def episode_frames(run: dict, scale: int = 4) -> list[np.ndarray]:
 
 
 def plan_strip(run: dict, k: int, scale: int = 2) -> np.ndarray:
-    """Plan k: top row the real frame it started from then its predicted frames; bottom row the pixel maps
-    (P_0 on the real frame, then the predicted maps on the predicted frames)."""
-    frame = run["frames"][int(run["first_step"]) + int(run["plan_steps"][k])]
+    """Plan k: top row the real frame it started from then its predicted frames; second row the pixel maps
+    (P_0 on the real frame, then the predicted maps on the predicted frames); where the exploitation gap was
+    measured, a third row: what the simulator shows for the same actions, a dot where the designated pixels
+    truly are."""
+    step = int(run["first_step"]) + int(run["plan_steps"][k])  # the real frame the plan started from
+    frame = run["frames"][step]
     images, dists = run["plan_images"][k], run["plan_pixel_dists"][k].astype(np.float32)  # (T,H,W,3), (T,P,H,W)
     goals = run["goals"]
     top = [caption(draw_markers(upscale(frame, scale), scale, goals=goals), "now")]
@@ -112,7 +115,13 @@ def plan_strip(run: dict, k: int, scale: int = 2) -> np.ndarray:
         top.append(caption(draw_markers(upscale(images[t], scale), scale, goals=goals), f"t+{t + 1}"))
         bottom.append(caption(draw_markers(overlay_pixel_dists(images[t], dists[t], scale), scale, goals=goals),
                               f"t+{t + 1}"))
-    return grid([top, bottom])
+    if "plan_true_images" not in run:
+        return grid([top, bottom])
+    sim = [caption(draw_markers(upscale(frame, scale), scale, goals=goals, current=run["true_pixels"][step]),
+                   "simulator")]
+    for t, (image, pixels) in enumerate(zip(run["plan_true_images"][k], run["plan_true_pixels"][k], strict=True)):
+        sim.append(caption(draw_markers(upscale(image, scale), scale, goals=goals, current=pixels), f"t+{t + 1}"))
+    return grid([top, bottom, sim])
 
 
 def distance_plot(run: dict, path) -> None:
@@ -319,8 +328,12 @@ def build_run_report(run_dir) -> Path:
         costs, true_costs = run.get("plan_costs"), run.get("plan_true_costs")
         meaning = _cost_meaning(run_dir)
         parts.append("<h2>Plans</h2><p>Top: the real frame the plan started from, then the predicted frames of "
-                     "the chosen action sequence. Bottom: the designated-pixel distributions (each map scaled to "
-                     "its own maximum). Cost: the planner's cost of that sequence as the predictor saw it"
+                     "the chosen action sequence. "
+                     + ("Middle" if "plan_true_images" in run else "Bottom")
+                     + ": the designated-pixel distributions (each map scaled to its own maximum)."
+                     + (" Bottom: what the simulator shows for the same actions from the same state, a dot where "
+                        "the designated pixels truly are." if "plan_true_images" in run else "")
+                     + " Cost: the planner's cost of that sequence as the predictor saw it"
                      + (f" ({html.escape(meaning)}), summed over the predicted steps" if meaning else "")
                      + "; true: the same cost with the pixels where the simulator puts them. Actions: "
                      "end-effector moves (dx, dy) and lift steps.</p>")

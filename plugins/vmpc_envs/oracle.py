@@ -27,6 +27,7 @@ import torch
 from pydantic import Field
 
 from vmpc.errors import ConfigError
+from vmpc.ground_truth import stepped_rollout
 from vmpc.interfaces import ComponentConfig, Prediction, VideoPredictor
 from vmpc.pixel_maps import expected_positions, point_maps
 from vmpc.workers import in_worker, mapped, process_pool, start_worker
@@ -101,19 +102,13 @@ class SimOracle(VideoPredictor):
 
     def _rendered_rollouts(self, plans):  # (B, T, A) -> positions (B, T+1, P, 3), frames (B, T, 3, H, W)
         env = self._env
-        state = env.save_state()
         now = {name: positions[0] for name, positions in env.rollout(plans[0][:0]).items()}  # no actions: now
         positions, frames = [], []
-        try:
-            for plan in plans:
-                env.restore_state(state)
-                observations = [env.step(action) for action in plan]
-                steps = [now] + [obs.objects for obs in observations]
-                positions.append(np.stack([[np.asarray(objects[name]) for name in self._objects]
-                                           for objects in steps]))
-                frames.append(np.stack([obs.image for obs in observations]))
-        finally:
-            env.restore_state(state)
+        for plan in plans:
+            observations = stepped_rollout(env, plan)
+            steps = [now] + [obs.objects for obs in observations]
+            positions.append(np.stack([[np.asarray(objects[name]) for name in self._objects] for objects in steps]))
+            frames.append(np.stack([obs.image for obs in observations]))
         images = torch.from_numpy(np.stack(frames)).permute(0, 1, 4, 2, 3).float() / 255.0  # (B, T, 3, H, W)
         return np.stack(positions), images
 

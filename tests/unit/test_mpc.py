@@ -535,7 +535,8 @@ def test_exploitation_gap_is_zero_for_an_exact_model_and_large_for_a_wrong_one(t
 
     env = SimFakeEnv()
     task = env.tasks("push-seen")[0]
-    exact = run_episode(env, task, MpcConfig(horizon=3, steps=3), seed=0, progress=False, **components())
+    exact = run_episode(env, task, MpcConfig(horizon=3, steps=3), seed=0, progress=False, simulator_frames=True,
+                        **components())
     gap = exact.metrics["exploitation"]
     assert gap["plans"] == 3 and len(gap["per_plan"]) == 3
     assert gap["mean_final_pixel_gap_px"] < 0.2  # bilinear shifts of a one-hot map: its mean moves exactly
@@ -561,12 +562,30 @@ def test_exploitation_gap_is_zero_for_an_exact_model_and_large_for_a_wrong_one(t
         assert entry["final_pixel_gap_px"] == pytest.approx(moved)
     assert episode.metrics["exploitation"]["mean_final_pixel_gap_px"] > 2.0
 
+    # the simulator's frames for each chosen plan: those the episode then really showed for what it executed
+    for plan, entry in zip(exact.plans, gap["per_plan"], strict=True):
+        assert plan.true_images.shape == (3, SIZE, SIZE, 3) and plan.true_images.dtype == np.uint8
+        reached, executed = exact.first_step + plan.step + 1, entry["executed_step"]
+        np.testing.assert_array_equal(plan.true_images[:executed], exact.frames[reached:reached + executed])
+    assert not np.array_equal(exact.plans[0].true_images[-1], exact.frames[exact.first_step])  # the cube moved
+    assert all(plan.true_images is None for plan in plain.plans + episode.plans)  # rendered only when asked
+
     save_episode(exact, tmp_path)
     with np.load(tmp_path / "episode.npz") as data:
         assert data["plan_true_pixels"].shape == (3, 3, 1, 2) and data["plan_true_costs"].shape == (3,)
+        assert data["plan_true_images"].shape == (3, 3, SIZE, SIZE, 3)
     assert json.loads((tmp_path / "metrics.json").read_text())["exploitation"]["plans"] == 3
     page = build_run_report(tmp_path).read_text()
     assert "Exploitation gap" in page and (tmp_path / "exploitation.png").stat().st_size > 0
+    assert "Bottom: what the simulator shows for the same actions" in page
+    from PIL import Image
+    strip = np.asarray(Image.open(tmp_path / "plans" / "plan-00.png"))
+    plain_dir = tmp_path / "plain"
+    save_episode(plain, plain_dir)
+    build_run_report(plain_dir)
+    plain_strip = np.asarray(Image.open(plain_dir / "plans" / "plan-00.png"))
+    assert "Bottom: the designated-pixel distributions" in (plain_dir / "index.html").read_text()
+    assert strip.shape[1] == plain_strip.shape[1] and strip.shape[0] > 1.4 * plain_strip.shape[0]  # a third row
 
 
 def test_camera_tracking_puts_p0_back_on_the_object_a_wrong_model_lost():
