@@ -81,12 +81,18 @@ def default_variant() -> str:
     return "bf16+compile" if compiled_module.fast_bf16("cpu") else "none+compile"
 
 
-def bench_planning(name, params, samples, horizon, repeats, pixels=2):
-    """Eager and compiled, fp32 and bf16, each precision's two alternated `repeats` times (medians): this
-    machine's speed drifts by +-20 % within minutes, so back-to-back pairs compare."""
+def default_precisions() -> list[str]:
+    """float32 always; bf16 only where the CPU runs it natively (emulated bf16 takes many minutes to time and
+    is not what the planner uses there)."""
+    return ["none", "bf16"] if compiled_module.fast_bf16("cpu") else ["none"]
+
+
+def bench_planning(name, params, samples, horizon, repeats, pixels=2, precisions=("none", "bf16")):
+    """Eager and compiled, per precision, the two alternated `repeats` times (medians): this machine's speed
+    drifts by +-20 % within minutes, so back-to-back pairs compare."""
     out = {}
     predictions = {}
-    for autocast in ("none", "bf16"):
+    for autocast in precisions:
         torch.manual_seed(0)  # the same weights for both precisions
         model = registry.create("predictor", name, {**params, "autocast": autocast}).eval()
         images, states, actions, maps = planning_inputs(samples, horizon, pixels=pixels)
@@ -120,9 +126,9 @@ def bench_planning(name, params, samples, horizon, repeats, pixels=2):
     return out, predictions
 
 
-def bench_training(name, params, batch, frames, repeats):
+def bench_training(name, params, batch, frames, repeats, precisions=("none", "bf16")):
     out = {}
-    for autocast in ("none", "bf16"):
+    for autocast in precisions:
         torch.manual_seed(0)
         model = registry.create("predictor", name, {**params, "autocast": autocast})
         optimizer = torch.optim.Adam(model.parameters(), lr=1e-3)
@@ -157,19 +163,30 @@ def main(argv=None) -> int:
                         help="designated-pixel maps moved with the frames (a designated patch of K pixels: K per "
                              "designated pixel)")
     parser.add_argument("--no-training", action="store_true", help="time planning only")
+    parser.add_argument("--precisions", default=None,
+                        help="comma-separated autocast settings to time, of none (float32) and bf16 (default: "
+                             "both where the CPU has native bf16, else none only)")
     args = parser.parse_args(argv)
     sizes = args.sizes.split(",")
+    precisions = args.precisions.split(",") if args.precisions else default_precisions()
+    if not precisions or set(precisions) - {"none", "bf16"}:
+        parser.error(f"--precisions: expected none and/or bf16, got {args.precisions!r}")
+    if default_variant().split("+")[0] not in precisions:
+        parser.error(f"--precisions: leaves out {default_variant()}, what the planner runs on this CPU")
     samples, horizon, iterations = 200, 15, 3
     repeats = 1 if args.quick else args.repeats
-    matmul = {"float32": matmul_gflops(torch.float32), "bfloat16": matmul_gflops(torch.bfloat16)}
-    print(f"matmul 2048^2: fp32 {matmul['float32']:.0f} GFLOP/s, bf16 {matmul['bfloat16']:.0f} GFLOP/s")
+    matmul = {"float32": matmul_gflops(torch.float32)}
+    if "bf16" in precisions:  # an emulated bf16 matmul alone takes minutes
+        matmul["bfloat16"] = matmul_gflops(torch.bfloat16)
+    print("matmul 2048^2: " + ", ".join(f"{k} {v:.0f} GFLOP/s" for k, v in matmul.items()))
     result = {
         "predictor": args.name, "torch": torch.__version__, "threads": torch.get_num_threads(),
         "cpu": platform.processor() or platform.machine(), "load_average_before": os.getloadavg(),
         "matmul_2048_gflops": matmul,
         "cem_iteration": f"{samples} samples x {horizon} predicted frames, context at batch 1, pixel maps "
                          "only (with_images=False, as the planner asks for its candidates)",
-        "mpc_step": f"{iterations} CEM iterations", "pixel_maps": args.pixels, "configs": {},
+        "mpc_step": f"{iterations} CEM iterations", "pixel_maps": args.pixels, "precisions": precisions,
+        "configs": {},
     }
     plans = [(size, n) for size, n in (("compact", 8 if args.quick else samples), ("paper", 8 if args.quick else 10))
              if size in sizes]
@@ -179,7 +196,8 @@ def main(argv=None) -> int:
         params = {"size": size}
         fp32_model = registry.create("predictor", args.name, {**params, "autocast": "none"})
         flops = flops_per_frame(fp32_model, horizon)
-        timing, predictions = bench_planning(args.name, params, measured_samples, horizon, repeats, args.pixels)
+        timing, predictions = bench_planning(args.name, params, measured_samples, horizon, repeats, args.pixels,
+                                             precisions)
         entry = {"gflop_per_frame": flops / 1e9, "planning": {}}
         for autocast, t in timing.items():
             scale = samples / measured_samples
@@ -198,7 +216,7 @@ def main(argv=None) -> int:
                   "matmul)" + (f"  [measured on {measured_samples} samples, x{scale:.0f}]" * (scale != 1)))
         entry["default_variant"] = default_variant()
         default = entry["planning"][entry["default_variant"]]
-        if size == "compact":  # the issue's target is for the compact default on this CPU
+        if size == "compact":  # the 3 s target is for the compact default on this CPU
             entry["mpc_step_target_s"] = 3.0
             entry["mpc_step_target_met"] = default["mpc_step_s"] <= 3.0
             verdict = f"vs target <= 3 s: {'met' if entry['mpc_step_target_met'] else 'NOT met'}"
@@ -206,12 +224,13 @@ def main(argv=None) -> int:
             verdict = "(the 3 s target is for the compact default; this size is for GPUs)"
         print(f"{size:8s} default ({entry['default_variant']}): MPC step {default['mpc_step_s']:.2f} s {verdict}; "
               f"first call {default['first_call_s']:.1f} s (compiling, at {measured_samples} samples)")
-        diff_images = (predictions["none"].images - predictions["bf16"].images).abs().max().item()
-        diff_maps = (predictions["none"].pixel_dists - predictions["bf16"].pixel_dists).abs().max().item()
-        entry["bf16_vs_fp32_max_abs_diff"] = {"images": diff_images, "pixel_dists": diff_maps,
-                                              "over_frames": horizon, "weights": "random init (untrained)"}
-        print(f"{size:8s} bf16 vs fp32 over {horizon} frames: images {diff_images:.4f}, "
-              f"maps {diff_maps:.2e}")
+        if len(predictions) == 2:
+            diff_images = (predictions["none"].images - predictions["bf16"].images).abs().max().item()
+            diff_maps = (predictions["none"].pixel_dists - predictions["bf16"].pixel_dists).abs().max().item()
+            entry["bf16_vs_fp32_max_abs_diff"] = {"images": diff_images, "pixel_dists": diff_maps,
+                                                  "over_frames": horizon, "weights": "random init (untrained)"}
+            print(f"{size:8s} bf16 vs fp32 over {horizon} frames: images {diff_images:.4f}, "
+                  f"maps {diff_maps:.2e}")
         result["configs"][size] = entry
         if not args.no_training:
             # The paper model trains on a batch of 4, scaled linearly to 32 (said in the JSON).
@@ -219,8 +238,8 @@ def main(argv=None) -> int:
             train_repeats = 1 if args.quick else 3
             entry["training"] = {"batch": 32, "measured_batch": batch, "window_frames": horizon,
                                  "timed": f"best of {train_repeats} steps after a warm-up step",
-                                 **bench_training(args.name, params, batch, horizon, train_repeats)}
-            for autocast in ("none", "bf16"):
+                                 **bench_training(args.name, params, batch, horizon, train_repeats, precisions)}
+            for autocast in precisions:
                 timing = entry["training"][autocast]
                 timing["iteration_s"] *= 32 / batch
                 timing["single_thread_cpu_s"] *= 32 / batch
