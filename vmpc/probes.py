@@ -101,23 +101,28 @@ def predict_maps(predictor, episode: ScriptedEpisode, context_frames: int) -> np
     return predict(predictor, episode.frames[:c0], episode.states[:c0], episode.actions, p0)
 
 
-def closed_loop_maps(predictor, episode: ScriptedEpisode, context_frames: int, tracked: bool = False) -> np.ndarray:
+def closed_loop_maps(predictor, episode: ScriptedEpisode, context_frames: int,
+                     tracking: str | None = None) -> np.ndarray:
     """Closed loop, as replanning after every step sees it (vmpc/mpc.py): for each frame t = C0-1 .. T-1 the
     predictor gets the real frames t-C0+1 .. t with their states, the actions from t-C0+1 to the one executed
     at t, and P_0 = the map it predicted for frame t at the previous step (the one-hot designated pixel at
     the first); -> its maps (T', H, W) for frames C0 .. T. Later actions are left out: a prediction of frame
-    t+1 does not depend on them. `tracked`: each carried map is first corrected with the real frame t+1, as
-    `mpc.pixel_tracking: appearance` does (vmpc.tracking); the maps returned are those corrected ones."""
+    t+1 does not depend on them. `tracking` (`appearance` or `colour`): each carried map is first corrected
+    with the real frame t+1, as that `mpc.pixel_tracking` does (vmpc.tracking); the maps returned are those
+    corrected ones."""
     c0 = context_frames
     designated = designated_pixel(episode, c0)
     p0 = _one_hot(designated, episode.frames.shape[1:3])
     tracker = None
-    if tracked:
+    if tracking is not None:
         import torch
 
-        from vmpc.tracking import AppearanceTracker
+        from vmpc.tracking import TRACKERS
 
-        tracker = AppearanceTracker()
+        if tracking not in TRACKERS or tracking == "model":
+            raise VmpcError(f"--tracking: {tracking!r} is not a camera tracker "
+                            f"(one of {', '.join(t for t in TRACKERS if t != 'model')})")
+        tracker = TRACKERS[tracking]()
         tracker.start(episode.frames[c0 - 1], designated[None])
     maps = []
     for t in range(c0 - 1, len(episode.actions)):
@@ -191,11 +196,12 @@ def drift_summary(rows: list, mode: str) -> dict:
 
 
 def stays_put(predictor, env, episodes=8, steps=14, max_motion_mm=1.0, seed=STAYS_PUT_SEED,
-              progress=None) -> dict:
+              progress=None, tracking: str = "appearance") -> dict:
     """The arm moves away from an object it never touches (a seed where the object's true position moves
     `max_motion_mm` or more, or whose designated pixel does not show the object at the start, is skipped).
     Per episode and predicted step, the drift of the designated pixel's expected position from the pixel
-    the object still sits on, open loop and closed loop; summaries per mode (`drift_summary`)."""
+    the object still sits on, open loop, closed loop, and closed loop with `tracking` correcting each carried
+    map; summaries per mode (`drift_summary`)."""
     c0 = predictor.context_frames
     rows, skipped = [], []
 
@@ -215,14 +221,15 @@ def stays_put(predictor, env, episodes=8, steps=14, max_motion_mm=1.0, seed=STAY
                "hidden_steps": int((~episode.visible[c0:]).sum())}  # predicted frames the arm hides it in
         for mode, maps in (("open_loop", predict_maps(predictor, episode, c0)),
                            ("closed_loop", closed_loop_maps(predictor, episode, c0)),
-                           ("closed_loop_tracked", closed_loop_maps(predictor, episode, c0, tracked=True))):
+                           ("closed_loop_tracked", closed_loop_maps(predictor, episode, c0, tracking))):
             drift = drift_px(maps, reference)
             row[mode] = {"drift_px": drift.tolist(), "worst_px": float(drift.max())}
         rows.append(row)
         if progress:
             progress(row)
     return {"episodes": rows, "skipped_seeds": skipped, "steps": steps, "predicted_steps": steps - c0 + 1,
-            "max_motion_mm": max_motion_mm, **{mode: drift_summary(rows, mode) for mode in STAYS_PUT_MODES}}
+            "max_motion_mm": max_motion_mm, "tracking": tracking,
+            **{mode: drift_summary(rows, mode) for mode in STAYS_PUT_MODES}}
 
 
 def occlusion(predictor, env, episodes=4, steps=14, radius=1, seed=HELD_OUT_SEED + 500_000) -> dict:
@@ -280,15 +287,16 @@ def occlusion_plot(results: dict, path) -> None:
 
 def stays_put_plot(results: dict, path) -> None:
     """Mean drift of the designated pixel's expected position per predicted step, one colour per predictor:
-    open loop solid, closed loop dashed, closed loop with appearance tracking dotted."""
+    open loop solid, closed loop dashed, closed loop with camera tracking dotted."""
     # one line per predictor and mode: the legend goes beside the axes
     with _step_plot(path, "drift of the expected position (px)", width_in=9.0, fontsize=7, loc="upper left",
                     bbox_to_anchor=(1.01, 1.0)) as ax:
         for i, (name, res) in enumerate(results.items()):
             for mode, style in zip(STAYS_PUT_MODES, ("-", "--", ":"), strict=True):
                 drift = res[mode]["mean_drift_px"]
+                label = mode.replace("_", " ") + (f", {res.get('tracking')}" if mode == "closed_loop_tracked" else "")
                 ax.plot(np.arange(1, len(drift) + 1), drift, style, color=f"C{i}", marker="o", ms=3,
-                        label=f"{name} ({mode.replace('_', ' ')})")
+                        label=f"{name} ({label})")
         ax.set_ylim(bottom=0)
 
 
@@ -347,7 +355,8 @@ def _print_summary(probe: str, name: str, res: dict) -> None:
     else:
         for mode in STAYS_PUT_MODES:
             summary = res[mode]
-            print(f"{name}: {mode.replace('_', ' ')} drift over {res['predicted_steps']} steps: mean worst "
+            label = mode.replace("_", " ") + (f" ({res['tracking']})" if mode == "closed_loop_tracked" else "")
+            print(f"{name}: {label} drift over {res['predicted_steps']} steps: mean worst "
                   f"{summary['mean_worst_px']:.2f} px, worst {summary['worst_px']:.2f} px (seed "
                   f"{summary['worst_seed']}), per step " + " ".join(f"{d:.2f}" for d in summary["mean_drift_px"]))
 
@@ -362,6 +371,8 @@ def main_probe(args) -> int:
     from vmpc import checkpoint
 
     torch.set_num_threads(args.threads)
+    if args.tracking is not None and args.probe != "stays-put":
+        raise VmpcError(f"--tracking: only stays-put tracks (not {args.probe})")
     names = [Path(path).name for path in args.checkpoints]
     predictors = {}
     for path, name in zip(args.checkpoints, names, strict=True):  # a missing or damaged file: CheckpointError
@@ -383,7 +394,8 @@ def main_probe(args) -> int:
                 envs[key] = make_env(kind, params, path)
             env = envs[key]
             checkpoint.check_env(predictor, env)
-            res = PROBES[args.probe](predictor, env, episodes=args.episodes, steps=args.steps)
+            options = {"tracking": args.tracking or "appearance"} if args.probe == "stays-put" else {}
+            res = PROBES[args.probe](predictor, env, episodes=args.episodes, steps=args.steps, **options)
             res["env"] = {"type": kind, **env.config.model_dump(mode="json")}
             _print_summary(args.probe, name, res)
             results[name] = res

@@ -11,7 +11,7 @@ import torch
 from vmpc_envs import probe_scripts
 
 from vmpc import probes
-from vmpc.errors import CheckpointError
+from vmpc.errors import CheckpointError, VmpcError
 from vmpc.interfaces import Observation, Prediction, ScriptedEpisode
 
 ROOT = Path(__file__).parents[2]
@@ -77,11 +77,16 @@ def test_closed_loop_tracked_keeps_the_map_on_an_object_the_model_moves_away():
     episode = fake_episode(steps=6)
     episode.frames[:] = (235, 235, 225)  # a plain table with a blue square on the designated pixel (10, 8)
     episode.frames[:, 8:13, 6:11] = (25, 75, 240)
-    maps = probes.closed_loop_maps(ShiftPredictor(2), episode, 2, tracked=True)
+    maps = probes.closed_loop_maps(ShiftPredictor(2), episode, 2, tracking="appearance")
     assert maps.shape == (5, SIZE, SIZE)
     # untracked: 2, 4, 6, ...; tracked: within the square's plain face, where every 3 x 3 patch matches
     np.testing.assert_allclose(probes.drift_px(maps, episode.pixels[2:]), 0.0, atol=1.0)
     np.testing.assert_allclose(maps.sum((1, 2)), 1.0, atol=1e-5)
+    # the colour tracker puts it back at its offset from the square's centroid: where it started
+    maps = probes.closed_loop_maps(ShiftPredictor(2), episode, 2, tracking="colour")
+    np.testing.assert_allclose(probes.drift_px(maps, episode.pixels[2:]), 0.0, atol=0.5)
+    with pytest.raises(VmpcError, match="--tracking: 'model' is not a camera tracker"):
+        probes.closed_loop_maps(ShiftPredictor(2), episode, 2, tracking="model")
 
 
 def test_drift_summary():
@@ -128,7 +133,7 @@ def test_stays_put_skips_touched_and_hidden_objects(tmp_path):
     for mode in ("open_loop", "closed_loop"):  # (frames of one colour: nothing for tracking to match)
         assert result[mode]["mean_worst_px"] == pytest.approx(4.0)  # 1 px per step, worst at the last
         assert result[mode]["mean_drift_px"] == pytest.approx([1, 2, 3, 4])
-    assert len(result["closed_loop_tracked"]["mean_drift_px"]) == 4
+    assert len(result["closed_loop_tracked"]["mean_drift_px"]) == 4 and result["tracking"] == "appearance"
     assert all(r["object_moved_mm"] < 1.0 and r["hidden_steps"] == 0 for r in result["episodes"])
 
 
@@ -206,10 +211,12 @@ def test_each_checkpoint_gets_the_env_of_its_own_training_data(monkeypatch, tmp_
         "training": {"env": {**trained, "camera_fovy_deg": fovy[Path(path).name]}}}))
     seen = {}
 
-    def fake_probe(predictor, env, episodes, steps):
+    def fake_probe(predictor, env, episodes, steps, tracking):
         seen.setdefault(predictor.checkpoint_metadata["training"]["env"]["camera_fovy_deg"], set()).add(id(env))
-        return {"predicted_steps": 1, **{m: {"mean_worst_px": 0.0, "worst_px": 0.0, "worst_seed": 0,
-                                            "mean_drift_px": [0.0]} for m in probes.STAYS_PUT_MODES}}
+        seen.setdefault("tracking", set()).add(tracking)
+        return {"predicted_steps": 1, "tracking": tracking,
+                **{m: {"mean_worst_px": 0.0, "worst_px": 0.0, "worst_seed": 0, "mean_drift_px": [0.0]}
+                   for m in probes.STAYS_PUT_MODES}}
 
     monkeypatch.setitem(probes.PROBES, "stays-put", fake_probe)
     assert main(["probe", "stays-put", "a.pt", "b.pt", "c.pt", "--out", str(tmp_path)]) == 0
@@ -218,4 +225,11 @@ def test_each_checkpoint_gets_the_env_of_its_own_training_data(monkeypatch, tmp_
     assert {name: res["env"]["camera_fovy_deg"] for name, res in results.items()} == fovy
     assert all(res["env"]["num_objects"] == [1, 1] and res["env"]["type"] == trained["type"]
                for res in results.values())
-    assert "a.pt: closed loop drift over 1 steps" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "a.pt: closed loop drift over 1 steps" in out and "closed loop tracked (appearance) drift" in out
+    assert seen["tracking"] == {"appearance"}
+    assert main(["probe", "stays-put", "a.pt", "--tracking", "colour"]) == 0
+    assert seen["tracking"] == {"appearance", "colour"}
+    assert "a.pt: closed loop tracked (colour) drift" in capsys.readouterr().out
+    assert main(["probe", "follow", "a.pt", "--tracking", "colour"]) == 2  # only stays-put tracks
+    assert "vmpc: error: --tracking: only stays-put tracks (not follow)" in capsys.readouterr().err
