@@ -86,6 +86,7 @@ class MethodRunner:
     def __init__(self, recipe_path: str, overrides: list[str]):
         from vmpc.recipe import load_recipe
 
+        self.recipe_path, self.overrides = recipe_path, list(overrides)
         self.recipe = load_recipe(recipe_path, overrides)
         self.mpc = self.recipe.config("mpc")
         key = json.dumps(self.recipe.data["env"], sort_keys=True)
@@ -123,7 +124,25 @@ class MethodRunner:
         return {"task": task.name, "index": index, "scene_seed": int(task.seed),
                 "planner_seed": self.recipe.seed + index, "policy": self.mpc.policy,
                 "metrics": episode.metrics, "timing": timing_summary(episode.timing)["total"],
-                "steps": len(episode.timing)}
+                "steps": len(episode.timing),
+                "replay": replay_command(self.recipe_path, self.overrides, suite, index, self.recipe.seed + index)}
+
+
+def replay_command(recipe_path: str, overrides: list[str], suite: str, index: int, planner_seed: int) -> str:
+    """The `vmpc run` command line that plays a bench episode again, in full, with a report: the method's
+    recipe and overrides, the task (replacing the recipe's `task:`), the planner seed and this process's torch
+    threads (a roll-out's numbers depend on them)."""
+    import shlex
+
+    import torch
+
+    path = Path(recipe_path)
+    with contextlib.suppress(ValueError):  # a recipe below the current folder is named relative to it
+        path = path.resolve().relative_to(Path.cwd())
+    words = ["vmpc", "run", str(path)]
+    for item in [*overrides, f"task={{suite: {suite}, index: {index}}}", f"seed={planner_seed}"]:
+        words += ["--set", item]
+    return shlex.join([*words, "--threads", str(torch.get_num_threads())])
 
 
 _RUNNERS: dict = {}

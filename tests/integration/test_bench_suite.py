@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import shlex
 from pathlib import Path
 
 import pytest
@@ -35,6 +36,13 @@ def test_random_baseline_bench_in_two_workers(tmp_path, monkeypatch):
     before = (out / "episodes" / "random" / "000.json").stat().st_mtime_ns
     assert main(["bench", str(suite), "--out", str(out), "--episodes", "2"]) == 0  # resume: nothing to run
     assert (out / "episodes" / "random" / "000.json").stat().st_mtime_ns == before
+    # the record's replay command plays the same episode again with `vmpc run`
+    words = shlex.split(records[1]["replay"])
+    assert words[:2] == ["vmpc", "run"] and "task={suite: push-seen, index: 1}" in words and "seed=1" in words
+    assert main([*words[1:], "--out", str(tmp_path / "replay")]) == 0
+    replayed = json.loads((tmp_path / "replay" / "metrics.json").read_text())
+    for key in ("initial_distance_px", "final_distance_px", "improvement_px"):
+        assert replayed[key] == records[1]["metrics"][key]
 
 
 def test_ray_executor_gives_the_same_episodes(tmp_path):

@@ -132,3 +132,28 @@ def test_the_exploitation_gap_gets_its_own_column_for_the_methods_that_measured_
     only_random = {"random": records["random"]}
     summary = bench_results.summarize("push-seen", only_random)
     assert "plan gap" not in bench_results.results_markdown(summary, only_random)
+
+
+def test_replay_command_loads_the_episodes_recipe(monkeypatch):
+    """A record's `replay` line, read by the real parser: the method's recipe and overrides, then the task
+    (the whole section) and the planner seed, and this process's torch threads."""
+    import shlex
+
+    import torch
+
+    from vmpc.cli import build_parser
+
+    monkeypatch.chdir(ROOT)
+    monkeypatch.setattr(torch, "get_num_threads", lambda: 3)
+    line = bench.replay_command(str(ROOT / "recipes" / "sna_expdist.yaml"), ["optimizer.samples=100", "seed=100",
+                                                                            "task.name=mine"],
+                                "push-unseen", 12, 112)
+    words = shlex.split(line)
+    assert words[:3] == ["vmpc", "run", "recipes/sna_expdist.yaml"]  # relative to the current folder
+    args = build_parser().parse_args(words[1:])
+    assert args.threads == 3
+    recipe = load_recipe(args.recipe, args.overrides)
+    assert recipe.seed == 112 and recipe.config("optimizer").samples == 100
+    task = recipe.config("task")
+    assert (task.suite, task.index) == ("push-unseen", 12)
+    assert task.name is None  # the bench runs the suite's task: the recipe's own task keys are replaced
