@@ -11,8 +11,10 @@ $(STAMP): pyproject.toml plugins/vmpc-example/pyproject.toml scripts/setup.sh
 
 setup: $(STAMP)
 
+# One episode plans five times: compiling the predictor's planning step (up to a minute with a cold cache)
+# costs more than it saves there, so the demo plans eager; vmpc bench and collect keep the recipe's compile.
 run: $(STAMP)
-	$(VENV)/bin/vmpc run recipes/sna_expdist.yaml
+	$(VENV)/bin/vmpc run recipes/sna_expdist.yaml --set predictor.compile=false
 
 test: $(STAMP)
 	$(VENV)/bin/ruff check .

@@ -72,11 +72,22 @@ def test_scripted_expert_pushes_the_object_to_its_goal(tmp_path):
     assert metrics["final_distance_px"] < 0.5 * metrics["initial_distance_px"], metrics
 
 
-def test_the_demo_recipe_pushes_the_object_most_of_the_way(tmp_path):
-    """`make run` as shipped (the recipe's task, planner seed and budget, the shipped SNA): a push that gets
-    the object well over half way to its goal, as the README says."""
+def make_run_arguments() -> list[str]:
+    """The `vmpc` arguments of the Makefile's `run` target."""
+    lines = (ROOT / "Makefile").read_text().splitlines()
+    command = lines[lines.index("run: $(STAMP)") + 1].split()
+    assert command[0] == "$(VENV)/bin/vmpc", command
+    return command[1:]
+
+
+def test_the_demo_recipe_pushes_the_object_most_of_the_way(tmp_path, monkeypatch):
+    """`make run` as shipped (its arguments: the recipe's task, planner seed and budget, the shipped SNA): a
+    push that gets the object well over half way to its goal, as the README says."""
     out = tmp_path / "demo"
-    assert main(["run", str(ROOT / "recipes" / "sna_expdist.yaml"), "--out", str(out)]) == 0
+    monkeypatch.chdir(ROOT)  # the Makefile's paths are the repository's
+    arguments = make_run_arguments()
+    assert arguments[:2] == ["run", "recipes/sna_expdist.yaml"]
+    assert main([*arguments, "--out", str(out)]) == 0
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["steps"] == 15
     assert metrics["final_distance_px"] < 0.5 * metrics["initial_distance_px"], metrics
