@@ -51,10 +51,20 @@ def start_worker(main_pid: int, threads: int | None = None) -> None:
     instead of each claiming all of them (None: leave torch as it is)."""
     die_with_parent(main_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _quiet_progress_lock()
     if threads is not None:
         import torch  # only workers that run models pay for the import
 
         torch.set_num_threads(threads)
+
+
+def _quiet_progress_lock() -> None:
+    """A worker's progress bars (disabled: the main process draws the bars) share a thread lock, not tqdm's
+    default multiprocessing lock: that one is a named semaphore, which a worker terminated mid-task (Ctrl-C,
+    SIGTERM, a lost worker) never releases, so that Python warned of "leaked semaphore objects" at exit."""
+    from tqdm import tqdm
+
+    tqdm.set_lock(threading.RLock())
 
 
 def _exit_when_gone(main_pid: int, handle: int | None) -> None:

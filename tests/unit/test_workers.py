@@ -95,3 +95,36 @@ def test_closing_a_pool_finishes_its_running_task_or_after_an_interruption_ends_
         while not queued[-1].cancelled() and time.monotonic() < deadline:
             time.sleep(0.1)
         assert queued[-1].cancelled()  # never started
+
+
+_INTERRUPTED_POOL = """
+import multiprocessing, os, sys, time
+from vmpc.workers import close_pool, process_pool, start_worker
+
+
+def busy(_):
+    from tqdm import tqdm
+
+    for _ in tqdm(range(100), disable=True):  # as a worker's episode does, its bar off
+        time.sleep(0.1)
+
+
+if __name__ == "__main__":
+    pool = process_pool(multiprocessing.get_context("spawn"), 2, start_worker, (os.getpid(),))
+    futures = [pool.submit(busy, i) for i in range(2)]
+    time.sleep(float(sys.argv[1]))  # both workers mid-task
+    close_pool(pool, interrupted=True)  # as after Ctrl-C or SIGTERM
+"""
+
+
+def test_an_interrupted_pool_leaves_no_semaphores(tmp_path):
+    """Workers terminated mid-task leave nothing for Python's resource tracker to warn about at exit (their
+    tqdm lock was a named semaphore)."""
+    import subprocess
+    import sys
+
+    script = tmp_path / "interrupted.py"
+    script.write_text(_INTERRUPTED_POOL)
+    done = subprocess.run([sys.executable, str(script), "4"], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "leaked semaphore" not in done.stderr, done.stderr[-2000:]
