@@ -168,9 +168,10 @@ def main(argv=None) -> int:
                              "both where the CPU has native bf16, else none only)")
     args = parser.parse_args(argv)
     sizes = args.sizes.split(",")
-    precisions = args.precisions.split(",") if args.precisions else default_precisions()
-    if not precisions or set(precisions) - {"none", "bf16"}:
-        parser.error(f"--precisions: expected none and/or bf16, got {args.precisions!r}")
+    precisions = ([p.strip() for p in args.precisions.split(",") if p.strip()] if args.precisions
+                  else default_precisions())
+    if not precisions or set(precisions) - {"none", "bf16"} or len(set(precisions)) < len(precisions):
+        parser.error(f"--precisions: expected none and/or bf16, each once, got {args.precisions!r}")
     if default_variant().split("+")[0] not in precisions:
         parser.error(f"--precisions: leaves out {default_variant()}, what the planner runs on this CPU")
     samples, horizon, iterations = 200, 15, 3

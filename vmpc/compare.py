@@ -127,6 +127,7 @@ def bootstrap_ratio(num: np.ndarray, den: np.ndarray, samples: int = BOOTSTRAP_S
     draws = np.random.default_rng(0).integers(0, len(num), size=(samples, len(num)))
     with np.errstate(divide="ignore", invalid="ignore"):
         ratios = num[draws].sum(1) / den[draws].sum(1)
+    ratios[~np.isfinite(ratios)] = np.nan  # a resample whose reference improved by nothing in sum
     low, high = np.percentile(ratios, [2.5, 97.5])  # NaN if a value is: no interval beside a NaN share
     return [float(low), float(high)]
 
@@ -236,7 +237,7 @@ def compare_markdown(result: dict) -> str:
 
 def _share_cell(share: dict) -> str:
     low, high = share["ci95"]
-    interval = f" [{100 * low:.1f}, {100 * high:.1f}]" if np.isfinite(low) else ""
+    interval = f" [{100 * low:.1f}, {100 * high:.1f}]" if np.isfinite(low) and np.isfinite(high) else ""
     members = share.get("members")
     seeds = f"; members {', '.join(f'{100 * v:.1f}' for v in members)}" if members else ""
     return f"{100 * share['value']:.1f} %{interval} ({share['tasks']}{seeds})"
@@ -249,8 +250,8 @@ def main_compare(args) -> int:
     groups = parse_groups(args.group, methods)
     for flag, name in (("--reference", args.reference), ("--baseline", args.baseline), ("--against", args.against)):
         if name is not None and name not in methods and name not in groups:  # named: it must be there
-            raise VmpcError(f"{flag}: no method or group '{name}' in {', '.join(map(str, folders))} "
-                            f"(methods: {', '.join(methods)})")
+            known = f"methods: {', '.join(methods)}" + (f"; groups: {', '.join(groups)}" if groups else "")
+            raise VmpcError(f"{flag}: no method or group '{name}' in {', '.join(map(str, folders))} ({known})")
     result = compare(suite, methods, args.reference or DEFAULT_REFERENCE, args.baseline or DEFAULT_BASELINE,
                      groups, args.against)
     table = compare_markdown(result)

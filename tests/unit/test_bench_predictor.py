@@ -36,6 +36,9 @@ def test_an_unknown_precision_is_a_usage_error(load_benchmark, capsys):
     with pytest.raises(SystemExit) as info:
         bench.main(["--precisions", "fp16"])
     assert info.value.code == 2 and "--precisions: expected none and/or bf16" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as info:  # each once: a repeat would time it twice
+        bench.main(["--precisions", "none,none"])
+    assert info.value.code == 2 and "each once" in capsys.readouterr().err
     bench.default_variant = lambda: "none+compile"  # before anything is timed: leaving out what the planner runs
     with pytest.raises(SystemExit) as info:
         bench.main(["--precisions", "bf16"])

@@ -69,6 +69,18 @@ def test_a_share_that_is_the_same_on_every_task_has_no_spread(tmp_path, capsys):
     assert 0.0 <= low < 20 / 28 < high <= 10 / 6 and high - low > 0.5
 
 
+def test_resamples_whose_reference_improved_by_nothing_give_no_interval():
+    """A resample whose reference improvements sum to zero has no ratio: no interval, rather than an
+    infinite end."""
+    import numpy as np
+
+    from vmpc.compare import _share_cell, bootstrap_ratio
+
+    low, high = bootstrap_ratio(np.array([1.0, 1.0]), np.array([1.0, -1.0]))
+    assert np.isnan(low) and np.isnan(high)
+    assert _share_cell({"value": 0.5, "tasks": 2, "ci95": [0.2, float("inf")]}) == "50.0 % (2)"
+
+
 def test_seeds_pool_into_a_group_and_rows_pair_against_one(tmp_path, capsys):
     write_method(tmp_path / "o", "oracle-expdist", [0.0, 0.0, 0.0])      # improvements 10, 10, 10
     write_method(tmp_path / "s0", "sna", [4.0, 6.0, 8.0])
@@ -129,8 +141,10 @@ def test_folders_that_do_not_fit_together_give_one_line_naming_the_place(tmp_pat
         argv += ["--group", "both=sna,dna"]
         expected = "--group both=sna,dna: its methods share no task"
     else:
-        argv += ["--against", "dna"]
+        argv += ["--group", "pooled=sna", "--against", "dna"]
         expected = "--against: no method or group 'dna' in"
     code, out, err = run(capsys, *argv)
     assert code == 2 and out == ""
     assert err.startswith(f"vmpc: error: {expected}") and "\n" not in err, err
+    if case == "against":  # the names it could have been
+        assert err.rstrip().endswith("(methods: sna; groups: pooled)"), err

@@ -99,20 +99,26 @@ def test_closing_a_pool_finishes_its_running_task_or_after_an_interruption_ends_
 
 _INTERRUPTED_POOL = """
 import multiprocessing, os, sys, time
+from pathlib import Path
 from vmpc.workers import close_pool, process_pool, start_worker
 
 
-def busy(_):
+def busy(i):
     from tqdm import tqdm
 
-    for _ in tqdm(range(100), disable=True):  # as a worker's episode does, its bar off
+    for step in tqdm(range(600), disable=True):  # as a worker's episode does, its bar off
+        if step == 0:
+            (Path(sys.argv[1]) / f"started-{i}").touch()
         time.sleep(0.1)
 
 
 if __name__ == "__main__":
     pool = process_pool(multiprocessing.get_context("spawn"), 2, start_worker, (os.getpid(),))
     futures = [pool.submit(busy, i) for i in range(2)]
-    time.sleep(float(sys.argv[1]))  # both workers mid-task
+    deadline = time.monotonic() + 100
+    while len(list(Path(sys.argv[1]).glob("started-*"))) < 2:  # both workers mid-task, their bars made
+        assert time.monotonic() < deadline, "the workers never started"
+        time.sleep(0.05)
     close_pool(pool, interrupted=True)  # as after Ctrl-C or SIGTERM
 """
 
@@ -125,6 +131,7 @@ def test_an_interrupted_pool_leaves_no_semaphores(tmp_path):
 
     script = tmp_path / "interrupted.py"
     script.write_text(_INTERRUPTED_POOL)
-    done = subprocess.run([sys.executable, str(script), "4"], capture_output=True, text=True, timeout=120)
+    done = subprocess.run([sys.executable, str(script), str(tmp_path)], capture_output=True, text=True, timeout=150)
     assert done.returncode == 0, done.stderr[-2000:]
+    assert len(list(tmp_path.glob("started-*"))) == 2
     assert "leaked semaphore" not in done.stderr, done.stderr[-2000:]
