@@ -132,28 +132,33 @@ def bootstrap_ratio(num: np.ndarray, den: np.ndarray, samples: int = BOOTSTRAP_S
     return [float(low), float(high)]
 
 
-def _share(mine: dict, theirs: dict) -> dict:
+def _on_common_tasks(mine: dict, theirs: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Two {task: value} maps as paired arrays over the tasks both have, in task order."""
     common = sorted(set(mine) & set(theirs))
-    num, den = np.array([mine[i] for i in common]), np.array([theirs[i] for i in common])
-    value = num.sum() / den.sum() if common and den.sum() else float("nan")
-    return {"value": float(value), "tasks": len(common), "ci95": bootstrap_ratio(num, den)}
+    return (np.array([mine[i] for i in common], dtype=np.float64),
+            np.array([theirs[i] for i in common], dtype=np.float64))
+
+
+def _share(mine: dict, theirs: dict) -> dict:
+    num, den = _on_common_tasks(mine, theirs)
+    value = num.sum() / den.sum() if len(num) and den.sum() else float("nan")
+    return {"value": float(value), "tasks": len(num), "ci95": bootstrap_ratio(num, den)}
 
 
 def _ratio(mine: dict, theirs: dict) -> dict:
-    common = sorted(set(mine) & set(theirs))
-    if not common:
+    a, b = _on_common_tasks(mine, theirs)
+    if not len(a):
         return {"value": float("nan"), "tasks": 0}
-    a, b = np.mean([mine[i] for i in common]), np.mean([theirs[i] for i in common])
-    return {"value": float(a / b) if b else float("nan"), "tasks": len(common)}
+    return {"value": float(a.mean() / b.mean()) if b.mean() else float("nan"), "tasks": len(a)}
 
 
 def _paired(mine: dict, theirs: dict) -> dict:
     """Per-task final distance minus the other's: mean, its standard error, and tasks ended closer."""
-    common = sorted(set(mine) & set(theirs))
-    d = np.array([mine[i] - theirs[i] for i in common])
-    return {"mean": float(d.mean()) if common else float("nan"),
+    a, b = _on_common_tasks(mine, theirs)
+    d = a - b
+    return {"mean": float(d.mean()) if len(d) else float("nan"),
             "se": float(d.std(ddof=1) / np.sqrt(len(d))) if len(d) > 1 else float("nan"),
-            "closer": int((d < 0).sum()), "tasks": len(common)}
+            "closer": int((d < 0).sum()), "tasks": len(d)}
 
 
 def _in_task_order(methods: dict, groups: dict | None = None) -> dict:
