@@ -110,8 +110,9 @@ class MethodRunner:
         from vmpc.mpc import TaskConfig, resolve_task, run_episode
 
         task = resolve_task(TaskConfig(suite=suite, index=index), self)  # it only asks for .tasks(suite)
+        planner_seed = self.recipe.seed + index
         try:
-            episode = run_episode(self.env, task, self.mpc, seed=self.recipe.seed + index, progress=False,
+            episode = run_episode(self.env, task, self.mpc, seed=planner_seed, progress=False,
                                   simulator_frames=media_dir is not None, **self.parts)
         except ConfigError as exc:  # components that disagree: name the method's recipe file
             raise RecipeError(f"{self.recipe.path}: {exc}") from None
@@ -122,10 +123,10 @@ class MethodRunner:
             save_episode(episode, media_dir)
             report.build_run_report(media_dir)
         return {"task": task.name, "index": index, "scene_seed": int(task.seed),
-                "planner_seed": self.recipe.seed + index, "policy": self.mpc.policy,
+                "planner_seed": planner_seed, "policy": self.mpc.policy,
                 "metrics": episode.metrics, "timing": timing_summary(episode.timing)["total"],
                 "steps": len(episode.timing),
-                "replay": replay_command(self.recipe_path, self.overrides, suite, index, self.recipe.seed + index)}
+                "replay": replay_command(self.recipe_path, self.overrides, suite, index, planner_seed)}
 
 
 def replay_command(recipe_path: str, overrides: list[str], suite: str, index: int, planner_seed: int) -> str:
