@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from vmpc.episode import SUCCESS_PX_AT_64, succeeded
 from vmpc.files import write_json_atomic
 
 METRICS = ("final_distance_px", "improvement_px", "stationary_improvement_px")
@@ -19,11 +20,29 @@ def _gap(record: dict) -> float | None:
     return None if not gap else gap["mean_final_pixel_gap_px"]
 
 
+def wilson_interval(successes: int, trials: int) -> list[float]:
+    """The Wilson score 95 % interval of a success rate ([nan, nan] without trials)."""
+    if trials == 0:
+        return [float("nan"), float("nan")]
+    from scipy.stats import binomtest  # scipy is slow to import; only summaries need it
+
+    ci = binomtest(successes, trials).proportion_ci(confidence_level=0.95, method="wilson")
+    return [float(ci.low), float(ci.high)]
+
+
+def success_summary(recs: list) -> dict:
+    """How many of the episodes succeeded (vmpc.episode.succeeded), the rate and its Wilson 95 % interval."""
+    wins = sum(succeeded(r["metrics"]) for r in recs)
+    thresholds = sorted({r["metrics"].get("success_px", SUCCESS_PX_AT_64) for r in recs})
+    return {"successes": int(wins), "episodes": len(recs), "rate": wins / len(recs) if recs else float("nan"),
+            "ci95": wilson_interval(int(wins), len(recs)), "threshold_px": thresholds}
+
+
 def summarize(suite: str, records: dict) -> dict:
     """results.json (docs/interfaces.md) from {method: [episode record, ...]}; std is the population std."""
     methods = {}
     for method, recs in records.items():
-        entry = {}
+        entry = {"success": success_summary(recs)}
         for key in METRICS:
             values = [r["metrics"][key] for r in recs if key in r["metrics"]]
             if values:
@@ -43,29 +62,42 @@ def _seconds_per_step(recs: list) -> float:
 
 def results_markdown(results: dict, records: dict) -> str:
     stationary = any("stationary_improvement_px" in m for m in results["methods"].values())
-    header = ["method", "final distance (px)", "improvement (px)"]
+    header = ["method", "success [95 %]", "final distance (px)", "improvement (px)"]
     header += ["stationary improvement (px)"] if stationary else []
     gap = any(GAP in m for m in results["methods"].values())
     header += ["plan gap (px)"] if gap else []
     header += ["episodes", "s / step"]
     lines = [f"# {results['suite']}", "",
              "Mean ± std (population) over the suite's tasks; distances are true (simulator) positions of the "
-             "designated pixels in the 64×64 image. Stationary improvement: minus how far a pixel that had to "
-             "stay put was pushed." + (" Plan gap: how far each chosen plan's predicted final designated pixel "
-                                       "was from where the simulator puts it for the same actions (the "
-                                       "exploitation gap; mean over plans, then episodes)." if gap else ""), "",
+             "designated pixels in the image. Success: the pixels that had to move ended within the task's "
+             "threshold of their goals (4 px at 64×64 unless the task sets one) and those that had to stay "
+             "put moved no further, with the Wilson 95 % interval. Stationary improvement: minus how far a "
+             "pixel that had to stay put was pushed."
+             + (" Plan gap: how far each chosen plan's predicted final designated pixel was from where the "
+                "simulator puts it for the same actions (the exploitation gap; mean over plans, then episodes)."
+                if gap else ""), "",
              "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
 
     def cell(entry, key):
         return f"{entry[key]['mean']:.2f} ± {entry[key]['std']:.2f}" if key in entry else "–"
 
     for method, entry in results["methods"].items():
-        row = [method, cell(entry, "final_distance_px"), cell(entry, "improvement_px")]
+        row = [method, success_cell(entry["success"]), cell(entry, "final_distance_px"),
+               cell(entry, "improvement_px")]
         row += [cell(entry, "stationary_improvement_px")] if stationary else []
         row += [cell(entry, GAP)] if gap else []
         row += [str(entry["episodes"]), f"{_seconds_per_step(records[method]):.2f}"]
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines) + "\n"
+
+
+def success_cell(success: dict) -> str:
+    """'55 % [34, 74] (11/20)': the rate, its interval and the count."""
+    low, high = success["ci95"]
+    if not success["episodes"]:
+        return "–"
+    return (f"{100 * success['rate']:.0f} % [{100 * low:.0f}, {100 * high:.0f}] "
+            f"({success['successes']}/{success['episodes']})")
 
 
 def results_plot(results: dict, records: dict, path: Path) -> None:

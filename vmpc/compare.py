@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vmpc.bench_results import results_plot, summarize
+from vmpc.bench_results import results_plot, success_cell, summarize
 from vmpc.errors import VmpcError
 from vmpc.files import write_json_atomic
 
@@ -203,14 +203,17 @@ def compare_markdown(result: dict) -> str:
     ref, base = result["reference"], result["baseline"]
     has_share = any("share" in e for e in result["methods"].values())
     has_ratio = any("final_ratio" in e for e in result["methods"].values())
-    header = ["method", "tasks", "final distance (px)", "improvement (px)", "plan gap (px)"]
+    header = ["method", "tasks", "success [95 %]", "final distance (px)", "improvement (px)", "plan gap (px)"]
     header += [f"share of {ref}'s improvement"] if has_share else []
     header += [f"final × {base}'s"] if has_ratio else []
     against = result.get("against")
     has_paired = any("paired" in e for e in result["methods"].values())
     header += [f"final − {against}'s (px)"] if has_paired else []
     note = ("Mean ± std (population) over each method's tasks (a group: over its members' episodes on the tasks "
-            "they all ran, pooled).")
+            "they all ran, pooled). Success: episodes that ended within the task's threshold (4 px at 64×64 "
+            "unless the task sets one), with the Wilson 95 % interval over those episodes (a group's pools "
+            "its members' episodes, which have their tasks in common, so its interval is narrower than the tasks "
+            "warrant).")
     if has_share:
         note += (f" Share: the method's mean improvement over {ref}'s, on the tasks both ran (how many in "
                  "round brackets), with its 95 % interval from a bootstrap over those tasks [square brackets].")
@@ -226,7 +229,8 @@ def compare_markdown(result: dict) -> str:
         return f"{entry[key]['mean']:.2f} ± {entry[key]['std']:.2f}" if key in entry else "–"
 
     for method, e in result["methods"].items():
-        row = [method, str(len(e["tasks"])), cell(e, "final_distance_px"), cell(e, "improvement_px"),
+        row = [method, str(len(e["tasks"])), success_cell(e["success"]), cell(e, "final_distance_px"),
+               cell(e, "improvement_px"),
                cell(e, "final_pixel_gap_px")]
         if has_share:
             row.append(_share_cell(e["share"]) if "share" in e else "–")

@@ -45,11 +45,31 @@ class Episode:
     observed: list = field(default_factory=list)  # per real frame: what run_episode's `observe` returned
 
 
-def episode_metrics(designated, goals, final_pixels) -> dict:
+SUCCESS_PX_AT_64 = 4.0  # default success threshold: 4 px of a 64 x 64 image, about 3 cm on the table
+
+
+def success_threshold(task: Task, image_hw) -> float:
+    """The task's own success threshold (px), or the default scaled with the image's height."""
+    return float(task.success_px) if task.success_px is not None else SUCCESS_PX_AT_64 * image_hw[0] / 64
+
+
+def succeeded(metrics: dict, success_px: float | None = None) -> bool:
+    """Whether an episode's metrics count as a success: its recorded `success`, or for a record made before
+    runs recorded it, the rule applied to its distances at `success_px` (default: the 64 x 64 one)."""
+    if "success" in metrics:
+        return bool(metrics["success"])
+    threshold = SUCCESS_PX_AT_64 if success_px is None else success_px
+    return (metrics.get("final_distance_px", 0.0) <= threshold
+            and -metrics.get("stationary_improvement_px", 0.0) <= threshold)
+
+
+def episode_metrics(designated, goals, final_pixels, success_px: float | None = None) -> dict:
     """metrics.json's metrics (docs/interfaces.md) from start, goal and true final pixels, all (P, 2) (row, col).
 
     Distances of the pixels that must move are averaged into initial/final/improvement_px; pixels whose goal
-    is their start (stationary) into stationary_improvement_px (= minus how far they were pushed away)."""
+    is their start (stationary) into stationary_improvement_px (= minus how far they were pushed away). With
+    `success_px`: `success` (the moving pixels' mean final distance and every stationary pixel's displacement
+    at most success_px) and the threshold itself."""
     designated, goals, final_pixels = (np.asarray(a, dtype=np.float64) for a in (designated, goals,
                                                                                     final_pixels))
     stationary = stationary_pixels(designated, goals)  # (P,)
@@ -68,6 +88,10 @@ def episode_metrics(designated, goals, final_pixels) -> dict:
                        improvement_px=float(improvement[moving].mean()))
     if stationary.any():
         metrics["stationary_improvement_px"] = float(improvement[stationary].mean())
+    if success_px is not None:
+        metrics["success_px"] = float(success_px)
+        metrics["success"] = bool((not moving.any() or final[moving].mean() <= success_px)
+                                  and (final[stationary] <= success_px).all())
     metrics["pixels"] = pixels
     return metrics
 

@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 from vmpc.episode import PlanRecord
-from vmpc.interfaces import Task
+from vmpc.interfaces import Task, plan_cost
 from vmpc.pixel_maps import expected_positions, point_maps
 
 
@@ -112,9 +112,12 @@ class GapRecorder:
             true_px = true_px[1:]  # (T, P, 2)
         else:
             true_px = self.track.rollout_pixels(plan.actions)[1:]
-        maps = point_maps(torch.from_numpy(true_px), self.size_hw).to(self.goals.device)  # (T, P, H, W)
+        device = self.goals.device
+        maps = point_maps(torch.from_numpy(true_px), self.size_hw).to(device)  # (T, P, H, W)
         with torch.inference_mode():
-            true_cost = float(self.cost(maps[None], self.goals)[0])
+            actions = torch.as_tensor(plan.actions, dtype=torch.float32, device=device)[None]
+            state = torch.as_tensor(self.track.states[-1], dtype=torch.float32, device=device)
+            true_cost = float(plan_cost(self.cost, maps[None], self.goals, actions, state)[0])
         predicted_px = expected_positions(torch.from_numpy(plan.pixel_dists)).double().numpy()  # (T, P, 2)
         plan.true_pixels = true_px
         plan.true_cost = true_cost

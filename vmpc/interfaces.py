@@ -76,9 +76,25 @@ class PlanningCost:  # kind "cost"
     name: ClassVar[str] = ""
     Config: ClassVar[type[ComponentConfig]] = ComponentConfig
 
+    # Optional: a cost that reads the plan itself as well as its predicted maps. The MPC loop calls
+    # `attach(env, task)` after each reset, and every call gets the keywords actions (B, T, A), the executed
+    # candidates, and state (S,), the end-effector state they start from (`plan_cost` below).
+    reads_plan: ClassVar[bool] = False
+
+    def attach(self, env, task) -> None:
+        """Give a `reads_plan` cost the env (just reset to `task`'s scene), e.g. to read its camera."""
+
     def __call__(self, pixel_dists, goals, weights=None) -> Tensor:  # (B,)
         # pixel_dists (B, T, P, H, W); goals (P, 2) float (row, col); weights (P,), default ones.
         raise NotImplementedError
+
+
+def plan_cost(cost: PlanningCost, pixel_dists, goals, actions, state) -> Tensor:  # (B,)
+    """The cost of B candidate plans: the plan's actions (B, T, A) and start state (S,) go only to a cost
+    that reads them (`reads_plan`)."""
+    if getattr(cost, "reads_plan", False):
+        return cost(pixel_dists, goals, actions=actions, state=state)
+    return cost(pixel_dists, goals)
 
 
 class ActionSampler:  # kind "sampler"
@@ -140,6 +156,9 @@ class Task(NamedTuple):  # one benchmark configuration
     designated: np.ndarray  # (P, 2) start pixels (row, col)
     goals: np.ndarray  # (P, 2) goal pixels; a stationary pixel's goal is its start
     objects: list  # the object each designated pixel sits on (for true final positions)
+    # an episode succeeds when the pixels that must move end (on average) at most this far from their goals
+    # and each pixel that must stay put moved at most this far; None: vmpc.episode's default for the image size
+    success_px: float | None = None
 
     @property
     def stationary(self) -> np.ndarray:  # (P,) bool

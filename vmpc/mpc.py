@@ -41,11 +41,12 @@ from vmpc.episode import (  # noqa: F401  (the episode record's names are public
     PlanRecord,
     episode_metrics,
     save_episode,
+    success_threshold,
     timing_summary,
 )
 from vmpc.errors import ConfigError
 from vmpc.ground_truth import EpisodeTrack, GapRecorder
-from vmpc.interfaces import ComponentConfig, Task, images_option
+from vmpc.interfaces import ComponentConfig, Task, images_option, plan_cost
 from vmpc.pixel_maps import expected_positions, one_hot_pixels, point_maps  # noqa: F401  (public here too)
 from vmpc.validation import (  # noqa: F401  (check_recipe, check_task_names, suite_size: public names here too)
     check_index,
@@ -102,6 +103,9 @@ class TaskConfig(ComponentConfig):
     goals: list[Pixel] | None = Field(None, description="goal pixels; a pixel that must stay put has its start")
     objects: list[str] | None = Field(None, description="the object each designated pixel sits on")
     name: str | None = Field(None, description="a name for an explicit task")
+    success_px: float | None = Field(None, gt=0, allow_inf_nan=False,
+                                     description="final distance (px) that counts as success (default 4 px at "
+                                                 "64 x 64, scaled with the image; a suite's tasks carry their own)")
 
     @field_validator("goals", "objects")
     @classmethod
@@ -137,11 +141,13 @@ def resolve_task(config: TaskConfig, env) -> Task:
     if config.suite is None:
         return Task(name=config.name or f"seed{config.seed}", seed=int(config.seed),
                     designated=np.asarray(config.designated, dtype=np.float64),
-                    goals=np.asarray(config.goals, dtype=np.float64), objects=list(config.objects))
+                    goals=np.asarray(config.goals, dtype=np.float64), objects=list(config.objects),
+                    success_px=config.success_px)
     tasks = env.tasks(config.suite)
     index = config.index or 0
     check_index(config.suite, index, len(tasks))
-    return tasks[index]
+    task = tasks[index]
+    return task if config.success_px is None else task._replace(success_px=config.success_px)
 
 
 def _gap_enabled(env, mpc: MpcConfig) -> bool:
@@ -209,16 +215,23 @@ def _plan(predictor, cost, optimizer, sampler, mpc, context, p0, goals, generato
         return predictor(images.expand(n, *images.shape), states.expand(n, *states.shape), full,
                          p0.expand(n, *p0.shape), **kwargs)
 
+    state = states[-1]  # (S,) where every candidate starts from
+
+    def score(prediction, actions):  # (n,) costs of predicted candidates
+        actions = torch.as_tensor(actions, dtype=torch.float32, device=device)
+        return plan_cost(cost, prediction.pixel_dists, goals, actions, state)
+
     def objective(actions):  # (n, T, A) -> (n,)
-        prediction = clock.timed("predictor_s", predict, feasible(actions), False)
-        return clock.timed("cost_s", cost, prediction.pixel_dists, goals).cpu()
+        actions = feasible(actions)
+        prediction = clock.timed("predictor_s", predict, actions, False)
+        return clock.timed("cost_s", score, prediction, actions).cpu()
 
     with torch.inference_mode():
         best = torch.as_tensor(optimizer.optimize(objective, sampler, mpc.horizon, generator),
                                dtype=torch.float32).cpu()  # (T, A)
         best = torch.as_tensor(feasible(best[None]), dtype=torch.float32)[0]  # what will really be executed
         chosen = clock.timed("predictor_s", predict, best[None])
-        chosen_cost = float(clock.timed("cost_s", cost, chosen.pixel_dists, goals)[0])
+        chosen_cost = float(clock.timed("cost_s", score, chosen, best[None])[0])
     return PlanRecord(step=0, actions=best.numpy(), p0=p0.cpu().numpy(), images=_to_uint8_frames(chosen.images[0]),
                       pixel_dists=chosen.pixel_dists[0].float().cpu().numpy(), cost=chosen_cost)
 
@@ -268,6 +281,8 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
         getattr(optimizer, "reset", lambda: None)()  # nothing carries over from another episode
         if getattr(predictor, "needs_env", False):
             predictor.attach(env, task)
+        if getattr(cost, "reads_plan", False):
+            cost.attach(env, task)
     track = EpisodeTrack(env, task, obs, observe)
     for _ in range(context_frames - 1):
         if mpc.context == "zero-actions":
@@ -307,7 +322,9 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
             if len(own) < len(starts):  # the record keeps the designated pixels' own maps and their cost
                 plan.pixel_dists, plan.p0 = patch_maps[:, own], plan.p0[own]
                 with torch.inference_mode():
-                    plan.cost = float(cost(torch.from_numpy(plan.pixel_dists)[None].to(device), goals[own])[0])
+                    plan.cost = float(plan_cost(cost, torch.from_numpy(plan.pixel_dists)[None].to(device),
+                                                goals[own], torch.from_numpy(plan.actions)[None].to(device),
+                                                torch.as_tensor(track.states[-1], device=device))[0])
         elif mpc.policy == "expert":
             plan = PlanRecord(step=0, actions=np.asarray(env.expert_action(task), dtype=np.float32)[None])
         else:
@@ -345,7 +362,8 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
                       actions=np.stack(track.actions), first_step=first_step,
                       objects={k: np.stack(v) for k, v in track.objects.items()}, true_pixels=true_pixels,
                       plans=plans, timing=timing, policy=mpc.policy, observed=track.observed)
-    episode.metrics = episode_metrics(task.designated, task.goals, true_pixels[-1])
+    episode.metrics = episode_metrics(task.designated, task.goals, true_pixels[-1],
+                                      success_threshold(task, size_hw))
     if gap is not None:
         episode.metrics["exploitation"] = gap.summary()
     if tracker is not None:  # how often the camera's match replaced the model's carried map

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from vmpc.errors import CheckpointError, ConfigError, RecipeError
-from vmpc.interfaces import Task
+from vmpc.interfaces import Task, offers
 
 if TYPE_CHECKING:
     from vmpc.mpc import MpcConfig, TaskConfig
@@ -130,6 +130,11 @@ def validate(env, task: Task | None, mpc: MpcConfig, predictor=None, sampler=Non
     env_lifts, sampler_lifts = attr_of(env, "lift_values"), attr_of(sampler, "lift_values")
     if env_lifts is not None and sampler_lifts is not None and int(sampler_lifts) > int(env_lifts):
         raise ConfigError("sampler.lift_values", f"is {sampler_lifts} but the env has only {env_lifts} lift values")
+    if mpc.policy == "plan" and env is not None and attr_of(cost, "reads_plan") \
+            and not offers(env, "project"):
+        raise ConfigError("cost", f"'{attr_of(cost, 'name')}' reads the plan in the camera's image, which needs an "
+                                  f"env that projects world points (Env.project); env "
+                                  f"'{attr_of(env, 'name') or type(env).__name__}' does not")
     saves_state = bool(attr_of(env, "can_save_state"))
     if env is not None and not saves_state:
         if mpc.policy == "plan" and attr_of(predictor, "needs_env"):

@@ -18,9 +18,17 @@ from torch import Tensor
 from vmpc.interfaces import ActionSampler, ComponentConfig, Objective, Optimizer, capability
 
 
-def _sync(device: torch.device) -> None:
+def sync(device: torch.device) -> None:
     if device.type == "cuda":  # CUDA work is asynchronous: make the phase timings honest
         torch.cuda.synchronize(device)
+
+
+def elites_within(elites: int, info: ValidationInfo) -> int:
+    """An `elites` option's check: no more elites than the (first) population of `samples`."""
+    samples = info.data.get("samples")
+    if samples is not None and elites > samples:
+        raise ValueError(f"must be <= samples (got {elites})")
+    return elites
 
 
 def weighted_covariance(x: Tensor, weights: Tensor, mean: Tensor, jitter: float) -> Tensor:  # (D, D)
@@ -31,7 +39,30 @@ def weighted_covariance(x: Tensor, weights: Tensor, mean: Tensor, jitter: float)
     return cov + jitter * torch.eye(x.shape[1], dtype=x.dtype, device=x.device)
 
 
-class SamplingOptimizer(Optimizer):
+class CarriesPlans(Optimizer):
+    """What the sampling optimizers share: `last_info`, and the plan an optimize leaves (`_last`) that advance
+    turns into what the next optimize starts from (`_warm`, through `carry`) when warm-starting."""
+
+    def __init__(self, config):
+        self.config = config
+        self.last_info: dict = {}
+        self._last = None
+        self._warm = None
+
+    def reset(self) -> None:
+        self._last = self._warm = None
+
+    def advance(self, executed: int) -> None:
+        self._warm = None
+        if self.config.warm_start and self._last is not None:
+            self._warm = self.carry(self._last, executed)
+        self._last = None
+
+    def carry(self, last, executed: int):  # -> the next optimize's start, or None (it cannot be carried)
+        raise NotImplementedError
+
+
+class SamplingOptimizer(CarriesPlans):
     class Config(ComponentConfig):
         iterations: int = Field(3, ge=1, description="sample-evaluate-refit rounds per planning step")
         samples: int = Field(200, ge=2, description="action sequences evaluated per iteration")
@@ -44,24 +75,12 @@ class SamplingOptimizer(Optimizer):
         select: Literal["best", "mean"] = Field("best", description="return the best evaluated sample seen "
                                                                     "or the last refit's mean")
 
-    def __init__(self, config):
-        self.config = config
-        self.last_info: dict = {}
-        # The last returned plan: (raw (D,), sampler, horizon, actions of its first step executed before it
-        # was returned: > 0 only when it is a carried plan that won again), and the carried plan the next
-        # optimize starts from: (raw (D,), that count) as the sampler's shift returns it, or None.
-        self._last = None
-        self._warm = None
-
-    def reset(self) -> None:
-        self._last = self._warm = None
-
-    def advance(self, executed: int) -> None:
-        self._warm = None
-        if self.config.warm_start and self._last is not None:
-            raw, sampler, horizon, before = self._last
-            self._warm = capability(sampler, "shift", raw, before + executed, horizon)  # None: it cannot shift
-        self._last = None
+    # The last returned plan (`_last`): (raw (D,), sampler, horizon, actions of its first step executed before
+    # it was returned: > 0 only when it is a carried plan that won again); what the next optimize starts from
+    # (`_warm`): (raw (D,), that count) as the sampler's shift returns it, or None.
+    def carry(self, last, executed: int):
+        raw, sampler, horizon, before = last
+        return capability(sampler, "shift", raw, before + executed, horizon)  # None: it cannot shift
 
     def carried(self, best_raw: Tensor, mean: Tensor) -> Tensor:  # the raw vector of what `result` returns
         return best_raw if self.config.select == "best" else mean
@@ -97,7 +116,7 @@ class SamplingOptimizer(Optimizer):
             if iteration == 0 and warm is not None:
                 raw[0] = mean.reshape(raw.shape[1:])  # the carried plan itself competes too
             actions = sampler.to_actions(raw)  # (n, T, A)
-            _sync(device)
+            sync(device)
             t1 = time.perf_counter()
             costs = objective(actions).reshape(-1).to(device=device, dtype=torch.float32)  # (n,)
             if costs.numel() != n:
@@ -110,7 +129,7 @@ class SamplingOptimizer(Optimizer):
             if best_actions is None or iteration_best < best_cost:
                 best_cost, best_actions, best_raw = iteration_best, actions[i_best].clone(), raw[i_best].clone()
             mean, cov = self.update(raw.reshape(n, -1), costs, mean, cov, initial_cov)
-            _sync(device)
+            sync(device)
             t3 = time.perf_counter()
             info["best_cost"].append(iteration_best)
             info["mean_cost"].append(float(costs.mean()))
@@ -140,13 +159,7 @@ class CEM(SamplingOptimizer):
     class Config(SamplingOptimizer.Config):
         elites: int = Field(10, ge=2, description="lowest-cost samples the Gaussian is refitted to")
 
-        @field_validator("elites")
-        @classmethod
-        def _elites_fit(cls, elites: int, info: ValidationInfo) -> int:
-            samples = info.data.get("samples")
-            if samples is not None and elites > samples:
-                raise ValueError(f"must be <= samples (got {elites})")
-            return elites
+        _elites_fit = field_validator("elites")(classmethod(lambda cls, elites, info: elites_within(elites, info)))
 
     def update(self, raw, costs, mean, cov, initial_cov):
         elite = raw[torch.topk(costs, self.config.elites, largest=False).indices]  # (K, D)

@@ -72,7 +72,8 @@ def test_bench_runs_every_method_on_every_task_and_resumes(tmp_path, fake_episod
     record = json.loads(bench.episode_path(out, "sna", 1).read_text())
     assert record["method"] == "sna" and record["task"] == "push-seen/01" and len(record["recipe_sha256"]) == 64
     table = (out / "results.md").read_text()
-    assert "| random | 9.00 ± 0.82 | 1.00 ± 0.82 | -1.00 ± 0.00 | 3 | 0.50 |" in table
+    assert "| random | 0 % [0, 56] (0/3) | 9.00 ± 0.82 | 1.00 ± 0.82 | -1.00 ± 0.00 | 3 | 0.50 |" in table
+    assert "| sna | 100 % [44, 100] (3/3) | 2.00 ± 0.00 |" in table  # 2 px away, the other pushed 1 px
     assert (out / "results.png").stat().st_size > 0 and (out / "recipe.yaml").is_file()
 
     # Resume: only the missing episode runs again.
@@ -126,9 +127,10 @@ def test_the_exploitation_gap_gets_its_own_column_for_the_methods_that_measured_
     assert results["methods"]["sna"][bench_results.GAP] == {"mean": 2.0, "std": 0.5}
     assert bench_results.GAP not in results["methods"]["random"]
     table = bench_results.results_markdown(results, records)
-    assert "| method | final distance (px) | improvement (px) | plan gap (px) | episodes | s / step |" in table
-    assert "| sna | 3.00 ± 1.00 | 7.00 ± 1.00 | 2.00 ± 0.50 | 2 | 0.50 |" in table
-    assert "| random | 8.50 ± 0.50 | 1.50 ± 0.50 | – | 2 | 0.50 |" in table
+    assert ("| method | success [95 %] | final distance (px) | improvement (px) | plan gap (px) | episodes | "
+            "s / step |") in table
+    assert "| sna | 100 % [34, 100] (2/2) | 3.00 ± 1.00 | 7.00 ± 1.00 | 2.00 ± 0.50 | 2 | 0.50 |" in table
+    assert "| random | 0 % [0, 66] (0/2) | 8.50 ± 0.50 | 1.50 ± 0.50 | – | 2 | 0.50 |" in table
     only_random = {"random": records["random"]}
     summary = bench_results.summarize("push-seen", only_random)
     assert "plan gap" not in bench_results.results_markdown(summary, only_random)
@@ -157,3 +159,32 @@ def test_replay_command_loads_the_episodes_recipe(monkeypatch):
     task = recipe.config("task")
     assert (task.suite, task.index) == ("push-unseen", 12)
     assert task.name is None  # the bench runs the suite's task: the recipe's own task keys are replaced
+
+
+def test_success_rate_has_a_wilson_interval():
+    # 11 of 20: the Wilson score interval is 0.342-0.742 (centre (11 + 1.96²/2) / (20 + 1.96²) = 0.542)
+    low, high = bench_results.wilson_interval(11, 20)
+    assert (round(low, 3), round(high, 3)) == (0.342, 0.742)
+    assert bench_results.wilson_interval(0, 20)[0] == 0.0 and bench_results.wilson_interval(20, 20)[1] == 1.0
+    assert np.isnan(bench_results.wilson_interval(0, 0)).all()
+
+
+def test_an_episode_succeeds_within_its_threshold_and_without_moving_what_must_stay():
+    start, goal = [[0, 0], [30, 30]], [[0, 10], [30, 30]]  # pixel 1 must stay put
+    assert episode_metrics(start, goal, [[0, 6.5], [30, 30]], success_px=4.0)["success"] is True
+    assert episode_metrics(start, goal, [[0, 5.5], [30, 30]], success_px=4.0)["success"] is False
+    assert episode_metrics(start, goal, [[0, 10], [34.5, 30]], success_px=4.0)["success"] is False
+    assert episode_metrics(start, goal, [[0, 10], [30, 30]], success_px=4.0)["success_px"] == 4.0
+    assert "success" not in episode_metrics(start, goal, [[0, 10], [30, 30]])
+
+
+def test_bench_results_count_successes_also_in_records_made_before_runs_recorded_them():
+    old = {"metrics": {"final_distance_px": 3.0, "improvement_px": 7.0, "initial_distance_px": 10.0}}
+    far = {"metrics": {"final_distance_px": 5.0, "improvement_px": 5.0, "initial_distance_px": 10.0}}
+    new = {"metrics": episode_metrics([[0, 0]], [[0, 10]], [[0, 4]], success_px=8.0)}  # 6 px: its own 8 px rule
+    summary = bench_results.summarize("push-seen", {"m": [old, far, new]})["methods"]["m"]["success"]
+    assert (summary["successes"], summary["episodes"]) == (2, 3)
+    assert summary["rate"] == pytest.approx(2 / 3)
+    assert summary["threshold_px"] == [4.0, 8.0]
+    assert summary["ci95"] == pytest.approx(bench_results.wilson_interval(2, 3))
+    assert bench_results.success_cell(summary) == "67 % [21, 94] (2/3)"

@@ -43,7 +43,7 @@ def test_shares_and_ratios_are_taken_over_the_common_tasks(tmp_path, capsys):
     assert sna["final_distance_px"]["mean"] == pytest.approx(3.0) and sna["tasks"] == [0, 1, 2, 3]
     assert result["methods"]["random"]["share"]["value"] == pytest.approx(0.0)
     share = f"55.6 % [{100 * low:.1f}, {100 * high:.1f}] (2)"
-    assert f"| sna | 4 | 3.00 ± 2.00 | 7.00 ± 2.00 | – | {share} | 0.32 (4) |" in out
+    assert f"| sna | 4 | 50 % [15, 85] (2/4) | 3.00 ± 2.00 | 7.00 ± 2.00 | – | {share} | 0.32 (4) |" in out
     assert (tmp_path / "cmp" / "compare.md").read_text() in out
     assert (tmp_path / "cmp" / "compare.png").stat().st_size > 1000
 
@@ -54,7 +54,8 @@ def test_without_the_default_reference_there_is_no_share_column(tmp_path, capsys
     code, out, _ = run(capsys, tmp_path / "a", tmp_path / "b")
     assert code == 0 and "share" not in out and "random" not in out
     code, out, _ = run(capsys, tmp_path / "a", tmp_path / "b", "--reference", "expert")
-    assert code == 0 and "| sna | 1 | 5.00 ± 0.00 | 5.00 ± 0.00 | – | 62.5 % (1) |" in out  # no interval of one task
+    assert code == 0  # no share interval from one task
+    assert "| sna | 1 | 0 % [0, 79] (0/1) | 5.00 ± 0.00 | 5.00 ± 0.00 | – | 62.5 % (1) |" in out
 
 
 def test_a_share_that_is_the_same_on_every_task_has_no_spread(tmp_path, capsys):
