@@ -1,0 +1,24 @@
+# vmpc bench recipes/bench/push-seen.yaml --set bench.out=runs/bench/seen-icem-s200 --set 'bench.methods={sna-icem-s200: {recipe: recipes/sna_expdist.yaml, overrides: ["optimizer={type: icem}", seed=200]}, sna-icem-s300: {recipe: recipes/sna_expdist.yaml, overrides: ["optimizer={type: icem}", seed=300]}}'
+vmpc: 1
+name: bench-push-seen
+description: 'Table 1, seen objects: 20 single-object pushes, the arm starting behind
+  the object'
+bench:
+  suite: push-seen
+  methods:
+    sna-icem-s200:
+      recipe: recipes/sna_expdist.yaml
+      overrides:
+      - 'optimizer={type: icem}'
+      - seed=200
+    sna-icem-s300:
+      recipe: recipes/sna_expdist.yaml
+      overrides:
+      - 'optimizer={type: icem}'
+      - seed=300
+  episodes: null
+  workers: 2
+  executor: multiprocessing
+  overrides: []
+  out: /work/main/runs/bench/seen-icem-s200
+  media: false

@@ -1,0 +1,24 @@
+# vmpc bench recipes/bench/push-unseen.yaml --set bench.out=runs/bench/unseen-icem-s200 --set 'bench.methods={sna-icem-s200: {recipe: recipes/sna_expdist.yaml, overrides: ["optimizer={type: icem}", seed=200]}, sna-icem-s300: {recipe: recipes/sna_expdist.yaml, overrides: ["optimizer={type: icem}", seed=300]}}'
+vmpc: 1
+name: bench-push-unseen
+description: 'Table 1, unseen objects: 20 pushes of objects absent from the training
+  data, the arm starting behind the object'
+bench:
+  suite: push-unseen
+  methods:
+    sna-icem-s200:
+      recipe: recipes/sna_expdist.yaml
+      overrides:
+      - 'optimizer={type: icem}'
+      - seed=200
+    sna-icem-s300:
+      recipe: recipes/sna_expdist.yaml
+      overrides:
+      - 'optimizer={type: icem}'
+      - seed=300
+  episodes: null
+  workers: 2
+  executor: multiprocessing
+  overrides: []
+  out: /work/main/runs/bench/unseen-icem-s200
+  media: false
