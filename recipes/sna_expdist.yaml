@@ -8,8 +8,8 @@ extends: recipes/base/planner.yaml
 name: sna-expdist
 description: SNA + expected-distance cost (paper eq. 3), warm-started CEM over (dx, dy, lift)
 predictor: {type: sna, checkpoint: checkpoints/sna-push64.pt}
-# push-seen/03: 15.00 -> 0.93 px with this recipe (seed 0, `make run`); docs/results.md has all forty push tasks
-# the task is the base's (push-seen/03); or an explicit task (the seed fixes the scene; pixels are (row, col)
+# push-seen/12: 11.70 -> 0.60 px with this recipe (seed 0, `make run`); docs/results.md has all forty push tasks
+# the task is the base's (push-seen/12); or an explicit task (the seed fixes the scene; pixels are (row, col)
 # in the 64x64 reset image):
 # task:    {seed: 3, objects: [cube], designated: [[22, 29]], goals: [[22, 44]]}
 # (see a scene and where its objects are: vmpc scene RECIPE --seed 3 --objects cube)

@@ -9,7 +9,7 @@ extends: recipes/base/planner.yaml
 name: sna-general-expdist
 description: general SNA (paper eq. 1, masks over past frames) + expected-distance cost, warm-started CEM over (dx, dy, lift)
 predictor: {type: sna-general, checkpoint: checkpoints/sna-general-push64.pt}
-# the task is the base's (push-seen/03); or an explicit task (the seed fixes the scene; pixels are (row, col)
+# the task is the base's (push-seen/12); or an explicit task (the seed fixes the scene; pixels are (row, col)
 # in the 64x64 reset image):
 # task:    {seed: 3, objects: [cube], designated: [[22, 29]], goals: [[22, 44]]}
 # (see a scene and where its objects are: vmpc scene RECIPE --seed 3 --objects cube)

@@ -11,8 +11,11 @@ render), goals are projections of reachable table points. No hand labelling.
 - push-seen-anywhere / push-unseen-anywhere: the same without the arm condition (the arm starts anywhere clear
   of the object, up to 30 cm away): many first candidates never touch the object, so a planner must first
   find it.
-- stationary-seen / stationary-unseen: 4 each, push object A past object B, whose pixel must stay put.
-- lift-over: 4, objects A and B side by side form a wall between the end-effector and A's far side; A must
+- push-seen-far / push-unseen-far: 20 each, the paper's scale: the arm anywhere, the designated pixel 20-35 px
+  from its goal (a goal 12-30 cm from the object), so a plan must first reach the object, then carry a long
+  push; their bench recipes give the episode the steps the scripted pusher needs (docs/envs.md).
+- stationary-seen / stationary-unseen: 8 each, push object A past object B, whose pixel must stay put.
+- lift-over: 8, objects A and B side by side form a wall between the end-effector and A's far side; A must
   come towards the end-effector, so the arm goes over (or around) the wall, and B must stay put.
 
 `practice_task(env, seed)` draws one more push of the push-* kind from any seed, on the env's own object set,
@@ -30,6 +33,9 @@ from vmpc_envs.layout import sample_layout, stream
 from vmpc_envs.objects import CATALOGUE, OBJECT_SETS
 
 GOAL_PX = (10.0, 25.0)  # allowed designated-to-goal distance at 64x64 (scaled with image_size)
+FAR_GOAL_PX = (20.0, 35.0)  # the same for the far suites (the paper's scale)
+GOAL_M = (0.06, 0.2)  # goal distance from the object drawn from this range (m) ...
+FAR_GOAL_M = (0.2, 0.32)  # ... and for the far suites
 SEEDS_PER_TASK = 4000  # layout candidates tried per task; the pure filters make this cheap
 NEAR_M = 0.15  # push suites: largest end-effector start distance from the object's centre
 BEHIND_DEG = 60.0  # push suites: largest angle between the push direction and the arm-to-object line
@@ -38,9 +44,11 @@ SUITES = {  # suite -> (first seed, object set, number of tasks, generator name)
     "push-unseen": (700_000, "unseen", 20, "push_near"),
     "push-seen-anywhere": (100_000, "seen", 20, "push"),
     "push-unseen-anywhere": (200_000, "unseen", 20, "push"),
-    "stationary-seen": (300_000, "seen", 4, "stationary"),
-    "stationary-unseen": (400_000, "unseen", 4, "stationary"),
-    "lift-over": (500_000, "seen", 4, "lift_over"),
+    "push-seen-far": (800_000, "seen", 20, "push_far"),
+    "push-unseen-far": (900_000, "unseen", 20, "push_far"),
+    "stationary-seen": (300_000, "seen", 8, "stationary"),
+    "stationary-unseen": (400_000, "unseen", 8, "stationary"),
+    "lift-over": (500_000, "seen", 8, "lift_over"),
 }
 
 
@@ -49,23 +57,25 @@ def build_suite(env, suite: str) -> list[Task]:
         raise VmpcError(f"unknown task suite '{suite}'; valid suites: {', '.join(SUITES)}")
     first_seed, object_set, count, kind = SUITES[suite]
     pool = [spec.name for spec in OBJECT_SETS[object_set]]
-    generator, per_task = {"push": (_push, 1), "push_near": (_push_near, 1), "stationary": (_stationary, 2),
-                           "lift_over": (_lift_over, 2)}[kind]  # -> (generator, objects per task)
+    # -> (generator, objects per task, allowed designated-to-goal px at 64x64)
+    generator, per_task, goal_px = {"push": (_push, 1, GOAL_PX), "push_near": (_push_near, 1, GOAL_PX),
+                                    "push_far": (_push_far, 1, FAR_GOAL_PX), "stationary": (_stationary, 2, GOAL_PX),
+                                    "lift_over": (_lift_over, 2, GOAL_PX)}[kind]
     tasks = []
     for index in range(count):
         names = [pool[(index + k) % len(pool)] for k in range(per_task)]
         seeds = range(first_seed + index * SEEDS_PER_TASK, first_seed + (index + 1) * SEEDS_PER_TASK)
-        task = _first_realised(env, f"{suite}/{index:02d}", seeds, names, generator)
+        task = _first_realised(env, f"{suite}/{index:02d}", seeds, names, generator, goal_px)
         if task is None:
             raise RuntimeError(f"{suite}: no layout found for task {index} in {SEEDS_PER_TASK} seeds")
         tasks.append(task)
     return tasks
 
 
-def _first_realised(env, name, seeds, objects, generator) -> Task | None:
+def _first_realised(env, name, seeds, objects, generator, goal_px=GOAL_PX) -> Task | None:
     """The task of the first of `seeds` whose layout the generator accepts (None if none does)."""
     for seed in seeds:
-        task = _realise(env, name, int(seed), objects, generator)
+        task = _realise(env, name, int(seed), objects, generator, goal_px)
         if task is not None:
             return task
     return None
@@ -87,7 +97,7 @@ def practice_task(env, seed: int) -> Task:
     raise RuntimeError(f"practice task {seed}: no layout found for {names[0]} in {SEEDS_PER_TASK} seeds")
 
 
-def _realise(env, name, seed, objects, generator) -> Task | None:
+def _realise(env, name, seed, objects, generator, goal_px_range=GOAL_PX) -> Task | None:
     """Try one seed: the generator's pure plan, then the simulator's true positions, projected."""
     layout = sample_layout(seed, objects, env.workspace_xy)
     plan = generator(env, layout, objects, stream(seed, "goal"))
@@ -102,7 +112,8 @@ def _realise(env, name, seed, objects, generator) -> Task | None:
         if not (_inside(env, start_px) and masks[obj][tuple(start_px)]):
             return None  # occluded by the arm, or off the picture
         goal_px = start_px if goal_xy is None else np.rint(env.project((*goal_xy, top[2]))).astype(int)
-        if goal_xy is not None and not (_inside(env, goal_px) and _goal_distance_ok(env, start_px, goal_px)):
+        if goal_xy is not None and not (_inside(env, goal_px) and _goal_distance_ok(env, start_px, goal_px,
+                                                                                     goal_px_range)):
             return None
         designated.append(start_px)
         goals.append(goal_px)
@@ -111,6 +122,10 @@ def _realise(env, name, seed, objects, generator) -> Task | None:
 
 def _push(env, layout, objects, rng):
     return _push_goal(env, layout, objects, rng, (0.0, 2 * np.pi))
+
+
+def _push_far(env, layout, objects, rng):
+    return _push_goal(env, layout, objects, rng, (0.0, 2 * np.pi), goal_m=FAR_GOAL_M, goal_px=FAR_GOAL_PX)
 
 
 def _push_near(env, layout, objects, rng):
@@ -122,13 +137,14 @@ def _push_near(env, layout, objects, rng):
     return _push_goal(env, layout, objects, rng, (ahead - spread, ahead + spread))
 
 
-def _push_goal(env, layout, objects, rng, angles):
-    """A goal 6-20 cm from the object in a direction drawn from `angles` (radians), reachable, 10-25 px away."""
+def _push_goal(env, layout, objects, rng, angles, goal_m=GOAL_M, goal_px=GOAL_PX):
+    """A goal `goal_m` (m) from the object in a direction drawn from `angles` (radians), reachable, `goal_px`
+    away in the picture."""
     (obj,) = objects
     for _ in range(20):
         angle = rng.uniform(*angles)
-        goal = layout.xy[obj] + rng.uniform(0.06, 0.2) * np.array([np.cos(angle), np.sin(angle)])
-        if _reachable(env, obj, layout.xy[obj], goal) and _px_distance_ok(env, layout, obj, goal):
+        goal = layout.xy[obj] + rng.uniform(*goal_m) * np.array([np.cos(angle), np.sin(angle)])
+        if _reachable(env, obj, layout.xy[obj], goal) and _px_distance_ok(env, layout, obj, goal, goal_px):
             return {obj: goal}
     return None
 
@@ -181,15 +197,16 @@ def _reachable(env, obj, start_xy, goal_xy) -> bool:
                 and x0 <= behind[0] <= x1 and y0 <= behind[1] <= y1)
 
 
-def _px_distance_ok(env, layout, obj, goal_xy) -> bool:
+def _px_distance_ok(env, layout, obj, goal_xy, goal_px_range=GOAL_PX) -> bool:
     z = env.sim_env.table_top_z + 2 * CATALOGUE[obj].half_height_m  # the object's top face
     start_px, goal_px = env.project([(*layout.xy[obj], z), (*goal_xy, z)])
-    return _goal_distance_ok(env, start_px, goal_px)
+    return _goal_distance_ok(env, start_px, goal_px, goal_px_range)
 
 
-def _goal_distance_ok(env, start_px, goal_px) -> bool:
+def _goal_distance_ok(env, start_px, goal_px, goal_px_range=GOAL_PX) -> bool:
     scale = env.image_size / 64
-    return GOAL_PX[0] * scale <= float(np.linalg.norm(np.subtract(goal_px, start_px))) <= GOAL_PX[1] * scale
+    low, high = goal_px_range
+    return low * scale <= float(np.linalg.norm(np.subtract(goal_px, start_px))) <= high * scale
 
 
 def _inside(env, px) -> bool:

@@ -18,4 +18,4 @@ optimizer: {type: icem, iterations: 3, samples: 100, elites: 10, population_deca
 # (the paper carries the model's map: `--set mpc.pixel_tracking=model`); on push-seen and push-unseen, with
 # two planner seeds each, it ends closer in all four runs (docs/results.md).
 mpc:       {horizon: 15, steps: 15, execute_steps: 3, pixel_tracking: appearance}
-task:      {suite: push-seen, index: 3}
+task:      {suite: push-seen, index: 12}

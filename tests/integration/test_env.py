@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from vmpc_envs.layout import sample_layout
-from vmpc_envs.objects import CATALOGUE
+from vmpc_envs.objects import CATALOGUE, OBJECT_SETS
 
 import vmpc.registry
 from vmpc.errors import VmpcError
@@ -202,8 +202,23 @@ def test_practice_tasks_are_deterministic_pushes_of_the_object_set_on_seeds_of_t
         assert np.linalg.norm(obj - arm) <= 0.15 + 0.005  # the arm starts near it, as in push-seen
 
 
+def test_far_suites_pose_long_pushes_with_the_arm_anywhere(env):
+    seen_objects = {spec.name for spec in OBJECT_SETS["seen"]}
+    for suite in ("push-seen-far", "push-unseen-far"):
+        tasks = env.tasks(suite)
+        assert len(tasks) == 20
+        distance = np.array([np.linalg.norm(t.goals[0] - t.designated[0]) for t in tasks])
+        assert np.all((20 <= distance) & (distance <= 35)) and distance.mean() >= 25, distance
+        assert all((t.objects[0] in seen_objects) == (suite == "push-seen-far") for t in tasks)
+        arm_to_object = []
+        for task in tasks[:6]:
+            obs = env.reset(seed=task.seed, task=task)
+            arm_to_object.append(np.linalg.norm(obs.state[:2] - obs.objects[task.objects[0]][:2]))
+        assert max(arm_to_object) > 0.15  # not the near suites' arrangement
+
+
 def test_stationary_and_lift_over_suites(env):
-    for suite, count in (("stationary-seen", 4), ("stationary-unseen", 4), ("lift-over", 4)):
+    for suite, count in (("stationary-seen", 8), ("stationary-unseen", 8), ("lift-over", 8)):
         tasks = env.tasks(suite)
         assert len(tasks) == count
         for task in tasks:
