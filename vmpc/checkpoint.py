@@ -15,7 +15,7 @@ from pathlib import Path
 import torch
 
 import vmpc
-from vmpc.errors import CheckpointError, ConfigError, PluginError
+from vmpc.errors import CheckpointError, ConfigError, PluginError, shown
 from vmpc.files import write_atomic, write_text_atomic
 
 FORMAT = "vmpc-predictor"
@@ -148,8 +148,8 @@ def resolve_config(config_cls, config, ckpt: dict, path):
     runtime = runtime_fields(config_cls)
     for key in sorted(config.model_fields_set - {"checkpoint", *runtime}):
         if key in stored and given[key] != stored[key]:
-            raise CheckpointError(f"{path}: checkpoint has {key}={stored[key]!r}, "
-                                  f"but the predictor config sets {given[key]!r}")
+            raise CheckpointError(f"{path}: checkpoint has {key}={shown(stored[key])}, "
+                                  f"but the predictor config sets {shown(given[key])}")
     for key in runtime:
         if key in config.model_fields_set and key in given:
             stored[key] = given[key]
@@ -189,5 +189,5 @@ def check_env(predictor, env) -> None:
         if key in ("type", *SCENE_FIELDS) or key not in current:
             continue
         if json.dumps(current[key]) != json.dumps(value):
-            raise ConfigError(f"env.{key}", f"is {current[key]!r} but the predictor's checkpoint was trained on "
-                                            f"data with {value!r} (set env.{key}: {json.dumps(value)})")
+            raise ConfigError(f"env.{key}", f"is {shown(current[key])} but the predictor's checkpoint was trained on "
+                                            f"data with {shown(value)} (set env.{key}: {json.dumps(value)})")

@@ -26,7 +26,7 @@ from pydantic import Field
 
 from vmpc import data
 from vmpc.dataset_folder import DatasetFolder
-from vmpc.errors import ConfigError, RecipeError, WorkerLost
+from vmpc.errors import ConfigError, RecipeError, WorkerLost, shown
 from vmpc.interfaces import ComponentConfig, capability, offers, path_field
 from vmpc.workers import close_pool, completed, process_pool, start_worker
 
@@ -386,7 +386,7 @@ def check_planner(recipe, config: CollectConfig) -> None:
     planner = load_recipe(config.planner, config.planner_overrides)  # its own errors name its file
     if planner.config("mpc").policy != "plan":
         raise RecipeError(f"{recipe.path}: collect.planner: {config.planner} does not plan "
-                          f"(mpc.policy {planner.config('mpc').policy!r}); collect random data without planner")
+                          f"(mpc.policy {shown(planner.config('mpc').policy)}); collect random data without planner")
     env_type = recipe.data["env"]["type"]
     if not offers(get_class("env", env_type), "practice_task"):
         raise RecipeError(f"{recipe.path}: collect.planner: env '{env_type}' draws no practice tasks "

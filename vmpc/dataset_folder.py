@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 from vmpc import data
-from vmpc.errors import DataError
+from vmpc.errors import DataError, shown
 
 log = logging.getLogger("vmpc.collect")
 
@@ -44,7 +44,7 @@ class DatasetFolder:
         key = data.first_difference(theirs, self.identity)
         if key is not None:
             raise DataError(f"{self.manifest_path}: dataset was collected with another configuration: {key} "
-                            f"is {data.lookup(theirs, key)!r} there, {data.lookup(self.identity, key)!r} "
+                            f"is {shown(data.lookup(theirs, key))} there, {shown(data.lookup(self.identity, key))} "
                             f"here (choose another output folder)")
 
     def open(self) -> dict:

@@ -1,4 +1,32 @@
-"""User-facing errors. The CLI prints their one-line message and exits with status 2; bugs stay tracebacks."""
+"""User-facing errors. The CLI prints their one-line message and exits with status 2; bugs stay tracebacks.
+
+A message shows a value the user wrote through `shown` (a repr) or `clipped` (a key or name as written): a
+value of any size, a self-containing list or a control character never makes the line long or unreadable."""
+
+import reprlib
+
+SHOWN_CHARS = 80  # the most of one user value an error line carries
+
+
+def clipped(text: str, limit: int = SHOWN_CHARS) -> str:
+    """`text` with control characters escaped (no terminal codes in an error line), cut to `limit` chars."""
+    if not isinstance(text, str):  # a key YAML read as a number, a list...
+        return shown(text, limit)
+    text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text[:limit + 1])
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+_REPR = reprlib.Repr()  # (keyword arguments only from Python 3.12)
+_REPR.maxlevel, _REPR.maxdict, _REPR.maxlist, _REPR.maxtuple, _REPR.maxset = 3, 4, 6, 6, 6
+_REPR.maxstring = _REPR.maxlong = _REPR.maxother = SHOWN_CHARS
+
+
+def shown(value, limit: int = SHOWN_CHARS) -> str:
+    """repr(value) for an error line: nested containers, long strings and huge ints abbreviated, at most
+    `limit` characters; never builds the full repr of a big value."""
+    if isinstance(value, int) and value.bit_length() > 4 * limit:  # repr itself refuses past 4300 digits
+        return f"an integer of about {int(value.bit_length() * 0.30103) + 1} digits"
+    return clipped(_REPR.repr(value), limit)
 
 
 class VmpcError(Exception):

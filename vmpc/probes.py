@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from vmpc.drawing import expected_pixels
-from vmpc.errors import VmpcError
+from vmpc.errors import VmpcError, shown
 from vmpc.files import write_json_atomic
 from vmpc.interfaces import ScriptedEpisode
 
@@ -120,7 +120,7 @@ def closed_loop_maps(predictor, episode: ScriptedEpisode, context_frames: int,
         from vmpc.tracking import TRACKERS
 
         if tracking not in TRACKERS or tracking == "model":
-            raise VmpcError(f"--tracking: {tracking!r} is not a camera tracker "
+            raise VmpcError(f"--tracking: {shown(tracking)} is not a camera tracker "
                             f"(one of {', '.join(t for t in TRACKERS if t != 'model')})")
         tracker = TRACKERS[tracking]()
         tracker.start(episode.frames[c0 - 1], designated[None])

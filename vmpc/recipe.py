@@ -24,7 +24,8 @@ from typing import Any
 
 import yaml
 
-from vmpc.errors import ConfigError, PluginError, RecipeError
+from vmpc.errors import ConfigError, PluginError, RecipeError, clipped, shown
+from vmpc.safe_yaml import loads
 
 SCHEMA_VERSION = 1
 COMPONENT_SECTIONS = {"env": "env", "predictor": "predictor", "cost": "cost", "sampler": "sampler",
@@ -139,7 +140,7 @@ def _read_merged(path: Path, chain: tuple[Path, ...]) -> tuple[dict, dict[str, P
         return data, {key: path for key in data}
     base = data.pop("extends")
     if not isinstance(base, str) or not base.strip():
-        raise RecipeError(f"{path}: extends: must be the path of a recipe file (got {base!r})")
+        raise RecipeError(f"{path}: extends: must be the path of a recipe file (got {shown(base)})")
     base_path = resolve_path(path, base, "extends", must_exist=True)
     if not base_path.is_file():
         raise RecipeError(f"{path}: extends: is a folder, not a recipe file: {base}")
@@ -157,32 +158,13 @@ def _check_version(path: Path, data: dict) -> None:
     if version is None:
         raise RecipeError(f"{path}: vmpc: missing schema version (add `vmpc: {SCHEMA_VERSION}` at the top)")
     if version != SCHEMA_VERSION or isinstance(version, bool):
-        raise RecipeError(f"{path}: vmpc: unknown schema version {version!r} (this vmpc reads {SCHEMA_VERSION})")
+        raise RecipeError(f"{path}: vmpc: unknown schema version {shown(version)} (this vmpc reads {SCHEMA_VERSION})")
 
 
 def read_yaml(path: Path) -> dict:
-    if not path.exists():
-        raise RecipeError(f"{path}: file not found")
-    if path.is_dir():
-        raise RecipeError(f"{path}: is a folder, not a recipe file")
-    try:
-        text = path.read_text()
-        data = yaml.safe_load(text)
-    except yaml.constructor.ConstructorError as exc:
-        raise RecipeError(f"{path}: line {_line(exc)}: YAML tags are not allowed ({exc.problem})") from None
-    except yaml.YAMLError as exc:
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise RecipeError(f"{path}: line {_line(exc)}: malformed YAML: {problem}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RecipeError(f"{path}: cannot read: {exc}") from None
-    if not isinstance(data, dict):
-        raise RecipeError(f"{path}: a recipe must be a mapping of sections (got {type(data).__name__})")
-    return data
+    from vmpc.safe_yaml import read_mapping
 
-
-def _line(exc) -> str:
-    mark = getattr(exc, "problem_mark", None)
-    return str(mark.line + 1) if mark is not None else "?"
+    return read_mapping(path)
 
 
 def with_options(recipe: Recipe, section: str, args, names=(), paths=()) -> Recipe:
@@ -209,11 +191,8 @@ def apply_override(path: Path, data: dict, item: str) -> None:
     """`--set optimizer.samples=100`: the value is parsed as YAML (safe), so numbers and lists keep their type."""
     key, sep, raw = item.partition("=")
     if not sep or not key.strip():
-        raise RecipeError(f"{path}: --set {item}: expected key.path=value")
-    try:
-        value = yaml.safe_load(raw) if raw.strip() else None
-    except yaml.YAMLError:
-        raise RecipeError(f"{path}: --set {item}: value is not valid YAML") from None
+        raise RecipeError(f"{path}: --set {clipped(item)}: expected key.path=value")
+    value = loads(raw, f"{path}: --set {clipped(key.strip())}") if raw.strip() else None
     parts = key.strip().split(".")
     node = data
     for i, part in enumerate(parts[:-1]):
@@ -221,7 +200,7 @@ def apply_override(path: Path, data: dict, item: str) -> None:
         if child is None:
             child = node[part] = {}
         if not isinstance(child, dict):
-            raise RecipeError(f"{path}: --set {item}: {'.'.join(parts[:i + 1])} is not a section")
+            raise RecipeError(f"{path}: --set {clipped(key)}: {clipped('.'.join(parts[:i + 1]))} is not a section")
         node = child
     node[parts[-1]] = value
 
@@ -235,12 +214,12 @@ def validate(path: Path, data: dict) -> Recipe:
         if key == "extends":
             raise RecipeError(f"{path}: extends: only a recipe file can extend another (not --set)")
         if key not in TOP_LEVEL:
-            raise RecipeError(f"{path}: {key}: unknown section{did_you_mean(key, [*TOP_LEVEL, 'extends'])}")
+            raise RecipeError(f"{path}: {clipped(key)}: unknown section{did_you_mean(key, [*TOP_LEVEL, 'extends'])}")
     for key, typ in SCALARS.items():
         if key in data and (not isinstance(data[key], typ) or isinstance(data[key], bool)):
-            raise RecipeError(f"{path}: {key}: must be {typ.__name__} (got {data[key]!r})")
+            raise RecipeError(f"{path}: {key}: must be {typ.__name__} (got {shown(data[key])})")
     if "device" in data and not re.fullmatch(r"auto|cpu|cuda(:\d+)?", data["device"]):
-        raise RecipeError(f"{path}: device: must be auto, cpu, cuda or cuda:N (got {data['device']!r})")
+        raise RecipeError(f"{path}: device: must be auto, cpu, cuda or cuda:N (got {shown(data['device'])})")
 
     recipe = Recipe(path=path, data=data)
     for section, kind in COMPONENT_SECTIONS.items():
@@ -248,7 +227,7 @@ def validate(path: Path, data: dict) -> Recipe:
             continue
         params = data[section]
         if not isinstance(params, dict):
-            raise RecipeError(f"{path}: {section}: must be a mapping with a `type:` (got {params!r})")
+            raise RecipeError(f"{path}: {section}: must be a mapping with a `type:` (got {shown(params)})")
         if "type" not in params:
             raise RecipeError(f"{path}: {section}.type: missing (available: {', '.join(registry.names(kind))})")
         params = dict(params)
@@ -272,7 +251,7 @@ def validate(path: Path, data: dict) -> Recipe:
         if section in data:
             params = data[section]
             if not isinstance(params, dict):
-                raise RecipeError(f"{path}: {section}: must be a mapping (got {params!r})")
+                raise RecipeError(f"{path}: {section}: must be a mapping (got {shown(params)})")
             recipe.configs[section] = _validate_core(path, section, params)
             data[section] = recipe.configs[section].model_dump(mode="json")
     return recipe
@@ -325,7 +304,7 @@ def resolve_path(recipe_path: Path, value: str, key: str, must_exist: bool) -> P
         if c.exists():
             return c
     if must_exist:
-        raise RecipeError(f"{recipe_path}: {key}: file not found: {value} "
+        raise RecipeError(f"{recipe_path}: {key}: file not found: {clipped(value)} "
                           f"(looked in {', '.join(str(c.parent) for c in candidates)})")
     # an output that does not exist yet: relative to the repository root (where `runs/`, `data/` live)
     return candidates[-1]

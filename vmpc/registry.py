@@ -17,7 +17,7 @@ import pluggy
 
 from vmpc import hookspecs
 from vmpc.config import KINDS, resolve_target
-from vmpc.errors import ConfigError, PluginError
+from vmpc.errors import ConfigError, PluginError, clipped, shown
 
 GROUP = "vmpc"
 
@@ -68,7 +68,7 @@ class Registry:
 
 
 def unknown_name_message(kind: str, name: str, choices: list[str]) -> str:
-    msg = f"unknown {kind} '{name}'"
+    msg = f"unknown {kind} '{clipped(name)}'"
     close = difflib.get_close_matches(str(name), choices, n=1)
     if close:
         msg += f" (did you mean '{close[0]}'?)"
@@ -167,7 +167,8 @@ def validate_config(config_cls, params: dict):
         return config_cls.model_validate(params)
     except pydantic.ValidationError as exc:
         err = exc.errors()[0]
-        raise ConfigError(".".join(str(p) for p in err["loc"]), _pydantic_message(err, config_cls)) from None
+        raise ConfigError(".".join(clipped(str(p)) for p in err["loc"]), _pydantic_message(err, config_cls)) \
+            from None
 
 
 def _pydantic_message(err: dict, config_cls) -> str:
@@ -184,5 +185,5 @@ def _pydantic_message(err: dict, config_cls) -> str:
             msg = msg[len(prefix):]
     msg = msg[:1].lower() + msg[1:]
     if kind != "value_error" and "input" in err and not isinstance(err["input"], dict):
-        msg += f" (got {err['input']!r})"
+        msg += f" (got {shown(err['input'])})"
     return msg

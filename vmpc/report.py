@@ -233,14 +233,15 @@ def verdict(metrics: dict) -> str:
     return text[0].upper() + text[1:] + "."
 
 
-def _recipe_summary(run_dir: Path) -> str:
-    """Which components ran: predictor (and checkpoint), cost, sampler, optimizer, from the run's recipe.yaml."""
-    import yaml
+def run_recipe(run_dir: Path) -> dict:
+    """The run folder's recipe.yaml (what ran); RecipeError naming it if it is unreadable or not a mapping."""
+    from vmpc.safe_yaml import read_mapping
 
-    try:
-        recipe = yaml.safe_load((run_dir / "recipe.yaml").read_text()) or {}
-    except (OSError, yaml.YAMLError):
-        return ""
+    return read_mapping(run_dir / "recipe.yaml", what="a run's recipe")
+
+
+def _recipe_summary(recipe: dict) -> str:
+    """Which components ran: predictor (and checkpoint), cost, sampler, optimizer, from the run's recipe."""
     items = []
     for section in ("env", "predictor", "cost", "sampler", "optimizer"):
         params = recipe.get(section)
@@ -250,22 +251,21 @@ def _recipe_summary(run_dir: Path) -> str:
         if params.get("checkpoint"):
             text += f" (checkpoint <code>{html.escape(str(params['checkpoint']))}</code>)"
         if section == "optimizer" and "samples" in params and "iterations" in params:
-            text += f" ({params['samples']} samples × {params['iterations']} iterations)"
+            text += f" ({html.escape(str(params['samples']))} samples × {html.escape(str(params['iterations']))} " \
+                    "iterations)"
         items.append(text)
     return " · ".join(items)
 
 
-def _cost_meaning(run_dir: Path) -> str:
+def _cost_meaning(recipe: dict) -> str:
     """The cost component's own one-line description, as `vmpc list` shows it."""
-    import yaml
-
     from vmpc.errors import PluginError
     from vmpc.registry import registry
 
     try:
-        cost = (yaml.safe_load((run_dir / "recipe.yaml").read_text()) or {}).get("cost") or {}
+        cost = recipe.get("cost") or {}
         return f"{cost['type']}: {registry().get('cost', str(cost['type'])).description}"
-    except (OSError, yaml.YAMLError, KeyError, TypeError, PluginError):
+    except (KeyError, TypeError, AttributeError, PluginError):
         return ""
 
 
@@ -274,6 +274,10 @@ def build_run_report(run_dir) -> Path:
     run_dir = Path(run_dir)
     run = load_run(run_dir)
     metrics, timing = run["metrics"], run["timing"]
+    try:  # a bench episode's media folder has none
+        recipe = run_recipe(run_dir) if (run_dir / "recipe.yaml").exists() else {}
+    except VmpcError:  # the report shows what is known; `vmpc report` says what was wrong with the recipe
+        recipe = {}
     write_gif(run_dir / "episode.gif", episode_frames(run))
     distance_plot(run, run_dir / "distance.png")
     plan_files = []
@@ -291,7 +295,7 @@ def build_run_report(run_dir) -> Path:
                     [[p, _fmt_pixel(e["start"]), _fmt_pixel(e["goal"]), _fmt_pixel(e["final"]), e["stationary"],
                       _num(e["initial_distance_px"]), _num(e["final_distance_px"]), _num(e["improvement_px"])]
                      for p, e in enumerate(metrics["pixels"])])
-    components = _recipe_summary(run_dir)
+    components = _recipe_summary(recipe)
     parts = [f"<h1>{html.escape(str(metrics.get('task', run_dir.name)))}</h1>",
              f"<p class='verdict'>{html.escape(verdict(metrics))}</p>",
              f"<p>policy <b>{html.escape(str(metrics.get('policy', '?')))}</b>, scene seed "
@@ -326,7 +330,7 @@ def build_run_report(run_dir) -> Path:
                                     if "median_per_step" in timing else []))]
     if plan_files:
         costs, true_costs = run.get("plan_costs"), run.get("plan_true_costs")
-        meaning = _cost_meaning(run_dir)
+        meaning = _cost_meaning(recipe)
         parts.append("<h2>Plans</h2><p>Top: the real frame the plan started from, then the predicted frames of "
                      "the chosen action sequence. "
                      + ("Middle" if "plan_true_images" in run else "Bottom")
@@ -361,6 +365,11 @@ def main_report(args) -> int:
     if missing:
         raise VmpcError(f"{run_dir}: not a run folder (no {' or '.join(missing)}; `vmpc run RECIPE` writes one)")
     index = build_run_report(run_dir)
+    try:
+        if (run_dir / "recipe.yaml").exists():
+            run_recipe(run_dir)
+    except VmpcError as exc:
+        raise VmpcError(f"{exc} (report written without the components it names: {index})") from None
     print(f"{index}\nopen it in a browser: {index.resolve().as_uri()} "
           f"(on a remote machine: python -m http.server -d {run_dir} 8000, then http://localhost:8000)")
     return 0

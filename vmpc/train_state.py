@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from vmpc.errors import CheckpointError, VmpcError
+from vmpc.errors import CheckpointError, VmpcError, shown
 
 STATE_FILE = "train_state.pt"
 STATE_FORMAT = "vmpc-train-state-1"
@@ -57,7 +57,7 @@ def read_train_state(path: Path) -> dict:
     except Exception as exc:  # truncated or foreign file: the user's to fix
         raise CheckpointError(f"{path}: not a readable training state ({type(exc).__name__}: {exc})") from None
     if not isinstance(state, dict) or state.get("format") != STATE_FORMAT:
-        raise CheckpointError(f"{path}: not a vmpc training state (format {state.get('format')!r})"
+        raise CheckpointError(f"{path}: not a vmpc training state (format {shown(state.get('format'))})"
                               if isinstance(state, dict) else f"{path}: not a vmpc training state")
     saved = state.get("predictor")
     if not isinstance(saved, dict) or not {"type", "params"} <= set(saved):

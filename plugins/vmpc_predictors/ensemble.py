@@ -17,7 +17,7 @@ import torch
 from pydantic import Field, field_validator
 from torch import nn
 
-from vmpc.errors import CheckpointError
+from vmpc.errors import CheckpointError, shown
 from vmpc.interfaces import ComponentConfig, Prediction, VideoPredictor, images_option, path_field
 from vmpc.validation import attr_of
 
@@ -62,7 +62,7 @@ class Ensemble(VideoPredictor):
             if differ:
                 key = differ[0]
                 raise CheckpointError(f"{other_path}: trained on data of another env than {path} "
-                                      f"(env.{key} {theirs.get(key)!r} there, {mine.get(key)!r} here)")
+                                      f"(env.{key} {shown(theirs.get(key))} there, {shown(mine.get(key))} here)")
         self.context_frames = first.context_frames
         self.image_size, self.action_dim, self.state_dim = (attr_of(first, f)
                                                             for f in ("image_size", "action_dim", "state_dim"))

@@ -1,6 +1,7 @@
 """Recipe validation: two stages, one-line errors naming file and key, exit status 2, nothing executed."""
 
 import re
+import time
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -16,6 +17,10 @@ cost: {type: expected-distance}
 sampler: {type: hybrid-lift, lift_values: 4}
 optimizer: {type: cem, iterations: 3, samples: 200, elites: 10}
 """
+
+# 9 levels of 9 aliases each: 446 bytes that PyYAML alone expands to 9**9 strings (issue 38, F1)
+ALIAS_BOMB = "vmpc: 1\na: &a [lol, lol, lol, lol, lol, lol, lol, lol, lol]\n" + "".join(
+    f"{b}: &{b} [{', '.join([f'*{a}'] * 9)}]\n" for a, b in zip("abcdefgh", "bcdefghi", strict=True)) + "name: *i\n"
 
 # (recipe text, expected message after "<file>: ")
 BAD = [
@@ -44,6 +49,15 @@ BAD = [
     ("vmpc: 1\nextends: .\n", "extends: is a folder, not a recipe file: ."),
     ("extends: bad.yaml\n", "vmpc: missing schema version"),
     ("vmpc: 1\nextend: base.yaml\n", "extend: unknown section (did you mean 'extends'?)"),
+    # issue 38: the YAML reader's bounds (F1, F2, duplicate keys) and short values in messages
+    (ALIAS_BOMB, "line 6: expands to more than 20000 values (aliases expanded)"),
+    ("vmpc: 1\nname: " + "[" * 600 + "]" * 600 + "\n", "line 2: nested more than 32 levels deep"),
+    ("vmpc: 1\nname: &a [x, *a]\n", "line 2: an alias refers to the list or mapping that contains it"),
+    ("vmpc: 1\nseed: 1\nname: x\nseed: 2\n", "line 4: duplicate key 'seed' (first on line 2)"),
+    ("vmpc: 1\nseed: 2020-13-45\n", "a value YAML cannot convert (month must be in 1..12)"),
+    ("vmpc: 1\nseed: " + "9" * 5000 + "\n", "a value YAML cannot convert (Exceeds the limit"),
+    ("vmpc: 1\nseed: " + "x" * 100_000 + "\n", "seed: must be int (got 'xxxxxxxx"),
+    ("vmpc: 1\n" + "x" * 1000 + ": 1\n", "xxxxxxxx...: unknown section"),
 ]
 
 
@@ -54,9 +68,33 @@ def test_bad_recipe_message(tmp_path, text, message):
     with pytest.raises(RecipeError) as info:
         load_recipe(path)
     msg = str(info.value)
-    assert "\n" not in msg
+    assert "\n" not in msg and len(msg) < len(str(path)) + 250, msg
     assert msg.startswith(f"{path}: "), msg
     assert message in msg, msg
+
+
+def test_an_alias_bomb_is_refused_before_it_expands(tmp_path):
+    path = tmp_path / "bomb.yaml"
+    path.write_text(ALIAS_BOMB.replace("name: *i", "name: [*i, *i, *i]"))  # 3 * 9**9 strings
+    start = time.perf_counter()
+    with pytest.raises(RecipeError, match="expands to more than"):
+        load_recipe(path)
+    assert time.perf_counter() - start < 1.0
+
+
+@pytest.mark.parametrize("item, message", [
+    ("name=[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[x]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]", "nested more than 32 levels"),
+    ("name={a: 1, a: 2}", "--set name: line 1: duplicate key 'a' (first on line 1)"),
+    ("x" * 500 + "=1", "xxxxxxxx...: unknown section"),
+    ("\x1b[31mred=1", "\\x1b[31mred: unknown section"),  # no terminal codes in an error line
+])
+def test_set_values_are_read_by_the_same_bounded_reader(tmp_path, item, message):
+    path = tmp_path / "good.yaml"
+    path.write_text(GOOD)
+    with pytest.raises(RecipeError) as info:
+        load_recipe(path, [item])
+    msg = str(info.value)
+    assert "\n" not in msg and len(msg) < len(str(path)) + 250 and message in msg, msg
 
 
 def test_extends_takes_the_base_sections_and_replaces_those_it_writes(tmp_path):

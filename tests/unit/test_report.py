@@ -86,6 +86,20 @@ def test_report_names_the_components_and_explains_the_cost(tmp_path):
     assert "(expected-distance: paper eq. 3: expected Euclidean distance (px)" in page
 
 
+@pytest.mark.parametrize("content, problem", [
+    (b"vmpc: 1\nname: caf\xe9\n", "not UTF-8 text (byte 17)"),  # issue 38, F12
+    (b"- a\n- list\n", "a run's recipe must be a mapping of sections (got list)"),
+])
+def test_report_on_an_unreadable_recipe_is_one_line_and_still_written(tmp_path, content, problem):
+    save_episode(hand_made_episode(), tmp_path)
+    (tmp_path / "recipe.yaml").write_bytes(content)
+    with pytest.raises(VmpcError) as caught:
+        report.main_report(SimpleNamespace(run_dir=str(tmp_path)))
+    message = str(caught.value)
+    assert message.startswith(f"{tmp_path / 'recipe.yaml'}: {problem} (report written") and "\n" not in message
+    assert "<h1>" in (tmp_path / "index.html").read_text()
+
+
 @pytest.mark.parametrize("pixels, expected", [
     ([(10.0, 10.0, False)], "Nothing moved towards the goal: the object stayed 10.0 px from its goal."),
     ([(10.0, 12.5, False)], "The object ended 2.5 px farther from its goal, 10.0 → 12.5 px."),
