@@ -25,6 +25,7 @@ import numpy as np
 from pydantic import Field
 
 from vmpc import data
+from vmpc.config import Seed
 from vmpc.dataset_folder import DatasetFolder
 from vmpc.errors import ConfigError, RecipeError, WorkerLost, shown
 from vmpc.interfaces import ComponentConfig, capability, offers, path_field
@@ -42,7 +43,7 @@ class CollectConfig(ComponentConfig):
                                                         "optional extra: pip install 'vmpc[ray]'")
     out: str = path_field("data/push-seen", kind="output", description="dataset folder")
     episodes_per_shard: int = Field(50, ge=1, description="episodes per HDF5 shard")
-    base_seed: int = Field(1_000_000, ge=0, description="seed of episode 0; the default keeps training "
+    base_seed: Seed = Field(1_000_000, description="seed of episode 0; the default keeps training "
                            "scenes apart from the built-in env's benchmark task seeds (100,000-780,000)")
     compression: Literal["gzip", "lzf", "none"] = Field("gzip", description="HDF5 filter for the arrays")
     policy: dict = Field(default_factory=dict, description="options of the env's random policy "

@@ -2,15 +2,55 @@
 
 from __future__ import annotations
 
-from pydantic import BaseModel, ConfigDict
+import types
+import typing
+from typing import Annotated
+
+from pydantic import AfterValidator, BaseModel, ConfigDict, ValidationInfo, field_validator
+
+from vmpc.errors import shown
 
 KINDS = ("predictor", "cost", "sampler", "optimizer", "env")
 
 
-class ComponentConfig(BaseModel):
-    """Base for every component's `Config`: unknown keys are errors."""
+def _admits(annotation, kinds: tuple[type, ...]) -> bool:
+    """Whether a field annotation takes a plain value of one of `kinds` (through Optional, unions, Annotated;
+    not inside a list)."""
+    if typing.get_origin(annotation) in (typing.Union, types.UnionType, Annotated):
+        return any(_admits(arg, kinds) for arg in typing.get_args(annotation))
+    return annotation in kinds
 
-    model_config = ConfigDict(extra="forbid")
+
+class ComponentConfig(BaseModel):
+    """Base for every component's `Config`: unknown keys are errors, and so, for every field of every Config
+    (plugins' included), are two values pydantic would take silently: a non-finite float (`.nan`, `.inf`: a
+    NaN std or an infinite learning rate only fails later, deep in a run) and `true`/`false` for a number
+    (`iterations: true` would be 1). A field that really means infinity says so with
+    `Annotated[float, pydantic.AllowInfNan(True)]`."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _no_bool_for_a_number(cls, value, info: ValidationInfo):
+        if isinstance(value, bool):
+            annotation = cls.model_fields[info.field_name].annotation
+            if _admits(annotation, (int, float)) and not _admits(annotation, (bool,)):
+                raise ValueError(f"must be a number, not {str(value).lower()}")
+        return value
+
+
+SEED_LIMIT = 2**63  # torch.Generator.manual_seed takes < 2**64 (a bench adds the task index); numpy: >= 0
+
+
+def check_seed(value: int) -> int:
+    """A seed every generator of the project takes: 0 <= seed < 2**63 (the one rule for every seed option)."""
+    if not 0 <= value < SEED_LIMIT:
+        raise ValueError(f"must be >= 0 and < 2**63 (got {shown(value)})")
+    return value
+
+
+Seed = Annotated[int, AfterValidator(check_seed)]
 
 
 def path_field(default=None, kind: str = "input", **kwargs):

@@ -35,6 +35,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, field_validator, model_validator
 
+from vmpc.config import Seed
 from vmpc.episode import (  # noqa: F401  (the episode record's names are public here too)
     TIMING_KEYS,
     Episode,
@@ -59,10 +60,11 @@ from vmpc.validation import (  # noqa: F401  (check_recipe, check_task_names, su
 )
 
 Pixel = tuple[float, float]
+MAX_HORIZON = 1000  # the sampler's covariance is (horizon * dim)^2; the paper plans 15 steps
 
 
 class MpcConfig(ComponentConfig):
-    horizon: int = Field(15, ge=1, description="predicted frames per plan (T)")
+    horizon: int = Field(15, ge=1, le=MAX_HORIZON, description="predicted frames per plan (T)")
     steps: int = Field(15, ge=1, description="real env steps (executed actions) per episode")
     policy: Literal["plan", "random", "expert"] = Field(
         "plan", description="plan: optimise through the predictor; random: actions from the sampler's initial "
@@ -97,7 +99,7 @@ class TaskConfig(ComponentConfig):
 
     suite: str | None = Field(None, description="task suite of the env, e.g. push-seen")
     index: int | None = Field(None, ge=0, description="task index within the suite (default 0)")
-    seed: int | None = Field(None, description="scene seed of an explicit task (same layout as env.reset(seed))")
+    seed: Seed | None = Field(None, description="scene seed of an explicit task (same layout as env.reset(seed))")
     designated: list[Pixel] | None = Field(None, description="start pixels [[row, col], ...] in the reset image")
     goals: list[Pixel] | None = Field(None, description="goal pixels; a pixel that must stay put has its start")
     objects: list[str] | None = Field(None, description="the object each designated pixel sits on")

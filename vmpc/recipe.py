@@ -24,6 +24,7 @@ from typing import Any
 
 import yaml
 
+from vmpc.config import check_seed
 from vmpc.errors import ConfigError, PluginError, RecipeError, clipped, shown
 from vmpc.safe_yaml import loads
 
@@ -218,6 +219,11 @@ def validate(path: Path, data: dict) -> Recipe:
     for key, typ in SCALARS.items():
         if key in data and (not isinstance(data[key], typ) or isinstance(data[key], bool)):
             raise RecipeError(f"{path}: {key}: must be {typ.__name__} (got {shown(data[key])})")
+    if "seed" in data:
+        try:
+            check_seed(data["seed"])
+        except ValueError as exc:
+            raise RecipeError(f"{path}: seed: {exc}") from None
     if "device" in data and not re.fullmatch(r"auto|cpu|cuda(:\d+)?", data["device"]):
         raise RecipeError(f"{path}: device: must be auto, cpu, cuda or cuda:N (got {shown(data['device'])})")
 

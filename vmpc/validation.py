@@ -78,6 +78,21 @@ def sampler_action_dim(sampler, horizon: int) -> int:
     return int(actions.shape[-1])
 
 
+PLAN_MEMORY_BYTES = 64 * 2**30  # what one planning step may ask for: far above the paper's (200 MB), below a crash
+
+
+def check_plan_memory(samples, horizon: int, size: int) -> None:
+    """Refuse samples x horizon x image size whose predicted frames alone (float32 images and one pixel map,
+    4 channels) would not fit PLAN_MEMORY_BYTES, before a planning step allocates them."""
+    if samples is None:
+        return
+    need = int(samples) * horizon * size * size * 4 * 4
+    if need > PLAN_MEMORY_BYTES:
+        raise ConfigError("optimizer.samples", f"{samples} samples x mpc.horizon {horizon} x {size}x{size} images "
+                                               f"need {need / 2**30:.0f} GiB per planning step (at most "
+                                               f"{PLAN_MEMORY_BYTES // 2**30} GiB): lower samples or the horizon")
+
+
 def validate(env, task: Task | None, mpc: MpcConfig, predictor=None, sampler=None, cost=None,
              optimizer=None) -> None:
     """Check that the components and the task agree, before any simulation. Raises ConfigError (one line).
@@ -121,6 +136,8 @@ def validate(env, task: Task | None, mpc: MpcConfig, predictor=None, sampler=Non
             if outside:
                 raise ConfigError(key, f"pixel {outside[0]} is outside the {size}x{size} image")
 
+    if mpc.policy == "plan" and size is not None:
+        check_plan_memory(attr_of(optimizer, "samples"), mpc.horizon, int(size))
     action_dim = sampler_action_dim(sampler, mpc.horizon)
     for section, component in (("env", env), ("predictor", predictor if mpc.policy == "plan" else None)):
         expected = attr_of(component, "action_dim")

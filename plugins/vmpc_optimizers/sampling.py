@@ -34,7 +34,9 @@ def weighted_covariance(x: Tensor, weights: Tensor, mean: Tensor, jitter: float)
 class SamplingOptimizer(Optimizer):
     class Config(ComponentConfig):
         iterations: int = Field(3, ge=1, description="sample-evaluate-refit rounds per planning step")
-        samples: int = Field(200, ge=2, description="action sequences evaluated per iteration")
+        samples: int = Field(200, ge=2, le=1_000_000, description="action sequences evaluated per iteration "
+                                                                  "(with the horizon and image size: bounded by "
+                                                                  "the planning memory budget)")
         jitter: float = Field(1e-6, ge=0, description="added to the refitted covariance diagonal (raw units^2)")
         warm_start: bool = Field(False, description="start each replanning around the previous plan, shifted "
                                                     "by the actions executed since (and score that plan too); "

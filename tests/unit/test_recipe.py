@@ -366,3 +366,46 @@ def test_validate_show_prints_the_merged_recipe(root, capsys):
     assert shown["name"] == "sna-mppi" and shown["seed"] == 4
     assert shown["optimizer"]["type"] == "mppi" and shown["predictor"]["type"] == "sna"
     assert shown["mpc"]["pixel_tracking"] == "appearance"  # from recipes/base/planner.yaml, two bases up
+
+
+# issue 38: numbers a Config takes only if they make sense (F3, F4, F5, F7, F15, samples 1e12)
+SHIPPED_SETS = [
+    ("sna_expdist.yaml", "sampler.initial_lift_mean=.nan", "sampler.initial_lift_mean: input should be a finite"),
+    ("sna_expdist.yaml", "sampler.initial_std_m=.inf", "sampler.initial_std_m: input should be a finite number"),
+    ("sna_expdist.yaml", "optimizer.jitter=.inf", "optimizer.jitter: input should be a finite number (got inf)"),
+    ("sna_mppi.yaml", "optimizer.temperature=.inf", "optimizer.temperature: input should be a finite number"),
+    ("dna_neglogprob.yaml", "cost.eps=.nan", "cost.eps: input should be a finite number (got nan)"),
+    ("sna_expdist.yaml", "env.camera_pos_m=[.inf, 0, 1]", "env.camera_pos_m.0: input should be a finite number"),
+    ("train_sna.yaml", "train.lr=.inf", "train.lr: input should be a finite number (got inf)"),
+    ("sna_expdist.yaml", "seed=1180591620717411303424", "seed: must be >= 0 and < 2**63 (got 1180591620717411303424)"),
+    ("sna_expdist.yaml", "seed=-1", "seed: must be >= 0 and < 2**63 (got -1)"),
+    ("sna_expdist.yaml", "seed=" + "1" * 300, "seed: must be >= 0 and < 2**63 (got an integer of about 300 digits)"),
+    ("collect_push.yaml", "collect.base_seed=" + "9" * 20, "collect.base_seed: must be >= 0 and < 2**63"),
+    ("sna_expdist.yaml", "optimizer.iterations=true", "optimizer.iterations: must be a number, not true"),
+    ("sna_expdist.yaml", "mpc.horizon=300000000", "mpc.horizon: input should be less than or equal to 1000"),
+    ("sna_expdist.yaml", "optimizer.samples=1000000000000", "optimizer.samples: input should be less than or equal"),
+]
+
+
+@pytest.mark.parametrize("recipe, item, message", SHIPPED_SETS, ids=[s[1][:30] for s in SHIPPED_SETS])
+def test_numbers_that_make_no_sense_are_refused_where_they_are_defined(root, recipe, item, message):
+    with pytest.raises(RecipeError) as info:
+        load_recipe(root / "recipes" / recipe, [item])
+    assert str(info.value).startswith(f"{root / 'recipes' / recipe}: {message}"), str(info.value)
+
+
+def test_a_bool_is_still_a_bool_and_finite_numbers_still_pass(root):
+    recipe = load_recipe(root / "recipes" / "sna_expdist.yaml",
+                         ["mpc.exploitation_gap=true", "optimizer.jitter=0.5", "seed=9223372036854775807"])
+    assert recipe.config("mpc").exploitation_gap is True and recipe.config("optimizer").jitter == 0.5
+
+
+def test_samples_times_horizon_times_image_size_has_a_memory_budget(root):
+    from vmpc.mpc import check_recipe
+
+    path = root / "recipes" / "sna_expdist.yaml"
+    with pytest.raises(RecipeError) as info:
+        check_recipe(load_recipe(path, ["optimizer.samples=900000"]))
+    assert str(info.value) == (f"{path}: optimizer.samples: 900000 samples x mpc.horizon 15 x 64x64 images need "
+                               "824 GiB per planning step (at most 64 GiB): lower samples or the horizon")
+    check_recipe(load_recipe(path, ["optimizer.samples=20000"]))  # 19 GiB: allowed
