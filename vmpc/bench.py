@@ -338,7 +338,8 @@ def main_bench(recipe, args) -> int:
     """`vmpc bench SUITE_RECIPE [--episodes N] [--workers N] [--out DIR]`."""
     from tqdm import tqdm
 
-    from vmpc.recipe import with_options
+    from vmpc.outputs import claim
+    from vmpc.recipe import new_run_folder, with_options
 
     recipe = with_options(recipe, "bench", args, ("episodes", "workers"), paths=("out",))
     config: BenchConfig = recipe.config("bench")
@@ -352,10 +353,11 @@ def main_bench(recipe, args) -> int:
     methods = _method_recipes(recipe, config)
     episodes = _episodes(recipe, config, methods)
     workers = config.workers
-    out = Path(config.out or recipe.run_dir())
+    out = claim(config.out or new_run_folder(recipe.name), "bench", force=getattr(args, "force", False),
+                resume=True, key="--out" if getattr(args, "out", None) else "bench.out")
     indices = range(episodes)
     _check_resumable(out, methods, indices)
-    recipe.run_dir(out)
+    recipe.write_to(out)
     jobs = [{"method": name, "recipe": path, "overrides": overrides, "fingerprint": digest, "suite": config.suite,
              "index": i, "out": str(out), "media": config.media}
             for name, (path, overrides, digest, _) in methods.items() for i in indices

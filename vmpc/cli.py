@@ -21,13 +21,24 @@ def _command(sub, name: str, summary: str, description: str, example: str) -> ar
                           epilog=f"Example: {example}", formatter_class=argparse.RawDescriptionHelpFormatter)
 
 
+FORCE_HELP = ("write into --out even if it is not new, empty, or this command's own folder that it resumes "
+              "(what is there may be replaced)")
+
+
+def _out_args(p: argparse.ArgumentParser, out: str, force: str = FORCE_HELP) -> None:
+    """--out (`out`: what the folder holds) and --force: the one rule of vmpc.outputs, on every command."""
+    p.add_argument("--out", default=None, help=out)
+    p.add_argument("--force", action="store_true", help=force)
+
+
 def _recipe_args(p: argparse.ArgumentParser, example: str, out: str | None = None,
-                 episodes: str | None = None) -> None:
+                 episodes: str | None = None, force: str = FORCE_HELP) -> None:
     """The options of a recipe command: the recipe (`example`), --out (`out`: what it means for this command,
-    None: no --out) and --set; `episodes` (its help text) adds --episodes/--workers."""
+    None: no --out) with --force (`force`: its help) and --set; `episodes` (its help text) adds
+    --episodes/--workers."""
     p.add_argument("recipe", help=f"YAML recipe, e.g. {example}")
     if out:
-        p.add_argument("--out", default=None, help=out)
+        _out_args(p, out, force)
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY.PATH=VALUE",
                    help="override a recipe value (repeatable), validated like the file")
     if episodes:
@@ -82,11 +93,12 @@ def build_parser() -> argparse.ArgumentParser:
                  "state.", "vmpc train recipes/train_sna.yaml --iterations 3000")
     _recipe_args(p, "recipes/train_sna.yaml",
                  out="run folder: logs, resumable state, GIFs (default runs/<name>-<time>/; with --resume: the "
-                     "newest run of this recipe)")
+                     "newest run of this recipe)", force="overwrite an existing final checkpoint (train.output or "
+                     "the run folder's predictor.pt, with --resume too), and write into a folder that is not a "
+                     "training run's")
     p.add_argument("--data", default=None, help="dataset folder (default: the recipe's train.data)")
     p.add_argument("--iterations", type=int, default=None, help="total training iterations")
     p.add_argument("--resume", action="store_true", help="continue from the last checkpoint in --out")
-    p.add_argument("--force", action="store_true", help="overwrite an existing final checkpoint (train.output)")
     p.set_defaults(func="vmpc.train:main_train", needs_recipe=True)
 
     p = _command(sub, "run", "run visual MPC on one task and write a run folder with a report",
@@ -121,7 +133,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--against", default=None, metavar="METHOD",
                    help="add a paired column: per task, each row's final distance minus this method's "
                         "(or group's)")
-    p.add_argument("--out", default=None, help="folder for compare.json, compare.md and compare.png")
+    _out_args(p, "folder for compare.json, compare.md and compare.png")
     p.set_defaults(func="vmpc.compare:main_compare")
 
     p = _command(sub, "probe", "probe trained predictors on scripted held-out episodes",
@@ -141,7 +153,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="stays-put: the camera tracker of its tracked closed loop, as mpc.pixel_tracking "
                         "(default appearance)")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
-    p.add_argument("--out", default=None, help="folder for <probe>.json (and <probe>.png for occlusion, stays-put)")
+    _out_args(p, "folder for <probe>.json (and <probe>.png for occlusion, stays-put)")
     p.set_defaults(func="vmpc.probes:main_probe")
 
     p = _command(sub, "scene", "show a scene's first image with a pixel grid and where its objects are",

@@ -29,6 +29,7 @@ from vmpc.config import Seed
 from vmpc.dataset_folder import DatasetFolder
 from vmpc.errors import ConfigError, RecipeError, WorkerLost, shown
 from vmpc.interfaces import ComponentConfig, capability, offers, path_field
+from vmpc.outputs import claim
 from vmpc.workers import close_pool, completed, process_pool, start_worker
 
 log = logging.getLogger("vmpc.collect")
@@ -408,6 +409,8 @@ def main_collect(recipe, args) -> int:
 
     recipe = with_options(recipe, "collect", args, ("episodes", "workers"), paths=("out",))
     config, policy = check_collect_recipe(recipe)
+    claim(config.out, "collect", force=getattr(args, "force", False), resume=True,
+          key="--out" if getattr(args, "out", None) else "collect.out")
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
         print(format_summary(collect(dict(recipe.data["env"]), config, policy=policy)))

@@ -28,6 +28,7 @@ import numpy as np
 from vmpc.bench_results import results_plot, summarize
 from vmpc.errors import VmpcError
 from vmpc.files import write_json_atomic
+from vmpc.outputs import check
 
 DEFAULT_REFERENCE = "oracle-expdist"  # the method name of recipes/oracle_expdist.yaml in the suite recipes
 DEFAULT_BASELINE = "random"
@@ -251,6 +252,7 @@ def _share_cell(share: dict) -> str:
 def main_compare(args) -> int:
     """`vmpc compare DIR... [--reference METHOD] [--baseline METHOD] [--out DIR]`."""
     folders = [Path(f) for f in args.folders]
+    out = check(args.out, "compare", force=getattr(args, "force", False)) if args.out else None
     suite, methods = merge_folders(folders)
     groups = parse_groups(args.group, methods)
     for flag, name in (("--reference", args.reference), ("--baseline", args.baseline), ("--against", args.against)):
@@ -261,8 +263,7 @@ def main_compare(args) -> int:
                      groups, args.against)
     table = compare_markdown(result)
     print(table, end="")
-    if args.out:
-        out = Path(args.out)
+    if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         write_json_atomic(out / "compare.json", result, indent=2)
         (out / "compare.md").write_text(table)

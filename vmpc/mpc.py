@@ -397,7 +397,7 @@ def main_run(recipe, args) -> int:
             validate(env, task, mpc, predictor=predictor, **parts)
         except ConfigError as exc:
             raise prefixed(recipe, exc) from None
-        run_dir = recipe.run_dir(getattr(args, "out", None))
+        run_dir = recipe.run_dir(getattr(args, "out", None), command="run", force=getattr(args, "force", False))
         try:
             episode = run_episode(env, task, mpc, predictor=predictor, seed=recipe.seed, validated=True,
                                   simulator_frames=True, **parts)

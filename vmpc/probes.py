@@ -31,6 +31,7 @@ from vmpc.drawing import expected_pixels
 from vmpc.errors import VmpcError, shown
 from vmpc.files import write_json_atomic
 from vmpc.interfaces import ScriptedEpisode
+from vmpc.outputs import claim
 
 HELD_OUT_SEED = 9_000_000  # follow: seeds 9,000,000 + i; occlusion: 9,500,000 + i; stays-put: 9,700,000 + i
 STAYS_PUT_SEED = HELD_OUT_SEED + 700_000
@@ -383,7 +384,7 @@ def main_probe(args) -> int:
     context = max(predictor.context_frames for _, predictor in predictors.values())
     if args.steps < context:
         raise VmpcError(f"--steps: must be >= the predictors' {context} context frames (got {args.steps})")
-    out = Path(args.out) if args.out else None
+    out = claim(args.out, "probe", force=getattr(args, "force", False)) if args.out else None
     envs = {}  # one env per distinct config: checkpoints trained on the same data share it
     results = {}
     try:
@@ -403,7 +404,6 @@ def main_probe(args) -> int:
         for env in envs.values():
             env.close()
     if out:
-        out.mkdir(parents=True, exist_ok=True)
         write_json_atomic(out / f"{args.probe}.json", results)
         if args.probe in PLOTS:
             PLOTS[args.probe](results, out / f"{args.probe}.png")

@@ -92,19 +92,33 @@ class Recipe:
         recipe.command = self.command
         return recipe
 
-    def run_dir(self, out: str | Path | None = None, name: str | None = None) -> Path:
-        """Create the run folder (default runs/<name>-<time>/) and write the resolved recipe into it, headed
-        by the command line that ran it."""
-        if out is None:
-            stamp = time.strftime("%Y%m%d-%H%M%S")
-            out = Path("runs") / f"{name or self.name}-{stamp}"
-        out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
+    def run_dir(self, out: str | Path | None = None, name: str | None = None, *, command: str,
+                force: bool = False, resume: bool = False) -> Path:
+        """Create the run folder of `command` (default a new runs/<name>-<time>/; `out` only as
+        vmpc.outputs.claim allows, with `force` and `resume`) and write the resolved recipe into it."""
+        from vmpc.outputs import claim
+
+        out = claim(new_run_folder(name or self.name) if out is None else out, command, force=force,
+                    resume=resume)
+        self.write_to(out)
+        return out
+
+    def write_to(self, folder: Path) -> None:
+        """The resolved recipe as `folder`/recipe.yaml, headed by the command line that ran it."""
         from vmpc.files import write_text_atomic
 
-        header = f"# {self.command}\n" if self.command else ""
-        write_text_atomic(out / "recipe.yaml", header + yaml.safe_dump(self.data, sort_keys=False))
-        return out
+        header = f"# {clipped(self.command, 10_000)}\n" if self.command else ""
+        write_text_atomic(Path(folder) / "recipe.yaml", header + yaml.safe_dump(self.data, sort_keys=False))
+
+
+def new_run_folder(name: str) -> Path:
+    """runs/<name>-<time>/, with -2, -3... when a run of the same second has it already."""
+    base = Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    folder, n = base, 1
+    while folder.exists():
+        n += 1
+        folder = base.with_name(f"{base.name}-{n}")
+    return folder
 
 
 def load_recipe(path: str | Path, overrides: list[str] | None = None) -> Recipe:

@@ -14,6 +14,7 @@ import numpy as np
 from vmpc.errors import ConfigError, RecipeError, VmpcError
 from vmpc.files import write_json_atomic
 from vmpc.interfaces import Task, capability
+from vmpc.outputs import claim
 
 
 def check_designated(env, task: Task) -> None:
@@ -91,8 +92,8 @@ def main_scene(recipe, args) -> int:
     finally:
         env.close()
 
-    out = Path(args.out) if args.out else Path("runs") / f"scene-{seed}"
-    out.mkdir(parents=True, exist_ok=True)
+    out = claim(args.out or Path("runs") / f"scene-{seed}", "scene", force=getattr(args, "force", False),
+                resume=not args.out)  # the default folder's scene is a function of the seed: shown again
     picture = drawing.scene_picture(scene["image"], scene["objects"],
                                     designated=None if task is None else task.designated,
                                     goals=None if task is None else task.goals)

@@ -79,12 +79,16 @@ def main_train(recipe, args) -> int:
         raise RecipeError(f"{recipe.path}: predictor: section missing (e.g. `predictor: {{type: sna}}`)")
     recipe = with_options(recipe, "train", args, ("iterations",), paths=("data",))
     cfg = recipe.config("train")
-    out = getattr(args, "out", None)
     resume = bool(getattr(args, "resume", False))
-    # A resumed run may rewrite its own run folder's checkpoint (training on for longer), nothing else.
-    fresh_out = out and not resume and not (Path(out) / STATE_FILE).exists()  # else _run_dir says what is there
-    target = Path(cfg.output) if cfg.output else (Path(out) / FINAL_FILE if fresh_out else None)
-    if target is not None and target.exists() and not getattr(args, "force", False):
+    force = bool(getattr(args, "force", False))
+    out = _checked_out(recipe, getattr(args, "out", None), resume)
+    if out is not None:  # before any work; the folder itself is made once the inputs are checked
+        from vmpc.outputs import check
+
+        check(out, "train", force=force, resume=resume)
+    # --force is the one way to replace a checkpoint: training on for longer (--resume) included
+    target = Path(cfg.output) if cfg.output else (Path(out) / FINAL_FILE if out is not None else None)
+    if target is not None and target.exists() and not force:
         key = "train.output" if cfg.output else "--out"
         raise CheckpointError(f"{recipe.path}: {key}: {target} already exists (add --force to overwrite it, "
                               "or choose another path)")
@@ -95,7 +99,7 @@ def main_train(recipe, args) -> int:
         raise RecipeError(f"{recipe.path}: {exc}") from None
     try:
         return train(cfg, lambda: recipe.build("predictor"), predictor_type, section_params(recipe, "predictor"),
-                     lambda: _run_dir(recipe, out, resume, dist), seed=recipe.seed,
+                     lambda: _run_dir(recipe, out, resume, force, dist), seed=recipe.seed,
                      resume=resume, dist=dist)
     finally:
         dist.close()
@@ -115,8 +119,10 @@ def check_train_recipe(recipe) -> None:
             raise RecipeError(f"{recipe.path}: {key}: {what}: {data} (collect one with `vmpc collect`)")
 
 
-def _run_dir(recipe, out, resume: bool, dist: Distributed) -> Path:
-    if resume and out is None:  # the newest run of this recipe that left a training state
+def _checked_out(recipe, out, resume: bool) -> Path | None:
+    """The run folder --out names (with --resume and no --out: the newest run of this recipe that left a
+    training state), refusing a resume without a state and a fresh start over one; None: a new folder."""
+    if resume and out is None:
         states = sorted(Path("runs").glob(f"{recipe.name}-*/{STATE_FILE}"), key=lambda p: p.stat().st_mtime)
         if not states:
             raise CheckpointError(f"runs/{recipe.name}-*/{STATE_FILE}: no training state to resume "
@@ -127,8 +133,12 @@ def _run_dir(recipe, out, resume: bool, dist: Distributed) -> Path:
     if not resume and out is not None and (Path(out) / STATE_FILE).exists():  # never overwrite progress
         raise CheckpointError(f"{Path(out) / STATE_FILE}: a training run is already here "
                               "(add --resume to continue it, or choose another --out)")
+    return None if out is None else Path(out)
+
+
+def _run_dir(recipe, out, resume: bool, force: bool, dist: Distributed) -> Path:
     if dist.is_main:
-        return recipe.run_dir(out)
+        return recipe.run_dir(out, command="train", force=force, resume=resume)
     return Path(out or ".")  # other ranks never write; they read the state on resume, when `out` is known
 
 

@@ -313,7 +313,7 @@ class FakeRecipe:
     def build(self, section):
         return self.sections[section]
 
-    def run_dir(self, out=None, name=None):
+    def run_dir(self, out=None, name=None, **claim):
         out = self.tmp_path / (out or "run")
         out.mkdir(parents=True, exist_ok=True)
         return out

@@ -116,7 +116,7 @@ def test_extends_takes_the_base_sections_and_replaces_those_it_writes(tmp_path):
     # merged in the shipped files' order, whichever file set a key
     assert list(grandchild.data) == ["vmpc", "name", "seed", "cost", "sampler", "optimizer", "mpc"]
     # the run folder's recipe holds the merged result and loads on its own
-    again = load_recipe(grandchild.run_dir(tmp_path / "run") / "recipe.yaml")
+    again = load_recipe(grandchild.run_dir(tmp_path / "run", command="run") / "recipe.yaml")
     assert again.data == grandchild.data
 
 
@@ -252,7 +252,7 @@ def test_run_folder_recipe_keeps_a_checkpoint_predictor_to_what_was_set(root, tm
     recipe = load_recipe(root / "recipes" / "sna_expdist.yaml")
     assert recipe.data["predictor"]["checkpoint"].endswith("sna-push64.pt")
     assert "widths" not in recipe.data["predictor"] and "dna_kernel" not in recipe.data["predictor"]
-    again = load_recipe(recipe.run_dir(tmp_path / "run") / "recipe.yaml")
+    again = load_recipe(recipe.run_dir(tmp_path / "run", command="run") / "recipe.yaml")
     assert again.data["predictor"] == recipe.data["predictor"]
     assert "widths" in load_recipe(root / "recipes" / "train_sna.yaml").data["predictor"]  # no checkpoint: all
 

@@ -300,7 +300,8 @@ def test_resume_continues_at_the_saved_iteration_with_identical_optimizer_state(
     assert train_once(recipe, tmp_path / "split", iterations=2) == 0
     halfway = torch.load(tmp_path / "split" / STATE_FILE, weights_only=True)
     assert halfway["iteration"] == 2
-    assert train_once(recipe, tmp_path / "split", resume=True) == 0  # to the recipe's 4 iterations
+    # to the recipe's 4 iterations (--force: the 2-iteration run's final checkpoint is replaced)
+    assert train_once(recipe, tmp_path / "split", resume=True, force=True) == 0
 
     straight = torch.load(tmp_path / "straight" / STATE_FILE, weights_only=True)
     resumed = torch.load(tmp_path / "split" / STATE_FILE, weights_only=True)
@@ -331,7 +332,7 @@ def test_resume_applies_the_recipes_learning_rate(tmp_path, dataset):
     assert train_once(recipe, tmp_path / "run", iterations=2) == 0
     saved = torch.load(tmp_path / "run" / STATE_FILE, weights_only=True)
     assert {group["lr"] for group in saved["optimizer"]["param_groups"]} == {1e-3}
-    assert train_once(recipe, tmp_path / "run", resume=True, overrides=["train.lr=0.00025"]) == 0
+    assert train_once(recipe, tmp_path / "run", resume=True, overrides=["train.lr=0.00025"], force=True) == 0
     resumed = torch.load(tmp_path / "run" / STATE_FILE, weights_only=True)
     assert resumed["iteration"] == 4
     assert {group["lr"] for group in resumed["optimizer"]["param_groups"]} == {0.00025}
@@ -353,10 +354,11 @@ def test_bad_inputs_are_one_line_user_errors(tmp_path, dataset):
     with pytest.raises(CheckpointError, match="a training run is already here .add --resume"):
         train_once(recipe, tmp_path / "c")
     other = write_recipe(tmp_path / "dna.yaml", dataset, predictor=TINY_PREDICTOR.replace("sna", "dna") % 16)
+    # (--force: "c" finished, so its predictor.pt would be replaced; these are refused before that anyway)
     with pytest.raises(CheckpointError, match="training state of predictor 'sna', but the recipe trains 'dna'"):
-        train_once(other, tmp_path / "c", resume=True)
+        train_once(other, tmp_path / "c", resume=True, force=True)
     with pytest.raises(CheckpointError, match=r"predictor.dna_kernel differ"):
-        train_once(recipe, tmp_path / "c", resume=True, overrides=["predictor.dna_kernel=5"])
+        train_once(recipe, tmp_path / "c", resume=True, overrides=["predictor.dna_kernel=5"], force=True)
 
 
 def test_an_existing_checkpoint_is_kept_without_force_and_the_run_folder_says_what_ran(tmp_path, dataset,
@@ -394,8 +396,12 @@ def test_an_existing_checkpoint_is_kept_without_force_and_the_run_folder_says_wh
                    "--force", timeout=300)
     assert res.returncode == 0, res.stderr
     assert checkpoint.load(final).checkpoint_metadata["training"]["iterations"] == 1
-    # Resuming a finished run to train on may rewrite its own run folder's checkpoint.
-    assert train_once(recipe, tmp_path / "a", resume=True, iterations=3) == 0
+    # Resuming a finished run to train on replaces its run folder's checkpoint only with --force too.
+    before = final.read_bytes()
+    with pytest.raises(CheckpointError, match=f"--out: {final} already exists .add --force"):
+        train_once(recipe, tmp_path / "a", resume=True, iterations=3)
+    assert final.read_bytes() == before
+    assert train_once(recipe, tmp_path / "a", resume=True, iterations=3, force=True) == 0
     assert checkpoint.load(final).checkpoint_metadata["training"]["iterations"] == 3
 
 
