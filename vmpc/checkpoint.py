@@ -54,7 +54,8 @@ def read(path, expect_name: str | None = None) -> dict:
     """The checked contents of a checkpoint: {"name", "config", "api_version", "metadata", "state_dict"}."""
     path = Path(path)
     if not path.is_file():
-        raise CheckpointError(f"{path}: checkpoint file not found")
+        what = "is a folder, not a checkpoint file" if path.is_dir() else "checkpoint file not found"
+        raise CheckpointError(f"{path}: {what}")
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # truncated zip, random bytes, pickled objects weights_only refuses
@@ -154,10 +155,12 @@ def resolve_config(config_cls, config, ckpt: dict, path):
         if key in config.model_fields_set and key in given:
             stored[key] = given[key]
     stored["checkpoint"] = given["checkpoint"]
+    from vmpc.registry import validate_config
+
     try:
-        return config_cls.model_validate(stored)
-    except Exception as exc:
-        raise CheckpointError(f"{path}: stored config does not validate: {exc}".splitlines()[0]) from None
+        return validate_config(config_cls, stored)
+    except ConfigError as exc:  # the field, as a recipe's error names it
+        raise CheckpointError(f"{path}: stored config does not validate: {exc}") from None
 
 
 # Env settings that choose which scenes are drawn, not how the world looks or moves: a model trained on one

@@ -203,6 +203,19 @@ def main(argv: list[str] | None = None) -> int:
         return 130
 
 
+def set_threads(threads: int | None) -> None:
+    """`--threads N` of `vmpc run` and `vmpc probe`: torch's CPU threads (None: torch's default)."""
+    from vmpc.errors import ConfigError
+
+    if threads is None:
+        return
+    if threads < 1:
+        raise ConfigError("--threads", f"must be >= 1 (got {threads})")
+    import torch  # lazy: `vmpc --help` and `vmpc list` stay light
+
+    torch.set_num_threads(threads)
+
+
 def cmd_list(args) -> int:
     from vmpc.config import KINDS
     from vmpc.registry import registry

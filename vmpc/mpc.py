@@ -379,13 +379,9 @@ def main_run(recipe, args) -> int:
     mpc: MpcConfig = recipe.config("mpc")
     task_config: TaskConfig = recipe.config("task")
     planning = mpc.policy == "plan"
-    threads = getattr(args, "threads", None)
-    if threads is not None:
-        if threads < 1:
-            raise ConfigError("--threads", f"must be >= 1 (got {threads})")
-        import torch
+    from vmpc.cli import set_threads
 
-        torch.set_num_threads(threads)
+    set_threads(getattr(args, "threads", None))
     predictor = build_predictor(recipe) if planning else None
     parts = {"sampler": recipe.build("sampler")}
     if planning:

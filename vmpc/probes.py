@@ -347,6 +347,9 @@ def probe_env(predictor, path="checkpoint", object_set: str | None = None, singl
 
 def _print_summary(probe: str, name: str, res: dict) -> None:
     if probe == "follow":
+        if not res["used"]:
+            print(f"{name}: no episode moved the object >= {res['min_motion_px']} px: nothing to judge")
+            return
         verdict = "follows" if res.get("follows") else "does NOT follow"
         print(f"{name}: predicted {res.get('mean_predicted_error_px', float('nan')):.2f} px vs start "
               f"{res.get('mean_start_error_px', float('nan')):.2f} px from the object's final position "
@@ -367,11 +370,10 @@ PLOTS = {"occlusion": occlusion_plot, "stays-put": stays_put_plot}
 
 
 def main_probe(args) -> int:
-    import torch
-
     from vmpc import checkpoint
+    from vmpc.cli import set_threads
 
-    torch.set_num_threads(args.threads)
+    set_threads(args.threads)
     if args.tracking is not None and args.probe != "stays-put":
         raise VmpcError(f"--tracking: only stays-put tracks (not {args.probe})")
     names = [Path(path).name for path in args.checkpoints]
@@ -382,8 +384,9 @@ def main_probe(args) -> int:
     if args.episodes < 1:
         raise VmpcError(f"--episodes: must be >= 1 (got {args.episodes})")
     context = max(predictor.context_frames for _, predictor in predictors.values())
-    if args.steps < context:
-        raise VmpcError(f"--steps: must be >= the predictors' {context} context frames (got {args.steps})")
+    if args.steps <= context:
+        raise VmpcError(f"--steps: must be > the predictors' {context} context frames, so that one step at least "
+                        f"is predicted (got {args.steps})")
     out = claim(args.out, "probe", force=getattr(args, "force", False)) if args.out else None
     envs = {}  # one env per distinct config: checkpoints trained on the same data share it
     results = {}
@@ -408,4 +411,9 @@ def main_probe(args) -> int:
         if args.probe in PLOTS:
             PLOTS[args.probe](results, out / f"{args.probe}.png")
         print(f"wrote {out}/{args.probe}.json", file=sys.stderr)
+    unjudged = [name for name, res in results.items() if args.probe == "follow" and not res["used"]]
+    if unjudged:  # the means would be NaN: say why instead of printing them
+        raise VmpcError(f"--steps: in no episode did the object move >= {results[unjudged[0]]['min_motion_px']} px "
+                        f"within {args.steps} steps, so {unjudged[0]} cannot be judged (use more --steps or "
+                        f"--episodes)")
     return 0

@@ -25,7 +25,7 @@ from typing import Any
 import yaml
 
 from vmpc.config import check_seed
-from vmpc.errors import ConfigError, PluginError, RecipeError, clipped, shown
+from vmpc.errors import CheckpointError, ConfigError, PluginError, RecipeError, clipped, shown
 from vmpc.safe_yaml import loads
 
 SCHEMA_VERSION = 1
@@ -81,7 +81,10 @@ class Recipe:
             raise ValueError(f"{section} is not a component section")
         if section not in self.data:
             raise RecipeError(f"{self.path}: {section}: section missing (it needs at least a `type:`)")
-        return registry.create(COMPONENT_SECTIONS[section], self.data[section]["type"], self.config(section))
+        try:
+            return registry.create(COMPONENT_SECTIONS[section], self.data[section]["type"], self.config(section))
+        except CheckpointError as exc:  # the file a recipe's `checkpoint:` names: say which recipe and key
+            raise RecipeError(f"{self.path}: {section}.checkpoint: {exc}") from None
 
     def with_overrides(self, overrides: list[str]) -> Recipe:
         """This recipe with `--set`-style overrides applied, validated again (same file, same command)."""

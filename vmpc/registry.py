@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import pluggy
+from pydantic import BaseModel
 
 from vmpc import hookspecs
 from vmpc.config import KINDS, resolve_target
@@ -43,6 +44,10 @@ class Entry:
                     raise PluginError(
                         f"{self.kind} '{self.name}' from {self.dist}: cannot import {self.target}: "
                         f"{type(exc).__name__}: {exc}") from exc
+            config = getattr(target, "Config", None)
+            if not (isinstance(config, type) and issubclass(config, BaseModel)):  # the contract: a pydantic Config
+                raise PluginError(f"{self.kind} '{self.name}' from {self.dist}: {clipped(str(self.target))} has no "
+                                  f"pydantic `Config` class (subclass vmpc.interfaces.ComponentConfig)")
             self._cls = target
         return self._cls
 
@@ -52,10 +57,11 @@ class Registry:
     entries: dict = field(default_factory=dict)  # (kind, name) -> Entry
     failed: list = field(default_factory=list)  # (distribution, entry point, error message)
     duplicates: list = field(default_factory=list)  # messages
+    duplicated: dict = field(default_factory=dict)  # (kind, name) -> its message
 
     def get(self, kind: str, name: str) -> Entry:
-        if self.duplicates:
-            raise PluginError(self.duplicates[0])
+        if (kind, name) in self.duplicated:  # only the name asked for: a clash elsewhere is not this key's
+            raise PluginError(self.duplicated[(kind, name)])
         if kind not in KINDS:
             raise PluginError(f"unknown component kind '{kind}' (kinds: {', '.join(KINDS)})")
         try:
@@ -116,9 +122,10 @@ def _add(reg: Registry, entry: Entry) -> None:
     key = (entry.kind, entry.name)
     other = reg.entries.get(key)
     if other is not None and other.dist != entry.dist:
-        reg.duplicates.append(
-            f"{entry.kind} '{entry.name}' is provided by two distributions: {other.dist} and {entry.dist} "
-            f"(uninstall one, or set VMPC_DISABLE_PLUGINS={entry.dist})")
+        message = (f"{entry.kind} '{entry.name}' is provided by two distributions: {other.dist} and {entry.dist} "
+                   f"(uninstall one, or set VMPC_DISABLE_PLUGINS={entry.dist})")
+        reg.duplicates.append(message)
+        reg.duplicated[key] = message
     reg.entries[key] = entry
 
 

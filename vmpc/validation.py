@@ -192,8 +192,8 @@ def check_recipe(recipe) -> None:
         if planning and "predictor" in recipe.data:
             config = recipe.config("predictor")
             if getattr(config, "checkpoint", None):  # the file's architecture, refusing a recipe that differs
-                ckpt = checkpoint.read(config.checkpoint, expect_name=recipe.data["predictor"]["type"])
                 try:
+                    ckpt = checkpoint.read(config.checkpoint, expect_name=recipe.data["predictor"]["type"])
                     config = checkpoint.resolve_config(type(config), config, ckpt, config.checkpoint)
                 except CheckpointError as exc:
                     raise ConfigError("predictor.checkpoint", str(exc)) from None

@@ -153,3 +153,15 @@ def test_check_env_refuses_a_world_the_checkpoint_was_not_trained_in():
     check_env(SimpleNamespace(), env())  # no recorded env (an untrained or third-party predictor): no check
     del trained["sliding_friction"]  # a field the checkpoint predates is not compared
     check_env(predictor, env(max_step_m=0.07, sliding_friction=0.9))
+
+
+def test_a_stored_config_that_does_not_validate_names_the_field(root):  # issue 38, M3
+    from vmpc import registry
+    from vmpc.checkpoint import resolve_config
+
+    config_cls = registry.get_class("predictor", "sna").Config
+    config = config_cls.model_validate({"checkpoint": str(root / "checkpoints" / "sna-push64.pt")})
+    with pytest.raises(CheckpointError) as info:
+        resolve_config(config_cls, config, {"config": {"image_size": 2}}, "x.pt")
+    assert str(info.value) == "x.pt: stored config does not validate: image_size: input should be greater than or " \
+                              "equal to 8 (got 2)"

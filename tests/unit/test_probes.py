@@ -192,11 +192,34 @@ def test_a_bad_recorded_env_names_the_checkpoint_and_key():
                                 path="x.pt")
 
 
-def test_too_few_steps_is_a_user_error(capsys):
+@pytest.mark.parametrize("options, message", [
+    (["--steps", "1"], "--steps: must be > the predictors' 2 context frames, so that one step at least is "
+                       "predicted (got 1)"),
+    (["--steps", "2"], "--steps: must be > the predictors' 2 context frames, so that one step at least is "
+                       "predicted (got 2)"),  # issue 38, F16: printed nan px (0/0 episodes), rc 0
+    (["--threads", "0"], "--threads: must be >= 1 (got 0)"),  # issue 38, F14: a traceback
+])
+def test_bad_probe_options_are_one_line_user_errors(capsys, options, message):
     from vmpc.cli import main
 
-    assert main(["probe", "stays-put", str(ROOT / "checkpoints" / "sna-push64.pt"), "--steps", "1"]) == 2
-    assert "--steps: must be >= the predictors' 2 context frames (got 1)" in capsys.readouterr().err
+    assert main(["probe", "follow", str(ROOT / "checkpoints" / "sna-push64.pt"), *options]) == 2
+    assert capsys.readouterr().err == f"vmpc: error: {message}\n"
+
+
+def test_follow_with_no_episode_to_judge_says_so_instead_of_nan(monkeypatch, capsys):
+    from vmpc import checkpoint
+    from vmpc.cli import main
+
+    trained = recorded()["training"]["env"]
+    monkeypatch.setattr(checkpoint, "load", lambda path: SimpleNamespace(
+        context_frames=2, checkpoint_metadata={"training": {"env": trained}}))
+    monkeypatch.setitem(probes.PROBES, "follow", lambda predictor, env, episodes, steps: {
+        "episodes": [], "skipped_seeds": [], "used": 0, "min_motion_px": 2.0, "steps": steps, "margin_px": 1.0})
+    assert main(["probe", "follow", "a.pt", "--steps", "3"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "a.pt: no episode moved the object >= 2.0 px: nothing to judge\n"
+    assert captured.err == ("vmpc: error: --steps: in no episode did the object move >= 2.0 px within 3 steps, so "
+                            "a.pt cannot be judged (use more --steps or --episodes)\n")
 
 
 def test_each_checkpoint_gets_the_env_of_its_own_training_data(monkeypatch, tmp_path, capsys):

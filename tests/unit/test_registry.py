@@ -148,3 +148,59 @@ def test_offers_tells_an_implemented_optional_method_from_the_interface_default(
     assert offers(Probing, "probe_episode") and offers(Probing(), "probe_episode")
     assert not offers(Probing, "config_fingerprint")  # inherited from Env: the default
     assert offers(Foreign, "config_fingerprint") and not offers(Foreign, "probe_episode")
+
+
+class _NoConfig:  # a plugin component that forgot its Config (issue 38, F13)
+    name = "bare"
+
+
+def _with_entries(monkeypatch, *entries):
+    reg = registry.Registry()
+    for entry in [*registry.registry().entries.values(), *entries]:
+        registry._add(reg, entry)
+    monkeypatch.setattr(registry, "_REGISTRY", reg)
+    return reg
+
+
+def test_a_component_without_a_config_is_a_plugin_error_naming_it(monkeypatch, tmp_path):
+    from vmpc.recipe import load_recipe
+
+    _with_entries(monkeypatch, registry.Entry("cost", "bare", _NoConfig, "no Config", "bare-dist", "0.1"))
+    path = tmp_path / "r.yaml"
+    path.write_text("vmpc: 1\ncost: {type: bare}\n")
+    with pytest.raises(Exception) as info:
+        load_recipe(path)
+    assert type(info.value).__name__ == "RecipeError"
+    assert str(info.value) == (f"{path}: cost.type: cost 'bare' from bare-dist: {_NoConfig!s} has no pydantic "
+                               "`Config` class (subclass vmpc.interfaces.ComponentConfig)")
+
+
+def test_a_duplicate_is_blamed_on_its_own_section_only(monkeypatch, tmp_path):  # issue 38, M3
+    from vmpc.errors import RecipeError
+    from vmpc.recipe import load_recipe
+
+    builtin = registry.registry().get("cost", "expected-distance")
+    _with_entries(monkeypatch, registry.Entry("cost", "expected-distance", builtin.target, "dup", "other-dist", "1"))
+    path = tmp_path / "r.yaml"
+    path.write_text("vmpc: 1\nsampler: {type: continuous}\ncost: {type: expected-distance}\n")
+    with pytest.raises(RecipeError) as info:
+        load_recipe(path)
+    assert str(info.value).startswith(f"{path}: cost.type: cost 'expected-distance' is provided by two "
+                                      f"distributions: {builtin.dist} and other-dist")
+    path.write_text("vmpc: 1\nsampler: {type: continuous}\n")
+    assert load_recipe(path).config("sampler")  # a clash elsewhere does not break this recipe
+
+
+def test_a_checkpoint_that_is_a_folder_names_recipe_and_key(tmp_path, root):  # issue 38, M2
+    from vmpc.errors import RecipeError
+    from vmpc.mpc import check_recipe
+    from vmpc.recipe import load_recipe
+
+    (tmp_path / "ckpt").mkdir()
+    path = root / "recipes" / "sna_expdist.yaml"
+    recipe = load_recipe(path, [f"predictor.checkpoint={tmp_path / 'ckpt'}"])
+    for action in (check_recipe, lambda r: r.build("predictor")):
+        with pytest.raises(RecipeError) as info:
+            action(recipe)
+        assert str(info.value) == (f"{path}: predictor.checkpoint: {tmp_path / 'ckpt'}: is a folder, not a "
+                                   "checkpoint file")
