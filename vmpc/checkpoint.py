@@ -15,7 +15,7 @@ from pathlib import Path
 import torch
 
 import vmpc
-from vmpc.errors import CheckpointError, ConfigError, PluginError, shown
+from vmpc.errors import CheckpointError, ConfigError, PluginError, clipped, shown
 from vmpc.files import write_atomic, write_text_atomic
 
 FORMAT = "vmpc-predictor"
@@ -53,8 +53,12 @@ def save(predictor, path, metadata: dict | None = None) -> Path:
 def read(path, expect_name: str | None = None) -> dict:
     """The checked contents of a checkpoint: {"name", "config", "api_version", "metadata", "state_dict"}."""
     path = Path(path)
-    if not path.is_file():
-        what = "is a folder, not a checkpoint file" if path.is_dir() else "checkpoint file not found"
+    try:
+        is_file, is_dir = path.is_file(), path.is_dir()
+    except OSError as exc:  # a name longer than the file system takes, ...
+        raise CheckpointError(f"{clipped(str(path))}: cannot be a checkpoint path ({exc.strerror})") from None
+    if not is_file:
+        what = "is a folder, not a checkpoint file" if is_dir else "checkpoint file not found"
         raise CheckpointError(f"{path}: {what}")
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from vmpc.errors import VmpcError
+from vmpc.errors import VmpcError, clipped
 
 # command -> the names (glob patterns) only that command writes at the top of its folder
 SIGNATURES = {
@@ -59,6 +59,10 @@ def check(folder, command: str, *, force: bool = False, resume: bool = False, ke
     """Refuse a `folder` the rule above does not let `command` write into (`resume`: this run continues the
     one its own earlier run left there), before any work; OutputError names the folder and `key`."""
     folder = Path(folder)
+    try:
+        folder.exists()
+    except OSError as exc:  # a name longer than the file system takes, ...
+        raise OutputError(f"{clipped(str(folder))}: {key}: cannot be a folder ({exc.strerror})") from None
     if folder.exists() and not folder.is_dir():
         raise OutputError(f"{folder}: {key}: is a file, not a folder (choose another {key})")
     if folder.is_dir() and any(folder.iterdir()) and not force:

@@ -324,8 +324,12 @@ def resolve_path(recipe_path: Path, value: str, key: str, must_exist: bool) -> P
     else:
         candidates = [recipe_path.parent.resolve() / p, repo_root() / p]
     for c in candidates:
-        if c.exists():
-            return c
+        try:
+            if c.exists():
+                return c
+        except OSError as exc:  # a name longer than the file system takes, ...
+            raise RecipeError(f"{recipe_path}: {key}: cannot be a path: {clipped(value)} ({exc.strerror})") \
+                from None
     if must_exist:
         raise RecipeError(f"{recipe_path}: {key}: file not found: {clipped(value)} "
                           f"(looked in {', '.join(str(c.parent) for c in candidates)})")

@@ -10,6 +10,11 @@ from vmpc.errors import CheckpointError
 from vmpc.outputs import OutputError, check, claim, folder_command
 
 
+def test_a_name_too_long_for_the_file_system_is_one_line(tmp_path):  # found by the fuzzer
+    with pytest.raises(OutputError, match=r"--out: cannot be a folder \(File name too long\)"):
+        claim(tmp_path / ("x" * 5000), "run")
+
+
 def test_new_and_empty_folders_are_taken_and_created(tmp_path):
     assert claim(tmp_path / "a" / "b", "run").is_dir()
     (tmp_path / "empty").mkdir()

@@ -87,6 +87,7 @@ def test_an_alias_bomb_is_refused_before_it_expands(tmp_path):
     ("name={a: 1, a: 2}", "--set name: line 1: duplicate key 'a' (first on line 1)"),
     ("x" * 500 + "=1", "xxxxxxxx...: unknown section"),
     ("\x1b[31mred=1", "\\x1b[31mred: unknown section"),  # no terminal codes in an error line
+    ("collect.out=" + "x" * 5000, "collect.out: cannot be a path: xxxxx"),  # found by the fuzzer
 ])
 def test_set_values_are_read_by_the_same_bounded_reader(tmp_path, item, message):
     path = tmp_path / "good.yaml"
