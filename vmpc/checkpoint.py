@@ -15,7 +15,7 @@ from pathlib import Path
 import torch
 
 import vmpc
-from vmpc.errors import CheckpointError, ConfigError, PluginError
+from vmpc.errors import CheckpointError, ConfigError, PluginError, clipped, shown
 from vmpc.files import write_atomic, write_text_atomic
 
 FORMAT = "vmpc-predictor"
@@ -53,8 +53,13 @@ def save(predictor, path, metadata: dict | None = None) -> Path:
 def read(path, expect_name: str | None = None) -> dict:
     """The checked contents of a checkpoint: {"name", "config", "api_version", "metadata", "state_dict"}."""
     path = Path(path)
-    if not path.is_file():
-        raise CheckpointError(f"{path}: checkpoint file not found")
+    try:
+        is_file, is_dir = path.is_file(), path.is_dir()
+    except OSError as exc:  # a name longer than the file system takes, ...
+        raise CheckpointError(f"{clipped(str(path))}: cannot be a checkpoint path ({exc.strerror})") from None
+    if not is_file:
+        what = "is a folder, not a checkpoint file" if is_dir else "checkpoint file not found"
+        raise CheckpointError(f"{path}: {what}")
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # truncated zip, random bytes, pickled objects weights_only refuses
@@ -148,16 +153,18 @@ def resolve_config(config_cls, config, ckpt: dict, path):
     runtime = runtime_fields(config_cls)
     for key in sorted(config.model_fields_set - {"checkpoint", *runtime}):
         if key in stored and given[key] != stored[key]:
-            raise CheckpointError(f"{path}: checkpoint has {key}={stored[key]!r}, "
-                                  f"but the predictor config sets {given[key]!r}")
+            raise CheckpointError(f"{path}: checkpoint has {key}={shown(stored[key])}, "
+                                  f"but the predictor config sets {shown(given[key])}")
     for key in runtime:
         if key in config.model_fields_set and key in given:
             stored[key] = given[key]
     stored["checkpoint"] = given["checkpoint"]
+    from vmpc.registry import validate_config
+
     try:
-        return config_cls.model_validate(stored)
-    except Exception as exc:
-        raise CheckpointError(f"{path}: stored config does not validate: {exc}".splitlines()[0]) from None
+        return validate_config(config_cls, stored)
+    except ConfigError as exc:  # the field, as a recipe's error names it
+        raise CheckpointError(f"{path}: stored config does not validate: {exc}") from None
 
 
 # Env settings that choose which scenes are drawn, not how the world looks or moves: a model trained on one
@@ -189,5 +196,5 @@ def check_env(predictor, env) -> None:
         if key in ("type", *SCENE_FIELDS) or key not in current:
             continue
         if json.dumps(current[key]) != json.dumps(value):
-            raise ConfigError(f"env.{key}", f"is {current[key]!r} but the predictor's checkpoint was trained on "
-                                            f"data with {value!r} (set env.{key}: {json.dumps(value)})")
+            raise ConfigError(f"env.{key}", f"is {shown(current[key])} but the predictor's checkpoint was trained on "
+                                            f"data with {shown(value)} (set env.{key}: {json.dumps(value)})")

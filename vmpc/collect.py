@@ -25,9 +25,11 @@ import numpy as np
 from pydantic import Field
 
 from vmpc import data
+from vmpc.config import Seed
 from vmpc.dataset_folder import DatasetFolder
-from vmpc.errors import ConfigError, RecipeError, WorkerLost
+from vmpc.errors import ConfigError, RecipeError, WorkerLost, shown
 from vmpc.interfaces import ComponentConfig, capability, offers, path_field
+from vmpc.outputs import claim
 from vmpc.workers import close_pool, completed, process_pool, start_worker
 
 log = logging.getLogger("vmpc.collect")
@@ -42,7 +44,7 @@ class CollectConfig(ComponentConfig):
                                                         "optional extra: pip install 'vmpc[ray]'")
     out: str = path_field("data/push-seen", kind="output", description="dataset folder")
     episodes_per_shard: int = Field(50, ge=1, description="episodes per HDF5 shard")
-    base_seed: int = Field(1_000_000, ge=0, description="seed of episode 0; the default keeps training "
+    base_seed: Seed = Field(1_000_000, description="seed of episode 0; the default keeps training "
                            "scenes apart from the built-in env's benchmark task seeds (100,000-780,000)")
     compression: Literal["gzip", "lzf", "none"] = Field("gzip", description="HDF5 filter for the arrays")
     policy: dict = Field(default_factory=dict, description="options of the env's random policy "
@@ -386,7 +388,7 @@ def check_planner(recipe, config: CollectConfig) -> None:
     planner = load_recipe(config.planner, config.planner_overrides)  # its own errors name its file
     if planner.config("mpc").policy != "plan":
         raise RecipeError(f"{recipe.path}: collect.planner: {config.planner} does not plan "
-                          f"(mpc.policy {planner.config('mpc').policy!r}); collect random data without planner")
+                          f"(mpc.policy {shown(planner.config('mpc').policy)}); collect random data without planner")
     env_type = recipe.data["env"]["type"]
     if not offers(get_class("env", env_type), "practice_task"):
         raise RecipeError(f"{recipe.path}: collect.planner: env '{env_type}' draws no practice tasks "
@@ -407,6 +409,8 @@ def main_collect(recipe, args) -> int:
 
     recipe = with_options(recipe, "collect", args, ("episodes", "workers"), paths=("out",))
     config, policy = check_collect_recipe(recipe)
+    claim(config.out, "collect", force=getattr(args, "force", False), resume=True,
+          key="--out" if getattr(args, "out", None) else "collect.out")
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
         print(format_summary(collect(dict(recipe.data["env"]), config, policy=policy)))

@@ -28,9 +28,10 @@ from pathlib import Path
 import numpy as np
 
 from vmpc.drawing import expected_pixels
-from vmpc.errors import VmpcError
+from vmpc.errors import VmpcError, shown
 from vmpc.files import write_json_atomic
 from vmpc.interfaces import ScriptedEpisode
+from vmpc.outputs import claim
 
 HELD_OUT_SEED = 9_000_000  # follow: seeds 9,000,000 + i; occlusion: 9,500,000 + i; stays-put: 9,700,000 + i
 STAYS_PUT_SEED = HELD_OUT_SEED + 700_000
@@ -120,7 +121,7 @@ def closed_loop_maps(predictor, episode: ScriptedEpisode, context_frames: int,
         from vmpc.tracking import TRACKERS
 
         if tracking not in TRACKERS or tracking == "model":
-            raise VmpcError(f"--tracking: {tracking!r} is not a camera tracker "
+            raise VmpcError(f"--tracking: {shown(tracking)} is not a camera tracker "
                             f"(one of {', '.join(t for t in TRACKERS if t != 'model')})")
         tracker = TRACKERS[tracking]()
         tracker.start(episode.frames[c0 - 1], designated[None])
@@ -346,6 +347,9 @@ def probe_env(predictor, path="checkpoint", object_set: str | None = None, singl
 
 def _print_summary(probe: str, name: str, res: dict) -> None:
     if probe == "follow":
+        if not res["used"]:
+            print(f"{name}: no episode moved the object >= {res['min_motion_px']} px: nothing to judge")
+            return
         verdict = "follows" if res.get("follows") else "does NOT follow"
         print(f"{name}: predicted {res.get('mean_predicted_error_px', float('nan')):.2f} px vs start "
               f"{res.get('mean_start_error_px', float('nan')):.2f} px from the object's final position "
@@ -366,11 +370,10 @@ PLOTS = {"occlusion": occlusion_plot, "stays-put": stays_put_plot}
 
 
 def main_probe(args) -> int:
-    import torch
-
     from vmpc import checkpoint
+    from vmpc.cli import set_threads
 
-    torch.set_num_threads(args.threads)
+    set_threads(args.threads)
     if args.tracking is not None and args.probe != "stays-put":
         raise VmpcError(f"--tracking: only stays-put tracks (not {args.probe})")
     names = [Path(path).name for path in args.checkpoints]
@@ -381,9 +384,10 @@ def main_probe(args) -> int:
     if args.episodes < 1:
         raise VmpcError(f"--episodes: must be >= 1 (got {args.episodes})")
     context = max(predictor.context_frames for _, predictor in predictors.values())
-    if args.steps < context:
-        raise VmpcError(f"--steps: must be >= the predictors' {context} context frames (got {args.steps})")
-    out = Path(args.out) if args.out else None
+    if args.steps <= context:
+        raise VmpcError(f"--steps: must be > the predictors' {context} context frames, so that one step at least "
+                        f"is predicted (got {args.steps})")
+    out = claim(args.out, "probe", force=getattr(args, "force", False)) if args.out else None
     envs = {}  # one env per distinct config: checkpoints trained on the same data share it
     results = {}
     try:
@@ -403,9 +407,13 @@ def main_probe(args) -> int:
         for env in envs.values():
             env.close()
     if out:
-        out.mkdir(parents=True, exist_ok=True)
         write_json_atomic(out / f"{args.probe}.json", results)
         if args.probe in PLOTS:
             PLOTS[args.probe](results, out / f"{args.probe}.png")
         print(f"wrote {out}/{args.probe}.json", file=sys.stderr)
+    unjudged = [name for name, res in results.items() if args.probe == "follow" and not res["used"]]
+    if unjudged:  # the means would be NaN: say why instead of printing them
+        raise VmpcError(f"--steps: in no episode did the object move >= {results[unjudged[0]]['min_motion_px']} px "
+                        f"within {args.steps} steps, so {unjudged[0]} cannot be judged (use more --steps or "
+                        f"--episodes)")
     return 0

@@ -14,10 +14,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import pluggy
+from pydantic import BaseModel
 
 from vmpc import hookspecs
 from vmpc.config import KINDS, resolve_target
-from vmpc.errors import ConfigError, PluginError
+from vmpc.errors import ConfigError, PluginError, clipped, shown
 
 GROUP = "vmpc"
 
@@ -43,6 +44,10 @@ class Entry:
                     raise PluginError(
                         f"{self.kind} '{self.name}' from {self.dist}: cannot import {self.target}: "
                         f"{type(exc).__name__}: {exc}") from exc
+            config = getattr(target, "Config", None)
+            if not (isinstance(config, type) and issubclass(config, BaseModel)):  # the contract: a pydantic Config
+                raise PluginError(f"{self.kind} '{self.name}' from {self.dist}: {clipped(str(self.target))} has no "
+                                  f"pydantic `Config` class (subclass vmpc.interfaces.ComponentConfig)")
             self._cls = target
         return self._cls
 
@@ -52,10 +57,11 @@ class Registry:
     entries: dict = field(default_factory=dict)  # (kind, name) -> Entry
     failed: list = field(default_factory=list)  # (distribution, entry point, error message)
     duplicates: list = field(default_factory=list)  # messages
+    duplicated: dict = field(default_factory=dict)  # (kind, name) -> its message
 
     def get(self, kind: str, name: str) -> Entry:
-        if self.duplicates:
-            raise PluginError(self.duplicates[0])
+        if (kind, name) in self.duplicated:  # only the name asked for: a clash elsewhere is not this key's
+            raise PluginError(self.duplicated[(kind, name)])
         if kind not in KINDS:
             raise PluginError(f"unknown component kind '{kind}' (kinds: {', '.join(KINDS)})")
         try:
@@ -68,7 +74,7 @@ class Registry:
 
 
 def unknown_name_message(kind: str, name: str, choices: list[str]) -> str:
-    msg = f"unknown {kind} '{name}'"
+    msg = f"unknown {kind} '{clipped(name)}'"
     close = difflib.get_close_matches(str(name), choices, n=1)
     if close:
         msg += f" (did you mean '{close[0]}'?)"
@@ -116,9 +122,10 @@ def _add(reg: Registry, entry: Entry) -> None:
     key = (entry.kind, entry.name)
     other = reg.entries.get(key)
     if other is not None and other.dist != entry.dist:
-        reg.duplicates.append(
-            f"{entry.kind} '{entry.name}' is provided by two distributions: {other.dist} and {entry.dist} "
-            f"(uninstall one, or set VMPC_DISABLE_PLUGINS={entry.dist})")
+        message = (f"{entry.kind} '{entry.name}' is provided by two distributions: {other.dist} and {entry.dist} "
+                   f"(uninstall one, or set VMPC_DISABLE_PLUGINS={entry.dist})")
+        reg.duplicates.append(message)
+        reg.duplicated[key] = message
     reg.entries[key] = entry
 
 
@@ -167,7 +174,8 @@ def validate_config(config_cls, params: dict):
         return config_cls.model_validate(params)
     except pydantic.ValidationError as exc:
         err = exc.errors()[0]
-        raise ConfigError(".".join(str(p) for p in err["loc"]), _pydantic_message(err, config_cls)) from None
+        raise ConfigError(".".join(clipped(str(p)) for p in err["loc"]), _pydantic_message(err, config_cls)) \
+            from None
 
 
 def _pydantic_message(err: dict, config_cls) -> str:
@@ -184,5 +192,5 @@ def _pydantic_message(err: dict, config_cls) -> str:
             msg = msg[len(prefix):]
     msg = msg[:1].lower() + msg[1:]
     if kind != "value_error" and "input" in err and not isinstance(err["input"], dict):
-        msg += f" (got {err['input']!r})"
+        msg += f" (got {shown(err['input'])})"
     return msg

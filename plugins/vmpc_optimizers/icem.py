@@ -58,7 +58,7 @@ class ICEM(CarriesPlans):
 
     class Config(ComponentConfig):
         iterations: int = Field(3, ge=1, description="sample-evaluate-refit rounds per planning step")
-        samples: int = Field(100, ge=2, description="population of the first iteration")
+        samples: int = Field(100, ge=2, le=1_000_000, description="population of the first iteration")
         elites: int = Field(10, ge=2, description="lowest-cost samples the Gaussian is refitted to")
         population_decay: float = Field(1.5, ge=1.0, le=100.0, description="iteration i draws samples / "
                                         "population_decay**i sequences (1: no shrinking)")

@@ -1,6 +1,7 @@
 """Recipe validation: two stages, one-line errors naming file and key, exit status 2, nothing executed."""
 
 import re
+import time
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -16,6 +17,10 @@ cost: {type: expected-distance}
 sampler: {type: hybrid-lift, lift_values: 4}
 optimizer: {type: cem, iterations: 3, samples: 200, elites: 10}
 """
+
+# 9 levels of 9 aliases each: 446 bytes that PyYAML alone expands to 9**9 strings (issue 38, F1)
+ALIAS_BOMB = "vmpc: 1\na: &a [lol, lol, lol, lol, lol, lol, lol, lol, lol]\n" + "".join(
+    f"{b}: &{b} [{', '.join([f'*{a}'] * 9)}]\n" for a, b in zip("abcdefgh", "bcdefghi", strict=True)) + "name: *i\n"
 
 # (recipe text, expected message after "<file>: ")
 BAD = [
@@ -44,6 +49,15 @@ BAD = [
     ("vmpc: 1\nextends: .\n", "extends: is a folder, not a recipe file: ."),
     ("extends: bad.yaml\n", "vmpc: missing schema version"),
     ("vmpc: 1\nextend: base.yaml\n", "extend: unknown section (did you mean 'extends'?)"),
+    # issue 38: the YAML reader's bounds (F1, F2, duplicate keys) and short values in messages
+    (ALIAS_BOMB, "line 6: expands to more than 20000 values (aliases expanded)"),
+    ("vmpc: 1\nname: " + "[" * 600 + "]" * 600 + "\n", "line 2: nested more than 32 levels deep"),
+    ("vmpc: 1\nname: &a [x, *a]\n", "line 2: an alias refers to the list or mapping that contains it"),
+    ("vmpc: 1\nseed: 1\nname: x\nseed: 2\n", "line 4: duplicate key 'seed' (first on line 2)"),
+    ("vmpc: 1\nseed: 2020-13-45\n", "a value YAML cannot convert (month must be in 1..12)"),
+    ("vmpc: 1\nseed: " + "9" * 5000 + "\n", "a value YAML cannot convert (Exceeds the limit"),
+    ("vmpc: 1\nseed: " + "x" * 100_000 + "\n", "seed: must be int (got 'xxxxxxxx"),
+    ("vmpc: 1\n" + "x" * 1000 + ": 1\n", "xxxxxxxx...: unknown section"),
 ]
 
 
@@ -54,9 +68,34 @@ def test_bad_recipe_message(tmp_path, text, message):
     with pytest.raises(RecipeError) as info:
         load_recipe(path)
     msg = str(info.value)
-    assert "\n" not in msg
+    assert "\n" not in msg and len(msg) < len(str(path)) + 250, msg
     assert msg.startswith(f"{path}: "), msg
     assert message in msg, msg
+
+
+def test_an_alias_bomb_is_refused_before_it_expands(tmp_path):
+    path = tmp_path / "bomb.yaml"
+    path.write_text(ALIAS_BOMB.replace("name: *i", "name: [*i, *i, *i]"))  # 3 * 9**9 strings
+    start = time.perf_counter()
+    with pytest.raises(RecipeError, match="expands to more than"):
+        load_recipe(path)
+    assert time.perf_counter() - start < 1.0
+
+
+@pytest.mark.parametrize("item, message", [
+    ("name=[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[x]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]", "nested more than 32 levels"),
+    ("name={a: 1, a: 2}", "--set name: line 1: duplicate key 'a' (first on line 1)"),
+    ("x" * 500 + "=1", "xxxxxxxx...: unknown section"),
+    ("\x1b[31mred=1", "\\x1b[31mred: unknown section"),  # no terminal codes in an error line
+    ("collect.out=" + "x" * 5000, "collect.out: cannot be a path: xxxxx"),  # found by the fuzzer
+])
+def test_set_values_are_read_by_the_same_bounded_reader(tmp_path, item, message):
+    path = tmp_path / "good.yaml"
+    path.write_text(GOOD)
+    with pytest.raises(RecipeError) as info:
+        load_recipe(path, [item])
+    msg = str(info.value)
+    assert "\n" not in msg and len(msg) < len(str(path)) + 250 and message in msg, msg
 
 
 def test_extends_takes_the_base_sections_and_replaces_those_it_writes(tmp_path):
@@ -78,7 +117,7 @@ def test_extends_takes_the_base_sections_and_replaces_those_it_writes(tmp_path):
     # merged in the shipped files' order, whichever file set a key
     assert list(grandchild.data) == ["vmpc", "name", "seed", "cost", "sampler", "optimizer", "mpc"]
     # the run folder's recipe holds the merged result and loads on its own
-    again = load_recipe(grandchild.run_dir(tmp_path / "run") / "recipe.yaml")
+    again = load_recipe(grandchild.run_dir(tmp_path / "run", command="run") / "recipe.yaml")
     assert again.data == grandchild.data
 
 
@@ -214,7 +253,7 @@ def test_run_folder_recipe_keeps_a_checkpoint_predictor_to_what_was_set(root, tm
     recipe = load_recipe(root / "recipes" / "sna_expdist.yaml")
     assert recipe.data["predictor"]["checkpoint"].endswith("sna-push64.pt")
     assert "widths" not in recipe.data["predictor"] and "dna_kernel" not in recipe.data["predictor"]
-    again = load_recipe(recipe.run_dir(tmp_path / "run") / "recipe.yaml")
+    again = load_recipe(recipe.run_dir(tmp_path / "run", command="run") / "recipe.yaml")
     assert again.data["predictor"] == recipe.data["predictor"]
     assert "widths" in load_recipe(root / "recipes" / "train_sna.yaml").data["predictor"]  # no checkpoint: all
 
@@ -328,3 +367,46 @@ def test_validate_show_prints_the_merged_recipe(root, capsys):
     assert shown["name"] == "sna-mppi" and shown["seed"] == 4
     assert shown["optimizer"]["type"] == "mppi" and shown["predictor"]["type"] == "sna"
     assert shown["mpc"]["pixel_tracking"] == "appearance"  # from recipes/base/planner.yaml, two bases up
+
+
+# issue 38: numbers a Config takes only if they make sense (F3, F4, F5, F7, F15, samples 1e12)
+SHIPPED_SETS = [
+    ("sna_expdist.yaml", "sampler.initial_lift_mean=.nan", "sampler.initial_lift_mean: input should be a finite"),
+    ("sna_expdist.yaml", "sampler.initial_std_m=.inf", "sampler.initial_std_m: input should be a finite number"),
+    ("sna_expdist.yaml", "optimizer.jitter=.inf", "optimizer.jitter: input should be a finite number (got inf)"),
+    ("sna_mppi.yaml", "optimizer.temperature=.inf", "optimizer.temperature: input should be a finite number"),
+    ("dna_neglogprob.yaml", "cost.eps=.nan", "cost.eps: input should be a finite number (got nan)"),
+    ("sna_expdist.yaml", "env.camera_pos_m=[.inf, 0, 1]", "env.camera_pos_m.0: input should be a finite number"),
+    ("train_sna.yaml", "train.lr=.inf", "train.lr: input should be a finite number (got inf)"),
+    ("sna_expdist.yaml", "seed=1180591620717411303424", "seed: must be >= 0 and < 2**63 (got 1180591620717411303424)"),
+    ("sna_expdist.yaml", "seed=-1", "seed: must be >= 0 and < 2**63 (got -1)"),
+    ("sna_expdist.yaml", "seed=" + "1" * 300, "seed: must be >= 0 and < 2**63 (got an integer of about 300 digits)"),
+    ("collect_push.yaml", "collect.base_seed=" + "9" * 20, "collect.base_seed: must be >= 0 and < 2**63"),
+    ("sna_expdist.yaml", "optimizer.iterations=true", "optimizer.iterations: must be a number, not true"),
+    ("sna_expdist.yaml", "mpc.horizon=300000000", "mpc.horizon: input should be less than or equal to 1000"),
+    ("sna_expdist.yaml", "optimizer.samples=1000000000000", "optimizer.samples: input should be less than or equal"),
+]
+
+
+@pytest.mark.parametrize("recipe, item, message", SHIPPED_SETS, ids=[s[1][:30] for s in SHIPPED_SETS])
+def test_numbers_that_make_no_sense_are_refused_where_they_are_defined(root, recipe, item, message):
+    with pytest.raises(RecipeError) as info:
+        load_recipe(root / "recipes" / recipe, [item])
+    assert str(info.value).startswith(f"{root / 'recipes' / recipe}: {message}"), str(info.value)
+
+
+def test_a_bool_is_still_a_bool_and_finite_numbers_still_pass(root):
+    recipe = load_recipe(root / "recipes" / "sna_expdist.yaml",
+                         ["mpc.exploitation_gap=true", "optimizer.jitter=0.5", "seed=9223372036854775807"])
+    assert recipe.config("mpc").exploitation_gap is True and recipe.config("optimizer").jitter == 0.5
+
+
+def test_samples_times_horizon_times_image_size_has_a_memory_budget(root):
+    from vmpc.mpc import check_recipe
+
+    path = root / "recipes" / "sna_expdist.yaml"
+    with pytest.raises(RecipeError) as info:
+        check_recipe(load_recipe(path, ["optimizer.samples=900000"]))
+    assert str(info.value) == (f"{path}: optimizer.samples: 900000 samples x mpc.horizon 15 x 64x64 images need "
+                               "824 GiB per planning step (at most 64 GiB): lower samples or the horizon")
+    check_recipe(load_recipe(path, ["optimizer.samples=20000"]))  # 19 GiB: allowed
