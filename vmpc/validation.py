@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from vmpc.errors import CheckpointError, ConfigError, RecipeError
+from vmpc.errors import CheckpointError, ConfigError, RecipeError, shown
 from vmpc.interfaces import Task, offers
 
 if TYPE_CHECKING:
@@ -25,7 +25,7 @@ def suite_size(env, suite: str, key: str = "task.suite") -> int | None:
     if suites is None:
         return None
     if suite not in suites:
-        raise ConfigError(key, f"unknown suite '{suite}'{did_you_mean(suite, suites)}")
+        raise ConfigError(key, f"unknown suite {shown(suite)}{did_you_mean(suite, suites)}")
     return int(suites[suite])
 
 

@@ -79,7 +79,9 @@ class ICEM(CarriesPlans):
         def _population_keeps_its_elites(cls, decay: float, info: ValidationInfo) -> float:
             iterations, samples, elites = (info.data.get(k) for k in ("iterations", "samples", "elites"))
             if None not in (iterations, samples, elites):
-                last = int(round(samples / decay ** (iterations - 1)))
+                # in logarithms: decay ** (iterations - 1) may not fit a float
+                shrink = (iterations - 1) * math.log(decay)
+                last = int(round(samples * math.exp(-shrink))) if shrink < 700 else 0
                 if last < elites:
                     raise ValueError(f"shrinks the last iteration's population below the elites ({samples} / "
                                      f"{decay:g}^{iterations - 1} = {last} < {elites})")

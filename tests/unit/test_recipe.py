@@ -373,7 +373,8 @@ def test_validate_show_prints_the_merged_recipe(root, capsys):
 SHIPPED_SETS = [
     ("sna_expdist.yaml", "sampler.initial_lift_mean=.nan", "sampler.initial_lift_mean: input should be a finite"),
     ("sna_expdist.yaml", "sampler.initial_std_m=.inf", "sampler.initial_std_m: input should be a finite number"),
-    ("sna_expdist.yaml", "optimizer.jitter=.inf", "optimizer.jitter: input should be a finite number (got inf)"),
+    ("sna_mppi.yaml", "optimizer.jitter=.inf", "optimizer.jitter: input should be a finite number (got inf)"),
+    ("sna_expdist.yaml", "optimizer.momentum=.nan", "optimizer.momentum: input should be a finite number (got nan)"),
     ("sna_mppi.yaml", "optimizer.temperature=.inf", "optimizer.temperature: input should be a finite number"),
     ("dna_neglogprob.yaml", "cost.eps=.nan", "cost.eps: input should be a finite number (got nan)"),
     ("sna_expdist.yaml", "env.camera_pos_m=[.inf, 0, 1]", "env.camera_pos_m.0: input should be a finite number"),
@@ -397,8 +398,8 @@ def test_numbers_that_make_no_sense_are_refused_where_they_are_defined(root, rec
 
 def test_a_bool_is_still_a_bool_and_finite_numbers_still_pass(root):
     recipe = load_recipe(root / "recipes" / "sna_expdist.yaml",
-                         ["mpc.exploitation_gap=true", "optimizer.jitter=0.5", "seed=9223372036854775807"])
-    assert recipe.config("mpc").exploitation_gap is True and recipe.config("optimizer").jitter == 0.5
+                         ["mpc.exploitation_gap=true", "optimizer.momentum=0.5", "seed=9223372036854775807"])
+    assert recipe.config("mpc").exploitation_gap is True and recipe.config("optimizer").momentum == 0.5
 
 
 def test_samples_times_horizon_times_image_size_has_a_memory_budget(root):

@@ -1,0 +1,173 @@
+"""Seconds per plan of the shipped planner and its variants, on real episodes, beside this CPU's matmul rate.
+
+Each variant (a recipe plus overrides) plans a fixed handful of tasks in the real simulator, in this process,
+with the same planner seeds as `vmpc bench` (the recipe's seed + the task index). Per plan: the seconds spent
+predicting, scoring and in the optimizer (the env's steps and the exploitation gap's roll-outs are not
+planning); per variant: the median and the first plan, the predictions per plan, the model's GFLOP/s while
+planning (GFLOP per predicted frame x frames / predictor seconds) over the same run's float32 and bfloat16
+2048² matmul rate (the ratio is what carries over between hosts), and the quality on those tasks (final
+distance, success). The host's CPU flags and load average are recorded, since timings only compare within
+one run on one host.
+
+    .venv/bin/python benchmarks/bench_planning.py [--tasks push-seen/12,push-seen/01,...] [--threads 2]
+        [--variant NAME=RECIPE[,OVERRIDE...]] [--out benchmarks/results/planning.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import os
+import platform
+import statistics
+import time
+from pathlib import Path
+
+import torch
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT_TASKS = "push-seen/12,push-seen/01,push-unseen/00,push-unseen/05"
+DEFAULT_VARIANTS = [  # the shipped planner (iCEM) and the paper's CEM, both eager as `make run` plans
+    "icem=recipes/sna_expdist.yaml,predictor.compile=false",
+    "cem-3x200=recipes/sna_expdist.yaml,predictor.compile=false,"
+    "optimizer={type: cem, iterations: 3, samples: 200, elites: 10, warm_start: true}",
+]
+FLAGS = ("avx2", "avx512f", "avx512_bf16", "amx_tile", "amx_bf16")
+
+
+def _benchmark(name: str):  # a sibling script as a module (the folder holds scripts, not a package)
+    spec = importlib.util.spec_from_file_location(name, Path(__file__).parent / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def cpu_flags() -> list[str]:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("flags"):
+                present = set(line.split(":", 1)[1].split())
+                return [f for f in FLAGS if f in present]
+    except OSError:
+        pass
+    return []
+
+
+def parse_variant(text: str) -> tuple[str, str, list[str]]:
+    """NAME=RECIPE[,OVERRIDE...]; an override may hold commas inside {...} or [...]."""
+    name, _, rest = text.partition("=")
+    parts, depth, current = [], 0, ""
+    for char in rest:
+        if char in "{[":
+            depth += 1
+        elif char in "}]":
+            depth -= 1
+        if char == "," and depth == 0:
+            parts.append(current)
+            current = ""
+        else:
+            current += char
+    parts.append(current)
+    return name.strip(), parts[0].strip(), [p.strip() for p in parts[1:] if p.strip()]
+
+
+def plan_seconds(episode) -> list[float]:
+    """Per plan: predictor + cost + optimizer seconds over the steps it executed (the loop spreads a plan's
+    time evenly over them)."""
+    steps = [plan.step - episode.plans[0].step for plan in episode.plans] + [len(episode.timing)]
+    return [sum(t["predictor_s"] + t["cost_s"] + t["optimizer_s"] for t in episode.timing[a:b])
+            for a, b in zip(steps[:-1], steps[1:], strict=True)]
+
+
+def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame) -> dict:
+    from vmpc.bench import MethodRunner
+    from vmpc.mpc import run_episode
+
+    runner = MethodRunner(str(ROOT / recipe_path), overrides)
+    optimizer, horizon = runner.parts["optimizer"], runner.mpc.horizon
+    evaluations = []
+    optimize = optimizer.optimize
+
+    def counted(*args, **kwargs):  # the predictions of every plan, as the optimizer reports them
+        out = optimize(*args, **kwargs)
+        evaluations.append(int(optimizer.last_info["evaluations"]) + 1)  # + the chosen plan's prediction
+        return out
+
+    optimizer.optimize = counted
+    plans, predictor_s, episodes = [], 0.0, []
+    for spec in tasks:
+        suite, index = spec.rsplit("/", 1)
+        task = runner.tasks(suite)[int(index)]
+        episode = run_episode(runner.env, task, runner.mpc, seed=runner.recipe.seed + int(index), progress=False,
+                              **runner.parts)
+        seconds = plan_seconds(episode)
+        plans.append(seconds)
+        predictor_s += sum(t["predictor_s"] for t in episode.timing)
+        m = episode.metrics
+        episodes.append({"task": spec, "plan_s": seconds, "final_distance_px": m["final_distance_px"],
+                         "initial_distance_px": m["initial_distance_px"], "success": m.get("success")})
+        print(f"  {name} {spec}: {m['initial_distance_px']:.2f} -> {m['final_distance_px']:.2f} px, plans "
+              + " ".join(f"{s:.2f}" for s in seconds) + " s", flush=True)
+    every = [s for episode_plans in plans for s in episode_plans]
+    firsts = [episode_plans[0] for episode_plans in plans]
+    gflop = flops_per_frame * horizon * sum(evaluations) / 1e9
+    return {"recipe": recipe_path, "overrides": overrides, "predictions_per_plan": statistics.mean(evaluations),
+            "plans": len(every), "median_plan_s": statistics.median(every),
+            "median_first_plan_s": statistics.median(firsts),
+            "first_over_median": statistics.median(firsts) / statistics.median(every),
+            "model_gflops": gflop / predictor_s, "episodes": episodes,
+            "mean_final_distance_px": statistics.mean(e["final_distance_px"] for e in episodes),
+            "successes": sum(bool(e["success"]) for e in episodes)}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--tasks", default=DEFAULT_TASKS, help="SUITE/INDEX,... planned by every variant")
+    parser.add_argument("--variant", action="append", help="NAME=RECIPE[,OVERRIDE...] (repeatable; default: "
+                                                           "the shipped iCEM planner and the paper's CEM)")
+    parser.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
+    parser.add_argument("--out", default=str(Path(__file__).parent / "results" / "planning.json"))
+    args = parser.parse_args(argv)
+    if args.threads < 1:
+        parser.error("--threads must be >= 1")
+    torch.set_num_threads(args.threads)
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
+    variants = [parse_variant(v) for v in (args.variant or DEFAULT_VARIANTS)]
+
+    predictor_bench = _benchmark("bench_predictor")
+    load_before = os.getloadavg()
+    matmul = {"float32": predictor_bench.matmul_gflops(torch.float32),
+              "bfloat16": predictor_bench.matmul_gflops(torch.bfloat16, repeats=2)}
+    print(f"matmul 2048^2 on {args.threads} threads: float32 {matmul['float32']:.0f}, bfloat16 "
+          f"{matmul['bfloat16']:.0f} GFLOP/s; flags {' '.join(cpu_flags())}; load {load_before[0]:.2f}")
+    from vmpc.recipe import load_recipe
+
+    model = load_recipe(ROOT / variants[0][1], variants[0][2]).build("predictor").eval()
+    flops = predictor_bench.flops_per_frame(model, 15)
+    results = {"date": time.strftime("%Y-%m-%d %H:%M"), "cpu": _benchmark("bench_cem").cpu_name(),
+               "cpu_flags": cpu_flags(), "machine": platform.machine(), "threads": args.threads,
+               "matmul_2048_gflops": matmul, "load_average_before": load_before, "tasks": tasks,
+               "gflop_per_predicted_frame": flops / 1e9, "variants": {}}
+    for name, recipe_path, overrides in variants:
+        entry = bench_variant(name, recipe_path, overrides, tasks, flops)
+        entry["fraction_of_float32_matmul"] = entry["model_gflops"] / matmul["float32"]
+        results["variants"][name] = entry
+        print(f"{name}: median plan {entry['median_plan_s']:.2f} s (first {entry['median_first_plan_s']:.2f} s), "
+              f"{entry['predictions_per_plan']:.0f} predictions per plan, model {entry['model_gflops']:.0f} GFLOP/s "
+              f"= {entry['fraction_of_float32_matmul']:.0%} of the float32 matmul; final "
+              f"{entry['mean_final_distance_px']:.2f} px, {entry['successes']}/{len(tasks)} successes", flush=True)
+    results["load_average_after"] = os.getloadavg()
+    base = next(iter(results["variants"].values()))["median_plan_s"]
+    for name, entry in results["variants"].items():
+        print(f"{name}: {entry['median_plan_s'] / base:.2f} x the first variant's median plan")
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(results, indent=2) + "\n")
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
