@@ -5,7 +5,7 @@ with the same planner seeds as `vmpc bench` (the recipe's seed + the task index)
 predicting, scoring and in the optimizer (the env's steps and the exploitation gap's roll-outs are not
 planning); per variant: the median and the first plan, the predictions per plan, the model's GFLOP/s while
 planning (GFLOP per predicted frame x frames / predictor seconds) over the same run's float32 and bfloat16
-2048² matmul rate (the ratio is what carries over between hosts), and the quality on those tasks (final
+matmul rate (the ratio is what carries over between hosts), and the quality on those tasks (final
 distance, success). The host's CPU flags and load average are recorded, since timings only compare within
 one run on one host.
 
@@ -138,18 +138,20 @@ def main(argv=None) -> int:
 
     predictor_bench = _benchmark("bench_predictor")
     load_before = os.getloadavg()
+    # emulated bf16 (no AVX-512 BF16 or AMX) runs a 2048² product in about a minute: time a 512² one there
+    bf16_size = 2048 if predictor_bench.compiled_module.fast_bf16("cpu") else 512
     matmul = {"float32": predictor_bench.matmul_gflops(torch.float32),
-              "bfloat16": predictor_bench.matmul_gflops(torch.bfloat16, repeats=2)}
-    print(f"matmul 2048^2 on {args.threads} threads: float32 {matmul['float32']:.0f}, bfloat16 "
-          f"{matmul['bfloat16']:.0f} GFLOP/s; flags {' '.join(cpu_flags())}; load {load_before[0]:.2f}")
+              "bfloat16": predictor_bench.matmul_gflops(torch.bfloat16, n=bf16_size, repeats=2)}
+    print(f"matmul on {args.threads} threads: float32 (2048²) {matmul['float32']:.0f}, bfloat16 ({bf16_size}²) "
+          f"{matmul['bfloat16']:.1f} GFLOP/s; flags {' '.join(cpu_flags())}; load {load_before[0]:.2f}", flush=True)
     from vmpc.recipe import load_recipe
 
     model = load_recipe(ROOT / variants[0][1], variants[0][2]).build("predictor").eval()
     flops = predictor_bench.flops_per_frame(model, 15)
     results = {"date": time.strftime("%Y-%m-%d %H:%M"), "cpu": _benchmark("bench_cem").cpu_name(),
                "cpu_flags": cpu_flags(), "machine": platform.machine(), "threads": args.threads,
-               "matmul_2048_gflops": matmul, "load_average_before": load_before, "tasks": tasks,
-               "gflop_per_predicted_frame": flops / 1e9, "variants": {}}
+               "matmul_gflops": matmul, "bf16_matmul_size": bf16_size, "load_average_before": load_before,
+               "tasks": tasks, "gflop_per_predicted_frame": flops / 1e9, "variants": {}}
     for name, recipe_path, overrides in variants:
         entry = bench_variant(name, recipe_path, overrides, tasks, flops)
         entry["fraction_of_float32_matmul"] = entry["model_gflops"] / matmul["float32"]

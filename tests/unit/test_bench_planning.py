@@ -1,0 +1,22 @@
+"""benchmarks/bench_planning.py's pure parts: variant strings and a plan's seconds from an episode's timing."""
+
+from types import SimpleNamespace
+
+import pytest
+
+
+def test_a_variant_string_keeps_commas_inside_a_section(load_benchmark):
+    bench = load_benchmark("bench_planning")
+    name, recipe, overrides = bench.parse_variant(
+        "cem=recipes/sna_expdist.yaml,predictor.compile=false,optimizer={type: cem, samples: 200},mpc.steps=[3]")
+    assert (name, recipe) == ("cem", "recipes/sna_expdist.yaml")
+    assert overrides == ["predictor.compile=false", "optimizer={type: cem, samples: 200}", "mpc.steps=[3]"]
+    assert bench.parse_variant("plain=recipes/x.yaml") == ("plain", "recipes/x.yaml", [])
+
+
+def test_a_plan_is_charged_the_planning_seconds_of_the_steps_it_executed(load_benchmark):
+    bench = load_benchmark("bench_planning")
+    step = {"predictor_s": 0.5, "cost_s": 0.1, "optimizer_s": 0.1, "env_s": 9.0}  # env time is not planning
+    plans = [SimpleNamespace(step=s) for s in (0, 3, 6)]
+    episode = SimpleNamespace(plans=plans, timing=[step] * 7)  # the last plan ran one step (the episode ended)
+    assert bench.plan_seconds(episode) == pytest.approx([2.1, 2.1, 0.7])
