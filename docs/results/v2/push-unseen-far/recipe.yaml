@@ -1,0 +1,24 @@
+# vmpc bench recipes/bench/push-unseen-far.yaml --episodes 10 --set bench.out=runs/bench/unseen-far --set 'bench.methods={random: recipes/random.yaml, sna-expdist: recipes/sna_expdist.yaml, sna-approach: recipes/sna_approach.yaml}'
+vmpc: 1
+name: bench-push-unseen-far
+description: 'The paper''s scale, unseen objects: 20 pushes of 20-35 px, the arm anywhere,
+  48 steps'
+bench:
+  suite: push-unseen-far
+  methods:
+    random:
+      recipe: recipes/random.yaml
+      overrides: []
+    sna-expdist:
+      recipe: recipes/sna_expdist.yaml
+      overrides: []
+    sna-approach:
+      recipe: recipes/sna_approach.yaml
+      overrides: []
+  episodes: 10
+  workers: 2
+  executor: multiprocessing
+  overrides:
+  - mpc.steps=48
+  out: /work/main/runs/bench/unseen-far
+  media: false
