@@ -7,13 +7,15 @@ from pathlib import Path
 
 import numpy as np
 
-from vmpc.data import MANIFEST, canonical_json, inspect_shard, open_dataset
-from vmpc.errors import DataError
+from vmpc.data import MANIFEST, SHARD_RE, canonical_json, inspect_shard, load_manifest, open_dataset
+from vmpc.errors import DataError, shown
 
 
 def check_dataset(folder) -> dict:
-    """Verify every shard (sha256, then every array with its checksums) and summarise the dataset."""
+    """Verify every shard (sha256, then every array with its checksums), that the manifest lists every shard
+    on disk and says what they hold (image size, episode count), and summarise the dataset."""
     folder = Path(folder)
+    check_every_shard_listed(folder, load_manifest(folder))
     dataset = open_dataset(folder, verify=True)
     manifest = dataset.manifest
     frames, lengths, actions, moved = 0, [], [], 0
@@ -21,6 +23,10 @@ def check_dataset(folder) -> dict:
         info = inspect_shard(folder / name)  # decodes every chunk: catches damage the sha cannot explain
         if info["seeds"] != sorted(manifest["shards"][name]["seeds"]):
             raise DataError(f"{folder / name}: episodes differ from those listed in {MANIFEST}")
+        check_manifest_says(folder, "image_size", manifest.get("image_size"), info["image_size"],
+                            f"{folder / name} holds {info['image_size']} px images")
+    check_manifest_says(folder, "episodes", manifest.get("episodes"), len(dataset),
+                        f"its shards hold {len(dataset)}")
     for index in range(len(dataset)):
         ep = dataset.read_episode(index)
         lengths.append(len(ep["actions"]))
@@ -48,6 +54,21 @@ def check_dataset(folder) -> dict:
         "dropped_reasons": dict(dropped.get("reasons", {})),
         "rejected_files": len(manifest.get("rejected", [])),
     }
+
+
+def check_every_shard_listed(folder: Path, manifest: dict) -> None:
+    """A finished shard the manifest does not list (a collection killed between writing it and updating the
+    manifest, or a file copied in) is data no reader sees: say so instead of summarising without it."""
+    for path in sorted(folder.glob("shard-*.h5")):
+        if SHARD_RE.match(path.name) and path.name not in manifest["shards"]:
+            raise DataError(f"{path}: shard not listed in {folder / MANIFEST} (rerun the same `vmpc collect` "
+                            f"to adopt it, or move it out of the folder)")
+
+
+def check_manifest_says(folder: Path, key: str, said, real: int, where: str) -> None:
+    if type(said) is not int or said != real:  # a bool or a string "64" is no count either
+        raise DataError(f"{folder / MANIFEST}: {key} is {shown(said)}, but {where} (a damaged or edited "
+                        f"manifest)")
 
 
 OBJECT_MOVED_M = 0.01  # an object displaced this far during an episode counts as pushed

@@ -265,6 +265,40 @@ def test_check_dataset_statistics_and_cli_exit_path(tmp_path, capsys):
     assert str(tmp_path / "shard-00001.h5") in str(err.value) and "\n" not in str(err.value)
 
 
+def edit_manifest(folder, **values):
+    manifest = json.loads((folder / "manifest.json").read_text())
+    (folder / "manifest.json").write_text(json.dumps({**manifest, **values}))
+
+
+@pytest.mark.parametrize(("key", "said", "real"), [("image_size", 32, "shard-00000.h5 holds 16 px images"),
+                                                   ("image_size", "16", "shard-00000.h5 holds 16 px images"),
+                                                   ("episodes", 7, "its shards hold 3"),
+                                                   ("episodes", True, "its shards hold 3")])
+def test_data_check_refuses_a_manifest_that_misstates_what_the_shards_hold(tmp_path, key, said, real):
+    write_dataset(tmp_path, [[1, 2], [3]])
+    edit_manifest(tmp_path, **{key: said})
+    with pytest.raises(DataError) as err:
+        data_check.main_data_check(SimpleNamespace(dir=str(tmp_path)))
+    assert str(err.value) == (f"{tmp_path / 'manifest.json'}: {key} is {said!r}, but "
+                              f"{real.replace('shard-', str(tmp_path / 'shard-'))} (a damaged or edited manifest)")
+
+
+def test_data_check_names_a_shard_on_disk_the_manifest_does_not_list_and_the_cli_exits_2(tmp_path, capsys):
+    from vmpc.cli import main
+
+    write_dataset(tmp_path, [[1, 2], [3]])
+    orphan = tmp_path / "shard-00007.h5"
+    data.write_shard(orphan, [synthetic_episode(9)], {"env": {"type": "synthetic"}, "collect": {}})
+    (tmp_path / "shard-00001.h5.rejected").write_bytes(b"set aside")  # not a shard: collection's doing
+    assert main(["data", "check", str(tmp_path)]) == 2
+    assert capsys.readouterr().err == (f"vmpc: error: {orphan}: shard not listed in {tmp_path / 'manifest.json'} "
+                                       f"(rerun the same `vmpc collect` to adopt it, or move it out of the "
+                                       f"folder)\n")
+    orphan.unlink()
+    assert main(["data", "check", str(tmp_path)]) == 0
+    assert "3 in 2 shards" in capsys.readouterr().out
+
+
 _FORKED: dict = {}  # what a forked child inherits as it is (a Pool's task arguments would be pickled)
 
 
