@@ -10,6 +10,7 @@ and a sidecar `<path>.json` with the same JSON for people and tools that do not 
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 
 import torch
@@ -60,18 +61,24 @@ def read(path, expect_name: str | None = None) -> dict:
     if not is_file:
         what = "is a folder, not a checkpoint file" if is_dir else "checkpoint file not found"
         raise CheckpointError(f"{path}: {what}")
-    try:
-        payload = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # truncated zip, random bytes, pickled objects weights_only refuses
-        text = str(exc).strip()
-        reason = text.splitlines()[0].split(". ")[0][:160] if text else type(exc).__name__
-        raise CheckpointError(f"{path}: not a readable vmpc checkpoint (truncated or corrupt?): {reason}") \
-            from None
+    # torch warns about what it finds in a foreign file (a plain pickle's protocol, ...) before refusing it:
+    # held back, so a file that is no checkpoint gives the one line below; a checkpoint passes them on.
+    with warnings.catch_warnings(record=True) as held:
+        warnings.simplefilter("always")
+        try:
+            payload = torch.load(path, map_location="cpu", weights_only=True)
+        except Exception as exc:  # truncated zip, random bytes, pickled objects weights_only refuses
+            text = str(exc).strip()
+            reason = text.splitlines()[0].split(". ")[0][:160] if text else type(exc).__name__
+            raise CheckpointError(f"{path}: not a readable vmpc checkpoint (truncated or corrupt?): {reason}") \
+                from None
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise CheckpointError(f"{path}: not a vmpc predictor checkpoint (no '{FORMAT}' format marker)")
     if payload.get("api_version") != vmpc.API_VERSION:
         raise CheckpointError(f"{path}: written by vmpc API version {payload.get('api_version')}, "
                               f"this vmpc reads version {vmpc.API_VERSION}")
+    for warning in held:
+        warnings.warn_explicit(warning.message, warning.category, warning.filename, warning.lineno)
     try:
         info = json.loads(payload["config_json"])
         state_dict = payload["state_dict"]

@@ -1,6 +1,9 @@
 """vmpc.checkpoint: round trips, weights_only loading, and one-line errors for bad files."""
 
 import json
+import os
+import pickle
+import warnings
 
 import pytest
 import torch
@@ -68,11 +71,44 @@ def test_recipe_checkpoint_option_builds_the_stored_architecture(tmp_path):
 
 
 def one_line_error(path, **kwargs) -> str:
-    with pytest.raises(CheckpointError) as info:
+    """The CheckpointError loading `path` raises: one line naming the file, and no warning before it."""
+    with warnings.catch_warnings(record=True) as seen, pytest.raises(CheckpointError) as info:
+        warnings.simplefilter("always")
         checkpoint.load(path, **kwargs)
     message = str(info.value)
     assert str(path) in message and "\n" not in message
+    assert [str(w.message) for w in seen] == []
     return message
+
+
+class Planted:
+    """Unpickled by a trusting loader, it makes the folder `target`."""
+
+    def __init__(self, target):
+        self.target = str(target)
+
+    def __reduce__(self):
+        return os.mkdir, (self.target,)
+
+
+def test_a_malicious_plain_pickle_runs_nothing_and_torch_warns_nothing_before_the_line(tmp_path):  # M1
+    raw = tmp_path / "raw.pt"
+    raw.write_bytes(pickle.dumps({"format": checkpoint.FORMAT, "x": Planted(tmp_path / "ran")}, protocol=4))
+    assert "truncated or corrupt?): Weights only load failed" in one_line_error(raw)
+    assert not (tmp_path / "ran").exists()
+
+
+def test_warnings_of_loading_a_real_checkpoint_are_passed_on(tmp_path, monkeypatch):
+    path = checkpoint.save(trained_like(), tmp_path / "m.pt", {})
+    real_load = torch.load
+
+    def warning_load(*args, **kwargs):
+        warnings.warn("a torch deprecation", FutureWarning, stacklevel=2)
+        return real_load(*args, **kwargs)
+
+    monkeypatch.setattr(torch, "load", warning_load)
+    with pytest.warns(FutureWarning, match="a torch deprecation"):
+        assert checkpoint.read(path)["name"] == "sna"
 
 
 def test_bad_checkpoints_raise_one_line_errors(tmp_path):
