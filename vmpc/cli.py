@@ -1,7 +1,8 @@
 """The `vmpc` console script.
 
 Every subcommand imports its implementation on demand, so `vmpc --help`, `vmpc list` and `vmpc validate` stay
-light (neither robosuite nor mujoco is imported by them). User errors (VmpcError) print one line and exit 2.
+light (neither robosuite nor mujoco is imported by them). User errors (VmpcError) and usage errors print one
+line and exit 2.
 """
 
 from __future__ import annotations
@@ -10,9 +11,19 @@ import argparse
 import shlex
 import sys
 
-from vmpc.errors import VmpcError
+from vmpc.errors import VmpcError, clipped
 
 EXIT_USER_ERROR = 2
+USAGE_ERROR_CHARS = 240  # argparse's message names the option and repeats what was typed
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse whose usage errors are one line, like every other vmpc error (argparse prints the usage
+    block first); subcommand parsers are of this class too. --help is argparse's own."""
+
+    def error(self, message: str):
+        self.exit(EXIT_USER_ERROR, f"vmpc: error: {clipped(message, USAGE_ERROR_CHARS)} "
+                                   f"(see `{self.prog} --help`)\n")
 
 
 def _command(sub, name: str, summary: str, description: str, example: str) -> argparse.ArgumentParser:
@@ -50,7 +61,7 @@ def build_parser() -> argparse.ArgumentParser:
     from vmpc import __version__
     from vmpc.config import KINDS
 
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="vmpc", description="Visual model-predictive control with action-conditioned video prediction.",
         epilog="Example: vmpc run recipes/sna_expdist.yaml")
     parser.add_argument("--version", action="version", version=f"vmpc {__version__}")

@@ -356,6 +356,29 @@ def test_every_subcommand_has_a_description_and_an_example_of_its_own(capsys):
     assert "usage: vmpc data" in capsys.readouterr().out  # the data commands, not the top-level help
 
 
+@pytest.mark.parametrize(("argv", "error"), [
+    (["run"], "the following arguments are required: recipe (see `vmpc run --help`)"),
+    (["run", "r.yaml", "--threads", "x"], "argument --threads: invalid int value: 'x' (see `vmpc run --help`)"),
+    (["data", "chek"], "argument DATA_COMMAND: invalid choice: 'chek' (choose from 'check') "
+                       "(see `vmpc data --help`)"),
+    (["data", "check"], "the following arguments are required: dir (see `vmpc data check --help`)"),
+    (["list", "--bogus"], "unrecognized arguments: --bogus (see `vmpc --help`)"),
+    (["probe", "follow", "--steps", "x" * 500], "argument --steps: invalid int value: 'xxxxx")])
+def test_a_usage_error_is_one_line_and_exit_2_and_help_stays_argparse_s(argv, error, capsys):  # issue 38, M1
+    from vmpc.cli import main
+
+    with pytest.raises(SystemExit) as exit_:
+        main(argv)
+    captured = capsys.readouterr()
+    assert exit_.value.code == 2 and captured.out == ""
+    assert captured.err.startswith(f"vmpc: error: {error}") and captured.err.count("\n") == 1
+    assert len(captured.err) < 300 and ("..." in captured.err) == (len(argv[-1]) > 100)
+    hinted = captured.err.rsplit("(see `", 1)[1].split("`")[0].split()  # the hint works, and is argparse's
+    with pytest.raises(SystemExit) as exit_:
+        main(hinted[1:])
+    assert exit_.value.code == 0 and capsys.readouterr().out.startswith(f"usage: {' '.join(hinted[:-1])} [-h]")
+
+
 def test_validate_show_prints_the_merged_recipe(root, capsys):
     import yaml
 
