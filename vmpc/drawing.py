@@ -26,7 +26,8 @@ def upscale(frame: np.ndarray, scale: int) -> np.ndarray:
 
 def overlay_pixel_dists(frame: np.ndarray, dists: np.ndarray, scale: int) -> np.ndarray:
     """The upscaled frame in dark grey with each (H, W) map of `dists` (P, H, W) painted in its pixel's colour,
-    and a ring at each map's expected position (so a map peaked on one pixel is easy to find).
+    and a ring at each map's expected position (so a map peaked on one pixel is easy to find); a map with a
+    NaN or inf is not painted.
 
     Each map is normalised by its own maximum (with a square root to keep low mass visible), so a map spread
     over many pixels is as readable as a peaked one; the caption should say so."""
@@ -34,7 +35,7 @@ def overlay_pixel_dists(frame: np.ndarray, dists: np.ndarray, scale: int) -> np.
     base = upscale(np.repeat(grey, 3, -1), scale) * 0.4
     for p, dist in enumerate(np.asarray(dists, dtype=np.float32)):
         peak = float(dist.max())
-        if peak <= 0:
+        if not peak > 0 or not np.isfinite(dist).all():  # nothing, or a model's NaN: left grey, no ring
             continue
         alpha = upscale(np.sqrt(dist / peak)[..., None], scale)  # (H*scale, W*scale, 1) in [0, 1]
         base = base * (1 - alpha) + np.asarray(color(p), np.float32) * alpha
@@ -66,6 +67,8 @@ def draw_markers(image: np.ndarray, scale: int, goals=None, starts=None, current
         if pixels is None:
             continue
         for p, pixel in enumerate(np.asarray(pixels, dtype=np.float64)):
+            if not np.isfinite(pixel).all():  # the expected position under a NaN map is nowhere
+                continue
             centre = _centre(pixel, scale)
             for col, width in (((0, 0, 0), 3), (color(p), 1)):  # outline first, then the colour on top
                 if kind == "goal":

@@ -61,5 +61,14 @@ class DataError(VmpcError):
     """A dataset that is missing, corrupt, or of another env configuration."""
 
 
+class PredictionError(VmpcError):
+    """A predictor whose chosen plan's prediction is not finite (NaN or inf weights, say): planning stops
+    before that plan is executed; `episode` is the record of what ran until then, for the run folder."""
+
+    def __init__(self, message: str, episode=None):
+        super().__init__(message)
+        self.episode = episode
+
+
 class WorkerLost(VmpcError):
     """A worker process died (killed, out of memory); what finished before it is kept."""

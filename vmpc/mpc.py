@@ -45,7 +45,7 @@ from vmpc.episode import (  # noqa: F401  (the episode record's names are public
     success_threshold,
     timing_summary,
 )
-from vmpc.errors import ConfigError
+from vmpc.errors import ConfigError, PredictionError
 from vmpc.ground_truth import EpisodeTrack, GapRecorder
 from vmpc.interfaces import ComponentConfig, Task, images_option, plan_cost
 from vmpc.pixel_maps import expected_positions, one_hot_pixels, point_maps  # noqa: F401  (public here too)
@@ -335,6 +335,11 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
         clock.seconds["optimizer_s"] = max(0.0, time.perf_counter() - plan_start - clock.seconds["predictor_s"]
                                            - clock.seconds["cost_s"])
         plans.append(plan)
+        if planning and not np.isfinite(plan.pixel_dists).all():  # no cost can rank it: nothing to execute
+            message = not_finite_message(predictor, step)
+            episode = record_episode(track, task, mpc, first_step, plans, timing, setup_env_s, gap, tracker)
+            episode.metrics["error"] = message
+            raise PredictionError(message, episode)
 
         executed = min(mpc.execute_steps, mpc.steps - step, len(plan.actions))
         if gap is not None:  # from the state the plan starts in, before anything of it is executed
@@ -357,21 +362,37 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
         distance_px = np.linalg.norm(track.true_pixels[-1] - task.goals, axis=-1)[moving].mean()
         bar.set_postfix(dist_px=f"{distance_px:.1f}")
     bar.close()
-    timing[0]["env_s"] += setup_env_s  # reset and context steps are charged to the first step
+    return record_episode(track, task, mpc, first_step, plans, timing, setup_env_s, gap, tracker)
 
+
+def record_episode(track: EpisodeTrack, task: Task, mpc: MpcConfig, first_step: int, plans: list, timing: list,
+                   setup_env_s: float, gap, tracker) -> Episode:
+    """The Episode of what ran: every real frame of `track` (the context's at least), the plans, their
+    metrics (the exploitation gap and the tracking where they were measured)."""
+    if timing:
+        timing[0]["env_s"] += setup_env_s  # reset and context steps are charged to the first step
     true_pixels = np.stack(track.true_pixels)  # (N, P, 2)
+    actions = np.asarray(track.actions, np.float32).reshape(len(track.actions), -1)  # (N-1, A), maybe none
     episode = Episode(task=task, frames=np.stack(track.frames), states=np.stack(track.states),
-                      actions=np.stack(track.actions), first_step=first_step,
+                      actions=actions, first_step=first_step,
                       objects={k: np.stack(v) for k, v in track.objects.items()}, true_pixels=true_pixels,
                       plans=plans, timing=timing, policy=mpc.policy, observed=track.observed)
     episode.metrics = episode_metrics(task.designated, task.goals, true_pixels[-1],
-                                      success_threshold(task, size_hw))
-    if gap is not None:
+                                      success_threshold(task, episode.frames.shape[1:3]))
+    if gap is not None and gap.per_plan:
         episode.metrics["exploitation"] = gap.summary()
-    if tracker is not None:  # how often the camera's match replaced the model's carried map
-        tracked = np.stack([p.tracked for p in plans if p.tracked is not None])  # (replannings, P)
-        episode.metrics["tracking"] = {"method": mpc.pixel_tracking, "matched_fraction": float(tracked.mean())}
+    tracked = [p.tracked for p in plans if p.tracked is not None]  # (replannings, P)
+    if tracker is not None and tracked:  # how often the camera's match replaced the model's carried map
+        episode.metrics["tracking"] = {"method": mpc.pixel_tracking, "matched_fraction": float(np.mean(tracked))}
     return episode
+
+
+def not_finite_message(predictor, step: int) -> str:
+    """The line for a chosen plan whose predicted pixel maps are NaN or inf, naming the weights' file."""
+    checkpoint = getattr(getattr(predictor, "config", None), "checkpoint", None)
+    source = f"{checkpoint}: predictor.checkpoint" if checkpoint else f"predictor '{predictor.name}'"
+    return (f"{source} predicts NaN or inf pixel maps (its weights are not finite?): the plan of step {step} "
+            f"has no usable prediction; stopped before executing it")
 
 
 # --- CLI entry points ---------------------------------------------------------------------------------
@@ -412,15 +433,20 @@ def main_run(recipe, args) -> int:
         except ConfigError as exc:
             raise prefixed(recipe, exc) from None
         run_dir = recipe.run_dir(getattr(args, "out", None), command="run", force=getattr(args, "force", False))
+        failed = None
         try:
             episode = run_episode(env, task, mpc, predictor=predictor, seed=recipe.seed, validated=True,
                                   simulator_frames=True, **parts)
         except ConfigError as exc:  # checks that need the first observation
             raise prefixed(recipe, exc) from None
+        except PredictionError as exc:  # the run folder still shows what ran, the unusable plan included
+            failed, episode = exc, exc.episode
     finally:
         env.close()
     save_episode(episode, run_dir)
     index = report.build_run_report(run_dir)
+    if failed is not None:
+        raise PredictionError(f"{failed} (report of what ran: {index})") from None
     m = episode.metrics
     line = ", ".join(f"{k} {m[k]:.2f}" for k in ("initial_distance_px", "final_distance_px", "improvement_px",
                                                  "stationary_improvement_px") if k in m)

@@ -298,6 +298,7 @@ def build_run_report(run_dir) -> Path:
     components = _recipe_summary(recipe)
     parts = [f"<h1>{html.escape(str(metrics.get('task', run_dir.name)))}</h1>",
              f"<p class='verdict'>{html.escape(verdict(metrics))}</p>",
+             f"<p class='error'>Stopped: {html.escape(str(metrics['error']))}</p>" if "error" in metrics else "",
              f"<p>policy <b>{html.escape(str(metrics.get('policy', '?')))}</b>, scene seed "
              f"{metrics.get('seed', '?')}, {metrics.get('steps', '?')} executed steps. "
              f"<a href='recipe.yaml'>recipe</a> · <a href='metrics.json'>metrics.json</a> · "
@@ -350,7 +351,7 @@ def build_run_report(run_dir) -> Path:
     style = ("body{font-family:sans-serif;margin:2em;max-width:1400px} table{border-collapse:collapse;"
              "margin:0.5em 0} td,th{border:1px solid #ccc;padding:3px 8px;text-align:right} "
              ".row img{margin-right:1em;vertical-align:top} .strip{overflow-x:auto} .small{font-size:90%} "
-             ".verdict{font-size:120%;font-weight:bold}")
+             ".verdict{font-size:120%;font-weight:bold} .error{color:#b00;font-weight:bold}")
     page = (f"<!doctype html><html><head><meta charset='utf-8'><title>vmpc run {html.escape(run_dir.name)}"
             f"</title><style>{style}</style></head><body>{''.join(parts)}</body></html>\n")
     index = run_dir / "index.html"

@@ -747,3 +747,53 @@ def test_a_designated_patch_is_planned_with_and_the_record_keeps_the_designated_
 def test_a_patch_offset_must_be_a_pixel_pair():
     with pytest.raises(pydantic.ValidationError):
         MpcConfig(designated_patch=[[1.0, 2.0, 3.0]])
+
+
+def nan_checkpoint_predictor(tmp_path):
+    """A small SNA whose weights are all NaN, built from its checkpoint as a recipe's `checkpoint:` builds it."""
+    from vmpc import checkpoint
+
+    model = registry.create("predictor", "sna", {"widths": [4, 8, 4], "image_size": SIZE, "lstm_stride": 2,
+                                                 "head_stride": 1, "dna_kernel": 3, "autocast": "none",
+                                                 "compile": False})
+    with torch.no_grad():
+        for parameter in model.parameters():
+            parameter.fill_(float("nan"))
+    path = checkpoint.save(model, tmp_path / "nan.pt", {})
+    return path, registry.create("predictor", "sna", {"checkpoint": str(path), "compile": False})
+
+
+def test_a_checkpoint_predicting_nan_stops_with_one_line_and_the_run_folder_shows_what_ran(tmp_path):  # F6
+    from vmpc.errors import PredictionError
+
+    path, predictor = nan_checkpoint_predictor(tmp_path)
+    parts = {**components(samples=12), "predictor": predictor}
+    recipe = FakeRecipe(tmp_path, dict(parts, env=FakeEnv(), mpc=MpcConfig(horizon=2, steps=3),
+                                       task=TaskConfig(suite="push-seen", index=1)),
+                        data={"predictor": {"type": "sna", "checkpoint": str(path)}})
+    with pytest.raises(PredictionError) as err:
+        main_run(recipe, SimpleNamespace(out="out"))
+    run = tmp_path / "out"
+    message = str(err.value)
+    assert message.startswith(f"{path}: predictor.checkpoint predicts NaN or inf pixel maps")
+    assert "the plan of step 0 " in message and message.endswith(f"(report of what ran: {run / 'index.html'})")
+    assert "\n" not in message
+    metrics = json.loads((run / "metrics.json").read_text())
+    assert metrics["steps"] == 0 and metrics["improvement_px"] == 0 and metrics["error"] in message
+    for name in ("episode.gif", "distance.png", "plans/plan-00.png"):
+        assert (run / name).stat().st_size > 0, name
+    assert "Stopped: " + str(path) in (run / "index.html").read_text()
+    with np.load(run / "episode.npz") as episode:  # the unusable plan is kept, nothing of it executed
+        assert np.isnan(episode["plan_pixel_dists"]).all() and episode["actions"].shape == (1, 3)
+
+
+def test_a_nan_pixel_map_is_drawn_as_no_map():
+    from vmpc.drawing import overlay_pixel_dists
+
+    frame = np.full((4, 4, 3), 100, np.uint8)
+    empty, nan = np.zeros((1, 4, 4), np.float32), np.full((1, 4, 4), np.nan, np.float32)
+    peaked = empty.copy()
+    peaked[0, 1, 2] = 1.0
+    drawn = overlay_pixel_dists(frame, np.concatenate([peaked, nan]), 4)  # neither paint nor ring of map 1
+    np.testing.assert_array_equal(drawn, overlay_pixel_dists(frame, peaked, 4))
+    assert not np.array_equal(drawn, overlay_pixel_dists(frame, nan, 4))  # the finite map is drawn
