@@ -168,7 +168,7 @@ def read_shard_identity(path: Path) -> dict:
     try:
         with h5py.File(path, "r") as f:
             return json.loads(f["data"].attrs["identity"])
-    except (OSError, KeyError, ValueError) as exc:
+    except (OSError, KeyError, ValueError, RuntimeError) as exc:
         raise DataError(f"{path}: unreadable shard ({_short(exc)})") from None
 
 
@@ -189,7 +189,7 @@ def inspect_shard(path: Path) -> dict:
                 sizes.add(ep["image"].shape[1:3])
     except DataError as exc:
         raise DataError(f"{path}: {exc}") from None
-    except (OSError, KeyError, ValueError, TypeError) as exc:
+    except (OSError, KeyError, ValueError, TypeError, RuntimeError) as exc:  # h5py: RuntimeError on a bad B-tree
         raise DataError(f"{path}: corrupt shard ({_short(exc)})") from None
     if not seeds:
         raise DataError(f"{path}: shard holds no episodes")
@@ -301,7 +301,7 @@ class Dataset:
         path, key = self.episodes[index]
         try:
             ep = _read_group(self._file(path)["data"][key])
-        except (OSError, KeyError, ValueError) as exc:
+        except (OSError, KeyError, ValueError, RuntimeError) as exc:
             raise DataError(f"{path}: cannot read {key} ({_short(exc)})") from None
         del ep["num_samples"]
         return ep

@@ -5,6 +5,8 @@ Each case goes through what `vmpc validate` runs (read, merge, `--set`, both val
 recipe the cross-component checks with its checkpoint's stored architecture), at the function level. It must
 either pass or raise a VmpcError whose message is one short line, within a time bound; anything else (a
 traceback, a long or multi-line message, a slow case) fails with the case that caused it, to replay by seed.
+Checkpoints (truncated, flipped bits, malicious pickles) and shards (truncated, flipped bits, an image of
+another dtype, each under a manifest whose sha256 matches) go through `checkpoint.load` and `data check`.
 """
 
 from __future__ import annotations
@@ -12,9 +14,12 @@ from __future__ import annotations
 import contextlib
 import copy
 import io
+import json
 import math
 import random
 import time
+import warnings
+from functools import partial
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -126,23 +131,32 @@ def _set_item(rng: random.Random, data: dict) -> str:
     return rng.choice([f"{key}={rng.choice(SET_VALUES)}", key, f"={rng.choice(SET_VALUES)}"])
 
 
-def _check(path: Path, overrides: list[str], what: str) -> str:
-    """Run `vmpc validate`'s function on one case; returns "ok" or "error", fails on anything else."""
+def _outcome(call, path: Path, what: str) -> str:
+    """Run one case; returns "ok" or "error" (a short one-line VmpcError, no warning before it), fails on
+    anything else."""
     start = time.perf_counter()
     try:
-        with contextlib.redirect_stdout(io.StringIO()):
-            cmd_validate(SimpleNamespace(recipe=str(path), overrides=overrides, show=False))
+        with contextlib.redirect_stdout(io.StringIO()), warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("always")
+            call()
         outcome = "ok"
     except VmpcError as exc:
         message = str(exc)
         assert "\n" not in message and "Traceback" not in message, f"{what}: multi-line message: {message[:500]!r}"
         assert len(message) <= len(str(path)) + MESSAGE_CHARS, f"{what}: {len(message)}-char message: {message[:300]!r}"
+        assert [str(w.message) for w in seen] == [], f"{what}: warnings before the line"
         outcome = "error"
     except Exception as exc:  # noqa: BLE001  (the point: no other exception may escape)
         pytest.fail(f"{what}: {type(exc).__name__}: {str(exc)[:300]}")
     elapsed = time.perf_counter() - start
     assert elapsed < CASE_SECONDS, f"{what}: took {elapsed:.1f} s"
     return outcome
+
+
+def _check(path: Path, overrides: list[str], what: str) -> str:
+    """Run `vmpc validate`'s function on one case (see _outcome)."""
+    return _outcome(lambda: cmd_validate(SimpleNamespace(recipe=str(path), overrides=overrides, show=False)),
+                    path, what)
 
 
 @pytest.fixture(scope="module")
@@ -178,3 +192,69 @@ def test_set_strings_are_refused_in_one_line(shipped):
         outcomes[_check(source, items, f"--set case {case} (seed {SEED + 1}): {source.name} {items!r:.300}")] += 1
     assert outcomes["error"] > CASES // 2, outcomes
     assert time.perf_counter() - start < 30
+
+
+FILE_CASES = 60  # per file kind: truncated, flipped bytes, foreign content
+
+
+def _damaged(rng: random.Random, raw: bytes) -> tuple[str, bytes]:
+    kind = rng.choice(["truncated", "flipped"])
+    if kind == "truncated":
+        return kind, raw[:rng.randrange(len(raw))]
+    damaged = bytearray(raw)
+    for _ in range(rng.randint(1, 8)):
+        damaged[rng.randrange(len(damaged))] ^= 1 << rng.randrange(8)
+    return kind, bytes(damaged)
+
+
+def test_damaged_and_malicious_checkpoints_are_refused_in_one_line(tmp_path):
+    import pickle
+
+    from test_checkpoint import Planted, trained_like
+
+    from vmpc import checkpoint
+
+    raw = checkpoint.save(trained_like(), tmp_path / "good.pt", {}).read_bytes()
+    rng = random.Random(SEED + 2)
+    outcomes = {"ok": 0, "error": 0}
+    for case in range(FILE_CASES):
+        path = tmp_path / f"case-{case:03d}.pt"
+        if case % 6 == 5:  # a pickle that would run something, raw or in torch's zip
+            kind, payload = "malicious", {"format": checkpoint.FORMAT, "x": Planted(tmp_path / "ran")}
+            path.write_bytes(pickle.dumps(payload, protocol=rng.choice([2, 4, 5])))
+        else:
+            kind, text = _damaged(rng, raw)
+            path.write_bytes(text)
+        outcomes[_outcome(partial(checkpoint.load, path), path, f"checkpoint case {case} ({kind}, {path})")] += 1
+    assert not (tmp_path / "ran").exists()
+    assert outcomes["error"] > FILE_CASES // 2, outcomes
+
+
+def test_damaged_shards_are_refused_in_one_line_even_with_a_matching_manifest(tmp_path):
+    import h5py
+    import numpy as np
+    from test_data import write_dataset
+
+    from vmpc import data, data_check
+
+    rng = random.Random(SEED + 3)
+    outcomes = {"ok": 0, "error": 0}
+    for case in range(FILE_CASES):
+        folder = tmp_path / f"case-{case:03d}"
+        write_dataset(folder, [[1, 2], [3]])
+        shard = folder / "shard-00000.h5"
+        if case % 4 == 3:  # well-formed HDF5 whose image is of another dtype
+            kind = "float image"
+            with h5py.File(shard, "r+") as f:
+                image = f["data/demo_1/obs/image"][()]
+                del f["data/demo_1/obs/image"]
+                f["data/demo_1/obs"].create_dataset("image", data=image.astype(np.float32) / 255)
+        else:
+            kind, text = _damaged(rng, shard.read_bytes())
+            shard.write_bytes(text)
+        manifest = json.loads((folder / data.MANIFEST).read_text())  # the damage past the sha256 check
+        manifest["shards"][shard.name].update(sha256=data.sha256_file(shard), bytes=shard.stat().st_size)
+        data.write_manifest(folder / data.MANIFEST, manifest)
+        outcomes[_outcome(partial(data_check.check_dataset, folder), folder,
+                          f"shard case {case} ({kind}, {shard})")] += 1
+    assert outcomes["error"] > FILE_CASES // 2, outcomes
