@@ -1,0 +1,25 @@
+# vmpc bench recipes/bench/push-seen-far.yaml --episodes 4 --set bench.out=runs/bench/seen-far-oracle --set 'bench.methods={oracle-expdist: {recipe: recipes/oracle_expdist.yaml, overrides: [predictor.workers=1]}, oracle-approach: {recipe: recipes/oracle_expdist.yaml, overrides: [predictor.workers=1, "cost={type: weighted-sum, terms: [{type: expected-distance}, {type: approach, weight: 2.0}]}"]}}'
+vmpc: 1
+name: bench-push-seen-far
+description: 'The paper''s scale, seen objects: 20 pushes of 20-35 px, the arm anywhere,
+  48 steps'
+bench:
+  suite: push-seen-far
+  methods:
+    oracle-expdist:
+      recipe: recipes/oracle_expdist.yaml
+      overrides:
+      - predictor.workers=1
+    oracle-approach:
+      recipe: recipes/oracle_expdist.yaml
+      overrides:
+      - predictor.workers=1
+      - 'cost={type: weighted-sum, terms: [{type: expected-distance}, {type: approach,
+        weight: 2.0}]}'
+  episodes: 4
+  workers: 2
+  executor: multiprocessing
+  overrides:
+  - mpc.steps=48
+  out: /work/main/runs/bench/seen-far-oracle
+  media: false
