@@ -26,7 +26,7 @@ from pydantic import Field, ValidationInfo, field_validator
 from torch import Tensor
 
 from vmpc.interfaces import ActionSampler, ComponentConfig, Objective, capability
-from vmpc_optimizers.sampling import CarriesPlans, elites_within, sync
+from vmpc_optimizers.sampling import CarriesPlans, elites_within, scored, sync
 
 
 def coloured_noise(beta: float, n: int, steps: int, dim: int, generator=None,
@@ -137,10 +137,7 @@ class ICEM(CarriesPlans):
             actions = sampler.to_actions(raw.reshape(n, steps, dim))  # (n, T, A)
             sync(device)
             t1 = time.perf_counter()
-            costs = objective(actions).reshape(-1).to(device=device, dtype=torch.float32)  # (n,)
-            if costs.numel() != n:
-                raise ValueError(f"objective returned {costs.numel()} costs for {n} action sequences")
-            costs = torch.nan_to_num(costs, nan=float("inf"))  # a diverged prediction is never chosen
+            costs = scored(objective, actions, device)  # (n,)
             i_best = int(torch.argmin(costs))
             t2 = time.perf_counter()
             if best_raw is None or float(costs[i_best]) < best_cost:

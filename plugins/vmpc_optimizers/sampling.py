@@ -23,6 +23,15 @@ def sync(device: torch.device) -> None:
         torch.cuda.synchronize(device)
 
 
+def scored(objective: Objective, actions: Tensor, device) -> Tensor:  # (n,) float32 on `device`
+    """The objective's costs of n action sequences, one each; a NaN (a diverged prediction) becomes inf, so
+    that it is never chosen, as best or as elite."""
+    costs = objective(actions).reshape(-1).to(device=device, dtype=torch.float32)
+    if costs.numel() != actions.shape[0]:
+        raise ValueError(f"objective returned {costs.numel()} costs for {actions.shape[0]} action sequences")
+    return torch.nan_to_num(costs, nan=float("inf"))
+
+
 def elites_within(elites: int, info: ValidationInfo) -> int:
     """An `elites` option's check: no more elites than the (first) population of `samples`."""
     samples = info.data.get("samples")
@@ -120,11 +129,7 @@ class SamplingOptimizer(CarriesPlans):
             actions = sampler.to_actions(raw)  # (n, T, A)
             sync(device)
             t1 = time.perf_counter()
-            costs = objective(actions).reshape(-1).to(device=device, dtype=torch.float32)  # (n,)
-            if costs.numel() != n:
-                raise ValueError(f"objective returned {costs.numel()} costs for {n} action sequences")
-            # a NaN (a diverged prediction) must never be chosen, as best or as elite
-            costs = torch.nan_to_num(costs, nan=float("inf"))
+            costs = scored(objective, actions, device)  # (n,)
             i_best = int(torch.argmin(costs))  # int() syncs, so the objective time is measured fully
             t2 = time.perf_counter()
             iteration_best = float(costs[i_best])
