@@ -29,10 +29,12 @@ def split_term(index: int, term: Any) -> tuple[str, float, dict]:
     return name, float(weight), options
 
 
-def build_term(index: int, term: Any) -> tuple[float, PlanningCost]:
+def term_config(index: int, term: Any) -> tuple[float, type, ComponentConfig]:
+    """(weight, cost class, its validated config) of terms[index]; ConfigError naming terms.<index>.<key>."""
     name, weight, options = split_term(index, term)
     try:
-        return weight, registry.create("cost", name, options)
+        cls = registry.get_class("cost", name)
+        return weight, cls, registry.validate_config(cls.Config, options)
     except ConfigError as exc:
         raise ConfigError(f"terms.{index}.{exc.key}" if exc.key else f"terms.{index}", exc.message) from None
 
@@ -49,12 +51,13 @@ class WeightedSum(PlanningCost):
         @classmethod
         def _terms_build(cls, terms: list) -> list:
             for index, term in enumerate(terms):
-                build_term(index, term)
+                term_config(index, term)
             return terms
 
     def __init__(self, config: WeightedSum.Config):
         self.config = config
-        self.terms = [build_term(i, t) for i, t in enumerate(config.terms)]  # [(weight, cost), ...]
+        configs = [term_config(i, t) for i, t in enumerate(config.terms)]  # validated once more, built once
+        self.terms = [(weight, cls(options)) for weight, cls, options in configs]  # [(weight, cost), ...]
         self.reads_plan = any(getattr(cost, "reads_plan", False) for _, cost in self.terms)
 
     def attach(self, env, task) -> None:
