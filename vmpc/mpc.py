@@ -107,7 +107,8 @@ class TaskConfig(ComponentConfig):
     name: str | None = Field(None, description="a name for an explicit task")
     success_px: float | None = Field(None, gt=0, allow_inf_nan=False,
                                      description="final distance (px) that counts as success (default 4 px at "
-                                                 "64 x 64, scaled with the image; a suite's tasks carry their own)")
+                                                 "64 x 64, scaled with the image; with a suite task, replaces "
+                                                 "the suite's)")
 
     @field_validator("goals", "objects")
     @classmethod
