@@ -18,8 +18,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from vmpc import data
-from vmpc.collect import CollectConfig, collect
+from vmpc.data import shards as data
+from vmpc.data.collect import CollectConfig, collect
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = {"type": "sawyer-push", "object_set": "seen"}

@@ -1,4 +1,4 @@
-"""Planning speed with and without vmpc.malloc's thresholds, each in fresh processes (alternated).
+"""Planning speed with and without vmpc.runtime.malloc's thresholds, each in fresh processes (alternated).
 
     .venv/bin/python benchmarks/bench_malloc.py [--rounds 3] [--out benchmarks/results/malloc.json]
 
@@ -19,7 +19,7 @@ import sys
 import time
 from pathlib import Path
 
-VARIANTS = {"glibc default (VMPC_MALLOC_TUNING=0)": "0", "vmpc.malloc thresholds": "1"}
+VARIANTS = {"glibc default (VMPC_MALLOC_TUNING=0)": "0", "vmpc.runtime.malloc thresholds": "1"}
 
 
 def child(compile_: bool, calls: int) -> None:

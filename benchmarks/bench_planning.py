@@ -81,8 +81,8 @@ def plan_seconds(episode) -> list[float]:
 
 
 def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame) -> dict:
-    from vmpc.bench import MethodRunner
-    from vmpc.mpc import run_episode
+    from vmpc.evaluation.bench import MethodRunner
+    from vmpc.planning.loop import run_episode
 
     runner = MethodRunner(str(ROOT / recipe_path), overrides)
     optimizer, horizon = runner.parts["optimizer"], runner.mpc.horizon

@@ -23,10 +23,10 @@ import numpy as np
 import torch
 
 from vmpc.files import write_json_atomic
-from vmpc.ground_truth import EpisodeTrack
-from vmpc.mpc import TaskConfig, resolve_task
+from vmpc.planning.task import TaskConfig, resolve_task
+from vmpc.planning.truth import EpisodeTrack
+from vmpc.planning.validation import sampler_action_dim
 from vmpc.recipe import load_recipe
-from vmpc.validation import sampler_action_dim
 
 ROOT = Path(__file__).resolve().parents[1]
 HORIZON = 15

@@ -22,11 +22,11 @@ import numpy as np
 import torch
 
 from vmpc.files import write_json_atomic
-from vmpc.ground_truth import EpisodeTrack
-from vmpc.mpc import TaskConfig, resolve_task
-from vmpc.pixel_maps import expected_positions, point_maps
+from vmpc.planning.pixel_maps import expected_positions, point_maps
+from vmpc.planning.task import TaskConfig, resolve_task
+from vmpc.planning.tracking import TRACKERS
+from vmpc.planning.truth import EpisodeTrack
 from vmpc.recipe import load_recipe
-from vmpc.tracking import TRACKERS
 
 RESULTS = Path(__file__).parent / "results"
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,7 +1,7 @@
 # Train the SNA, paper eq. 2: DNA + skip connection from the context frame (used in all experiments).
 # Run:     vmpc train recipes/train_sna.yaml [--data DIR] [--iterations N] [--out DIR] [--set train.batch_size=16]
 # Resume:  vmpc train recipes/train_sna.yaml --resume [--out RUN_DIR]      (a killed run continues where it stopped)
-# 2 GPUs:  torchrun --nproc_per_node=2 -m vmpc.cli train recipes/train_sna.yaml
+# 2 GPUs:  torchrun --nproc_per_node=2 -m vmpc.cli.main train recipes/train_sna.yaml
 # The data comes from: vmpc collect recipes/collect_push.yaml  (see docs/training.md)
 vmpc: 1
 name: train-sna

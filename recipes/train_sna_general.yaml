@@ -1,7 +1,7 @@
 # Train the general SNA, paper eq. 1: masks over the past window frames.
 # Run:     vmpc train recipes/train_sna_general.yaml [--data DIR] [--iterations N] [--out DIR] [--set train.batch_size=16]
 # Resume:  vmpc train recipes/train_sna_general.yaml --resume [--out RUN_DIR]      (a killed run continues where it stopped)
-# 2 GPUs:  torchrun --nproc_per_node=2 -m vmpc.cli train recipes/train_sna_general.yaml
+# 2 GPUs:  torchrun --nproc_per_node=2 -m vmpc.cli.main train recipes/train_sna_general.yaml
 # The data comes from: vmpc collect recipes/collect_push.yaml  (see docs/training.md)
 vmpc: 1
 name: train-sna-general

@@ -1,7 +1,7 @@
 # Train the SNA with the context frame moved by its own predicted kernel.
 # Run:     vmpc train recipes/train_sna_transformed.yaml [--data DIR] [--iterations N] [--out DIR] [--set train.batch_size=16]
 # Resume:  vmpc train recipes/train_sna_transformed.yaml --resume [--out RUN_DIR]      (a killed run continues where it stopped)
-# 2 GPUs:  torchrun --nproc_per_node=2 -m vmpc.cli train recipes/train_sna_transformed.yaml
+# 2 GPUs:  torchrun --nproc_per_node=2 -m vmpc.cli.main train recipes/train_sna_transformed.yaml
 # The data comes from: vmpc collect recipes/collect_push.yaml  (see docs/training.md)
 vmpc: 1
 name: train-sna-transformed

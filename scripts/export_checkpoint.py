@@ -17,7 +17,7 @@ from pathlib import Path
 
 from vmpc import checkpoint, registry
 from vmpc.errors import VmpcError
-from vmpc.train_state import read_train_state
+from vmpc.training.state import read_train_state
 
 
 def export(run: Path, out: Path | None = None) -> Path:

@@ -2,7 +2,7 @@
 
     .venv/bin/python scripts/skip_weight.py checkpoints/sna-push64.pt [--episodes 8] [--out skip.json]
 
-For the follow probe's held-out pushes (vmpc/probes.py, seen and unseen objects) it records, at every
+For the follow probe's held-out pushes (vmpc/evaluation/probes.py, seen and unseen objects) it records, at every
 predicted frame, the weight of the last compositing mask (the skip candidate: I_0 for sna, the transformed
 I_0 for sna-transformed) at the object's true pixel, at its start pixel, and over the whole image. A weight
 near 1 at the start pixel would keep the object's designated-pixel mass where it was; near 0 means the
@@ -23,7 +23,7 @@ def _block(pixel, stride: int, size: int) -> tuple[int, int]:
 
 
 def skip_weights(predictor, env, episodes: int, recorded: list) -> list[dict]:
-    from vmpc import probes
+    from vmpc.evaluation import probes
 
     c0 = predictor.context_frames
     rows = []
@@ -50,7 +50,8 @@ def skip_weights(predictor, env, episodes: int, recorded: list) -> list[dict]:
 def main() -> int:
     import torch
 
-    from vmpc import checkpoint, probes
+    from vmpc import checkpoint
+    from vmpc.evaluation import probes
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("checkpoint")

@@ -12,7 +12,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def run_vmpc(*args, env=None, cwd=None, timeout=600):
     """Run the real console entry point in a fresh interpreter; returns CompletedProcess."""
     full_env = {**os.environ, **(env or {})}
-    return subprocess.run([sys.executable, "-m", "vmpc.cli", *map(str, args)], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "vmpc.cli.main", *map(str, args)], capture_output=True, text=True,
                           env=full_env, cwd=cwd or ROOT, timeout=timeout)
 
 

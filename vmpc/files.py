@@ -3,7 +3,7 @@
 A file is written under a temporary name beside its final one ("<final name>.<pid>.tmp", git-ignored by the
 repository's *.tmp rule), flushed to disk, renamed over the final name in one atomic step, and the rename
 itself made durable (the folder fsynced). A crash leaves the old file or the new one, plus at most a
-temporary file that a later run may remove (`vmpc.data.remove_temp_files` for dataset folders).
+temporary file that a later run may remove (`vmpc.data.shards.remove_temp_files` for dataset folders).
 """
 
 from __future__ import annotations

@@ -157,7 +157,7 @@ class Task(NamedTuple):  # one benchmark configuration
     goals: np.ndarray  # (P, 2) goal pixels; a stationary pixel's goal is its start
     objects: list  # the object each designated pixel sits on (for true final positions)
     # an episode succeeds when the pixels that must move end (on average) at most this far from their goals
-    # and each pixel that must stay put moved at most this far; None: vmpc.episode's default for the image size
+    # and each pixel that must stay put moved at most this far; None: vmpc.planning.episode's default for the image size
     success_px: float | None = None
 
     @property

@@ -1,7 +1,7 @@
 """The one rule for the folders commands write: a command writes only into a folder that is new, empty, or
 one its own earlier run left that it resumes; anything else (a file, another command's folder, a folder of
 the same command that does not resume, a folder of unknown content) is refused in one line unless `--force`
-is given. A checkpoint is replaced only with `--force` too (vmpc.train: `--resume` included).
+is given. A checkpoint is replaced only with `--force` too (vmpc.training.train: `--resume` included).
 
 The commands that resume are `vmpc collect` and `vmpc bench` (always), `vmpc train --resume`, and `vmpc scene`
 into its default folder (its content is a function of the seed alone).

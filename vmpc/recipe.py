@@ -33,11 +33,11 @@ COMPONENT_SECTIONS = {"env": "env", "predictor": "predictor", "cost": "cost", "s
                       "optimizer": "optimizer"}
 # Core sections are validated by models that live with the code that uses them (imported on demand).
 CORE_SECTIONS = {
-    "mpc": "vmpc.mpc:MpcConfig",
-    "task": "vmpc.mpc:TaskConfig",
-    "collect": "vmpc.collect:CollectConfig",
-    "train": "vmpc.train_config:TrainConfig",
-    "bench": "vmpc.bench:BenchConfig",
+    "mpc": "vmpc.planning.config:MpcConfig",
+    "task": "vmpc.planning.task:TaskConfig",
+    "collect": "vmpc.data.collect:CollectConfig",
+    "train": "vmpc.training.config:TrainConfig",
+    "bench": "vmpc.evaluation.bench:BenchConfig",
 }
 SCALARS = {"vmpc": int, "name": str, "seed": int, "device": str, "description": str}
 TOP_LEVEL = [*SCALARS, *COMPONENT_SECTIONS, *CORE_SECTIONS]

@@ -19,7 +19,7 @@ from torch import Tensor
 
 from vmpc.errors import ConfigError
 from vmpc.interfaces import ComponentConfig, PlanningCost, offers
-from vmpc.pixel_maps import expected_positions
+from vmpc.planning.pixel_maps import expected_positions
 from vmpc_costs.goal_grid import pixel_weights
 
 STILL_PX = 1.0  # a designated pixel predicted this close to its goal needs no pushing point

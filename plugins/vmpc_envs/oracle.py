@@ -27,10 +27,10 @@ import torch
 from pydantic import Field
 
 from vmpc.errors import ConfigError
-from vmpc.ground_truth import stepped_rollout
 from vmpc.interfaces import ComponentConfig, Prediction, VideoPredictor
-from vmpc.pixel_maps import expected_positions, point_maps
-from vmpc.workers import in_worker, mapped, process_pool, start_worker
+from vmpc.planning.pixel_maps import expected_positions, point_maps
+from vmpc.planning.truth import stepped_rollout
+from vmpc.runtime.workers import in_worker, mapped, process_pool, start_worker
 
 
 class SimOracle(VideoPredictor):

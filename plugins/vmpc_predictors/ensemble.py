@@ -19,7 +19,7 @@ from torch import nn
 
 from vmpc.errors import CheckpointError, shown
 from vmpc.interfaces import ComponentConfig, Prediction, VideoPredictor, images_option, path_field
-from vmpc.validation import attr_of
+from vmpc.planning.validation import attr_of
 
 
 class Ensemble(VideoPredictor):

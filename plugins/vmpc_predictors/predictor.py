@@ -16,7 +16,7 @@ import torch
 from torch import Tensor, nn
 
 from vmpc.interfaces import Prediction, VideoPredictor
-from vmpc.malloc import keep_freed_memory
+from vmpc.runtime.malloc import keep_freed_memory
 from vmpc_predictors.compiled import COMPILE_MIN_BATCH, compile_failed, compile_step, fast_bf16, run_guarded
 from vmpc_predictors.config import Config
 from vmpc_predictors.kernels import FullFrames, PhaseFrames
@@ -72,7 +72,7 @@ class AdvectionPredictor(VideoPredictor):
 
     def __init__(self, config: Config):
         super().__init__()
-        keep_freed_memory()  # a step's buffers are reused, not page-faulted in again (vmpc/malloc.py)
+        keep_freed_memory()  # a step's buffers are reused, not page-faulted in again (vmpc/runtime/malloc.py)
         self.config = config  # with `checkpoint`, vmpc.checkpoint.build resolved it and loads the weights
         self.context_frames = config.context_frames
         self.trunk = Trunk(config)

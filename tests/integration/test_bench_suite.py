@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from conftest import run_vmpc
 
-from vmpc.cli import main
+from vmpc.cli.main import main
 
 pytestmark = pytest.mark.integration
 

@@ -13,8 +13,9 @@ import numpy as np
 import pytest
 from conftest import ROOT, run_vmpc
 
-from vmpc import data, data_check
-from vmpc.collect import CollectConfig, EpisodeRunner, env_identity
+from vmpc.data import check as data_check
+from vmpc.data import shards as data
+from vmpc.data.collect import CollectConfig, EpisodeRunner, env_identity
 
 pytestmark = pytest.mark.integration
 
@@ -105,7 +106,7 @@ def test_folder_of_another_env_config_is_refused_with_the_key(small_dataset):
 def test_sigkill_mid_collection_then_the_same_command_finishes_exactly(tmp_path):
     out, episodes = tmp_path / "killed", 10
     args = [str(a) for a in collect_args(out, episodes, 5, 1)]
-    proc = subprocess.Popen([sys.executable, "-m", "vmpc.cli", *args], cwd=ROOT, stdout=subprocess.DEVNULL,
+    proc = subprocess.Popen([sys.executable, "-m", "vmpc.cli.main", *args], cwd=ROOT, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 300
     while not (out / "shard-00001.h5").exists():

@@ -13,7 +13,7 @@ import torch
 import yaml
 
 from vmpc import checkpoint, registry
-from vmpc.cli import main
+from vmpc.cli.main import main
 
 pytestmark = pytest.mark.integration
 

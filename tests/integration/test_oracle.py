@@ -9,7 +9,7 @@ import torch
 
 from vmpc import registry
 from vmpc.interfaces import Task
-from vmpc.mpc import one_hot_pixels
+from vmpc.planning.pixel_maps import one_hot_pixels
 
 pytestmark = pytest.mark.integration
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from vmpc import registry
-from vmpc.ground_truth import EpisodeTrack
+from vmpc.planning.truth import EpisodeTrack
 
 pytestmark = pytest.mark.integration
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vmpc.cli import main
+from vmpc.cli.main import main
 
 pytestmark = pytest.mark.integration
 

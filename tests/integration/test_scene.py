@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 import yaml
 
-from vmpc.cli import main
+from vmpc.cli.main import main
+from vmpc.planning.validation import check_designated
 from vmpc.recipe import load_recipe
-from vmpc.scene import check_designated
 
 pytestmark = pytest.mark.integration
 
@@ -45,7 +45,7 @@ def test_scene_prints_where_the_objects_are_and_writes_a_gridded_picture(tmp_pat
 
     # The printed task line plans without a complaint about its pixels: they are on their objects.
     recipe = load_recipe(ROOT / "recipes" / "expert.yaml", [f"task={json.dumps(task)}"])
-    from vmpc.mpc import resolve_task
+    from vmpc.planning.task import resolve_task
 
     env = recipe.build("env")
     try:
@@ -63,7 +63,7 @@ def test_the_explicit_task_in_a_recipe_comment_designates_its_object(name):
     comment = re.search(r"^# task: +(\{.*\})$", path.read_text(), re.M).group(1)
     task_config = yaml.safe_load(comment)
     recipe = load_recipe(path, [f"task={json.dumps(task_config)}"])
-    from vmpc.mpc import resolve_task
+    from vmpc.planning.task import resolve_task
 
     env = recipe.build("env")
     try:

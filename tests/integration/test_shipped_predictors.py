@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 import torch
 
-from vmpc import checkpoint, probes, registry
+from vmpc import checkpoint, registry
+from vmpc.evaluation import probes
 
 pytestmark = pytest.mark.integration
 
@@ -72,7 +73,7 @@ def test_probe_keeps_two_checkpoints_that_share_a_file_name(tmp_path):
     import json
     import shutil
 
-    from vmpc.cli import main
+    from vmpc.cli.main import main
 
     os.environ.setdefault("MUJOCO_GL", "egl")
     paths = []
@@ -91,7 +92,7 @@ def test_stays_put_probe_runs_in_the_checkpoints_training_env(tmp_path):
     the object really stays put, and both modes report finite drifts for every predicted step."""
     import json
 
-    from vmpc.cli import main
+    from vmpc.cli.main import main
 
     os.environ.setdefault("MUJOCO_GL", "egl")
     path = ROOT / "checkpoints" / "sna-push64.pt"

@@ -8,7 +8,7 @@ from vmpc_costs.approach import camera_matrix, project_points
 from vmpc import registry
 from vmpc.errors import ConfigError
 from vmpc.interfaces import Env, Task, plan_cost
-from vmpc.pixel_maps import one_hot_pixels
+from vmpc.planning.pixel_maps import one_hot_pixels
 
 FOCAL_PX, HEIGHT_M = 60.0, 1.0  # a camera 1 m above the table's origin, looking straight down
 

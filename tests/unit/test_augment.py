@@ -1,10 +1,10 @@
-"""Hue-rotation augmentation of training windows (vmpc.augment)."""
+"""Hue-rotation augmentation of training windows (vmpc.data.augment)."""
 
 import math
 
 import torch
 
-from vmpc.augment import hue_rotation, random_hue, rotate_hue
+from vmpc.data.augment import hue_rotation, random_hue, rotate_hue
 
 
 def test_rotation_keeps_greys_and_turns_primaries():

@@ -9,9 +9,10 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from vmpc import bench, bench_results
 from vmpc.errors import RecipeError, VmpcError
-from vmpc.mpc import TIMING_KEYS, episode_metrics
+from vmpc.evaluation import bench
+from vmpc.evaluation import results as bench_results
+from vmpc.planning.episode import TIMING_KEYS, episode_metrics
 from vmpc.recipe import load_recipe
 
 ROOT = Path(__file__).parents[2]
@@ -143,7 +144,7 @@ def test_replay_command_loads_the_episodes_recipe(monkeypatch):
 
     import torch
 
-    from vmpc.cli import build_parser
+    from vmpc.cli.main import build_parser
 
     monkeypatch.chdir(ROOT)
     monkeypatch.setattr(torch, "get_num_threads", lambda: 3)

@@ -6,8 +6,8 @@ import json
 
 import pytest
 
-from vmpc.cli import main
-from vmpc.mpc import TIMING_KEYS, episode_metrics
+from vmpc.cli.main import main
+from vmpc.planning.episode import TIMING_KEYS, episode_metrics
 
 
 def write_method(folder, method, finals, suite="push-seen", start=10.0, first=0):
@@ -75,7 +75,7 @@ def test_resamples_whose_reference_improved_by_nothing_give_no_interval():
     infinite end."""
     import numpy as np
 
-    from vmpc.compare import _share_cell, bootstrap_ratio
+    from vmpc.evaluation.compare import _share_cell, bootstrap_ratio
 
     low, high = bootstrap_ratio(np.array([1.0, 1.0]), np.array([1.0, -1.0]))
     assert np.isnan(low) and np.isnan(high)

@@ -19,8 +19,10 @@ import pytest
 from pydantic import Field
 from vmpc_envs.random_policy import PolicyConfig, PushPolicy
 
-from vmpc import data, data_check, registry
-from vmpc.collect import CollectConfig, collect, main_collect, random_policy_config
+from vmpc import registry
+from vmpc.data import check as data_check
+from vmpc.data import shards as data
+from vmpc.data.collect import CollectConfig, collect, main_collect, random_policy_config
 from vmpc.errors import ConfigError, DataError, RecipeError, WorkerLost
 from vmpc.interfaces import ComponentConfig, Env, Observation
 from vmpc.recipe import load_recipe
@@ -136,7 +138,7 @@ def synthetic_episode(seed, steps=5, size=16):
 
 def write_dataset(folder, seed_groups, identity=None):
     """A dataset made of synthetic episodes, one shard per group of seeds, through the collector's folder."""
-    from vmpc.dataset_folder import DatasetFolder
+    from vmpc.data.folder import DatasetFolder
 
     target = DatasetFolder(folder, identity or {"env": {"type": "synthetic"}, "collect": {}})
     target.open()
@@ -284,7 +286,7 @@ def test_data_check_refuses_a_manifest_that_misstates_what_the_shards_hold(tmp_p
 
 
 def test_data_check_names_a_shard_on_disk_the_manifest_does_not_list_and_the_cli_exits_2(tmp_path, capsys):
-    from vmpc.cli import main
+    from vmpc.cli.main import main
 
     write_dataset(tmp_path, [[1, 2], [3]])
     orphan = tmp_path / "shard-00007.h5"
@@ -462,7 +464,7 @@ def test_folder_of_another_env_config_is_refused_untouched(tmp_path, monkeypatch
 def test_a_second_collection_into_a_locked_folder_fails(tmp_path, monkeypatch):
     import fcntl
 
-    from vmpc import dataset_folder
+    from vmpc.data import folder as dataset_folder
 
     collect(ENV, config(tmp_path, episodes=2), progress=False)
     monkeypatch.setattr(dataset_folder, "LOCK_WAIT_S", 0.3)

@@ -67,7 +67,7 @@ def test_the_docs_show_commands():
 
 @pytest.mark.parametrize(("where", "command", "error"), COMMANDS, ids=[c[0] for c in COMMANDS])
 def test_a_documented_command_starts(where, command, error, monkeypatch, capsys):
-    from vmpc.cli import build_parser, main
+    from vmpc.cli.main import build_parser, main
     from vmpc.recipe import load_recipe
 
     argv = shlex.split(command)[1:]
@@ -84,7 +84,7 @@ def test_a_documented_command_starts(where, command, error, monkeypatch, capsys)
     if recipe_path is not None:
         recipe = load_recipe(ROOT / recipe_path, args.overrides)  # raises with file and key
         if args.command == "run":
-            from vmpc.mpc import check_recipe
+            from vmpc.planning.validation import check_recipe
 
             check_recipe(recipe)
     for pattern in getattr(args, "checkpoints", None) or []:

@@ -96,7 +96,7 @@ def test_export_checkpoint_rebuilds_a_runs_final_checkpoint_from_its_state(tmp_p
     import subprocess
     import sys
 
-    from vmpc.train_state import STATE_FORMAT
+    from vmpc.training.state import STATE_FORMAT
 
     path = saved(tmp_path, "sna", 5)
     model = checkpoint.load(path)

@@ -56,8 +56,8 @@ def test_the_varied_training_set_is_held_only_by_envs_that_draw_from_it_and_is_u
 
 
 def test_a_task_naming_a_varied_object_in_an_env_without_them_is_refused_before_simulating():
-    from vmpc.mpc import TaskConfig
-    from vmpc.validation import check_task_names
+    from vmpc.planning.task import TaskConfig
+    from vmpc.planning.validation import check_task_names
 
     task = TaskConfig(seed=1, objects=["flat-box"], designated=[[30, 30]], goals=[[30, 40]])
     with pytest.raises(ConfigError) as info:

@@ -26,7 +26,7 @@ from types import SimpleNamespace
 import pytest
 import yaml
 
-from vmpc.cli import cmd_validate
+from vmpc.cli.main import cmd_validate
 from vmpc.errors import VmpcError
 from vmpc.recipe import read_recipe
 
@@ -235,7 +235,8 @@ def test_damaged_shards_are_refused_in_one_line_even_with_a_matching_manifest(tm
     import numpy as np
     from test_data import write_dataset
 
-    from vmpc import data, data_check
+    from vmpc.data import check as data_check
+    from vmpc.data import shards as data
 
     rng = random.Random(SEED + 3)
     outcomes = {"ok": 0, "error": 0}

@@ -1,4 +1,4 @@
-"""vmpc.malloc: freed blocks stay in the process (glibc), and the user's own settings win."""
+"""vmpc.runtime.malloc: freed blocks stay in the process (glibc), and the user's own settings win."""
 
 import json
 import os
@@ -7,13 +7,13 @@ import sys
 
 import pytest
 
-import vmpc.malloc as malloc
+import vmpc.runtime.malloc as malloc
 
 # Run in a fresh process (glibc adapts its own thresholds to what a process has freed before, so only a
 # new one shows the default): a 16 MiB block is mmapped or not, and a freed 20 MiB heap block is kept or not.
 PROBE = """
 import ctypes, json, sys
-import vmpc.malloc as malloc
+import vmpc.runtime.malloc as malloc
 tuned = malloc.keep_freed_memory()
 libc = malloc.glibc()
 class Info(ctypes.Structure):
@@ -45,7 +45,7 @@ def probe(**env) -> dict:
 
 def test_freed_blocks_below_32_mib_stay_in_the_heap_once_tuned():
     if malloc.glibc() is None:
-        pytest.skip("not glibc: vmpc.malloc does nothing here")
+        pytest.skip("not glibc: vmpc.runtime.malloc does nothing here")
     tuned, default = probe(), probe(VMPC_MALLOC_TUNING="0")
     assert default == {"tuned": False, "mmapped": 1, "big_mmapped": 1, "heap_kept": False}  # glibc's own
     assert tuned == {"tuned": True, "mmapped": 0, "big_mmapped": 1, "heap_kept": True}  # 64 MiB: still mmap

@@ -25,16 +25,12 @@ from vmpc.interfaces import (
     Task,
     VideoPredictor,
 )
-from vmpc.mpc import (
-    MpcConfig,
-    TaskConfig,
-    episode_metrics,
-    main_run,
-    one_hot_pixels,
-    resolve_task,
-    run_episode,
-    validate,
-)
+from vmpc.planning.config import MpcConfig
+from vmpc.planning.episode import episode_metrics
+from vmpc.planning.loop import main_run, run_episode
+from vmpc.planning.pixel_maps import one_hot_pixels
+from vmpc.planning.task import TaskConfig, resolve_task
+from vmpc.planning.validation import validate
 from vmpc.recipe import load_recipe, read_recipe
 
 PX_PER_M = 100.0
@@ -338,7 +334,7 @@ def test_main_run_writes_a_run_folder(tmp_path, capsys):
 def test_main_run_threads_option(tmp_path):
     import torch
 
-    from vmpc.cli import build_parser
+    from vmpc.cli.main import build_parser
 
     assert build_parser().parse_args(["run", "r.yaml", "--threads", "1"]).threads == 1
     before = torch.get_num_threads()
@@ -413,7 +409,7 @@ def test_validate_accepts_a_consistent_setup():
 
 def test_timing_summary_has_the_median_step_beside_the_mean():
     """The first step also pays for set-up (and compiling): the median says what a step costs."""
-    from vmpc.mpc import TIMING_KEYS, timing_summary
+    from vmpc.planning.episode import TIMING_KEYS, timing_summary
 
     steps = [{k: 1.0 for k in TIMING_KEYS} for _ in range(3)]
     steps[0]["predictor_s"] = 31.0
@@ -530,8 +526,8 @@ def test_planner_scores_and_executes_only_projected_actions():
 
 
 def test_exploitation_gap_is_zero_for_an_exact_model_and_large_for_a_wrong_one(tmp_path):
-    from vmpc.mpc import save_episode
-    from vmpc.report import build_run_report
+    from vmpc.planning.episode import save_episode
+    from vmpc.reporting.report import build_run_report
 
     env = SimFakeEnv()
     task = env.tasks("push-seen")[0]
@@ -589,7 +585,7 @@ def test_exploitation_gap_is_zero_for_an_exact_model_and_large_for_a_wrong_one(t
 
 
 def test_camera_tracking_puts_p0_back_on_the_object_a_wrong_model_lost():
-    from vmpc.pixel_maps import expected_positions
+    from vmpc.planning.pixel_maps import expected_positions
 
     task = FakeEnv().tasks("push-seen")[0]
     starts = {}
@@ -656,7 +652,7 @@ def test_sim_oracle_predicts_the_simulator_from_the_executed_history_on():
 
 
 def test_point_maps_sum_to_one_with_their_mean_at_the_pixel():
-    from vmpc.mpc import expected_positions, point_maps
+    from vmpc.planning.pixel_maps import expected_positions, point_maps
 
     pixels = torch.tensor([[10.3, 20.75], [0.0, 63.0], [31.5, 31.5]])
     for sigma in (0.0, 1.0):
@@ -687,7 +683,7 @@ class _MaskedEnv:
 def test_a_designated_pixel_must_show_its_object():
     from vmpc.errors import ConfigError
     from vmpc.interfaces import Env, Task
-    from vmpc.scene import check_designated
+    from vmpc.planning.validation import check_designated
 
     mask = np.zeros((8, 8), bool)
     mask[2:4, 5:7] = True
@@ -709,7 +705,7 @@ def test_a_designated_pixel_must_show_its_object():
 
 
 def test_patch_pixels_keeps_each_designated_pixel_first_and_moves_its_goal_with_it():
-    from vmpc.mpc import patch_pixels
+    from vmpc.planning.loop import patch_pixels
 
     starts, goals, own = patch_pixels([[10, 10], [0, 63]], [[20, 30], [0, 63]], [[2, 0], [0, -2]], (64, 64))
     np.testing.assert_array_equal(starts, [[10, 10], [12, 10], [10, 8], [0, 63], [2, 63], [0, 61]])
@@ -788,7 +784,7 @@ def test_a_checkpoint_predicting_nan_stops_with_one_line_and_the_run_folder_show
 
 
 def test_a_nan_pixel_map_is_drawn_as_no_map():
-    from vmpc.drawing import overlay_pixel_dists
+    from vmpc.reporting.drawing import overlay_pixel_dists
 
     frame = np.full((4, 4, 3), 100, np.uint8)
     empty, nan = np.zeros((1, 4, 4), np.float32), np.full((1, 4, 4), np.nan, np.float32)

@@ -1,6 +1,6 @@
-"""Closed-loop planning: vmpc.mpc.run_episode with CEM + expected distance pushes a pixel onto its goal.
+"""Closed-loop planning: vmpc.planning.loop.run_episode with CEM + expected distance pushes a pixel onto its goal.
 
-The loop is the project's own (vmpc.mpc.run_episode: replan every step, execute the first action, carry the
+The loop is the project's own (vmpc.planning.loop.run_episode: replan every step, execute the first action, carry the
 chosen plan's 1-step prediction over as the next P_0), around an analytic env and an analytic predictor that
 know the same physics, so this tests the planning logic only; the real simulator is tested in
 tests/integration. The env has one "dot" that moves with the end-effector exactly by each action's (dx, dy),
@@ -16,7 +16,9 @@ import torch
 
 from vmpc import registry
 from vmpc.interfaces import Env, Observation, Prediction, Task, VideoPredictor
-from vmpc.mpc import MpcConfig, expected_positions, run_episode
+from vmpc.planning.config import MpcConfig
+from vmpc.planning.loop import run_episode
+from vmpc.planning.pixel_maps import expected_positions
 
 SIZE = 32
 PX_PER_M = 100.0  # 0.035 m clip -> at most 3.5 px per step; initial std 0.03 m = 3 px

@@ -10,8 +10,8 @@ import pytest
 import torch
 from vmpc_envs import probe_scripts
 
-from vmpc import probes
 from vmpc.errors import CheckpointError, VmpcError
+from vmpc.evaluation import probes
 from vmpc.interfaces import Observation, Prediction, ScriptedEpisode
 
 ROOT = Path(__file__).parents[2]
@@ -200,7 +200,7 @@ def test_a_bad_recorded_env_names_the_checkpoint_and_key():
     (["--threads", "0"], "--threads: must be >= 1 (got 0)"),  # issue 38, F14: a traceback
 ])
 def test_bad_probe_options_are_one_line_user_errors(capsys, options, message):
-    from vmpc.cli import main
+    from vmpc.cli.main import main
 
     assert main(["probe", "follow", str(ROOT / "checkpoints" / "sna-push64.pt"), *options]) == 2
     assert capsys.readouterr().err == f"vmpc: error: {message}\n"
@@ -208,7 +208,7 @@ def test_bad_probe_options_are_one_line_user_errors(capsys, options, message):
 
 def test_follow_with_no_episode_to_judge_says_so_instead_of_nan(monkeypatch, capsys):
     from vmpc import checkpoint
-    from vmpc.cli import main
+    from vmpc.cli.main import main
 
     trained = recorded()["training"]["env"]
     monkeypatch.setattr(checkpoint, "load", lambda path: SimpleNamespace(
@@ -226,7 +226,7 @@ def test_each_checkpoint_gets_the_env_of_its_own_training_data(monkeypatch, tmp_
     """Two checkpoints trained with different cameras, one with the first one's data: two envs, each probed
     with the checkpoints of its data, and every result records its env."""
     from vmpc import checkpoint
-    from vmpc.cli import main
+    from vmpc.cli.main import main
 
     trained = recorded()["training"]["env"]
     fovy = {"a.pt": 40.0, "b.pt": 30.0, "c.pt": 40.0}

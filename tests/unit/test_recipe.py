@@ -277,7 +277,7 @@ def test_validate_checks_that_components_agree(root, vmpc_cli, override, message
 # ------------------------------------------------------------------- validate: what fails later at run time
 
 def _validate(capsys, *argv) -> tuple[int, str]:
-    from vmpc.cli import main
+    from vmpc.cli.main import main
 
     code = main(["validate", *map(str, argv)])
     return code, capsys.readouterr().err.strip()
@@ -338,7 +338,7 @@ def test_validate_checks_a_suite_recipe_and_each_method_recursively(root, tmp_pa
 
 
 def test_every_subcommand_has_a_description_and_an_example_of_its_own(capsys):
-    from vmpc.cli import build_parser, main
+    from vmpc.cli.main import build_parser, main
 
     parser = build_parser()
     commands = parser._subparsers._group_actions[0].choices
@@ -365,7 +365,7 @@ def test_every_subcommand_has_a_description_and_an_example_of_its_own(capsys):
     (["list", "--bogus"], "unrecognized arguments: --bogus (see `vmpc --help`)"),
     (["probe", "follow", "--steps", "x" * 500], "argument --steps: invalid int value: 'xxxxx")])
 def test_a_usage_error_is_one_line_and_exit_2_and_help_stays_argparse_s(argv, error, capsys):  # issue 38, M1
-    from vmpc.cli import main
+    from vmpc.cli.main import main
 
     with pytest.raises(SystemExit) as exit_:
         main(argv)
@@ -382,7 +382,7 @@ def test_a_usage_error_is_one_line_and_exit_2_and_help_stays_argparse_s(argv, er
 def test_validate_show_prints_the_merged_recipe(root, capsys):
     import yaml
 
-    from vmpc.cli import main
+    from vmpc.cli.main import main
 
     assert main(["validate", str(root / "recipes" / "sna_mppi.yaml"), "--show", "--set", "seed=4"]) == 0
     out = capsys.readouterr().out
@@ -426,7 +426,7 @@ def test_a_bool_is_still_a_bool_and_finite_numbers_still_pass(root):
 
 
 def test_samples_times_horizon_times_image_size_has_a_memory_budget(root):
-    from vmpc.mpc import check_recipe
+    from vmpc.planning.validation import check_recipe
 
     path = root / "recipes" / "sna_expdist.yaml"
     with pytest.raises(RecipeError) as info:

@@ -107,7 +107,7 @@ def test_disable_plugins_skips_distributions(tmp_path, vmpc_cli):
 
 @pytest.mark.parametrize("argv", [["--help"], ["list"], ["validate", "recipes/sna_expdist.yaml"]])
 def test_light_commands_import_neither_robosuite_nor_mujoco(argv, root):
-    code = ("import sys, json\nfrom vmpc.cli import main\n"
+    code = ("import sys, json\nfrom vmpc.cli.main import main\n"
             "try:\n    rc = main(%r)\nexcept SystemExit as e:\n    rc = e.code\n"
             "heavy = sorted(m for m in sys.modules if m.split('.')[0] in ('robosuite', 'mujoco'))\n"
             "print('RESULT', json.dumps({'rc': rc, 'heavy': heavy}))" % argv)
@@ -119,7 +119,7 @@ def test_light_commands_import_neither_robosuite_nor_mujoco(argv, root):
 
 @pytest.mark.parametrize("argv", [["--help"], ["list"]])
 def test_help_and_list_do_not_even_import_torch(argv, root):
-    code = ("import sys\nfrom vmpc.cli import main\n"
+    code = ("import sys\nfrom vmpc.cli.main import main\n"
             "try:\n    main(%r)\nexcept SystemExit:\n    pass\n"
             "print('HEAVY', sorted(m for m in sys.modules if m.split('.')[0] == 'torch'))" % argv)
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=root)
@@ -193,7 +193,7 @@ def test_a_duplicate_is_blamed_on_its_own_section_only(monkeypatch, tmp_path):  
 
 def test_a_checkpoint_that_is_a_folder_names_recipe_and_key(tmp_path, root):  # issue 38, M2
     from vmpc.errors import RecipeError
-    from vmpc.mpc import check_recipe
+    from vmpc.planning.validation import check_recipe
     from vmpc.recipe import load_recipe
 
     (tmp_path / "ckpt").mkdir()

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from vmpc import drawing, report
 from vmpc.errors import VmpcError
 from vmpc.interfaces import Task
-from vmpc.mpc import TIMING_KEYS, Episode, PlanRecord, episode_metrics, save_episode
+from vmpc.planning.episode import TIMING_KEYS, Episode, PlanRecord, episode_metrics, save_episode
+from vmpc.reporting import drawing, report
 
 H = W = 16
 T = 2

@@ -1,12 +1,12 @@
-"""Appearance and colour tracking of designated pixels (vmpc.tracking) on hand-made frames: a blue square on a
+"""Appearance and colour tracking of designated pixels (vmpc.planning.tracking) on hand-made frames: a blue square on a
 plain table."""
 
 import numpy as np
 import pytest
 import torch
 
-from vmpc.pixel_maps import expected_positions, point_maps
-from vmpc.tracking import AppearanceTracker, ColourTracker, blob_labels
+from vmpc.planning.pixel_maps import expected_positions, point_maps
+from vmpc.planning.tracking import AppearanceTracker, ColourTracker, blob_labels
 
 SIZE = 64
 TABLE = (235, 235, 225)

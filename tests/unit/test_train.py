@@ -15,13 +15,8 @@ import pytest
 import torch
 
 from vmpc import checkpoint
-from vmpc.data import open_dataset
-from vmpc.errors import CheckpointError, DataError, RecipeError
-from vmpc.objective import expected_distance_px, psnr, start_maps
-from vmpc.recipe import load_recipe
-from vmpc.train import STATE_FILE, main_train
-from vmpc.train_config import ground_truth_probability, scaled_sampling_k
-from vmpc.windows import (
+from vmpc.data.shards import open_dataset
+from vmpc.data.windows import (
     ConcatEpisodes,
     EpisodeWindows,
     WindowBatches,
@@ -31,6 +26,11 @@ from vmpc.windows import (
     sample_windows,
     split_episodes,
 )
+from vmpc.errors import CheckpointError, DataError, RecipeError
+from vmpc.recipe import load_recipe
+from vmpc.training.config import ground_truth_probability, scaled_sampling_k
+from vmpc.training.loss import expected_distance_px, psnr, start_maps
+from vmpc.training.train import STATE_FILE, main_train
 
 SIZE_PX, STEPS = 16, 12
 TINY_PREDICTOR = "{type: sna, widths: [4, 4, 4], kernel_size: 3, dna_kernel: 3, image_size: %d, autocast: none}"
@@ -55,7 +55,7 @@ def square_episode(seed: int, steps: int = STEPS, size: int = SIZE_PX) -> dict:
 
 def make_dataset(folder, episodes: int = 8, size: int = SIZE_PX, first_seed: int = 0, env_type: str = "synthetic",
                  env_extra=None):
-    from vmpc.dataset_folder import DatasetFolder
+    from vmpc.data.folder import DatasetFolder
 
     env = {"type": env_type, "image_size": size, **(env_extra or {})}
     target = DatasetFolder(folder, {"env": env, "collect": {}})
@@ -418,7 +418,7 @@ def test_sigterm_saves_a_resumable_state(tmp_path, dataset, root):
     recipe = write_recipe(tmp_path / "r.yaml", dataset, iterations=100000, checkpoint_every=100000,
                           val_every=100000, num_workers=1)
     run = tmp_path / "run"
-    proc = subprocess.Popen([sys.executable, "-m", "vmpc.cli", "train", str(recipe), "--out", str(run)],
+    proc = subprocess.Popen([sys.executable, "-m", "vmpc.cli.main", "train", str(recipe), "--out", str(run)],
                             cwd=root, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)  # its own process group, like a job under a scheduler
     log = run / "log.jsonl"
@@ -448,7 +448,7 @@ def test_torchrun_two_cpu_processes_train_with_ddp_and_only_rank_0_writes(tmp_pa
     run = tmp_path / "run"
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     res = subprocess.run([sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node=2",
-                          "-m", "vmpc.cli", "train", str(recipe), "--out", str(run)],
+                          "-m", "vmpc.cli.main", "train", str(recipe), "--out", str(run)],
                          cwd=root, env=env, capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr[-3000:]
     meta = json.loads((tmp_path / "ckpt" / "sna-tiny.metrics.json").read_text())

@@ -1,4 +1,4 @@
-"""vmpc.workers: a pool whose lost worker is an error, and workers that know they are workers."""
+"""vmpc.runtime.workers: a pool whose lost worker is an error, and workers that know they are workers."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import time
 import pytest
 
 from vmpc.errors import WorkerLost
-from vmpc.workers import close_pool, completed, die_with_parent, in_worker, mapped, process_pool, start_worker
+from vmpc.runtime.workers import close_pool, completed, die_with_parent, in_worker, mapped, process_pool, start_worker
 
 
 def _square_or_die(x: int) -> int:
@@ -100,7 +100,7 @@ def test_closing_a_pool_finishes_its_running_task_or_after_an_interruption_ends_
 _INTERRUPTED_POOL = """
 import multiprocessing, os, sys, time
 from pathlib import Path
-from vmpc.workers import close_pool, process_pool, start_worker
+from vmpc.runtime.workers import close_pool, process_pool, start_worker
 
 
 def busy(i):

@@ -25,8 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from vmpc.bench_results import results_plot, success_cell, summarize
 from vmpc.errors import VmpcError
+from vmpc.evaluation.results import results_plot, success_cell, summarize
 from vmpc.files import write_json_atomic
 from vmpc.outputs import check
 
@@ -163,7 +163,7 @@ def _paired(mine: dict, theirs: dict) -> dict:
 
 
 def _in_task_order(methods: dict, groups: dict | None = None) -> dict:
-    """{method: [record, ...]} in task order, the form vmpc.bench_results takes; a group's rows are its
+    """{method: [record, ...]} in task order, the form vmpc.evaluation.results takes; a group's rows are its
     members' episodes on the tasks they all ran, pooled."""
     rows = {m: [recs[i] for i in sorted(recs)] for m, recs in methods.items()}
     for name, members in (groups or {}).items():

@@ -31,7 +31,7 @@ class TrainConfig(ComponentConfig):
                                "paper's image loss only")
     hue_augment: float = Field(
         0.0, ge=0, le=1, description="share of training windows whose colours are turned by a random hue "
-                                     "rotation (vmpc.augment; greys kept), so that unseen colours move like "
+                                     "rotation (vmpc.data.augment; greys kept), so that unseen colours move like "
                                      "seen ones; 0: none (the paper)")
     mix_data: str | list[str] | None = path_field(
         None, kind="dataset", description="another dataset folder of the same env, or a list of them (a planner's "

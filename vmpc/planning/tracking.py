@@ -55,7 +55,7 @@ class AppearanceTracker(_CameraPrior):
         """Take each designated pixel's template from `frame` (the reset image)."""
         import torch
 
-        from vmpc.pixel_maps import one_hot_pixels
+        from vmpc.planning.pixel_maps import one_hot_pixels
 
         index = one_hot_pixels(designated, frame.shape[:2]).reshape(len(designated), -1).argmax(1)  # (P,)
         self._templates = self._patches(frame)[torch.from_numpy(index)]  # (P, 3k^2)
@@ -81,7 +81,7 @@ class AppearanceTracker(_CameraPrior):
         `previous` (torch (P, H, W)); and per designated pixel whether the camera's match was used."""
         import torch
 
-        from vmpc.pixel_maps import expected_positions, point_maps
+        from vmpc.planning.pixel_maps import expected_positions, point_maps
 
         mismatch = self.mismatch(frame)  # (P, H, W)
         predicted_cpu = predicted.float().cpu()
@@ -141,7 +141,7 @@ class ColourTracker(_CameraPrior):
         """As AppearanceTracker.correct: the next P_0 (P, H, W) and whether each pixel's blob was used."""
         import torch
 
-        from vmpc.pixel_maps import point_maps
+        from vmpc.planning.pixel_maps import point_maps
 
         image, labelled = _image(frame), {}
         predicted_cpu = predicted.float().cpu()

@@ -117,7 +117,7 @@ class WindowBatches(torch.utils.data.Sampler):
 
 
 class ConcatEpisodes:
-    """Two (or more) vmpc.data.Dataset objects read as one: episode indices run through each in turn."""
+    """Two (or more) vmpc.data.shards.Dataset objects read as one: episode indices run through each in turn."""
 
     def __init__(self, *datasets):
         self.datasets = datasets
@@ -136,7 +136,7 @@ class ConcatEpisodes:
 
 
 class EpisodeWindows(torch.utils.data.Dataset):
-    """Map-style dataset indexed by (episode, start) over a vmpc.data.Dataset.
+    """Map-style dataset indexed by (episode, start) over a vmpc.data.shards.Dataset.
 
     Episodes are stored as one compressed chunk each, so reading the whole episode and slicing costs the
     same as reading the slice. The Dataset opens its h5py handles lazily per process, so DataLoader workers

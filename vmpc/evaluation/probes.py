@@ -27,11 +27,11 @@ from pathlib import Path
 
 import numpy as np
 
-from vmpc.drawing import expected_pixels
 from vmpc.errors import VmpcError, shown
 from vmpc.files import write_json_atomic
 from vmpc.interfaces import ScriptedEpisode
 from vmpc.outputs import claim
+from vmpc.reporting.drawing import expected_pixels
 
 HELD_OUT_SEED = 9_000_000  # follow: seeds 9,000,000 + i; occlusion: 9,500,000 + i; stays-put: 9,700,000 + i
 STAYS_PUT_SEED = HELD_OUT_SEED + 700_000
@@ -89,7 +89,7 @@ def predict(predictor, frames, states, actions, p0) -> np.ndarray:
 
 
 def _one_hot(pixel, size_hw) -> np.ndarray:  # (2,) -> (H, W)
-    from vmpc.pixel_maps import one_hot_pixels
+    from vmpc.planning.pixel_maps import one_hot_pixels
 
     return one_hot_pixels(np.asarray(pixel)[None], size_hw)[0]
 
@@ -104,12 +104,12 @@ def predict_maps(predictor, episode: ScriptedEpisode, context_frames: int) -> np
 
 def closed_loop_maps(predictor, episode: ScriptedEpisode, context_frames: int,
                      tracking: str | None = None) -> np.ndarray:
-    """Closed loop, as replanning after every step sees it (vmpc/mpc.py): for each frame t = C0-1 .. T-1 the
+    """Closed loop, as replanning after every step sees it (vmpc/planning/loop.py): for each frame t = C0-1 .. T-1 the
     predictor gets the real frames t-C0+1 .. t with their states, the actions from t-C0+1 to the one executed
     at t, and P_0 = the map it predicted for frame t at the previous step (the one-hot designated pixel at
     the first); -> its maps (T', H, W) for frames C0 .. T. Later actions are left out: a prediction of frame
     t+1 does not depend on them. `tracking` (`appearance` or `colour`): each carried map is first corrected
-    with the real frame t+1, as that `mpc.pixel_tracking` does (vmpc.tracking); the maps returned are those
+    with the real frame t+1, as that `mpc.pixel_tracking` does (vmpc.planning.tracking); the maps returned are those
     corrected ones."""
     c0 = context_frames
     designated = designated_pixel(episode, c0)
@@ -118,7 +118,7 @@ def closed_loop_maps(predictor, episode: ScriptedEpisode, context_frames: int,
     if tracking is not None:
         import torch
 
-        from vmpc.tracking import TRACKERS
+        from vmpc.planning.tracking import TRACKERS
 
         if tracking not in TRACKERS or tracking == "model":
             raise VmpcError(f"--tracking: {shown(tracking)} is not a camera tracker "
@@ -371,7 +371,7 @@ PLOTS = {"occlusion": occlusion_plot, "stays-put": stays_put_plot}
 
 def main_probe(args) -> int:
     from vmpc import checkpoint
-    from vmpc.cli import set_threads
+    from vmpc.runtime.threads import set_threads
 
     set_threads(args.threads)
     if args.tracking is not None and args.probe != "stays-put":

@@ -4,21 +4,17 @@ simulator, no weights), and the task-name checks against what an env declares.""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from vmpc.errors import CheckpointError, ConfigError, RecipeError, shown
-from vmpc.interfaces import Task, offers
-
-if TYPE_CHECKING:
-    from vmpc.mpc import MpcConfig, TaskConfig
+from vmpc.interfaces import Task, capability, offers
+from vmpc.planning.config import MpcConfig
+from vmpc.planning.task import TaskConfig, check_index, resolve_task
 
 
 def suite_size(env, suite: str, key: str = "task.suite") -> int | None:
     """How many tasks the env declares for `suite` (suites()), None when it declares none; raises
     ConfigError(key) for a suite it does not have."""
-    from vmpc.interfaces import capability
     from vmpc.recipe import did_you_mean
 
     suites = capability(env, "suites")
@@ -32,7 +28,6 @@ def suite_size(env, suite: str, key: str = "task.suite") -> int | None:
 def check_task_names(config: TaskConfig, env) -> None:
     """The task's suite, index and object names against what the env declares (suites(), object_names()),
     without building the suite or simulating; an env that declares nothing is not checked."""
-    from vmpc.interfaces import capability
     from vmpc.recipe import did_you_mean
 
     if config.suite is not None:
@@ -46,10 +41,28 @@ def check_task_names(config: TaskConfig, env) -> None:
             raise ConfigError("task.objects", f"unknown object '{unknown[0]}'{did_you_mean(unknown[0], names)}")
 
 
-def check_index(suite: str, index: int, count: int) -> None:
-    if index >= count:
-        raise ConfigError("task.index", f"{index} is out of range: suite '{suite}' has {count} tasks "
-                                        f"(0..{count - 1})")
+def check_designated(env, task: Task) -> None:
+    """Raise ConfigError('task.designated') if a designated pixel does not show its object in the env's
+    current frame (just reset to the task). Envs without object masks are not checked."""
+    masks = capability(env, "object_mask")
+    if masks is None:
+        return
+    for p, (pixel, name) in enumerate(zip(np.asarray(task.designated), task.objects, strict=True)):
+        mask = masks.get(name)
+        if mask is None:
+            continue
+        row, col = (int(round(float(v))) for v in pixel)
+        inside = 0 <= row < mask.shape[0] and 0 <= col < mask.shape[1]
+        if inside and mask[row, col]:
+            continue
+        where = ""
+        pixels = capability(env, "object_pixels") or {}  # read only for the message: one ray cast per object
+        if name in pixels:
+            r, c, visible = (float(v) for v in pixels[name])
+            where = (f"; its top centre is at ({r:.0f}, {c:.0f})" if visible else
+                     "; it is hidden in this image")
+        raise ConfigError("task.designated", f"pixel {p} ({row}, {col}) is not on '{name}' in the first image"
+                                             f"{where} (see it with `vmpc scene RECIPE --seed {task.seed}`)")
 
 
 # --- validation ---------------------------------------------------------------------------------------
@@ -183,7 +196,6 @@ def check_recipe(recipe) -> None:
     no model weights (the env and the predictor are judged by their configs; with a checkpoint, by the
     architecture it stores). Raises RecipeError naming the file and key."""
     from vmpc import checkpoint
-    from vmpc.mpc import resolve_task
 
     mpc: MpcConfig = recipe.config("mpc")
     task_config: TaskConfig = recipe.config("task")
@@ -232,8 +244,6 @@ def check_observation(obs, task: Task, predictor, key="env", env=None):
         raise ConfigError("task.objects", f"'{absent[0]}' is not in the scene (objects: "
                                           f"{', '.join(obs.objects) or 'none'})")
     if env is not None:
-        from vmpc.scene import check_designated
-
         check_designated(env, task)
     if predictor is None:
         return

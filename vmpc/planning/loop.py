@@ -9,7 +9,7 @@ One episode:
   2. P_0 is one-hot at the designated pixels at the first real step; at every later step it is the chosen
      plan's prediction for the frame that was actually reached (the 1-step-ahead prediction when one action
      is executed per plan), the carry-over of the paper; with `pixel_tracking: appearance` that map is
-     corrected by what the camera shows (vmpc.tracking).
+     corrected by what the camera shows (vmpc.planning.tracking).
   3. Plan: objective(actions (n, T, A)) -> predictor -> pixel_dists (n, T, P, H, W) -> cost(., goals) (n,).
      The optimizer returns the best sequence (T, A); `execute_steps` of it are executed (1 in the paper; set
      it to the sampler's repeat to execute a whole repeated block), then the loop replans. An env with
@@ -18,11 +18,10 @@ One episode:
   4. Exploitation gap (env with `can_save_state`, `mpc.exploitation_gap`): before it is executed, the chosen
      plan is also rolled out in the real simulator from the same state; its predicted final pixels and cost
      are recorded beside the true ones.
-True positions come from the simulator (vmpc.ground_truth): the designated pixel moves by the projected
+True positions come from the simulator (vmpc.planning.truth): the designated pixel moves by the projected
 displacement of the object it sits on (object rotation is ignored).
 
-Import-light: the recipe loader imports `MpcConfig` and `TaskConfig` from here; torch and the components are
-imported inside the functions that need them.
+Torch and the components are imported inside the functions that need them.
 """
 
 from __future__ import annotations
@@ -30,127 +29,29 @@ from __future__ import annotations
 import sys
 import time
 from functools import partial
-from typing import Literal
 
 import numpy as np
-from pydantic import Field, field_validator, model_validator
 
-from vmpc.config import Seed
-from vmpc.episode import (  # noqa: F401  (the episode record's names are public here too)
+from vmpc.errors import ConfigError, PredictionError
+from vmpc.interfaces import ComponentConfig, Task, images_option, plan_cost
+from vmpc.planning.config import MpcConfig
+from vmpc.planning.episode import (
     TIMING_KEYS,
     Episode,
     PlanRecord,
     episode_metrics,
     save_episode,
     success_threshold,
-    timing_summary,
 )
-from vmpc.errors import ConfigError, PredictionError
-from vmpc.ground_truth import EpisodeTrack, GapRecorder
-from vmpc.interfaces import ComponentConfig, Task, images_option, plan_cost
-from vmpc.pixel_maps import expected_positions, one_hot_pixels, point_maps  # noqa: F401  (public here too)
-from vmpc.validation import (  # noqa: F401  (check_recipe, check_task_names, suite_size: public names here too)
-    check_index,
+from vmpc.planning.pixel_maps import one_hot_pixels
+from vmpc.planning.task import TaskConfig, resolve_task
+from vmpc.planning.truth import EpisodeTrack, GapRecorder
+from vmpc.planning.validation import (
     check_observation,
-    check_recipe,
-    check_task_names,
     prefixed,
     sampler_action_dim,
-    suite_size,
     validate,
 )
-
-Pixel = tuple[float, float]
-MAX_HORIZON = 1000  # the sampler's covariance is (horizon * dim)^2; the paper plans 15 steps
-
-
-class MpcConfig(ComponentConfig):
-    horizon: int = Field(15, ge=1, le=MAX_HORIZON, description="predicted frames per plan (T)")
-    steps: int = Field(15, ge=1, description="real env steps (executed actions) per episode")
-    policy: Literal["plan", "random", "expert"] = Field(
-        "plan", description="plan: optimise through the predictor; random: actions from the sampler's initial "
-                            "distribution (the baseline; needs no predictor, cost or optimizer); expert: the "
-                            "env's scripted pusher that reads the true state (a reference; env.expert_action)")
-    execute_steps: int = Field(1, ge=1, description="actions of each plan executed before replanning")
-    pixel_tracking: Literal["model", "appearance", "colour"] = Field(
-        "model", description="how P_0 follows the designated pixels between replannings: model: the chosen "
-                             "plan's predicted map (the paper); appearance: that map corrected by matching each "
-                             "pixel's first-frame patch in the frame reached; colour: corrected by following "
-                             "the blob of each pixel's first-frame colour (vmpc.tracking)")
-    context: Literal["zero-actions", "repeat"] = Field(
-        "zero-actions", description="how the predictor's context frames are filled at the start")
-    designated_patch: list[Pixel] = Field(
-        [], description="more pixels planned with beside each designated pixel, as (row, col) offsets from it, "
-                        "each with its goal moved by the same offset; the cost sums over the whole patch, so a "
-                        "plan must move all of it (default none: the designated pixel alone, the paper). "
-                        "Metrics, reports and the exploitation gap read the designated pixels themselves")
-    exploitation_gap: bool | None = Field(
-        None, description="roll every chosen plan out in the real simulator too and record where the model "
-                          "was wrong (needs an env that can save its state); None: whenever the env can")
-
-    @model_validator(mode="after")
-    def _execute_within_horizon(self):
-        if self.execute_steps > self.horizon:
-            raise ValueError(f"execute_steps must be <= horizon (got {self.execute_steps} > {self.horizon})")
-        return self
-
-
-class TaskConfig(ComponentConfig):
-    """Either a benchmark task `{suite, index}` or an explicit one `{seed, objects, designated, goals}`."""
-
-    suite: str | None = Field(None, description="task suite of the env, e.g. push-seen")
-    index: int | None = Field(None, ge=0, description="task index within the suite (default 0)")
-    seed: Seed | None = Field(None, description="scene seed of an explicit task (same layout as env.reset(seed))")
-    designated: list[Pixel] | None = Field(None, description="start pixels [[row, col], ...] in the reset image")
-    goals: list[Pixel] | None = Field(None, description="goal pixels; a pixel that must stay put has its start")
-    objects: list[str] | None = Field(None, description="the object each designated pixel sits on")
-    name: str | None = Field(None, description="a name for an explicit task")
-    success_px: float | None = Field(None, gt=0, allow_inf_nan=False,
-                                     description="final distance (px) that counts as success (default 4 px at "
-                                                 "64 x 64, scaled with the image; with a suite task, replaces "
-                                                 "the suite's)")
-
-    @field_validator("goals", "objects")
-    @classmethod
-    def _one_per_pixel(cls, values, info):
-        designated = info.data.get("designated")
-        if values is not None and designated is not None and len(values) != len(designated):
-            what = info.field_name.rstrip("s")
-            raise ValueError(f"needs one {what} per designated pixel (got {len(values)} {info.field_name} for "
-                             f"{len(designated)} designated pixels)")
-        return values
-
-    @model_validator(mode="after")
-    def _one_kind_of_task(self):
-        explicit = {k: getattr(self, k) for k in ("seed", "designated", "goals", "objects")}
-        given = [k for k, v in explicit.items() if v is not None]
-        if self.suite is not None:
-            if given:
-                raise ValueError(f"give either suite/index or seed/designated/goals/objects, not both "
-                                 f"(got suite and {', '.join(given)})")
-        elif self.index is not None:
-            raise ValueError("index needs a suite")
-        elif len(given) < len(explicit):
-            missing = [k for k in explicit if explicit[k] is None]
-            raise ValueError(f"needs suite (+ index) or all of seed, designated, goals, objects "
-                             f"(missing {', '.join(missing)})")
-        elif not self.designated:
-            raise ValueError("needs at least one designated pixel")
-        return self
-
-
-def resolve_task(config: TaskConfig, env) -> Task:
-    """The Task a TaskConfig names; raises ConfigError("task.index", ...) for an index out of range."""
-    if config.suite is None:
-        return Task(name=config.name or f"seed{config.seed}", seed=int(config.seed),
-                    designated=np.asarray(config.designated, dtype=np.float64),
-                    goals=np.asarray(config.goals, dtype=np.float64), objects=list(config.objects),
-                    success_px=config.success_px)
-    tasks = env.tasks(config.suite)
-    index = config.index or 0
-    check_index(config.suite, index, len(tasks))
-    task = tasks[index]
-    return task if config.success_px is None else task._replace(success_px=config.success_px)
 
 
 def _gap_enabled(env, mpc: MpcConfig) -> bool:
@@ -303,7 +204,7 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
     plans, timing = [], []
     tracker = None
     if planning and mpc.pixel_tracking != "model":
-        from vmpc.tracking import TRACKERS
+        from vmpc.planning.tracking import TRACKERS
 
         tracker = TRACKERS[mpc.pixel_tracking]()
         tracker.start(track.frames[0], starts)  # the designated pixels are given in the reset image
@@ -414,12 +315,12 @@ def build_predictor(recipe):
 
 def main_run(recipe, args) -> int:
     """`vmpc run RECIPE`: one episode of the recipe's task, written to a run folder with a report."""
-    from vmpc import report
+    from vmpc.reporting import report
 
     mpc: MpcConfig = recipe.config("mpc")
     task_config: TaskConfig = recipe.config("task")
     planning = mpc.policy == "plan"
-    from vmpc.cli import set_threads
+    from vmpc.runtime.threads import set_threads
 
     set_threads(getattr(args, "threads", None))
     predictor = build_predictor(recipe) if planning else None

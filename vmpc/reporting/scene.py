@@ -17,30 +17,6 @@ from vmpc.interfaces import Task, capability
 from vmpc.outputs import claim
 
 
-def check_designated(env, task: Task) -> None:
-    """Raise ConfigError('task.designated') if a designated pixel does not show its object in the env's
-    current frame (just reset to the task). Envs without object masks are not checked."""
-    masks = capability(env, "object_mask")
-    if masks is None:
-        return
-    for p, (pixel, name) in enumerate(zip(np.asarray(task.designated), task.objects, strict=True)):
-        mask = masks.get(name)
-        if mask is None:
-            continue
-        row, col = (int(round(float(v))) for v in pixel)
-        inside = 0 <= row < mask.shape[0] and 0 <= col < mask.shape[1]
-        if inside and mask[row, col]:
-            continue
-        where = ""
-        pixels = capability(env, "object_pixels") or {}  # read only for the message: one ray cast per object
-        if name in pixels:
-            r, c, visible = (float(v) for v in pixels[name])
-            where = (f"; its top centre is at ({r:.0f}, {c:.0f})" if visible else
-                     "; it is hidden in this image")
-        raise ConfigError("task.designated", f"pixel {p} ({row}, {col}) is not on '{name}' in the first image"
-                                             f"{where} (see it with `vmpc scene RECIPE --seed {task.seed}`)")
-
-
 def inspect(env, seed: int, objects: list[str] | None = None) -> dict:
     """Reset `env` to scene `seed` (with `objects`, or the env's own choice) and read the first image and
     where each object is: {"image": (H, W, 3), "objects": name -> (row, col, visible) | None}."""
@@ -66,8 +42,8 @@ def task_line(seed: int, scene: dict) -> str | None:
 def main_scene(recipe, args) -> int:
     """`vmpc scene RECIPE [--seed N] [--objects a,b]`: scene.png and scene.json in --out (default
     runs/scene-<seed>/), and the object pixels and a ready task line on stdout."""
-    from vmpc import drawing
-    from vmpc.mpc import resolve_task
+    from vmpc.planning.task import resolve_task
+    from vmpc.reporting import drawing
 
     if "env" not in recipe.data:
         raise RecipeError(f"{recipe.path}: env: section missing (vmpc scene shows the recipe's env)")

@@ -11,9 +11,9 @@ import time
 
 import numpy as np
 
-from vmpc.episode import PlanRecord
 from vmpc.interfaces import Task, plan_cost
-from vmpc.pixel_maps import expected_positions, point_maps
+from vmpc.planning.episode import PlanRecord
+from vmpc.planning.pixel_maps import expected_positions, point_maps
 
 
 def stepped_rollout(env, actions) -> list:

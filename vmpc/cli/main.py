@@ -71,7 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
                  "Every component the `vmpc` entry-point group provides: name, distribution, version, description.",
                  "vmpc list --kind predictor")
     p.add_argument("--kind", default=None, choices=KINDS, help="only this kind")
-    p.set_defaults(func="vmpc.cli:cmd_list")
+    p.set_defaults(func="vmpc.cli.main:cmd_list")
 
     p = _command(sub, "validate", "validate a recipe without running anything",
                  "Checks what needs no simulation: every section and option, that the components agree, the "
@@ -80,14 +80,14 @@ def build_parser() -> argparse.ArgumentParser:
     _recipe_args(p, "recipes/sna_expdist.yaml")
     p.add_argument("--show", action="store_true",
                    help="print the recipe as it will run: `extends:` bases merged, overrides and defaults applied")
-    p.set_defaults(func="vmpc.cli:cmd_validate")
+    p.set_defaults(func="vmpc.cli.main:cmd_validate")
 
     p = _command(sub, "collect", "collect random pushing episodes into HDF5 shards (resumable)",
                  "Kill it and run the same command again to continue where it stopped.",
                  "vmpc collect recipes/collect_push.yaml --episodes 200 --workers 2")
     _recipe_args(p, "recipes/collect_push.yaml", out="dataset folder (default: the recipe's collect.out)",
                  episodes="number of episodes (default: the recipe's)")
-    p.set_defaults(func="vmpc.collect:main_collect", needs_recipe=True)
+    p.set_defaults(func="vmpc.data.collect:main_collect", needs_recipe=True)
 
     p = _command(sub, "data", "dataset tools", "Subcommands: check.", "vmpc data check data/push-seen")
     data_sub = p.add_subparsers(dest="data_command", metavar="DATA_COMMAND")
@@ -95,7 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
                             description="Verify every shard of a dataset folder (checksums, shapes) and print "
                                         "its statistics.", epilog="Example: vmpc data check data/push-seen")
     q.add_argument("dir", help="dataset folder (with manifest.json)")
-    q.set_defaults(func="vmpc.data_check:main_data_check")
+    q.set_defaults(func="vmpc.data.check:main_data_check")
     p.set_defaults(subparser=p)
 
     p = _command(sub, "train", "train a video predictor (also under torchrun)",
@@ -110,7 +110,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--data", default=None, help="dataset folder (default: the recipe's train.data)")
     p.add_argument("--iterations", type=int, default=None, help="total training iterations")
     p.add_argument("--resume", action="store_true", help="continue from the last checkpoint in --out")
-    p.set_defaults(func="vmpc.train:main_train", needs_recipe=True)
+    p.set_defaults(func="vmpc.training.train:main_train", needs_recipe=True)
 
     p = _command(sub, "run", "run visual MPC on one task and write a run folder with a report",
                  "Plans, executes and replans on the recipe's task, then writes metrics.json, an episode GIF, the "
@@ -118,7 +118,7 @@ def build_parser() -> argparse.ArgumentParser:
     _recipe_args(p, "recipes/sna_expdist.yaml", out="run folder (default runs/<name>-<time>/)")
     p.add_argument("--threads", type=int, default=None,
                    help="torch CPU threads (default: torch's; use 1 when other jobs share the cores)")
-    p.set_defaults(func="vmpc.mpc:main_run", needs_recipe=True)
+    p.set_defaults(func="vmpc.planning.loop:main_run", needs_recipe=True)
 
     p = _command(sub, "bench", "run a benchmark suite for several methods (resumable)",
                  "Every method on every task of the suite; rerun the same command to resume.",
@@ -126,7 +126,7 @@ def build_parser() -> argparse.ArgumentParser:
     _recipe_args(p, "recipes/bench/push-seen.yaml",
                  out="results folder (default: the recipe's bench.out, or runs/<name>-<time>/)",
                  episodes="limit the number of tasks per method")
-    p.set_defaults(func="vmpc.bench:main_bench", needs_recipe=True)
+    p.set_defaults(func="vmpc.evaluation.bench:main_bench", needs_recipe=True)
 
     p = _command(sub, "compare", "read benchmark folders of one suite side by side, against a reference",
                  "Merges the episode records of several `vmpc bench` folders and prints, per method, its mean "
@@ -145,7 +145,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="add a paired column: per task, each row's final distance minus this method's "
                         "(or group's)")
     _out_args(p, "folder for compare.json, compare.md and compare.png")
-    p.set_defaults(func="vmpc.compare:main_compare")
+    p.set_defaults(func="vmpc.evaluation.compare:main_compare")
 
     p = _command(sub, "probe", "probe trained predictors on scripted held-out episodes",
                  "follow, occlusion and stays-put, each in the env the checkpoint's training data came from.",
@@ -165,7 +165,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "(default appearance)")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
     _out_args(p, "folder for <probe>.json (and <probe>.png for occlusion, stays-put)")
-    p.set_defaults(func="vmpc.probes:main_probe")
+    p.set_defaults(func="vmpc.evaluation.probes:main_probe")
 
     p = _command(sub, "scene", "show a scene's first image with a pixel grid and where its objects are",
                  "To choose designated pixels and goals for an explicit task: prints each object's pixel and a "
@@ -176,13 +176,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=None, help="scene seed (default: the recipe's task)")
     p.add_argument("--objects", default=None, help="comma-separated objects of the scene, e.g. cube,cylinder "
                                                    "(default: the env's choice for the seed)")
-    p.set_defaults(func="vmpc.scene:main_scene", needs_recipe=True)
+    p.set_defaults(func="vmpc.reporting.scene:main_scene", needs_recipe=True)
 
     p = _command(sub, "report", "(re)build the HTML report of a run folder",
                  "From its episode.npz and metrics.json; prints where index.html is and how to open it.",
                  "vmpc report runs/sna-expdist-20261216-120000")
     p.add_argument("run_dir", help="a folder written by `vmpc run`")
-    p.set_defaults(func="vmpc.report:main_report")
+    p.set_defaults(func="vmpc.reporting.report:main_report")
     return parser
 
 
@@ -192,9 +192,9 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         (getattr(args, "subparser", None) or parser).print_help()  # `vmpc data`: the data commands' help
         return EXIT_USER_ERROR if args.command else 0
-    from vmpc.malloc import keep_freed_memory
+    from vmpc.runtime.malloc import keep_freed_memory
 
-    keep_freed_memory()  # planning, training and collection reuse their freed buffers (see vmpc/malloc.py)
+    keep_freed_memory()  # planning, training and collection reuse their freed buffers (see vmpc/runtime/malloc.py)
     try:
         from vmpc.config import resolve_target
 
@@ -212,19 +212,6 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("vmpc: interrupted", file=sys.stderr)
         return 130
-
-
-def set_threads(threads: int | None) -> None:
-    """`--threads N` of `vmpc run` and `vmpc probe`: torch's CPU threads (None: torch's default)."""
-    from vmpc.errors import ConfigError
-
-    if threads is None:
-        return
-    if threads < 1:
-        raise ConfigError("--threads", f"must be >= 1 (got {threads})")
-    import torch  # lazy: `vmpc --help` and `vmpc list` stay light
-
-    torch.set_num_threads(threads)
 
 
 def cmd_list(args) -> int:
@@ -254,19 +241,19 @@ def cmd_validate(args) -> int:
 
     recipe = load_recipe(args.recipe, args.overrides)
     if "task" in recipe.data or "mpc" in recipe.data:  # a `vmpc run` recipe: do its components agree?
-        from vmpc.mpc import check_recipe
+        from vmpc.planning.validation import check_recipe
 
         check_recipe(recipe)
     if "bench" in recipe.data:  # a suite recipe: its suite and every method recipe, recursively
-        from vmpc.bench import check_bench_recipe
+        from vmpc.evaluation.bench import check_bench_recipe
 
         check_bench_recipe(recipe)
     if "collect" in recipe.data:
-        from vmpc.collect import check_collect_recipe
+        from vmpc.data.collect import check_collect_recipe
 
         check_collect_recipe(recipe)
     if "train" in recipe.data:
-        from vmpc.train import check_train_recipe
+        from vmpc.training.train import check_train_recipe
 
         check_train_recipe(recipe)
     if getattr(args, "show", False):

@@ -17,22 +17,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from vmpc.augment import random_hue
-from vmpc.errors import CheckpointError, DataError, RecipeError, VmpcError
-from vmpc.objective import RunningMeans, WindowLoss, evaluate
-from vmpc.train_config import TrainConfig, ground_truth_probability, scaled_sampling_k
-from vmpc.train_state import (
-    STATE_FILE,
-    STATE_FORMAT,
-    Distributed,
-    atomic_torch_save,
-    ignore_signals_in_worker,
-    load_train_state,
-    rng_states,
-    set_rng_states,
-    stop_on_signals,
-)
-from vmpc.windows import (
+from vmpc.data.augment import random_hue
+from vmpc.data.windows import (
     ConcatEpisodes,
     EpisodeWindows,
     WindowBatches,
@@ -43,6 +29,20 @@ from vmpc.windows import (
     sample_windows,
     split_episodes,
     to_model_batch,
+)
+from vmpc.errors import CheckpointError, DataError, RecipeError, VmpcError
+from vmpc.training.config import TrainConfig, ground_truth_probability, scaled_sampling_k
+from vmpc.training.loss import RunningMeans, WindowLoss, evaluate
+from vmpc.training.state import (
+    STATE_FILE,
+    STATE_FORMAT,
+    Distributed,
+    atomic_torch_save,
+    ignore_signals_in_worker,
+    load_train_state,
+    rng_states,
+    set_rng_states,
+    stop_on_signals,
 )
 
 FINAL_FILE = "predictor.pt"  # the final checkpoint in the run folder when train.output is not set
@@ -143,7 +143,7 @@ def _run_dir(recipe, out, resume: bool, force: bool, dist: Distributed) -> Path:
 
 
 def _open_data(cfg: TrainConfig, verify: bool):
-    from vmpc.data import open_dataset
+    from vmpc.data.shards import open_dataset
 
     if not Path(cfg.data).is_dir():
         raise DataError(f"{cfg.data}: dataset folder not found (collect one with `vmpc collect` or pass --data)")
@@ -154,7 +154,7 @@ def _open_mix(cfg: TrainConfig, ds, verify: bool) -> list:
     """train.mix_data's folders, opened: datasets of the same env (and image size) as train.data. Only the
     scenes may differ (which objects: SCENE_FIELDS and the catalogue entries they draw from), not how the env
     renders or moves."""
-    from vmpc.data import open_dataset
+    from vmpc.data.shards import open_dataset
 
     mixes = []
     for i, folder in enumerate(cfg.mix_folders):
@@ -183,7 +183,7 @@ def _without_scene(section):
 
 
 def _model_image_size(model) -> int | None:
-    from vmpc.validation import attr_of
+    from vmpc.planning.validation import attr_of
 
     size = attr_of(model, "image_size")
     return None if size is None else int(size)
@@ -301,8 +301,8 @@ class _Run:
                           self.run_dir / STATE_FILE)
 
     def save_gif(self, iteration: int) -> None:
-        from vmpc.drawing import write_gif
-        from vmpc.report import prediction_frames
+        from vmpc.reporting.drawing import write_gif
+        from vmpc.reporting.report import prediction_frames
 
         write_gif(self.run_dir / f"prediction-{iteration:07d}.gif",
                   prediction_frames(self.model, self.gif_window, self.dist.device), 0.25)

@@ -24,15 +24,15 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from vmpc import data
+from vmpc.data import shards as data
 from vmpc.config import Seed
-from vmpc.dataset_folder import DatasetFolder
+from vmpc.data.folder import DatasetFolder
 from vmpc.errors import ConfigError, RecipeError, WorkerLost, shown
 from vmpc.interfaces import ComponentConfig, capability, offers, path_field
 from vmpc.outputs import claim
-from vmpc.workers import close_pool, completed, process_pool, start_worker
+from vmpc.runtime.workers import close_pool, completed, process_pool, start_worker
 
-log = logging.getLogger("vmpc.collect")
+log = logging.getLogger("vmpc.data.collect")
 
 
 class CollectConfig(ComponentConfig):
@@ -138,7 +138,7 @@ class Planner:
     def __init__(self, config: CollectConfig):
         import torch
 
-        from vmpc.mpc import build_predictor
+        from vmpc.planning.loop import build_predictor
         from vmpc.recipe import load_recipe
 
         recipe = load_recipe(config.planner, config.planner_overrides)
@@ -151,7 +151,7 @@ class Planner:
 
     def episode(self, env, seed: int, steps: int) -> dict:
         """An episode dict of `steps` frames: the context frames, then the planner's executed actions."""
-        from vmpc.mpc import run_episode
+        from vmpc.planning.loop import run_episode
 
         mpc = self.mpc.model_copy(update={"steps": steps - self.context, "exploitation_gap": False})
         labels = env.object_pixels if offers(env, "object_pixels") else dict
@@ -229,8 +229,8 @@ def episode_results(env_cls: type, env_config, config: CollectConfig, seeds: lis
         # in-process run) hangs in its first render. The fork server is a clean process that has imported
         # torch and vmpc once, so workers start fast.
         ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(["vmpc.collect"])
-        # A worker that dies ends the collection with WorkerLost (vmpc.workers), not a wait forever.
+        ctx.set_forkserver_preload(["vmpc.data.collect"])
+        # A worker that dies ends the collection with WorkerLost (vmpc.runtime.workers), not a wait forever.
         executor = process_pool(ctx, workers, _init_worker, (os.getpid(), env_cls, env_config, config, policy))
         interrupted = True
         try:
@@ -395,7 +395,7 @@ def check_planner(recipe, config: CollectConfig) -> None:
                           f"(it declares no practice_task)")
     if "predictor" not in planner.data:
         raise RecipeError(f"{recipe.path}: collect.planner: {config.planner} has no predictor section")
-    from vmpc.mpc import build_predictor
+    from vmpc.planning.loop import build_predictor
 
     context = int(getattr(build_predictor(planner), "context_frames", 1))
     if config.steps <= context:

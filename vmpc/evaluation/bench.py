@@ -29,11 +29,11 @@ from typing import Literal, NamedTuple
 
 from pydantic import Field, field_validator
 
-from vmpc.bench_results import write_results
 from vmpc.errors import ConfigError, RecipeError, VmpcError
+from vmpc.evaluation.results import write_results
 from vmpc.files import write_json_atomic  # a killed bench leaves a finished episode or none
 from vmpc.interfaces import ComponentConfig, path_field
-from vmpc.workers import close_pool, completed, process_pool, start_worker
+from vmpc.runtime.workers import close_pool, completed, process_pool, start_worker
 
 
 class MethodConfig(ComponentConfig):
@@ -95,7 +95,7 @@ class MethodRunner:
         self.env, self._tasks = MethodRunner._envs[key]
         self.parts = {"sampler": self.recipe.build("sampler")}
         if self.mpc.policy == "plan":
-            from vmpc.mpc import build_predictor
+            from vmpc.planning.loop import build_predictor
 
             self.parts.update(predictor=build_predictor(self.recipe), cost=self.recipe.build("cost"),
                               optimizer=self.recipe.build("optimizer"))
@@ -106,8 +106,9 @@ class MethodRunner:
         return self._tasks[suite]
 
     def run(self, suite: str, index: int, media_dir: Path | None = None) -> dict:
-        from vmpc.episode import save_episode, timing_summary
-        from vmpc.mpc import TaskConfig, resolve_task, run_episode
+        from vmpc.planning.episode import save_episode, timing_summary
+        from vmpc.planning.loop import run_episode
+        from vmpc.planning.task import TaskConfig, resolve_task
 
         task = resolve_task(TaskConfig(suite=suite, index=index), self)  # it only asks for .tasks(suite)
         planner_seed = self.recipe.seed + index
@@ -117,7 +118,7 @@ class MethodRunner:
         except ConfigError as exc:  # components that disagree: name the method's recipe file
             raise RecipeError(f"{self.recipe.path}: {exc}") from None
         if media_dir is not None:
-            from vmpc import report
+            from vmpc.reporting import report
 
             media_dir.mkdir(parents=True, exist_ok=True)
             save_episode(episode, media_dir)
@@ -180,7 +181,7 @@ def run_ray_jobs(jobs: list[dict], workers: int):
     """Ray tasks, at most `workers` in flight, each reserving an equal share of the cluster's CPUs (at
     least one); completion order. Recipes, checkpoints (and `media`) must be at the same paths on every
     node: a local instance, or a cluster on a shared file system."""
-    from vmpc.collect import _require_ray
+    from vmpc.data.collect import _require_ray
 
     ray = _require_ray("bench.executor")
     if not ray.is_initialized():
@@ -298,7 +299,7 @@ def _check_resumable(out: Path, methods: dict, indices) -> None:
 def _task_count(method_recipe, suite: str, key: str = "bench.suite") -> int:
     """How many tasks `suite` has in the method recipe's env: what the env declares (suites()), else by
     building the suite. Raises ConfigError(key) for a suite the env does not have."""
-    from vmpc.mpc import suite_size
+    from vmpc.planning.validation import suite_size
 
     env = method_recipe.build("env")
     try:
@@ -325,7 +326,7 @@ def _episodes(recipe, config: BenchConfig, methods: dict) -> int:
 def check_bench_recipe(recipe) -> None:
     """`vmpc validate` of a suite recipe, without simulating: the suite exists, bench.episodes fits it, and
     every method recipe loads (its checkpoint included) and passes `vmpc validate` on the suite's first task."""
-    from vmpc.mpc import check_recipe
+    from vmpc.planning.validation import check_recipe
 
     config: BenchConfig = recipe.config("bench")
     methods = _method_recipes(recipe, config)
@@ -344,7 +345,7 @@ def main_bench(recipe, args) -> int:
     recipe = with_options(recipe, "bench", args, ("episodes", "workers"), paths=("out",))
     config: BenchConfig = recipe.config("bench")
     if config.executor == "ray":
-        from vmpc.collect import _require_ray
+        from vmpc.data.collect import _require_ray
 
         try:
             _require_ray("bench.executor")

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vmpc.data import MANIFEST, SHARD_RE, canonical_json, inspect_shard, load_manifest, open_dataset
+from vmpc.data.shards import MANIFEST, SHARD_RE, canonical_json, inspect_shard, load_manifest, open_dataset
 from vmpc.errors import DataError, shown
 
 

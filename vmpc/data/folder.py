@@ -11,10 +11,10 @@ import re
 import time
 from pathlib import Path
 
-from vmpc import data
+from vmpc.data import shards as data
 from vmpc.errors import DataError, shown
 
-log = logging.getLogger("vmpc.collect")
+log = logging.getLogger("vmpc.data.collect")
 
 LOCK_WAIT_S = 20.0  # workers of a killed run die with their parent; give them this long to release the lock
 

@@ -64,7 +64,7 @@ class WindowLoss(torch.nn.Module):
 def start_maps(labels, size_hw) -> torch.Tensor:
     """(B, K, 3) row, col, visible -> (B, K, H, W) one-hot maps at the visible pixels; an invisible label
     gets a uniform map (carried along, never scored)."""
-    from vmpc.pixel_maps import point_maps
+    from vmpc.planning.pixel_maps import point_maps
 
     h, w = size_hw
     one_hot = point_maps(labels[..., :2].round(), size_hw)  # (B, K, H, W): an integer pixel gets all the mass
@@ -85,7 +85,7 @@ def expected_distance_px(maps, targets) -> torch.Tensor:
 @torch.no_grad()
 def evaluate(objective: WindowLoss, windows: dict, batch_size: int, device) -> dict:
     """Validation MSE/PSNR of free-running prediction (no ground truth fed) and of the copy-last baseline."""
-    from vmpc.windows import to_model_batch
+    from vmpc.data.windows import to_model_batch
 
     was_training = objective.training
     objective.eval()

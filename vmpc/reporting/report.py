@@ -1,4 +1,4 @@
-"""Pictures and an HTML page for a `vmpc run` folder (the drawing itself is vmpc.drawing's)."""
+"""Pictures and an HTML page for a `vmpc run` folder (the drawing itself is vmpc.reporting.drawing's)."""
 
 from __future__ import annotations
 
@@ -9,8 +9,17 @@ from pathlib import Path
 
 import numpy as np
 
-from vmpc.drawing import caption, color, draw_markers, grid, overlay_pixel_dists, upscale, write_gif, write_png
 from vmpc.errors import VmpcError
+from vmpc.reporting.drawing import (
+    caption,
+    color,
+    draw_markers,
+    grid,
+    overlay_pixel_dists,
+    upscale,
+    write_gif,
+    write_png,
+)
 
 # --- training windows ---------------------------------------------------------------------------------
 
@@ -31,7 +40,7 @@ def prediction_frames(model, window: dict, device, panel_px: int = 192) -> list[
     map (see episode_panels). Context frames show the truth."""
     import torch
 
-    from vmpc.windows import to_model_batch
+    from vmpc.data.windows import to_model_batch
 
     batch = to_model_batch({k: v[:1] for k, v in window.items()}, device)
     images, c0 = batch["image"], model.context_frames

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from vmpc.episode import SUCCESS_PX_AT_64, succeeded
 from vmpc.files import write_json_atomic
+from vmpc.planning.episode import SUCCESS_PX_AT_64, succeeded
 
 METRICS = ("final_distance_px", "improvement_px", "stationary_improvement_px")
 GAP = "final_pixel_gap_px"  # per method: mean over episodes of the exploitation gap (episodes that measured it)
@@ -31,7 +31,7 @@ def wilson_interval(successes: int, trials: int) -> list[float]:
 
 
 def success_summary(recs: list) -> dict:
-    """How many of the episodes succeeded (vmpc.episode.succeeded), the rate and its Wilson 95 % interval."""
+    """How many of the episodes succeeded (vmpc.planning.episode.succeeded), the rate and its Wilson 95 % interval."""
     wins = sum(succeeded(r["metrics"]) for r in recs)
     thresholds = sorted({r["metrics"].get("success_px", SUCCESS_PX_AT_64) for r in recs})
     return {"successes": int(wins), "episodes": len(recs), "rate": wins / len(recs) if recs else float("nan"),

@@ -1,0 +1,1 @@
+"""The `vmpc` command line: the parser and every command's handler."""

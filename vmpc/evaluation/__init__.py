@@ -1,0 +1,1 @@
+"""Evaluation: benchmark suites, their results and comparisons, and the predictor probes."""

@@ -1,0 +1,1 @@
+"""Runtime: worker processes (process pool or Ray), thread counts and the allocator setting."""

@@ -1,0 +1,1 @@
+"""Training: the training loop, its config and resumable state, and the loss."""
