@@ -82,10 +82,9 @@ def plan_seconds(episode) -> list[float]:
 
 def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame) -> dict:
     from vmpc.evaluation.bench import MethodRunner
-    from vmpc.planning.loop import run_episode
 
     runner = MethodRunner(str(ROOT / recipe_path), overrides)
-    optimizer, horizon = runner.parts["optimizer"], runner.mpc.horizon
+    optimizer, horizon = runner.planner.parts["optimizer"], runner.planner.mpc.horizon
     evaluations = []
     optimize = optimizer.optimize
 
@@ -99,8 +98,7 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame) -> dict:
     for spec in tasks:
         suite, index = spec.rsplit("/", 1)
         task = runner.tasks(suite)[int(index)]
-        episode = run_episode(runner.env, task, runner.mpc, seed=runner.recipe.seed + int(index), progress=False,
-                              **runner.parts)
+        episode = runner.planner.episode(runner.env, task, runner.recipe.seed + int(index), progress=False)
         seconds = plan_seconds(episode)
         plans.append(seconds)
         predictor_s += sum(t["predictor_s"] for t in episode.timing)

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import difflib
 import types
 import typing
 from typing import Annotated
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, ValidationInfo, field_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, ValidationError, ValidationInfo, field_validator
 
-from vmpc.errors import shown
+from vmpc.errors import ConfigError, clipped, shown
 
 KINDS = ("predictor", "cost", "sampler", "optimizer", "env")
 
@@ -68,3 +69,33 @@ def resolve_target(target: str):
 
     module_name, _, attr = target.partition(":")
     return getattr(importlib.import_module(module_name), attr)
+
+
+def validate_config(config_cls, params: dict):
+    """A component's validated Config; raises ConfigError naming the key path."""
+    if not isinstance(params, dict):
+        raise ConfigError("", f"must be a mapping of options (got {type(params).__name__})")
+    try:
+        return config_cls.model_validate(params)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        raise ConfigError(".".join(clipped(str(p)) for p in err["loc"]), _pydantic_message(err, config_cls)) \
+            from None
+
+
+def _pydantic_message(err: dict, config_cls) -> str:
+    kind = err.get("type", "")
+    loc = err.get("loc", ())
+    if kind == "extra_forbidden":
+        fields = list(config_cls.model_fields) if len(loc) == 1 else []
+        close = difflib.get_close_matches(str(loc[-1]), fields, n=1)
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        return f"unknown key{hint}; valid keys: {', '.join(fields)}" if fields else "unknown key"
+    msg = err.get("msg", "invalid value")
+    for prefix in ("Value error, ", "Assertion failed, "):
+        if msg.startswith(prefix):
+            msg = msg[len(prefix):]
+    msg = msg[:1].lower() + msg[1:]
+    if kind != "value_error" and "input" in err and not isinstance(err["input"], dict):
+        msg += f" (got {shown(err['input'])})"
+    return msg

@@ -293,7 +293,7 @@ def _validate_core(path: Path, section: str, params: dict):
 
 
 def _validated(path: Path, section: str, config_cls, params: dict):
-    from vmpc.registry import validate_config
+    from vmpc.config import validate_config
 
     try:
         return validate_config(config_cls, params)

@@ -17,8 +17,8 @@ import pluggy
 from pydantic import BaseModel
 
 from vmpc import hookspecs
-from vmpc.config import KINDS, resolve_target
-from vmpc.errors import ConfigError, PluginError, clipped, shown
+from vmpc.config import KINDS, resolve_target, validate_config
+from vmpc.errors import PluginError, clipped
 
 GROUP = "vmpc"
 
@@ -159,38 +159,7 @@ def create(kind: str, name: str, params: dict | None = None):
     cls = get_class(kind, name)
     config = params if isinstance(params, cls.Config) else validate_config(cls.Config, params or {})
     if kind == "predictor" and getattr(config, "checkpoint", None) is not None:
-        from vmpc import checkpoint
+        from vmpc import weights  # lazy: torch, which listing and validating do without
 
-        return checkpoint.build(cls, config)  # the checkpoint's architecture and trained weights
+        return weights.build(cls, config)  # the checkpoint's architecture and trained weights
     return cls(config)
-
-
-def validate_config(config_cls, params: dict):
-    import pydantic
-
-    if not isinstance(params, dict):
-        raise ConfigError("", f"must be a mapping of options (got {type(params).__name__})")
-    try:
-        return config_cls.model_validate(params)
-    except pydantic.ValidationError as exc:
-        err = exc.errors()[0]
-        raise ConfigError(".".join(clipped(str(p)) for p in err["loc"]), _pydantic_message(err, config_cls)) \
-            from None
-
-
-def _pydantic_message(err: dict, config_cls) -> str:
-    kind = err.get("type", "")
-    loc = err.get("loc", ())
-    if kind == "extra_forbidden":
-        fields = list(config_cls.model_fields) if len(loc) == 1 else []
-        close = difflib.get_close_matches(str(loc[-1]), fields, n=1)
-        hint = f" (did you mean '{close[0]}'?)" if close else ""
-        return f"unknown key{hint}; valid keys: {', '.join(fields)}" if fields else "unknown key"
-    msg = err.get("msg", "invalid value")
-    for prefix in ("Value error, ", "Assertion failed, "):
-        if msg.startswith(prefix):
-            msg = msg[len(prefix):]
-    msg = msg[:1].lower() + msg[1:]
-    if kind != "value_error" and "input" in err and not isinstance(err["input"], dict):
-        msg += f" (got {shown(err['input'])})"
-    return msg

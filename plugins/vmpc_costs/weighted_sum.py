@@ -10,6 +10,7 @@ from pydantic import Field, field_validator
 from torch import Tensor
 
 from vmpc import registry
+from vmpc.config import validate_config
 from vmpc.errors import ConfigError
 from vmpc.interfaces import ComponentConfig, PlanningCost
 
@@ -34,7 +35,7 @@ def term_config(index: int, term: Any) -> tuple[float, type, ComponentConfig]:
     name, weight, options = split_term(index, term)
     try:
         cls = registry.get_class("cost", name)
-        return weight, cls, registry.validate_config(cls.Config, options)
+        return weight, cls, validate_config(cls.Config, options)
     except ConfigError as exc:
         raise ConfigError(f"terms.{index}.{exc.key}" if exc.key else f"terms.{index}", exc.message) from None
 

@@ -73,7 +73,7 @@ class AdvectionPredictor(VideoPredictor):
     def __init__(self, config: Config):
         super().__init__()
         keep_freed_memory()  # a step's buffers are reused, not page-faulted in again (vmpc/runtime/malloc.py)
-        self.config = config  # with `checkpoint`, vmpc.checkpoint.build resolved it and loads the weights
+        self.config = config  # with `checkpoint`, vmpc.weights.build resolved it and loads the weights
         self.context_frames = config.context_frames
         self.trunk = Trunk(config)
         feat, bott = config.widths[-1], config.widths[len(config.widths) // 2]

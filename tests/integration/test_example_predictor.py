@@ -12,7 +12,8 @@ import pytest
 import torch
 import yaml
 
-from vmpc import checkpoint, registry
+from vmpc import registry
+from vmpc import weights as weights_file
 from vmpc.cli.main import main
 
 pytestmark = pytest.mark.integration
@@ -42,7 +43,7 @@ def test_collect_train_and_plan_with_the_example_predictor(tmp_path, capsys):
                   "num_workers": 0, "checkpoint_every": 2, "gif_every": 0, "log_every": 2,
                   "pixel_loss_weight": 0.01, "output": str(weights)}})
     assert main(["train", str(train), "--out", str(run)]) == 0
-    trained = checkpoint.read(weights, expect_name="global-kernel")
+    trained = weights_file.read(weights, expect_name="global-kernel")
     assert trained["metadata"]["training"]["iterations"] == 4
     untrained = registry.create("predictor", "global-kernel", {}).state_dict()
     assert any(not torch.equal(trained["state_dict"][k], untrained[k]) for k in untrained)  # it learnt

@@ -9,6 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from vmpc.cli.bench import main_bench
 from vmpc.errors import RecipeError, VmpcError
 from vmpc.evaluation import bench
 from vmpc.evaluation import results as bench_results
@@ -59,7 +60,7 @@ def bench_recipe(tmp_path, extra_overrides=()):
 
 def test_bench_runs_every_method_on_every_task_and_resumes(tmp_path, fake_episodes, capsys):
     args = SimpleNamespace(out=None, episodes=None, workers=None)
-    assert bench.main_bench(bench_recipe(tmp_path), args) == 0
+    assert main_bench(bench_recipe(tmp_path), args) == 0
     out = tmp_path / "out"
     assert sorted(FakeRunner.runs) == [(False, 0), (False, 1), (False, 2), (True, 0), (True, 1), (True, 2)]
     results = json.loads((out / "results.json").read_text())
@@ -80,24 +81,24 @@ def test_bench_runs_every_method_on_every_task_and_resumes(tmp_path, fake_episod
     # Resume: only the missing episode runs again.
     bench.episode_path(out, "random", 2).unlink()
     FakeRunner.runs = []
-    assert bench.main_bench(bench_recipe(tmp_path), args) == 0
+    assert main_bench(bench_recipe(tmp_path), args) == 0
     assert FakeRunner.runs == [(True, 2)]
     assert json.loads((out / "results.json").read_text()) == results
     assert "(5 done, 1 to run" in capsys.readouterr().err
 
 
 def test_episodes_limit_and_its_bounds(tmp_path, fake_episodes):
-    bench.main_bench(bench_recipe(tmp_path), SimpleNamespace(out=None, episodes=2, workers=1))
+    main_bench(bench_recipe(tmp_path), SimpleNamespace(out=None, episodes=2, workers=1))
     results = json.loads((tmp_path / "out" / "results.json").read_text())
     assert results["methods"]["sna"]["episodes"] == 2 and len(FakeRunner.runs) == 4
     with pytest.raises(RecipeError, match=r"suite\.yaml: bench\.episodes: 4 is more than the 3 tasks"):
-        bench.main_bench(bench_recipe(tmp_path), SimpleNamespace(out=None, episodes=4, workers=1))
+        main_bench(bench_recipe(tmp_path), SimpleNamespace(out=None, episodes=4, workers=1))
 
 
 def test_resuming_with_another_setup_is_refused(tmp_path, fake_episodes):
-    bench.main_bench(bench_recipe(tmp_path), SimpleNamespace(out=None, episodes=1, workers=1))
+    main_bench(bench_recipe(tmp_path), SimpleNamespace(out=None, episodes=1, workers=1))
     with pytest.raises(VmpcError, match=r"random/000\.json: was run with another 'random' recipe"):
-        bench.main_bench(bench_recipe(tmp_path, ["mpc.steps=3"]), SimpleNamespace(out=None, episodes=1, workers=1))
+        main_bench(bench_recipe(tmp_path, ["mpc.steps=3"]), SimpleNamespace(out=None, episodes=1, workers=1))
 
 
 def test_a_broken_method_recipe_fails_before_any_episode(tmp_path, fake_episodes):
@@ -105,7 +106,7 @@ def test_a_broken_method_recipe_fails_before_any_episode(tmp_path, fake_episodes
     path.write_text(json.dumps({"vmpc": 1, "bench": {"suite": "push-seen", "methods": {
         "random": str(ROOT / "recipes" / "random.yaml")}, "overrides": ["mpc.execute_steps=16"]}}))
     with pytest.raises(RecipeError, match=r"random\.yaml: mpc: execute_steps must be <= horizon"):
-        bench.main_bench(load_recipe(path), SimpleNamespace(out=str(tmp_path / "o"), episodes=None, workers=None))
+        main_bench(load_recipe(path), SimpleNamespace(out=str(tmp_path / "o"), episodes=None, workers=None))
     assert FakeRunner.runs == []
 
 

@@ -9,7 +9,7 @@ import pytest
 import torch
 
 import vmpc
-from vmpc import checkpoint, registry
+from vmpc import checkpoint, registry, weights
 from vmpc.errors import CheckpointError
 
 SMALL = {"widths": [4, 8, 4], "image_size": 16, "lstm_stride": 2, "head_stride": 1, "dna_kernel": 3,
@@ -93,7 +93,7 @@ class Planted:
 
 def test_a_malicious_plain_pickle_runs_nothing_and_torch_warns_nothing_before_the_line(tmp_path):  # M1
     raw = tmp_path / "raw.pt"
-    raw.write_bytes(pickle.dumps({"format": checkpoint.FORMAT, "x": Planted(tmp_path / "ran")}, protocol=4))
+    raw.write_bytes(pickle.dumps({"format": weights.FORMAT, "x": Planted(tmp_path / "ran")}, protocol=4))
     assert "truncated or corrupt?): Weights only load failed" in one_line_error(raw)
     assert not (tmp_path / "ran").exists()
 
@@ -108,7 +108,7 @@ def test_warnings_of_loading_a_real_checkpoint_are_passed_on(tmp_path, monkeypat
 
     monkeypatch.setattr(torch, "load", warning_load)
     with pytest.warns(FutureWarning, match="a torch deprecation"):
-        assert checkpoint.read(path)["name"] == "sna"
+        assert weights.read(path)["name"] == "sna"
 
 
 def test_bad_checkpoints_raise_one_line_errors(tmp_path):
@@ -143,7 +143,7 @@ def test_save_replaces_atomically(tmp_path):
     path = tmp_path / "m.pt"
     checkpoint.save(trained_like(seed=0), path, {"iteration": 1})
     checkpoint.save(trained_like(seed=1), path, {"iteration": 2})
-    assert checkpoint.read(path)["metadata"] == {"iteration": 2}
+    assert weights.read(path)["metadata"] == {"iteration": 2}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["m.pt", "m.pt.json"]
 
 
@@ -193,7 +193,7 @@ def test_check_env_refuses_a_world_the_checkpoint_was_not_trained_in():
 
 def test_a_stored_config_that_does_not_validate_names_the_field(root):  # issue 38, M3
     from vmpc import registry
-    from vmpc.checkpoint import resolve_config
+    from vmpc.weights import resolve_config
 
     config_cls = registry.get_class("predictor", "sna").Config
     config = config_cls.model_validate({"checkpoint": str(root / "checkpoints" / "sna-push64.pt")})

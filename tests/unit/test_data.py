@@ -20,9 +20,10 @@ from pydantic import Field
 from vmpc_envs.random_policy import PolicyConfig, PushPolicy
 
 from vmpc import registry
+from vmpc.cli.collect import main_collect, main_data_check
 from vmpc.data import check as data_check
 from vmpc.data import shards as data
-from vmpc.data.collect import CollectConfig, collect, main_collect, random_policy_config
+from vmpc.data.collect import CollectConfig, collect, random_policy_config
 from vmpc.errors import ConfigError, DataError, RecipeError, WorkerLost
 from vmpc.interfaces import ComponentConfig, Env, Observation
 from vmpc.recipe import load_recipe
@@ -259,11 +260,11 @@ def test_check_dataset_statistics_and_cli_exit_path(tmp_path, capsys):
     np.testing.assert_allclose(stats["action_mean"], actions.mean(0), atol=1e-5)
     np.testing.assert_allclose(stats["action_std"], actions.std(0), atol=1e-5)
     assert stats["bytes_on_disk"] == sum(p.stat().st_size for p in tmp_path.glob("shard-*.h5"))
-    assert data_check.main_data_check(SimpleNamespace(dir=str(tmp_path))) == 0
+    assert main_data_check(SimpleNamespace(dir=str(tmp_path))) == 0
     assert "3 in 2 shards" in capsys.readouterr().out
     flip_image_byte(tmp_path / "shard-00001.h5", "demo_3")
     with pytest.raises(DataError) as err:
-        data_check.main_data_check(SimpleNamespace(dir=str(tmp_path)))
+        main_data_check(SimpleNamespace(dir=str(tmp_path)))
     assert str(tmp_path / "shard-00001.h5") in str(err.value) and "\n" not in str(err.value)
 
 
@@ -280,7 +281,7 @@ def test_data_check_refuses_a_manifest_that_misstates_what_the_shards_hold(tmp_p
     write_dataset(tmp_path, [[1, 2], [3]])
     edit_manifest(tmp_path, **{key: said})
     with pytest.raises(DataError) as err:
-        data_check.main_data_check(SimpleNamespace(dir=str(tmp_path)))
+        main_data_check(SimpleNamespace(dir=str(tmp_path)))
     assert str(err.value) == (f"{tmp_path / 'manifest.json'}: {key} is {said!r}, but "
                               f"{real.replace('shard-', str(tmp_path / 'shard-'))} (a damaged or edited manifest)")
 

@@ -212,7 +212,7 @@ def test_damaged_and_malicious_checkpoints_are_refused_in_one_line(tmp_path):
 
     from test_checkpoint import Planted, trained_like
 
-    from vmpc import checkpoint
+    from vmpc import checkpoint, weights
 
     raw = checkpoint.save(trained_like(), tmp_path / "good.pt", {}).read_bytes()
     rng = random.Random(SEED + 2)
@@ -220,7 +220,7 @@ def test_damaged_and_malicious_checkpoints_are_refused_in_one_line(tmp_path):
     for case in range(FILE_CASES):
         path = tmp_path / f"case-{case:03d}.pt"
         if case % 6 == 5:  # a pickle that would run something, raw or in torch's zip
-            kind, payload = "malicious", {"format": checkpoint.FORMAT, "x": Planted(tmp_path / "ran")}
+            kind, payload = "malicious", {"format": weights.FORMAT, "x": Planted(tmp_path / "ran")}
             path.write_bytes(pickle.dumps(payload, protocol=rng.choice([2, 4, 5])))
         else:
             kind, text = _damaged(rng, raw)

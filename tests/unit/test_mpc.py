@@ -16,6 +16,7 @@ import torch
 import torch.nn.functional as F
 
 from vmpc import registry
+from vmpc.cli.run import main_run
 from vmpc.errors import ConfigError, RecipeError, VmpcError
 from vmpc.interfaces import (
     ComponentConfig,
@@ -27,7 +28,7 @@ from vmpc.interfaces import (
 )
 from vmpc.planning.config import MpcConfig
 from vmpc.planning.episode import episode_metrics
-from vmpc.planning.loop import main_run, run_episode
+from vmpc.planning.loop import run_episode
 from vmpc.planning.pixel_maps import one_hot_pixels
 from vmpc.planning.task import TaskConfig, resolve_task
 from vmpc.planning.validation import validate

@@ -107,7 +107,7 @@ def _train_args(out, **flags):
 
 
 def test_train_refuses_a_run_folder_before_any_work(tmp_path):  # F9: metrics.json and recipe.yaml replaced
-    from vmpc.training.train import main_train
+    from vmpc.cli.train import main_train
 
     run = tmp_path / "run"
     run.mkdir()
@@ -119,7 +119,7 @@ def test_train_refuses_a_run_folder_before_any_work(tmp_path):  # F9: metrics.js
 
 
 def test_resume_does_not_replace_a_final_checkpoint_without_force(tmp_path):  # F10
-    from vmpc.training.train import main_train
+    from vmpc.cli.train import main_train
 
     run = tmp_path / "run"
     run.mkdir()

@@ -15,6 +15,7 @@ import pytest
 import torch
 
 from vmpc import checkpoint
+from vmpc.cli.train import main_train
 from vmpc.data.shards import open_dataset
 from vmpc.data.windows import (
     ConcatEpisodes,
@@ -30,7 +31,7 @@ from vmpc.errors import CheckpointError, DataError, RecipeError
 from vmpc.recipe import load_recipe
 from vmpc.training.config import ground_truth_probability, scaled_sampling_k
 from vmpc.training.loss import expected_distance_px, psnr, start_maps
-from vmpc.training.train import STATE_FILE, main_train
+from vmpc.training.state import STATE_FILE
 
 SIZE_PX, STEPS = 16, 12
 TINY_PREDICTOR = "{type: sna, widths: [4, 4, 4], kernel_size: 3, dna_kernel: 3, image_size: %d, autocast: none}"

@@ -87,7 +87,7 @@ def build_parser() -> argparse.ArgumentParser:
                  "vmpc collect recipes/collect_push.yaml --episodes 200 --workers 2")
     _recipe_args(p, "recipes/collect_push.yaml", out="dataset folder (default: the recipe's collect.out)",
                  episodes="number of episodes (default: the recipe's)")
-    p.set_defaults(func="vmpc.data.collect:main_collect", needs_recipe=True)
+    p.set_defaults(func="vmpc.cli.collect:main_collect", needs_recipe=True)
 
     p = _command(sub, "data", "dataset tools", "Subcommands: check.", "vmpc data check data/push-seen")
     data_sub = p.add_subparsers(dest="data_command", metavar="DATA_COMMAND")
@@ -95,7 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
                             description="Verify every shard of a dataset folder (checksums, shapes) and print "
                                         "its statistics.", epilog="Example: vmpc data check data/push-seen")
     q.add_argument("dir", help="dataset folder (with manifest.json)")
-    q.set_defaults(func="vmpc.data.check:main_data_check")
+    q.set_defaults(func="vmpc.cli.collect:main_data_check")
     p.set_defaults(subparser=p)
 
     p = _command(sub, "train", "train a video predictor (also under torchrun)",
@@ -110,7 +110,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--data", default=None, help="dataset folder (default: the recipe's train.data)")
     p.add_argument("--iterations", type=int, default=None, help="total training iterations")
     p.add_argument("--resume", action="store_true", help="continue from the last checkpoint in --out")
-    p.set_defaults(func="vmpc.training.train:main_train", needs_recipe=True)
+    p.set_defaults(func="vmpc.cli.train:main_train", needs_recipe=True)
 
     p = _command(sub, "run", "run visual MPC on one task and write a run folder with a report",
                  "Plans, executes and replans on the recipe's task, then writes metrics.json, an episode GIF, the "
@@ -118,7 +118,7 @@ def build_parser() -> argparse.ArgumentParser:
     _recipe_args(p, "recipes/sna_expdist.yaml", out="run folder (default runs/<name>-<time>/)")
     p.add_argument("--threads", type=int, default=None,
                    help="torch CPU threads (default: torch's; use 1 when other jobs share the cores)")
-    p.set_defaults(func="vmpc.planning.loop:main_run", needs_recipe=True)
+    p.set_defaults(func="vmpc.cli.run:main_run", needs_recipe=True)
 
     p = _command(sub, "bench", "run a benchmark suite for several methods (resumable)",
                  "Every method on every task of the suite; rerun the same command to resume.",
@@ -126,7 +126,7 @@ def build_parser() -> argparse.ArgumentParser:
     _recipe_args(p, "recipes/bench/push-seen.yaml",
                  out="results folder (default: the recipe's bench.out, or runs/<name>-<time>/)",
                  episodes="limit the number of tasks per method")
-    p.set_defaults(func="vmpc.evaluation.bench:main_bench", needs_recipe=True)
+    p.set_defaults(func="vmpc.cli.bench:main_bench", needs_recipe=True)
 
     p = _command(sub, "compare", "read benchmark folders of one suite side by side, against a reference",
                  "Merges the episode records of several `vmpc bench` folders and prints, per method, its mean "
@@ -145,7 +145,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="add a paired column: per task, each row's final distance minus this method's "
                         "(or group's)")
     _out_args(p, "folder for compare.json, compare.md and compare.png")
-    p.set_defaults(func="vmpc.evaluation.compare:main_compare")
+    p.set_defaults(func="vmpc.cli.compare:main_compare")
 
     p = _command(sub, "probe", "probe trained predictors on scripted held-out episodes",
                  "follow, occlusion and stays-put, each in the env the checkpoint's training data came from.",
@@ -165,7 +165,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "(default appearance)")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
     _out_args(p, "folder for <probe>.json (and <probe>.png for occlusion, stays-put)")
-    p.set_defaults(func="vmpc.evaluation.probes:main_probe")
+    p.set_defaults(func="vmpc.cli.probe:main_probe")
 
     p = _command(sub, "scene", "show a scene's first image with a pixel grid and where its objects are",
                  "To choose designated pixels and goals for an explicit task: prints each object's pixel and a "

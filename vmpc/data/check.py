@@ -103,10 +103,3 @@ def format_stats(stats: dict) -> str:
 
 def _fmt(values: Iterable[float]) -> str:
     return "[" + ", ".join(f"{v:+.4f}" for v in values) + "]"
-
-
-def main_data_check(args) -> int:
-    """`vmpc data check DIR`: verify a dataset and print its statistics. A damaged dataset raises DataError
-    (the CLI prints the one-line message and exits 2)."""
-    print(format_stats(check_dataset(args.dir)))
-    return 0

@@ -29,6 +29,7 @@ from vmpc.config import Seed
 from vmpc.data.folder import DatasetFolder
 from vmpc.errors import ConfigError, RecipeError, WorkerLost, shown
 from vmpc.interfaces import ComponentConfig, capability, offers, path_field
+from vmpc.planning.planner import Planner, build_predictor
 from vmpc.outputs import claim
 from vmpc.runtime.workers import close_pool, completed, process_pool, start_worker
 
@@ -63,7 +64,7 @@ class CollectConfig(ComponentConfig):
 def random_policy_config(env_cls: type, params: dict):
     """`collect.policy` validated by the env's own policy options (`random_policy_config`), defaults filled
     in. Raises ConfigError("collect.policy[.option]") for an env without a random policy or a bad option."""
-    from vmpc.registry import validate_config
+    from vmpc.config import validate_config
 
     policy_cls = getattr(env_cls, "random_policy_config", None)
     if policy_cls is None:
@@ -85,7 +86,7 @@ class EpisodeRunner:
         self.config = config
         # `policy`: the validated options (collect() checks them once for all workers)
         self.policy_config = policy if policy is not None else random_policy_config(env_cls, config.policy)
-        self.planner = Planner(config) if config.planner else None
+        self.planner = PlannedEpisodes(config) if config.planner else None
 
     def run(self, seed: int) -> dict:
         """An episode dict (image, state, actions, objects, seed) or {"seed", "dropped": reason}, with
@@ -132,36 +133,25 @@ class EpisodeRunner:
         self.env.close()
 
 
-class Planner:
+class PlannedEpisodes:
     """collect.planner's components, built once per process: episodes of visual MPC on practice tasks."""
 
     def __init__(self, config: CollectConfig):
         import torch
 
-        from vmpc.planning.loop import build_predictor
         from vmpc.recipe import load_recipe
 
-        recipe = load_recipe(config.planner, config.planner_overrides)
         torch.set_num_threads(max(1, (os.cpu_count() or 1) // config.workers))  # workers share the cores
-        self.mpc = recipe.config("mpc")
-        self.parts = {"sampler": recipe.build("sampler"), "predictor": build_predictor(recipe),
-                      "cost": recipe.build("cost"), "optimizer": recipe.build("optimizer")}
-        self.recipe_path = recipe.path
-        self.context = int(getattr(self.parts["predictor"], "context_frames", 1))  # check_planner: < steps
+        self.planner = Planner(load_recipe(config.planner, config.planner_overrides))
+        self.context = int(getattr(self.planner.predictor, "context_frames", 1))  # check_planner: < steps
 
     def episode(self, env, seed: int, steps: int) -> dict:
         """An episode dict of `steps` frames: the context frames, then the planner's executed actions."""
-        from vmpc.planning.loop import run_episode
-
-        mpc = self.mpc.model_copy(update={"steps": steps - self.context, "exploitation_gap": False})
+        mpc = self.planner.mpc.model_copy(update={"steps": steps - self.context, "exploitation_gap": False})
         labels = env.object_pixels if offers(env, "object_pixels") else dict
         unstable = getattr(env, "unstable", lambda: None)
-        task = env.practice_task(seed)
-        try:
-            episode = run_episode(env, task, mpc, seed=seed, progress=False,
-                                  observe=lambda: (labels(), unstable()), **self.parts)
-        except ConfigError as exc:
-            raise RecipeError(f"{self.recipe_path}: {exc}") from None
+        episode = self.planner.episode(env, env.practice_task(seed), seed, mpc, progress=False,
+                                       observe=lambda: (labels(), unstable()))
         reasons = [reason for _, reason in episode.observed[1:] if reason]
         if reasons:
             return {"seed": seed, "dropped": str(reasons[0])}
@@ -395,30 +385,7 @@ def check_planner(recipe, config: CollectConfig) -> None:
                           f"(it declares no practice_task)")
     if "predictor" not in planner.data:
         raise RecipeError(f"{recipe.path}: collect.planner: {config.planner} has no predictor section")
-    from vmpc.planning.loop import build_predictor
-
     context = int(getattr(build_predictor(planner), "context_frames", 1))
     if config.steps <= context:
         raise RecipeError(f"{recipe.path}: collect.steps: {config.steps} frames leave no planned step after the "
                           f"{context} context frames of {config.planner}'s predictor")
-
-
-def main_collect(recipe, args) -> int:
-    """`vmpc collect RECIPE [--episodes N] [--workers N] [--out DIR]`."""
-    from vmpc.recipe import with_options
-
-    recipe = with_options(recipe, "collect", args, ("episodes", "workers"), paths=("out",))
-    config, policy = check_collect_recipe(recipe)
-    claim(config.out, "collect", force=getattr(args, "force", False), resume=True,
-          key="--out" if getattr(args, "out", None) else "collect.out")
-    previous = signal.signal(signal.SIGTERM, _interrupt)
-    try:
-        print(format_summary(collect(dict(recipe.data["env"]), config, policy=policy)))
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-    return 0
-
-
-def _interrupt(signum, frame):
-    """SIGTERM stops a collection like Ctrl-C: finished episodes are written, workers are shut down quietly."""
-    raise KeyboardInterrupt

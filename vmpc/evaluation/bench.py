@@ -22,7 +22,6 @@ import contextlib
 import json
 import os
 import re
-import sys
 import time
 from pathlib import Path
 from typing import Literal, NamedTuple
@@ -30,9 +29,9 @@ from typing import Literal, NamedTuple
 from pydantic import Field, field_validator
 
 from vmpc.errors import ConfigError, RecipeError, VmpcError
-from vmpc.evaluation.results import write_results
 from vmpc.files import write_json_atomic  # a killed bench leaves a finished episode or none
 from vmpc.interfaces import ComponentConfig, path_field
+from vmpc.planning.planner import Planner
 from vmpc.runtime.workers import close_pool, completed, process_pool, start_worker
 
 
@@ -88,17 +87,11 @@ class MethodRunner:
 
         self.recipe_path, self.overrides = recipe_path, list(overrides)
         self.recipe = load_recipe(recipe_path, overrides)
-        self.mpc = self.recipe.config("mpc")
         key = json.dumps(self.recipe.data["env"], sort_keys=True)
         if key not in MethodRunner._envs:
             MethodRunner._envs[key] = (self.recipe.build("env"), {})
         self.env, self._tasks = MethodRunner._envs[key]
-        self.parts = {"sampler": self.recipe.build("sampler")}
-        if self.mpc.policy == "plan":
-            from vmpc.planning.loop import build_predictor
-
-            self.parts.update(predictor=build_predictor(self.recipe), cost=self.recipe.build("cost"),
-                              optimizer=self.recipe.build("optimizer"))
+        self.planner = Planner(self.recipe)
 
     def tasks(self, suite: str) -> list:
         if suite not in self._tasks:
@@ -107,16 +100,12 @@ class MethodRunner:
 
     def run(self, suite: str, index: int, media_dir: Path | None = None) -> dict:
         from vmpc.planning.episode import save_episode, timing_summary
-        from vmpc.planning.loop import run_episode
         from vmpc.planning.task import TaskConfig, resolve_task
 
         task = resolve_task(TaskConfig(suite=suite, index=index), self)  # it only asks for .tasks(suite)
         planner_seed = self.recipe.seed + index
-        try:
-            episode = run_episode(self.env, task, self.mpc, seed=planner_seed, progress=False,
-                                  simulator_frames=media_dir is not None, **self.parts)
-        except ConfigError as exc:  # components that disagree: name the method's recipe file
-            raise RecipeError(f"{self.recipe.path}: {exc}") from None
+        episode = self.planner.episode(self.env, task, planner_seed, progress=False,
+                                       simulator_frames=media_dir is not None)
         if media_dir is not None:
             from vmpc.reporting import report
 
@@ -124,7 +113,7 @@ class MethodRunner:
             save_episode(episode, media_dir)
             report.build_run_report(media_dir)
         return {"task": task.name, "index": index, "scene_seed": int(task.seed),
-                "planner_seed": planner_seed, "policy": self.mpc.policy,
+                "planner_seed": planner_seed, "policy": self.planner.mpc.policy,
                 "metrics": episode.metrics, "timing": timing_summary(episode.timing)["total"],
                 "steps": len(episode.timing),
                 "replay": replay_command(self.recipe_path, self.overrides, suite, index, planner_seed)}
@@ -258,7 +247,7 @@ class Method(NamedTuple):
     recipe: object  # as loaded here (workers load their own from path and overrides)
 
 
-def _method_recipes(recipe, config: BenchConfig) -> dict:
+def method_recipes(recipe, config: BenchConfig) -> dict:
     """{method: Method}, each recipe loaded once here (and only here in this process), so that a broken
     method recipe (or a missing checkpoint) fails before any episode runs. The fingerprint is the sha256 of the
     method's validated recipe (and of its checkpoint file), kept in every episode record so a resumed bench
@@ -286,16 +275,6 @@ def _method_recipes(recipe, config: BenchConfig) -> dict:
     return methods
 
 
-def _check_resumable(out: Path, methods: dict, indices) -> None:
-    """Refuse to resume on episodes another setup produced."""
-    for name, (_, _, digest, _) in methods.items():
-        for i in indices:
-            path = episode_path(out, name, i)
-            if path.is_file() and json.loads(path.read_text()).get("recipe_sha256") != digest:
-                raise VmpcError(f"{path}: was run with another '{name}' recipe or overrides (use another "
-                                f"--out, or delete {path.parent} to rerun that method)")
-
-
 def _task_count(method_recipe, suite: str, key: str = "bench.suite") -> int:
     """How many tasks `suite` has in the method recipe's env: what the env declares (suites()), else by
     building the suite. Raises ConfigError(key) for a suite the env does not have."""
@@ -309,7 +288,7 @@ def _task_count(method_recipe, suite: str, key: str = "bench.suite") -> int:
         env.close()
 
 
-def _episodes(recipe, config: BenchConfig, methods: dict) -> int:
+def episode_count(recipe, config: BenchConfig, methods: dict) -> int:
     """How many of the suite's tasks to run (bench.episodes, which --episodes sets, else all), checked
     against the suite the first method's env declares."""
     try:
@@ -329,50 +308,7 @@ def check_bench_recipe(recipe) -> None:
     from vmpc.planning.validation import check_recipe
 
     config: BenchConfig = recipe.config("bench")
-    methods = _method_recipes(recipe, config)
-    _episodes(recipe, config, methods)
+    methods = method_recipes(recipe, config)
+    episode_count(recipe, config, methods)
     for method in methods.values():
         check_recipe(method.recipe.with_overrides([f"task={{suite: {config.suite}, index: 0}}"]))
-
-
-def main_bench(recipe, args) -> int:
-    """`vmpc bench SUITE_RECIPE [--episodes N] [--workers N] [--out DIR]`."""
-    from tqdm import tqdm
-
-    from vmpc.outputs import claim
-    from vmpc.recipe import new_run_folder, with_options
-
-    recipe = with_options(recipe, "bench", args, ("episodes", "workers"), paths=("out",))
-    config: BenchConfig = recipe.config("bench")
-    if config.executor == "ray":
-        from vmpc.data.collect import _require_ray
-
-        try:
-            _require_ray("bench.executor")
-        except ConfigError as exc:
-            raise RecipeError(f"{recipe.path}: {exc}") from None
-    methods = _method_recipes(recipe, config)
-    episodes = _episodes(recipe, config, methods)
-    workers = config.workers
-    out = claim(config.out or new_run_folder(recipe.name), "bench", force=getattr(args, "force", False),
-                resume=True, key="--out" if getattr(args, "out", None) else "bench.out")
-    indices = range(episodes)
-    _check_resumable(out, methods, indices)
-    recipe.write_to(out)
-    jobs = [{"method": name, "recipe": path, "overrides": overrides, "fingerprint": digest, "suite": config.suite,
-             "index": i, "out": str(out), "media": config.media}
-            for name, (path, overrides, digest, _) in methods.items() for i in indices
-            if not episode_path(out, name, i).is_file()]
-    done = len(methods) * episodes - len(jobs)
-    print(f"{config.suite}: {len(methods)} methods x {episodes} tasks -> {out} ({done} done, {len(jobs)} to run, "
-          f"{workers} workers)", file=sys.stderr)
-    records = run_jobs(jobs, min(workers, max(1, len(jobs))), config.executor)
-    # (closing: an interruption ends the workers at once, not when the generator is collected)
-    with tqdm(total=len(jobs), desc=config.suite, unit="episode", file=sys.stderr) as bar, \
-            contextlib.closing(records):
-        for record in records:
-            bar.update(1)
-            bar.set_postfix(last=f"{record['method']} {record['metrics'].get('final_distance_px', 0):.1f}px")
-    write_results(out, config.suite, load_records(out, methods, indices))
-    print((out / "results.md").read_text() + f"\nresults: {out / 'results.json'}")
-    return 0

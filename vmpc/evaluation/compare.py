@@ -26,9 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from vmpc.errors import VmpcError
-from vmpc.evaluation.results import results_plot, success_cell, summarize
-from vmpc.files import write_json_atomic
-from vmpc.outputs import check
+from vmpc.evaluation.results import success_cell, summarize
 
 DEFAULT_REFERENCE = "oracle-expdist"  # the method name of recipes/oracle_expdist.yaml in the suite recipes
 DEFAULT_BASELINE = "random"
@@ -162,7 +160,7 @@ def _paired(mine: dict, theirs: dict) -> dict:
             "closer": int((d < 0).sum()), "tasks": len(d)}
 
 
-def _in_task_order(methods: dict, groups: dict | None = None) -> dict:
+def in_task_order(methods: dict, groups: dict | None = None) -> dict:
     """{method: [record, ...]} in task order, the form vmpc.evaluation.results takes; a group's rows are its
     members' episodes on the tasks they all ran, pooled."""
     rows = {m: [recs[i] for i in sorted(recs)] for m, recs in methods.items()}
@@ -179,7 +177,7 @@ def compare(suite: str, methods: dict, reference: str | None, baseline: str | No
     final / the baseline's), each over the tasks the two have in common (`tasks` says how many); with
     `against`, `paired` (final distance minus against's, per task)."""
     groups = groups or {}
-    result = summarize(suite, _in_task_order(methods, groups))
+    result = summarize(suite, in_task_order(methods, groups))
     result["reference"], result["baseline"], result["against"] = reference, baseline, against
     known = set(methods) | set(groups)
     improvement = {name: per_task(methods, groups, name, "improvement_px") for name in known}
@@ -251,26 +249,3 @@ def _share_cell(share: dict) -> str:
     members = share.get("members")
     seeds = f"; members {', '.join(f'{100 * v:.1f}' for v in members)}" if members else ""
     return f"{100 * share['value']:.1f} %{interval} ({share['tasks']}{seeds})"
-
-
-def main_compare(args) -> int:
-    """`vmpc compare DIR... [--reference METHOD] [--baseline METHOD] [--out DIR]`."""
-    folders = [Path(f) for f in args.folders]
-    out = check(args.out, "compare", force=getattr(args, "force", False)) if args.out else None
-    suite, methods = merge_folders(folders)
-    groups = parse_groups(args.group, methods)
-    for flag, name in (("--reference", args.reference), ("--baseline", args.baseline), ("--against", args.against)):
-        if name is not None and name not in methods and name not in groups:  # named: it must be there
-            known = f"methods: {', '.join(methods)}" + (f"; groups: {', '.join(groups)}" if groups else "")
-            raise VmpcError(f"{flag}: no method or group '{name}' in {', '.join(map(str, folders))} ({known})")
-    result = compare(suite, methods, args.reference or DEFAULT_REFERENCE, args.baseline or DEFAULT_BASELINE,
-                     groups, args.against)
-    table = compare_markdown(result)
-    print(table, end="")
-    if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-        write_json_atomic(out / "compare.json", result, indent=2)
-        (out / "compare.md").write_text(table)
-        results_plot(result, _in_task_order(methods, groups), out / "compare.png")
-        print(f"compare: {out / 'compare.json'}")
-    return 0

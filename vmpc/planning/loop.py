@@ -32,23 +32,20 @@ from functools import partial
 
 import numpy as np
 
-from vmpc.errors import ConfigError, PredictionError
-from vmpc.interfaces import ComponentConfig, Task, images_option, plan_cost
+from vmpc.errors import PredictionError
+from vmpc.interfaces import Task, images_option, plan_cost
 from vmpc.planning.config import MpcConfig
 from vmpc.planning.episode import (
     TIMING_KEYS,
     Episode,
     PlanRecord,
     episode_metrics,
-    save_episode,
     success_threshold,
 )
 from vmpc.planning.pixel_maps import one_hot_pixels
-from vmpc.planning.task import TaskConfig, resolve_task
 from vmpc.planning.truth import EpisodeTrack, GapRecorder
 from vmpc.planning.validation import (
     check_observation,
-    prefixed,
     sampler_action_dim,
     validate,
 )
@@ -295,62 +292,3 @@ def not_finite_message(predictor, step: int) -> str:
     source = f"{checkpoint}: predictor.checkpoint" if checkpoint else f"predictor '{predictor.name}'"
     return (f"{source} predicts NaN or inf pixel maps (its weights are not finite?): the plan of step {step} "
             f"has no usable prediction; stopped before executing it")
-
-
-# --- CLI entry points ---------------------------------------------------------------------------------
-
-
-def build_predictor(recipe):
-    """The recipe's predictor. With `checkpoint:` it is built from the file (the stored architecture and
-    the trained weights, vmpc.checkpoint.build via registry.create); the recipe loader has already refused a
-    checkpoint path that does not exist, in one line naming predictor.checkpoint. A predictor without that
-    option (`sim-oracle`) has no weights to warn about."""
-    predictor = recipe.build("predictor")
-    has_weights = "checkpoint" in getattr(type(predictor), "Config", ComponentConfig).model_fields
-    if has_weights and (recipe.data.get("predictor") or {}).get("checkpoint") is None:
-        print(f"{recipe.path}: warning: predictor has no checkpoint; planning with untrained weights",
-              file=sys.stderr)
-    return predictor
-
-
-def main_run(recipe, args) -> int:
-    """`vmpc run RECIPE`: one episode of the recipe's task, written to a run folder with a report."""
-    from vmpc.reporting import report
-
-    mpc: MpcConfig = recipe.config("mpc")
-    task_config: TaskConfig = recipe.config("task")
-    planning = mpc.policy == "plan"
-    from vmpc.runtime.threads import set_threads
-
-    set_threads(getattr(args, "threads", None))
-    predictor = build_predictor(recipe) if planning else None
-    parts = {"sampler": recipe.build("sampler")}
-    if planning:
-        parts.update(cost=recipe.build("cost"), optimizer=recipe.build("optimizer"))
-    env = recipe.build("env")
-    try:
-        try:
-            task = resolve_task(task_config, env)
-            validate(env, task, mpc, predictor=predictor, **parts)
-        except ConfigError as exc:
-            raise prefixed(recipe, exc) from None
-        run_dir = recipe.run_dir(getattr(args, "out", None), command="run", force=getattr(args, "force", False))
-        failed = None
-        try:
-            episode = run_episode(env, task, mpc, predictor=predictor, seed=recipe.seed, validated=True,
-                                  simulator_frames=True, **parts)
-        except ConfigError as exc:  # checks that need the first observation
-            raise prefixed(recipe, exc) from None
-        except PredictionError as exc:  # the run folder still shows what ran, the unusable plan included
-            failed, episode = exc, exc.episode
-    finally:
-        env.close()
-    save_episode(episode, run_dir)
-    index = report.build_run_report(run_dir)
-    if failed is not None:
-        raise PredictionError(f"{failed} (report of what ran: {index})") from None
-    m = episode.metrics
-    line = ", ".join(f"{k} {m[k]:.2f}" for k in ("initial_distance_px", "final_distance_px", "improvement_px",
-                                                 "stationary_improvement_px") if k in m)
-    print(f"{task.name}: {line}\nreport: {index}")
-    return 0

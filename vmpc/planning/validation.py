@@ -195,7 +195,7 @@ def check_recipe(recipe) -> None:
     """`vmpc validate` of a run recipe: the cross-component checks of `vmpc run` that need no simulator and
     no model weights (the env and the predictor are judged by their configs; with a checkpoint, by the
     architecture it stores). Raises RecipeError naming the file and key."""
-    from vmpc import checkpoint
+    from vmpc import weights  # lazy: torch
 
     mpc: MpcConfig = recipe.config("mpc")
     task_config: TaskConfig = recipe.config("task")
@@ -210,8 +210,8 @@ def check_recipe(recipe) -> None:
             config = recipe.config("predictor")
             if getattr(config, "checkpoint", None):  # the file's architecture, refusing a recipe that differs
                 try:
-                    ckpt = checkpoint.read(config.checkpoint, expect_name=recipe.data["predictor"]["type"])
-                    config = checkpoint.resolve_config(type(config), config, ckpt, config.checkpoint)
+                    ckpt = weights.read(config.checkpoint, expect_name=recipe.data["predictor"]["type"])
+                    config = weights.resolve_config(type(config), config, ckpt, config.checkpoint)
                 except CheckpointError as exc:
                     raise ConfigError("predictor.checkpoint", str(exc)) from None
             predictor = ConfigOnly(config, section_class(recipe, "predictor"))

@@ -73,7 +73,7 @@ def load_train_state(path: Path, predictor_type: str, predictor_params: dict) ->
         raise CheckpointError(f"{path}: is a training state of predictor '{saved['type']}', "
                               f"but the recipe trains '{predictor_type}'")
     from vmpc import registry
-    from vmpc.checkpoint import runtime_fields
+    from vmpc.weights import runtime_fields
 
     # options that may change between a run and its resumption: they do not shape the weights
     runtime = {*runtime_fields(registry.get_class("predictor", predictor_type).Config), "checkpoint"}

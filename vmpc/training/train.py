@@ -70,40 +70,6 @@ class ScalarLog:
 
 # ------------------------------------------------------------------------------------------------ the command
 
-def main_train(recipe, args) -> int:
-    """`vmpc train`: returns 0 when training completed, 128 + signal number when stopped by SIGTERM/SIGINT
-    (after writing a resumable state)."""
-    from vmpc.recipe import section_params, with_options
-
-    if "predictor" not in recipe.data:
-        raise RecipeError(f"{recipe.path}: predictor: section missing (e.g. `predictor: {{type: sna}}`)")
-    recipe = with_options(recipe, "train", args, ("iterations",), paths=("data",))
-    cfg = recipe.config("train")
-    resume = bool(getattr(args, "resume", False))
-    force = bool(getattr(args, "force", False))
-    out = _checked_out(recipe, getattr(args, "out", None), resume)
-    if out is not None:  # before any work; the folder itself is made once the inputs are checked
-        from vmpc.outputs import check
-
-        check(out, "train", force=force, resume=resume)
-    # --force is the one way to replace a checkpoint: training on for longer (--resume) included
-    target = Path(cfg.output) if cfg.output else (Path(out) / FINAL_FILE if out is not None else None)
-    if target is not None and target.exists() and not force:
-        key = "train.output" if cfg.output else "--out"
-        raise CheckpointError(f"{recipe.path}: {key}: {target} already exists (add --force to overwrite it, "
-                              "or choose another path)")
-    predictor_type = recipe.data["predictor"]["type"]
-    try:
-        dist = Distributed(str(recipe.data.get("device", "auto")))
-    except VmpcError as exc:
-        raise RecipeError(f"{recipe.path}: {exc}") from None
-    try:
-        return train(cfg, lambda: recipe.build("predictor"), predictor_type, section_params(recipe, "predictor"),
-                     lambda: _run_dir(recipe, out, resume, force, dist), seed=recipe.seed,
-                     resume=resume, dist=dist)
-    finally:
-        dist.close()
-
 
 def check_train_recipe(recipe) -> None:
     """`vmpc validate` of a training recipe: a predictor section, and a dataset folder that is there."""
@@ -117,29 +83,6 @@ def check_train_recipe(recipe) -> None:
         if not (data / "manifest.json").is_file():
             what = "dataset folder not found" if not data.exists() else "not a dataset folder (no manifest.json)"
             raise RecipeError(f"{recipe.path}: {key}: {what}: {data} (collect one with `vmpc collect`)")
-
-
-def _checked_out(recipe, out, resume: bool) -> Path | None:
-    """The run folder --out names (with --resume and no --out: the newest run of this recipe that left a
-    training state), refusing a resume without a state and a fresh start over one; None: a new folder."""
-    if resume and out is None:
-        states = sorted(Path("runs").glob(f"{recipe.name}-*/{STATE_FILE}"), key=lambda p: p.stat().st_mtime)
-        if not states:
-            raise CheckpointError(f"runs/{recipe.name}-*/{STATE_FILE}: no training state to resume "
-                                  "(pass --out RUN_DIR)")
-        out = states[-1].parent
-    if resume and not (Path(out) / STATE_FILE).exists():
-        raise CheckpointError(f"{Path(out) / STATE_FILE}: no training state to resume")
-    if not resume and out is not None and (Path(out) / STATE_FILE).exists():  # never overwrite progress
-        raise CheckpointError(f"{Path(out) / STATE_FILE}: a training run is already here "
-                              "(add --resume to continue it, or choose another --out)")
-    return None if out is None else Path(out)
-
-
-def _run_dir(recipe, out, resume: bool, force: bool, dist: Distributed) -> Path:
-    if dist.is_main:
-        return recipe.run_dir(out, command="train", force=force, resume=resume)
-    return Path(out or ".")  # other ranks never write; they read the state on resume, when `out` is known
 
 
 def _open_data(cfg: TrainConfig, verify: bool):
@@ -407,7 +350,7 @@ def initialise_from(model, path, verbose: bool = True) -> dict:
     """Copy into `model` every tensor of the checkpoint at `path` whose name and shape match its own; the
     rest keep their fresh initialisation. -> {"checkpoint", "predictor", "copied", "fresh"} (tensor names).
     A checkpoint that shares no tensor with the model is a CheckpointError naming `train.init_from`."""
-    from vmpc.checkpoint import read
+    from vmpc.weights import read
 
     ckpt = read(path)
     own = model.state_dict()

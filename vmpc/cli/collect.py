@@ -1,0 +1,37 @@
+"""`vmpc collect RECIPE`: random-pushing (or planned) episodes into a dataset folder of HDF5 shards."""
+
+from __future__ import annotations
+
+import signal
+
+from vmpc.data.check import check_dataset, format_stats
+from vmpc.data.collect import check_collect_recipe, collect, format_summary
+from vmpc.outputs import claim
+
+
+def main_collect(recipe, args) -> int:
+    """`vmpc collect RECIPE [--episodes N] [--workers N] [--out DIR]`."""
+    from vmpc.recipe import with_options
+
+    recipe = with_options(recipe, "collect", args, ("episodes", "workers"), paths=("out",))
+    config, policy = check_collect_recipe(recipe)
+    claim(config.out, "collect", force=getattr(args, "force", False), resume=True,
+          key="--out" if getattr(args, "out", None) else "collect.out")
+    previous = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        print(format_summary(collect(dict(recipe.data["env"]), config, policy=policy)))
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    return 0
+
+
+def main_data_check(args) -> int:
+    """`vmpc data check DIR`: verify a dataset and print its statistics. A damaged dataset raises DataError
+    (the CLI prints the one-line message and exits 2)."""
+    print(format_stats(check_dataset(args.dir)))
+    return 0
+
+
+def _interrupt(signum, frame):
+    """SIGTERM stops a collection like Ctrl-C: finished episodes are written, workers are shut down quietly."""
+    raise KeyboardInterrupt
