@@ -1,7 +1,7 @@
 # Two SNAs as one predictor (`ensemble`: the mean of their pixel maps, so the expected-distance cost is the
 # mean of the two models' costs): the shipped SNA and the same model trained on with its own planner's pushes
-# (docs/training.md, "An SNA trained on its own planner's pushes"). A plan only one of them believes in costs
-# more than under that model alone. It plans no better than either SNA alone (docs/results.md) and costs
+# (CHANGELOG.md). A plan only one of them believes in costs
+# more than under that model alone. It plans no better than either SNA alone (CHANGELOG.md) and costs
 # at least twice one SNA's seconds per step.
 # Run: vmpc run recipes/sna_ensemble.yaml   (the planner is recipes/base/planner.yaml's, as for sna_expdist)
 vmpc: 1

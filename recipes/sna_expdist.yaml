@@ -6,7 +6,7 @@
 vmpc: 1
 extends: recipes/base/planner.yaml
 name: sna-expdist
-description: SNA + expected-distance cost (paper eq. 3), warm-started CEM over (dx, dy, lift)
+description: SNA + expected-distance cost (paper eq. 3), iCEM over (dx, dy, lift)
 predictor: {type: sna, checkpoint: checkpoints/sna-push64.pt}
 # push-seen/12: 11.70 -> 0.60 px with this recipe (seed 0, `make run`); docs/results.md has all forty push tasks
 # the task is the base's (push-seen/12); or an explicit task (the seed fixes the scene; pixels are (row, col)

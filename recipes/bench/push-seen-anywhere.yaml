@@ -1,5 +1,5 @@
 # push-seen with the arm starting anywhere clear of the object (9-30 cm away): a planner must first find the
-# object; the suite of the earlier push-seen tables in docs/results.md
+# object (the earlier push-seen suite, seed for seed)
 # Run: vmpc bench recipes/bench/push-seen-anywhere.yaml [--episodes N] [--workers N]   (rerun to resume)
 vmpc: 1
 name: bench-push-seen-anywhere

@@ -168,7 +168,7 @@ def test_push_suites_are_deterministic_and_well_posed(env):
         unseen_objects = {o for t in tasks for o in t.objects}
         assert suite.startswith("push-unseen") == unseen_objects.isdisjoint({"cube", "block", "cylinder",
                                                                             "small-cube"})
-    # The -anywhere suites are the earlier push suites, seed for seed (their records in docs/results/v2).
+    # The -anywhere suites are the earlier push suites, seed for seed.
     assert [t.seed for t in env.tasks("push-seen-anywhere")[:10]] == [
         100000, 104000, 108000, 112000, 116000, 120000, 124000, 128000, 132000, 136006]
     # push-seen / push-unseen: the arm starts within 15 cm of the object, behind it as seen from the goal.
