@@ -24,22 +24,57 @@ def upscale(frame: np.ndarray, scale: int) -> np.ndarray:
     return np.repeat(np.repeat(np.asarray(frame), scale, axis=0), scale, axis=1)
 
 
-def overlay_pixel_dists(frame: np.ndarray, dists: np.ndarray, scale: int) -> np.ndarray:
+def overlay_pixel_dists(frame: np.ndarray, dists: np.ndarray, scale: int, peak: float | None = None,
+                        ring: bool = True) -> np.ndarray:
     """The upscaled frame in dark grey with each (H, W) map of `dists` (P, H, W) painted in its pixel's colour,
-    and a ring at each map's expected position (so a map peaked on one pixel is easy to find); a map with a
-    NaN or inf is not painted.
+    and with `ring` a ring at each map's expected position (so a map peaked on one pixel is easy to find in a
+    small picture); a map with a NaN or inf is not painted.
 
-    Each map is normalised by its own maximum (with a square root to keep low mass visible), so a map spread
-    over many pixels is as readable as a peaked one; the caption should say so."""
+    Without `peak` each map is normalised by its own maximum, with a square root to keep low mass visible, so a
+    spread map is as readable as a peaked one (the caption should say so). With a `peak` shared by several
+    pictures the colour is on a log scale from peak / 10**SCALE_DECADES (nothing) to peak (full colour), one
+    scale that colour_bar draws and that shows a spread map beside a peaked one."""
     grey = np.asarray(frame, np.float32).mean(-1, keepdims=True)  # (H, W, 1): colour belongs to the maps
     base = upscale(np.repeat(grey, 3, -1), scale) * 0.4
     for p, dist in enumerate(np.asarray(dists, dtype=np.float32)):
-        peak = float(dist.max())
-        if not peak > 0 or not np.isfinite(dist).all():  # nothing, or a model's NaN: left grey, no ring
+        top = float(dist.max()) if peak is None else float(peak)
+        if not top > 0 or not np.isfinite(dist).all():  # nothing, or a model's NaN: left grey, no ring
             continue
-        alpha = upscale(np.sqrt(dist / peak)[..., None], scale)  # (H*scale, W*scale, 1) in [0, 1]
+        if peak is None:
+            strength = np.sqrt(dist / top)
+        else:
+            strength = (np.log10(np.maximum(dist, 1e-30) / top) / SCALE_DECADES + 1).clip(0, 1)
+        alpha = upscale(strength[..., None], scale)  # (H*scale, W*scale, 1) in [0, 1]
         base = base * (1 - alpha) + np.asarray(color(p), np.float32) * alpha
-    return draw_markers(base.clip(0, 255).astype(np.uint8), scale, starts=expected_pixels(dists))
+    image = base.clip(0, 255).astype(np.uint8)
+    return draw_markers(image, scale, starts=expected_pixels(dists)) if ring else image
+
+
+SCALE_DECADES = 3  # a shared colour scale spans probabilities from its peak down to a thousandth of it
+
+
+def colour_bar(width: int, peak: float, pixels: int, height: int = 14) -> np.ndarray:
+    """The scale of overlay_pixel_dists(..., peak=peak) as a white band `width` wide: for each of `pixels`
+    designated pixels a gradient from the empty dark grey to its colour, the probability written at each
+    decade."""
+    import cv2
+
+    label_w = 210
+    bar_w = max(60, (width - label_w) // max(1, pixels) - 40)
+    band = np.full((height + 16, width, 3), 255, np.uint8)
+    cv2.putText(band, "probability per pixel (log):", (3, height - 2), cv2.FONT_HERSHEY_SIMPLEX, 0.42,
+                (0, 0, 0), 1, cv2.LINE_AA)
+    ramp = np.linspace(0.0, 1.0, bar_w, dtype=np.float32)[None, :, None]  # (1, bar_w, 1): alpha, as painted
+    grey = np.full(3, 80.0, np.float32)  # what an empty pixel of a mid-grey frame looks like
+    for p in range(pixels):
+        left = label_w + p * (bar_w + 40)
+        band[:height, left:left + bar_w] = grey * (1 - ramp) + np.asarray(color(p), np.float32) * ramp
+        for decade in range(SCALE_DECADES + 1):
+            x = left + round(decade / SCALE_DECADES * (bar_w - 1))
+            text = f"{peak * 10.0 ** (decade - SCALE_DECADES):.2g}"
+            cv2.putText(band, text, (max(0, min(x - 10, width - 40)), height + 13), cv2.FONT_HERSHEY_SIMPLEX,
+                        0.36, (0, 0, 0), 1, cv2.LINE_AA)
+    return band
 
 
 def expected_pixels(dists: np.ndarray) -> np.ndarray:
@@ -55,10 +90,12 @@ def _centre(pixel, scale: int) -> tuple[int, int]:  # (row, col) -> cv2 point (x
     return int(round((col + 0.5) * scale)), int(round((row + 0.5) * scale))
 
 
-def draw_markers(image: np.ndarray, scale: int, goals=None, starts=None, current=None) -> np.ndarray:
+def draw_markers(image: np.ndarray, scale: int, goals=None, starts=None, current=None,
+                 open_goals: bool = False) -> np.ndarray:
     """Draw per-pixel markers on an upscaled image (a copy): goals as crosses, starts as rings, current
     true positions as dots; each list is (P, 2) (row, col), None to skip. A black outline keeps every marker
-    visible on any background."""
+    visible on any background. With `open_goals` a goal cross has no centre and longer arms, so what is
+    painted on the goal pixel and around it (a pixel map) stays visible."""
     import cv2
 
     image = np.ascontiguousarray(image).copy()
@@ -71,7 +108,12 @@ def draw_markers(image: np.ndarray, scale: int, goals=None, starts=None, current
                 continue
             centre = _centre(pixel, scale)
             for col, width in (((0, 0, 0), 3), (color(p), 1)):  # outline first, then the colour on top
-                if kind == "goal":
+                if kind == "goal" and open_goals:
+                    gap = 2 * scale + 1
+                    for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+                        cv2.line(image, (centre[0] + dx * gap, centre[1] + dy * gap),
+                                 (centre[0] + dx * (gap + radius), centre[1] + dy * (gap + radius)), col, width)
+                elif kind == "goal":
                     cv2.drawMarker(image, centre, col, cv2.MARKER_CROSS, 2 * radius + 1, width)
                 elif kind == "start":
                     cv2.circle(image, centre, radius, col, width, lineType=cv2.LINE_AA)
@@ -81,13 +123,30 @@ def draw_markers(image: np.ndarray, scale: int, goals=None, starts=None, current
     return image
 
 
-def caption(image: np.ndarray, text: str, height: int = 18) -> np.ndarray:
-    """A white band with `text` above the image."""
+def caption(image: np.ndarray, text: str, height: int = 18, background=(255, 255, 255)) -> np.ndarray:
+    """A band (white unless `background` says) with `text` above the image."""
     import cv2
 
-    band = np.full((height, image.shape[1], 3), 255, np.uint8)
+    band = np.full((height, image.shape[1], 3), background, np.uint8)
     cv2.putText(band, text, (3, height - 5), cv2.FONT_HERSHEY_SIMPLEX, 0.42, (0, 0, 0), 1, cv2.LINE_AA)
     return np.concatenate([band, image], axis=0)
+
+
+def wrap(rows: list[list[np.ndarray]], max_width: int, gap: int = 3, block_gap: int = 12) -> np.ndarray:
+    """grid(rows), its columns cut into blocks of as many as fit in `max_width` px, the blocks stacked top to
+    bottom (so a long strip reads like lines of text instead of scrolling sideways)."""
+    w = rows[0][0].shape[1]
+    per_block = max(1, (max_width + gap) // (w + gap))
+    length = max(len(r) for r in rows)
+    blocks = [grid([r[start:start + per_block] for r in rows if r[start:start + per_block]], gap)
+              for start in range(0, length, per_block)]
+    width = max(b.shape[1] for b in blocks)
+    out = []
+    for b in blocks:
+        padded = np.full((b.shape[0], width, 3), 255, np.uint8)
+        padded[:, :b.shape[1]] = b
+        out += [padded, np.full((block_gap, width, 3), 255, np.uint8)]
+    return np.concatenate(out[:-1], axis=0)
 
 
 def grid(rows: list[list[np.ndarray]], gap: int = 3) -> np.ndarray:
