@@ -10,14 +10,15 @@ from PIL import Image
 from vmpc.errors import VmpcError
 from vmpc.interfaces import Task
 from vmpc.planning.episode import TIMING_KEYS, Episode, PlanRecord, episode_metrics, save_episode
-from vmpc.reporting import drawing, report
+from vmpc.reporting import drawing, report, sections
 
 H = W = 16
 T = 2
 
 
 def hand_made_episode() -> Episode:
-    """Two designated pixels (one must stay put), a context frame, 3 executed steps, 3 plans of T=2."""
+    """Two designated pixels (one must stay put), a context frame, 3 executed steps, 3 plans of T=2; each
+    object moves 1 cm on the table for every 2 px its pixel moves, and success means within 4 px."""
     rng = np.random.default_rng(0)
     task = Task("hand-made", 11, np.array([[4.0, 4.0], [12.0, 12.0]]), np.array([[4.0, 10.0], [12.0, 12.0]]),
                 ["cube", "post"])
@@ -32,11 +33,13 @@ def hand_made_episode() -> Episode:
                                 images=frames[k + 1:k + 1 + T].copy() if k < 2 else frames[3:5].copy(),
                                 pixel_dists=dists, cost=10.0 - k))
     timing = [dict.fromkeys(TIMING_KEYS, 0.5) for _ in range(3)]
+    cube, post = np.zeros((5, 3)), np.zeros((5, 3))  # world positions (m): 0.5 cm per px of their pixel
+    cube[:, 1] = 0.005 * (true_pixels[:, 0, 1] - 4)
+    post[:, 0] = 0.005 * (true_pixels[:, 1, 1] - 12)
     return Episode(task=task, frames=frames, states=np.zeros((5, 3), np.float32),
                    actions=np.zeros((4, 3), np.float32), first_step=1,
-                   objects={"cube": np.zeros((5, 3)), "post": np.zeros((5, 3))}, true_pixels=true_pixels,
-                   plans=plans, timing=timing,
-                   metrics=episode_metrics(task.designated, task.goals, true_pixels[-1]))
+                   objects={"cube": cube, "post": post}, true_pixels=true_pixels, plans=plans, timing=timing,
+                   metrics=episode_metrics(task.designated, task.goals, true_pixels[-1], success_px=4.0))
 
 
 def test_run_report_writes_index_gif_and_plan_strips(tmp_path):
@@ -51,7 +54,8 @@ def test_run_report_writes_index_gif_and_plan_strips(tmp_path):
     assert "<th>predictor_s</th>" in page  # the timing table
     # The verdict: pixel 0 went from 6 to 1 px of its goal, pixel 1 (keep still) ended 1 px off.
     assert ("<p class='verdict'>The object got 5.0 px closer to its goal, 6.0 → 1.0 px (83 % of the way); "
-            "the object to keep still moved at most 1.0 px.</p>") in page
+            "the object to keep still moved at most 1.0 px. A success: the threshold is 4 px (≈ 2.0 cm) from the "
+            "goal for the pixels that must move (their mean) and for each pixel that must stay put.</p>") in page
     assert "first actions: dx 1.0 cm, dy 1.0 cm, lift 0; dx 1.0 cm, dy 1.0 cm, lift 0 …" in page  # plan 1
 
     gif = iio.imread(tmp_path / "episode.gif", index=None)
@@ -60,7 +64,9 @@ def test_run_report_writes_index_gif_and_plan_strips(tmp_path):
         assert gif_file.info["duration"] == 300
     strip = iio.imread(tmp_path / "plans" / "plan-01.png")
     tile_h, tile_w = 18 + 2 * H, 2 * W
-    assert strip.shape == (2 * tile_h + 3, (T + 1) * (tile_w + 3) - 3, 3)
+    frames_w = (T + 1) * (tile_w + 3) - 3  # the tiles, then the colour scale beneath (wider: its labels)
+    assert strip.shape[0] == 2 * tile_h + 3 + 4 + 30 and strip.shape[1] >= frames_w
+    assert (strip[:2 * tile_h + 3, frames_w:] == 255).all()
 
 
 def test_main_report_rebuilds_and_refuses_other_folders(tmp_path, capsys):
@@ -110,14 +116,14 @@ def test_report_on_an_unreadable_recipe_is_one_line_and_still_written(tmp_path, 
 def test_verdict_says_what_happened(pixels, expected):
     metrics = {"pixels": [{"initial_distance_px": a, "final_distance_px": b, "stationary": still}
                           for a, b, still in pixels]}
-    assert report.verdict(metrics) == expected
+    assert sections.verdict(metrics) == expected
 
 
 def test_actions_read_in_centimetres_and_numbers_have_no_negative_zero():
-    assert report.fmt_action([-0.0447, -0.0344, 2]) == "dx -4.5 cm, dy -3.4 cm, lift 2"
-    assert report.fmt_action([-0.0004, 0.0155, 0.0]) == "dx 0.0 cm, dy 1.6 cm, lift 0"
-    assert report.fmt_action([0.5, 1.0]) == "(0.5, 1)"
-    assert report._num(-0.001) == "0.00" and report._num(-0.02) == "-0.02"
+    assert sections.fmt_action([-0.0447, -0.0344, 2]) == "dx -4.5 cm, dy -3.4 cm, lift 2"
+    assert sections.fmt_action([-0.0004, 0.0155, 0.0]) == "dx 0.0 cm, dy 1.6 cm, lift 0"
+    assert sections.fmt_action([0.5, 1.0]) == "(0.5, 1)"
+    assert sections.num(-0.001) == "0.00" and sections.num(-0.02) == "-0.02"
 
 
 def test_heat_map_paints_the_mass_in_the_pixel_colour():

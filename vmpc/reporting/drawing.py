@@ -54,13 +54,15 @@ SCALE_DECADES = 3  # a shared colour scale spans probabilities from its peak dow
 
 
 def colour_bar(width: int, peak: float, pixels: int, height: int = 14) -> np.ndarray:
-    """The scale of overlay_pixel_dists(..., peak=peak) as a white band `width` wide: for each of `pixels`
+    """The scale of overlay_pixel_dists(..., peak=peak) as a white band `width` wide (or as wide as its labels
+    need): for each of `pixels`
     designated pixels a gradient from the empty dark grey to its colour, the probability written at each
     decade."""
     import cv2
 
     label_w = 210
     bar_w = max(60, (width - label_w) // max(1, pixels) - 40)
+    width = max(width, label_w + pixels * (bar_w + 40))  # wider than asked rather than cut off
     band = np.full((height + 16, width, 3), 255, np.uint8)
     cv2.putText(band, "probability per pixel (log):", (3, height - 2), cv2.FONT_HERSHEY_SIMPLEX, 0.42,
                 (0, 0, 0), 1, cv2.LINE_AA)
@@ -140,12 +142,18 @@ def wrap(rows: list[list[np.ndarray]], max_width: int, gap: int = 3, block_gap: 
     length = max(len(r) for r in rows)
     blocks = [grid([r[start:start + per_block] for r in rows if r[start:start + per_block]], gap)
               for start in range(0, length, per_block)]
-    width = max(b.shape[1] for b in blocks)
+    return column(blocks, block_gap)
+
+
+def column(images: list[np.ndarray], gap: int) -> np.ndarray:
+    """Images one under the other, `gap` white px between them, left-aligned on a white band as wide as the
+    widest."""
+    width = max(image.shape[1] for image in images)
     out = []
-    for b in blocks:
-        padded = np.full((b.shape[0], width, 3), 255, np.uint8)
-        padded[:, :b.shape[1]] = b
-        out += [padded, np.full((block_gap, width, 3), 255, np.uint8)]
+    for image in images:
+        padded = np.full((image.shape[0], width, 3), 255, np.uint8)
+        padded[:, :image.shape[1]] = image
+        out += [padded, np.full((gap, width, 3), 255, np.uint8)]
     return np.concatenate(out[:-1], axis=0)
 
 

@@ -14,6 +14,7 @@ from vmpc.reporting import sections
 from vmpc.reporting.drawing import (
     caption,
     colour_bar,
+    column,
     draw_markers,
     grid,
     overlay_pixel_dists,
@@ -174,8 +175,7 @@ def plan_strip(run: dict, k: int, scale: int = 2) -> np.ndarray:
                                f"t+{t + 1}"))
         rows.append(sim)
     strip = wrap(rows, PAGE_PX)
-    bar = colour_bar(strip.shape[1], peak, dists.shape[1])
-    return np.concatenate([strip, np.full((4, strip.shape[1], 3), 255, np.uint8), bar], axis=0)
+    return column([strip, colour_bar(strip.shape[1], peak, dists.shape[1])], gap=4)
 
 
 def run_recipe(run_dir: Path) -> dict:
@@ -192,7 +192,8 @@ def _plans_section(run: dict, recipe: dict, plan_files: list) -> list[str]:
     parts = ["<h2>Plans</h2><p>Top: the real frame the plan started from, then the predicted frames of the chosen "
              "action sequence. " + ("Middle" if simulated else "Bottom")
              + ": the designated-pixel distributions, coloured by probability on the scale beneath the strip "
-             "(one log scale per plan, so that a spread map shows beside a peaked one; the goal's cross is open there so as not to hide the map)."
+             "(one log scale per plan, so that a spread map shows beside a peaked one; there the goal's "
+             "cross is open so as not to hide the map)."
              + (" Bottom: what the simulator shows for the same actions from the same state, a dot where the "
                 "designated pixels truly are." if simulated else "")
              + " Cost: the planner's cost of that sequence as the predictor saw it"
