@@ -3,8 +3,11 @@ filmstrip, the units and the success threshold said, yardsticks where a bench ha
 
 import json
 import re
+import shutil
+import subprocess
 
 import numpy as np
+import pytest
 from PIL import Image
 from test_report import H, W, hand_made_episode
 
@@ -133,3 +136,23 @@ def test_shared_colour_scale_is_logarithmic_from_the_peak():
     assert out[0, 0].sum() == 0  # no mass: the (black) frame
     bar = drawing.colour_bar(600, 0.1, 2)
     assert bar.shape == (30, 600, 3) and (bar == drawing.COLORS[1]).all(-1).any()  # one gradient per pixel
+
+
+def test_in_a_real_browser_the_page_does_not_scroll_sideways(tmp_path):
+    """Headless Chromium draws the page in a 1280 px window: nothing is painted right of the centred page."""
+    browser = next((shutil.which(b) for b in ("chromium", "chromium-browser", "google-chrome") if shutil.which(b)),
+                   None)
+    if browser is None:
+        pytest.skip("no headless Chromium installed (apt-get install chromium); the structural tests above "
+                    "check the same widths without one")
+    save_episode(hand_made_episode(), tmp_path)
+    index = report.build_run_report(tmp_path)
+    shot = tmp_path / "screenshot.png"
+    subprocess.run([browser, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
+                    "--window-size=1280,2000", f"--screenshot={shot}", index.as_uri()],
+                   check=True, capture_output=True, timeout=60)
+    image = np.asarray(Image.open(shot).convert("RGB"))
+    assert image.shape[1] == 1280
+    right_edge = (1280 + report.PAGE_PX) // 2 + 16  # the page is centred, with 1 em of padding
+    assert (image[:, right_edge:] == 255).all()
+    assert (image[:, :right_edge] != 255).any()  # the page was drawn at all

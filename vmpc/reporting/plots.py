@@ -34,7 +34,7 @@ def distance_plot(run: dict, path, success_px: float | None = None, cm_per_px: f
         ax.axhspan(0, success_px, color="#2a2", alpha=0.12, lw=0)
         ax.axhline(success_px, color="#2a2", lw=1, ls="--", label=f"success threshold {success_px:g} px")
     for i, step in enumerate(run.get("plan_steps", [])):
-        ax.axvline(int(step), color="0.55", lw=0.8, ls=":", label="replanning" if i == 0 else None)
+        ax.axvline(int(step), color="0.3", lw=1.2, ls=":", label="replanning" if i == 0 else None)
     for p in range(distances.shape[1]):
         label = f"pixel {p} ({'stationary' if stationary[p] else 'moved'})"
         ax.plot(distances[:, p], marker="o", ms=3, color=np.asarray(color(p)) / 255, label=label)
