@@ -117,7 +117,7 @@ def build_parser() -> argparse.ArgumentParser:
                  "plans and index.html.", "vmpc run recipes/sna_expdist.yaml --set task.index=3")
     _recipe_args(p, "recipes/sna_expdist.yaml", out="run folder (default runs/<name>-<time>/)")
     p.add_argument("--threads", type=int, default=None,
-                   help="torch CPU threads (default: torch's; use 1 when other jobs share the cores)")
+                   help="torch CPU threads (default: the cores the 1-minute load average leaves free, at least 1)")
     p.set_defaults(func="vmpc.cli.run:main_run", needs_recipe=True)
 
     p = _command(sub, "bench", "run a benchmark suite for several methods (resumable)",

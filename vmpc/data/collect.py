@@ -31,6 +31,7 @@ from vmpc.errors import ConfigError, RecipeError, WorkerLost, shown
 from vmpc.interfaces import ComponentConfig, capability, offers, path_field
 from vmpc.planning.planner import Planner, build_predictor
 from vmpc.outputs import claim
+from vmpc.runtime.threads import cores_per_worker
 from vmpc.runtime.workers import close_pool, completed, process_pool, start_worker
 
 log = logging.getLogger("vmpc.data.collect")
@@ -141,7 +142,7 @@ class PlannedEpisodes:
 
         from vmpc.recipe import load_recipe
 
-        torch.set_num_threads(max(1, (os.cpu_count() or 1) // config.workers))  # workers share the cores
+        torch.set_num_threads(cores_per_worker(config.workers))  # workers share the cores
         self.planner = Planner(load_recipe(config.planner, config.planner_overrides))
         self.context = int(getattr(self.planner.predictor, "context_frames", 1))  # check_planner: < steps
 

@@ -32,6 +32,7 @@ from vmpc.errors import ConfigError, RecipeError, VmpcError
 from vmpc.files import write_json_atomic  # a killed bench leaves a finished episode or none
 from vmpc.interfaces import ComponentConfig, path_field
 from vmpc.planning.planner import Planner
+from vmpc.runtime.threads import cores_per_worker
 from vmpc.runtime.workers import close_pool, completed, process_pool, start_worker
 
 
@@ -212,7 +213,7 @@ def run_jobs(jobs: list[dict], workers: int, executor: str = "multiprocessing"):
         return
     import multiprocessing
 
-    threads = max(1, (os.cpu_count() or 1) // workers)
+    threads = cores_per_worker(workers)
     ctx = multiprocessing.get_context("spawn")
     executor = process_pool(ctx, workers, start_worker, (os.getpid(), threads))
     interrupted = True
