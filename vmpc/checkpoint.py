@@ -84,7 +84,7 @@ SCENE_FIELDS = ("objects", "object_set", "num_objects")
 def trained_env(predictor) -> dict | None:
     """The env section a predictor's checkpoint says its training data came from (metadata `training.env`),
     or None where it says nothing."""
-    return ((getattr(predictor, "checkpoint_metadata", None) or {}).get("training") or {}).get("env")
+    return ((predictor.checkpoint_metadata or {}).get("training") or {}).get("env")
 
 
 def check_env(predictor, env) -> None:

@@ -51,6 +51,9 @@ class VideoPredictor(_Module):  # kind "predictor"
     # MPC loop then calls attach(env, task) after every reset, before the first forward(); such a predictor
     # needs an env with `can_save_state`.
     needs_env: ClassVar[bool] = False
+    # Set by loading a checkpoint (vmpc.weights.build): its metadata, e.g. `training.env`, the env section its
+    # data was collected in, which `vmpc run` and `vmpc probe` read. None: not loaded from a checkpoint.
+    checkpoint_metadata: dict | None = None
 
     def attach(self, env, task) -> None:
         """Give a `needs_env` predictor the env (just reset to `task`'s scene) its forward() reads from."""
@@ -92,7 +95,7 @@ class PlanningCost:  # kind "cost"
 def plan_cost(cost: PlanningCost, pixel_dists, goals, actions, state) -> Tensor:  # (B,)
     """The cost of B candidate plans: the plan's actions (B, T, A) and start state (S,) go only to a cost
     that reads them (`reads_plan`)."""
-    if getattr(cost, "reads_plan", False):
+    if cost.reads_plan:
         return cost(pixel_dists, goals, actions=actions, state=state)
     return cost(pixel_dists, goals)
 
@@ -101,6 +104,9 @@ class ActionSampler:  # kind "sampler"
     name: ClassVar[str] = ""
     Config: ClassVar[type[ComponentConfig]] = ComponentConfig
     dim: int = 0  # real-valued dimensions per distinct step
+    # Optional (on the sampler or on its config; None: not checked): how many lift values its actions use,
+    # which must not exceed the env's.
+    lift_values: int | None = None
 
     def initial(self, horizon) -> tuple[Tensor, Tensor]:  # mean (T*dim,), cov (T*dim, T*dim)
         raise NotImplementedError
@@ -125,6 +131,9 @@ Objective = Callable[["Tensor"], "Tensor"]  # (n, T, A) actions -> (n,) costs
 class Optimizer:  # kind "optimizer"
     name: ClassVar[str] = ""
     Config: ClassVar[type[ComponentConfig]] = ComponentConfig
+    # Optional (on the optimizer or on its config; None: not checked): the candidates one planning step
+    # predicts at most, which the pre-run check holds against the memory their frames would take.
+    samples: int | None = None
 
     def optimize(self, objective: Objective, sampler: ActionSampler, horizon: int,
                  generator) -> Tensor:  # best action sequence (T, A)
@@ -232,9 +241,17 @@ class Env:  # kind "env"; wraps robosuite
     def probe_episode(self, script: str, seed: int, steps: int, context_frames: int) -> ScriptedEpisode | None:
         raise NotImplementedError
 
-    # probe_params(params, object_set, single) -> params, an optional classmethod: the env config a probe runs
-    # in, from the one a checkpoint was trained in, with only the scene changed (`object_set`: draw scenes from
-    # that set; `single`: one object per scene). Without it, probes run in the training env as it was.
+    @staticmethod
+    def probe_params(params: dict, object_set: str | None = None, single: bool = False) -> dict:
+        """Optional: the env params a probe runs in, from those a checkpoint was trained in, with only the scene
+        changed (`object_set`: draw scenes from that set; `single`: one object per scene). This default keeps
+        the training env as it was."""
+        return dict(params)
+
+    # Optional capability, for `mpc.policy: expert`: a scripted pusher that reads the true state.
+    def expert_action(self, task) -> np.ndarray:
+        """The (A,) action the env's own pusher takes towards `task`'s goals from the current state."""
+        raise NotImplementedError
 
     # Optional capabilities that need no simulation: what `vmpc validate` checks a task against.
     def suites(self) -> dict:
@@ -282,6 +299,13 @@ class Env:  # kind "env"; wraps robosuite
         raise NotImplementedError
 
 
+# --- how the core reads what is optional -----------------------------------------------------------------
+# Flags, declared values and no-op methods have their default above, so the core reads and calls them like
+# any attribute (`predictor.needs_env`, `optimizer.reset()`). An optional method whose default raises
+# NotImplementedError is called through `capability`, or asked about first with `offers`. A value that may be
+# given on the component or on its config (image_size, action_dim, ...) is read with `attr_of`.
+
+
 def offers(component, method: str) -> bool:
     """Whether a component (or component class) implements the optional interface method `method` itself,
     rather than lacking it or inheriting the interface's default: for a capability that must be known before
@@ -291,12 +315,6 @@ def offers(component, method: str) -> bool:
     return owner is not None and owner.__module__ != __name__
 
 
-def images_option(predictor, with_images: bool) -> dict:
-    """forward()'s keyword for a roll-out whose frames are not needed: {"with_images": False} for a predictor
-    that can skip them (`can_skip_images`), else {} (it returns its frames regardless)."""
-    return {} if with_images or not getattr(predictor, "can_skip_images", False) else {"with_images": False}
-
-
 def capability(component, method: str, *args):
     """component.<method>(*args) for an optional capability, None when the component does not offer it
     (the interface's default raises NotImplementedError)."""
@@ -304,3 +322,18 @@ def capability(component, method: str, *args):
         return getattr(component, method)(*args)
     except NotImplementedError:
         return None
+
+
+def attr_of(component, name):
+    """A value a component declares on itself or on its config (`image_size`, `action_dim`, ...), or None
+    when neither says."""
+    value = getattr(component, name, None)
+    if value is None:
+        value = getattr(getattr(component, "config", None), name, None)
+    return value
+
+
+def images_option(predictor, with_images: bool) -> dict:
+    """forward()'s keyword for a roll-out whose frames are not needed: {"with_images": False} for a predictor
+    that can skip them (`can_skip_images`), else {} (it returns its frames regardless)."""
+    return {} if with_images or not predictor.can_skip_images else {"with_images": False}

@@ -59,16 +59,16 @@ class WeightedSum(PlanningCost):
         self.config = config
         configs = [term_config(i, t) for i, t in enumerate(config.terms)]  # validated once more, built once
         self.terms = [(weight, cls(options)) for weight, cls, options in configs]  # [(weight, cost), ...]
-        self.reads_plan = any(getattr(cost, "reads_plan", False) for _, cost in self.terms)
+        self.reads_plan = any(cost.reads_plan for _, cost in self.terms)
 
     def attach(self, env, task) -> None:
         for _, cost in self.terms:
-            if getattr(cost, "reads_plan", False):
+            if cost.reads_plan:
                 cost.attach(env, task)
 
     def __call__(self, pixel_dists, goals, weights=None, *, actions=None, state=None) -> Tensor:  # (B,)
         total = 0.0
         for weight, cost in self.terms:
-            plan = {"actions": actions, "state": state} if getattr(cost, "reads_plan", False) else {}
+            plan = {"actions": actions, "state": state} if cost.reads_plan else {}
             total = total + weight * cost(pixel_dists, goals, weights, **plan)
         return total

@@ -58,7 +58,7 @@ class SimOracle(VideoPredictor):
         self.last_pixels = None  # (B, T, P, 2) float64: the true pixels of the last forward()
 
     def attach(self, env, task) -> None:
-        if not getattr(env, "can_save_state", False):
+        if not env.can_save_state:
             raise ConfigError("env.type", f"env '{getattr(env, 'name', type(env).__name__)}' cannot save and "
                                           f"restore its simulator state, which predictor 'sim-oracle' needs")
         self._env, self._objects = env, list(task.objects)

@@ -18,8 +18,7 @@ from pydantic import Field, field_validator
 from torch import nn
 
 from vmpc.errors import CheckpointError, shown
-from vmpc.interfaces import ComponentConfig, Prediction, VideoPredictor, images_option, path_field
-from vmpc.planning.validation import attr_of
+from vmpc.interfaces import ComponentConfig, Prediction, VideoPredictor, attr_of, images_option, path_field
 
 
 class Ensemble(VideoPredictor):
@@ -68,7 +67,7 @@ class Ensemble(VideoPredictor):
                                                             for f in ("image_size", "action_dim", "state_dim"))
         # what `vmpc run` checks the env against: the members' (equal) training env
         self.checkpoint_metadata = {"training": {"env": trained_env(first)},
-                                    "members": [getattr(m, "checkpoint_metadata", {}) for m in self.members]}
+                                    "members": [m.checkpoint_metadata for m in self.members]}
 
     def forward(self, images, states, actions, pixel_dists=None, *, ground_truth=None, sampling_prob=0.0,
                 with_images=True) -> Prediction:
@@ -95,7 +94,7 @@ def _accumulate(total, part, first: bool):
 
 def _context_for(member, images, states, pixel_dists, batch: int):
     """The shared context as the member takes it: batch 1 for those that say so, else B copies."""
-    if images.shape[0] != 1 or getattr(member, "batch_one_context", False):
+    if images.shape[0] != 1 or member.batch_one_context:
         return images, states, pixel_dists
     return tuple(None if t is None else t.expand(batch, *t.shape[1:]) for t in (images, states, pixel_dists))
 

@@ -11,6 +11,7 @@ import torch
 import vmpc
 from vmpc import checkpoint, registry, weights
 from vmpc.errors import CheckpointError
+from vmpc.interfaces import VideoPredictor
 
 SMALL = {"widths": [4, 8, 4], "image_size": 16, "lstm_stride": 2, "head_stride": 1, "dna_kernel": 3,
          "autocast": "none"}
@@ -186,7 +187,7 @@ def test_check_env_refuses_a_world_the_checkpoint_was_not_trained_in():
     with pytest.raises(ConfigError) as err:
         check_env(predictor, SimpleNamespace(name="other-env", config=SawyerPushEnv.Config(max_step_m=0.07)))
     assert err.value.key == "env.type"
-    check_env(SimpleNamespace(), env())  # no recorded env (an untrained or third-party predictor): no check
+    check_env(VideoPredictor(), env())  # no recorded env (an untrained predictor): no check
     del trained["sliding_friction"]  # a field the checkpoint predates is not compared
     check_env(predictor, env(max_step_m=0.07, sliding_friction=0.9))
 

@@ -181,7 +181,7 @@ def test_an_env_without_probe_scripts_is_a_user_error():
 
 def test_without_a_recorded_env_nothing_is_probed():
     with pytest.raises(CheckpointError, match=r"^x\.pt: training\.env: missing"):
-        probes.probe_env_config(SimpleNamespace(), path="x.pt")
+        probes.probe_env_config(SimpleNamespace(checkpoint_metadata=None), path="x.pt")
 
 
 def test_a_bad_recorded_env_names_the_checkpoint_and_key():

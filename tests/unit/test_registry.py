@@ -4,6 +4,7 @@ import json
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import pytest
 
@@ -148,6 +149,24 @@ def test_offers_tells_an_implemented_optional_method_from_the_interface_default(
     assert offers(Probing, "probe_episode") and offers(Probing(), "probe_episode")
     assert not offers(Probing, "config_fingerprint")  # inherited from Env: the default
     assert offers(Foreign, "config_fingerprint") and not offers(Foreign, "probe_episode")
+
+
+def test_every_optional_attribute_the_docs_list_is_declared_on_its_interface():
+    import re
+
+    from vmpc import interfaces
+
+    kinds = {"predictor": interfaces.VideoPredictor, "cost": interfaces.PlanningCost,
+             "sampler": interfaces.ActionSampler, "optimizer": interfaces.Optimizer, "env": interfaces.Env}
+    text = (Path(__file__).parents[2] / "docs" / "interfaces.md").read_text()
+    table = text.split("## Attributes the core reads when present", 1)[1].split("\n## ", 1)[0]
+    rows = [line.split("|")[1:3] for line in table.splitlines() if line.startswith("| `")]
+    assert len(rows) > 20
+    for names, on in rows:
+        for name in re.findall(r"`([a-z_]+)", names):
+            for kind in re.findall(r"[a-z]+", on):
+                if kind in kinds:
+                    assert name in dir(kinds[kind]), f"{kind} {name}"
 
 
 class _NoConfig:  # a plugin component that forgot its Config (issue 38, F13)

@@ -66,7 +66,7 @@ def random_policy_config(env_cls: type, params: dict):
     in. Raises ConfigError("collect.policy[.option]") for an env without a random policy or a bad option."""
     from vmpc.config import validate_config
 
-    policy_cls = getattr(env_cls, "random_policy_config", None)
+    policy_cls = env_cls.random_policy_config
     if policy_cls is None:
         raise ConfigError("collect.policy", f"env '{env_cls.name or env_cls.__name__}' has no random policy to collect "
                                             f"with (it declares no random_policy_config)")
@@ -100,7 +100,7 @@ class EpisodeRunner:
         if self.planner is not None:
             return self.planner.episode(self.env, seed, self.config.steps)
         env, steps = self.env, self.config.steps
-        unstable = getattr(env, "unstable", lambda: None)  # an optional Env method (the interface's says None)
+        unstable = env.unstable  # an optional Env method (the interface's says None)
         obs = env.reset(seed=seed)
         labels = capability(env, "object_pixels")  # optional: pixel labels for the tracking loss
         policy = env.random_policy(self.policy_config, seed)  # obs -> (A,) action
@@ -143,13 +143,13 @@ class PlannedEpisodes:
 
         torch.set_num_threads(max(1, (os.cpu_count() or 1) // config.workers))  # workers share the cores
         self.planner = Planner(load_recipe(config.planner, config.planner_overrides))
-        self.context = int(getattr(self.planner.predictor, "context_frames", 1))  # check_planner: < steps
+        self.context = int(self.planner.predictor.context_frames)  # check_planner: < steps
 
     def episode(self, env, seed: int, steps: int) -> dict:
         """An episode dict of `steps` frames: the context frames, then the planner's executed actions."""
         mpc = self.planner.mpc.model_copy(update={"steps": steps - self.context, "exploitation_gap": False})
         labels = env.object_pixels if offers(env, "object_pixels") else dict
-        unstable = getattr(env, "unstable", lambda: None)
+        unstable = env.unstable
         episode = self.planner.episode(env, env.practice_task(seed), seed, mpc, progress=False,
                                        observe=lambda: (labels(), unstable()))
         reasons = [reason for _, reason in episode.observed[1:] if reason]
@@ -385,7 +385,7 @@ def check_planner(recipe, config: CollectConfig) -> None:
                           f"(it declares no practice_task)")
     if "predictor" not in planner.data:
         raise RecipeError(f"{recipe.path}: collect.planner: {config.planner} has no predictor section")
-    context = int(getattr(build_predictor(planner), "context_frames", 1))
+    context = int(build_predictor(planner).context_frames)
     if config.steps <= context:
         raise RecipeError(f"{recipe.path}: collect.steps: {config.steps} frames leave no planned step after the "
                           f"{context} context frames of {config.planner}'s predictor")

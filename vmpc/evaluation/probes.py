@@ -316,9 +316,8 @@ def probe_env_config(predictor, object_set: str | None = None, single: bool = Fa
         env_cls = registry.get_class("env", kind)
     except PluginError as exc:
         raise CheckpointError(f"{path}: training.env.type: {exc}") from None
-    variant = getattr(env_cls, "probe_params", None)
-    if variant is not None and (object_set is not None or single):
-        params = variant(params, object_set=object_set, single=single)
+    if object_set is not None or single:
+        params = env_cls.probe_params(params, object_set=object_set, single=single)
     return kind, params
 
 

@@ -55,7 +55,7 @@ def _gap_enabled(env, mpc: MpcConfig) -> bool:
     """Whether the exploitation gap is measured: asked for, or left unset with an env that can (a plan needs
     predicted maps, so never for the random policy)."""
     wanted = mpc.exploitation_gap if mpc.exploitation_gap is not None else True
-    return wanted and mpc.policy == "plan" and bool(getattr(env, "can_save_state", False))
+    return wanted and mpc.policy == "plan" and bool(env.can_save_state)
 
 
 # --- the loop -----------------------------------------------------------------------------------------
@@ -111,7 +111,7 @@ def _plan(predictor, cost, optimizer, sampler, mpc, context, p0, goals, generato
         full = torch.cat([history.expand(n, *history.shape), actions], 1) if history.numel() else actions
         # the candidates' costs read only pixel maps: a predictor that can skips storing their frames
         kwargs = images_option(predictor, with_images)
-        if getattr(predictor, "batch_one_context", False):  # it runs the shared warm-up once
+        if predictor.batch_one_context:  # it runs the shared warm-up once
             return predictor(images[None], states[None], full, p0[None], **kwargs)  # full: (n, C0-1+T, A)
         return predictor(images.expand(n, *images.shape), states.expand(n, *states.shape), full,
                          p0.expand(n, *p0.shape), **kwargs)
@@ -169,7 +169,7 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
         validate(env, task, mpc, predictor=predictor, sampler=sampler, cost=cost, optimizer=optimizer)
     planning = mpc.policy == "plan"
     device = _module_device(predictor) if planning else torch.device("cpu")
-    context_frames = int(getattr(predictor, "context_frames", 1)) if planning else 1
+    context_frames = int(predictor.context_frames) if planning else 1
     action_dim = sampler_action_dim(sampler, mpc.horizon)
     generator = torch.Generator().manual_seed(seed)
     zero_action = np.zeros(action_dim, dtype=np.float32)
@@ -179,10 +179,10 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
     check_observation(obs, task, predictor if planning else None, env=env)
     if planning:
         predictor.eval()
-        getattr(optimizer, "reset", lambda: None)()  # nothing carries over from another episode
-        if getattr(predictor, "needs_env", False):
+        optimizer.reset()  # nothing carries over from another episode
+        if predictor.needs_env:
             predictor.attach(env, task)
-        if getattr(cost, "reads_plan", False):
+        if cost.reads_plan:
             cost.attach(env, task)
     track = EpisodeTrack(env, task, obs, observe)
     for _ in range(context_frames - 1):
@@ -207,7 +207,6 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
         tracker.start(track.frames[0], starts)  # the designated pixels are given in the reset image
     gap = GapRecorder(track, cost, goals[own], size_hw, frames=simulator_frames and planning) \
         if _gap_enabled(env, mpc) else None
-    project = getattr(env, "feasible_actions", None)
     bar = tqdm(total=mpc.steps, desc=f"{task.name} {mpc.policy}", unit="step", disable=not progress,
                file=sys.stderr)
     step = 0
@@ -216,7 +215,7 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
         plan_start = time.perf_counter()
         if planning:
             # projected from where the plan starts: the last real observation's state
-            feasible = partial(project, state=track.states[-1]) if project is not None else None
+            feasible = partial(env.feasible_actions, state=track.states[-1])
             plan = _plan(predictor, cost, optimizer, sampler, mpc, track.context(context_frames), p0, goals,
                          generator, clock, feasible=feasible)
             patch_maps = plan.pixel_dists  # (T, P*K, H, W): all of them carry over
@@ -253,7 +252,7 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
                 carried, tracked = tracker.correct(track.frames[-1], carried, p0)
                 plan.tracked = tracked[own]
             p0 = carried
-            getattr(optimizer, "advance", lambda n: None)(executed)  # a warm start shifts the plan it carries
+            optimizer.advance(executed)  # a warm start shifts the plan it carries
         # A plan's seconds are spread over the steps it executed, so every step has one timing entry.
         timing.extend({k: v / executed for k, v in clock.seconds.items()} for _ in range(executed))
         step += executed

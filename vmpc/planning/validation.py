@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from vmpc.errors import CheckpointError, ConfigError, RecipeError, shown
-from vmpc.interfaces import Task, capability, offers
+from vmpc.interfaces import Task, attr_of, capability, offers
 from vmpc.planning.config import MpcConfig
 from vmpc.planning.task import TaskConfig, check_index, resolve_task
 
@@ -68,14 +68,6 @@ def check_designated(env, task: Task) -> None:
 # --- validation ---------------------------------------------------------------------------------------
 
 
-def attr_of(component, name):
-    """A component's `name` attribute, or its config's, or None when it does not say."""
-    value = getattr(component, name, None)
-    if value is None:
-        value = getattr(getattr(component, "config", None), name, None)
-    return value
-
-
 def sampler_action_dim(sampler, horizon: int) -> int:
     """A of the sampler's executable actions, from one throw-away sample (its own generator)."""
     import torch
@@ -125,7 +117,7 @@ def validate(env, task: Task | None, mpc: MpcConfig, predictor=None, sampler=Non
             raise ConfigError("task.goals", "every goal equals its start: at least one pixel must move")
     if sampler is None:
         raise ConfigError("sampler", "missing: both policies draw actions from a sampler")
-    if mpc.policy == "expert" and env is not None and not hasattr(env, "expert_action"):
+    if mpc.policy == "expert" and env is not None and not offers(env, "expert_action"):
         raise ConfigError("mpc.policy", f"'expert' needs an env with a scripted pusher (expert_action); "
                                         f"env '{attr_of(env, 'name')}' has none")
     if mpc.policy == "plan":
@@ -182,7 +174,8 @@ class ConfigOnly:
     """A component not built, known by its validated config and its class's capability flags (what
     `validate` reads through `attr_of`)."""
 
-    _FLAGS = ("name", "needs_env", "can_save_state", "expert_action")
+    _FLAGS = ("name", "needs_env", "can_save_state")
+    checkpoint_metadata = None  # set where the config names a checkpoint
 
     def __init__(self, config, cls=None):
         self.config = config

@@ -31,6 +31,7 @@ from vmpc.data.windows import (
     to_model_batch,
 )
 from vmpc.errors import CheckpointError, DataError, RecipeError, VmpcError
+from vmpc.interfaces import attr_of
 from vmpc.training.config import TrainConfig, ground_truth_probability, scaled_sampling_k
 from vmpc.training.loss import RunningMeans, WindowLoss, evaluate
 from vmpc.training.state import (
@@ -126,8 +127,6 @@ def _without_scene(section):
 
 
 def _model_image_size(model) -> int | None:
-    from vmpc.planning.validation import attr_of
-
     size = attr_of(model, "image_size")
     return None if size is None else int(size)
 
