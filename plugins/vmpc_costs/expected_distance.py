@@ -6,7 +6,8 @@ from __future__ import annotations
 
 from torch import Tensor
 
-from vmpc_costs.goal_grid import GoalKernelCost, pixel_grid
+from vmpc.planning.pixel_maps import distance_maps
+from vmpc_costs.goal_grid import GoalKernelCost
 
 
 class ExpectedDistance(GoalKernelCost):
@@ -16,7 +17,4 @@ class ExpectedDistance(GoalKernelCost):
         pass
 
     def goal_kernel(self, goals: Tensor, height: int, width: int) -> Tensor:  # (P, H, W) distance in px
-        rows, cols = pixel_grid(height, width)
-        d_row = rows[None] - goals[:, 0, None, None]  # (P, H, 1)
-        d_col = cols[None] - goals[:, 1, None, None]  # (P, 1, W)
-        return (d_row**2 + d_col**2).sqrt()
+        return distance_maps(goals, (height, width))  # goals (P, 2) float64

@@ -10,6 +10,7 @@ from PIL import Image
 from vmpc.errors import VmpcError
 from vmpc.interfaces import Task
 from vmpc.planning.episode import TIMING_KEYS, Episode, PlanRecord, episode_metrics, save_episode
+from vmpc.planning.pixel_maps import expected_positions
 from vmpc.reporting import drawing, report
 
 H = W = 16
@@ -130,7 +131,7 @@ def test_heat_map_paints_the_mass_in_the_pixel_colour():
     np.testing.assert_array_equal(out[3 * 4 + 1, 5 * 4 + 1], drawing.COLORS[0])
     np.testing.assert_array_equal(out[10 * 4 + 2, 2 * 4 + 2], drawing.COLORS[1])
     np.testing.assert_array_equal(out[0, 15 * 4], [80, 80, 80])  # no mass: the frame in dark grey
-    np.testing.assert_allclose(drawing.expected_pixels(dists), [[3.0, 5.0], [10.0, 2.5]])
+    np.testing.assert_allclose(expected_positions(dists), [[3.0, 5.0], [10.0, 2.5]])
 
 
 def test_markers_sit_on_the_block_centre():

@@ -28,9 +28,10 @@ from vmpc.data.windows import (
     split_episodes,
 )
 from vmpc.errors import CheckpointError, DataError, RecipeError
+from vmpc.planning.pixel_maps import expected_distance_px
 from vmpc.recipe import load_recipe
 from vmpc.training.config import ground_truth_probability, scaled_sampling_k
-from vmpc.training.loss import expected_distance_px, psnr, start_maps
+from vmpc.training.loss import psnr, start_maps
 from vmpc.training.state import STATE_FILE
 
 SIZE_PX, STEPS = 16, 12

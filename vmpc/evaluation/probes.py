@@ -26,7 +26,7 @@ import numpy as np
 
 from vmpc.errors import VmpcError, shown
 from vmpc.interfaces import ScriptedEpisode
-from vmpc.reporting.drawing import expected_pixels
+from vmpc.planning.pixel_maps import expected_positions
 
 HELD_OUT_SEED = 9_000_000  # follow: seeds 9,000,000 + i; occlusion: 9,500,000 + i; stays-put: 9,700,000 + i
 STAYS_PUT_SEED = HELD_OUT_SEED + 700_000
@@ -136,7 +136,7 @@ def closed_loop_maps(predictor, episode: ScriptedEpisode, context_frames: int,
 
 def drift_px(maps: np.ndarray, reference: np.ndarray) -> np.ndarray:
     """(T, H, W) maps, (T, 2) true pixels -> (T,) distance of each map's expected position from its pixel."""
-    return np.linalg.norm(expected_pixels(maps) - np.asarray(reference, np.float64), axis=-1)
+    return np.linalg.norm(expected_positions(maps) - np.asarray(reference, np.float64), axis=-1)
 
 
 def mass_near(maps: np.ndarray, pixel, radius: int = 1) -> np.ndarray:
@@ -159,7 +159,7 @@ def follow(predictor, env, episodes=8, steps=14, min_motion_px=2.0, margin_px=1.
         maps = predict_maps(predictor, episode, c0)
         start, true_final = episode.pixels[c0 - 1], episode.pixels[-1]
         fed = designated_pixel(episode, c0)  # where the one-hot P_0 sits: a map left in place ends there
-        predicted_final = expected_pixels(maps[-1][None])[0]
+        predicted_final = expected_positions(maps[-1])
         rows.append({"seed": episode.seed, "object": episode.obj,
                      "moved_px": float(np.linalg.norm(true_final - start)),
                      "start_error_px": float(np.linalg.norm(fed - true_final)),

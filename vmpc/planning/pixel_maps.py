@@ -1,4 +1,5 @@
-"""Designated-pixel maps: one-hot and point maps at given pixels, and the expected position under a map."""
+"""Designated-pixel maps: one-hot and point maps at given pixels, the expected position under a map, and the
+expected distance of its mass from a target (what the `expected-distance` cost plans with and training reports)."""
 
 from __future__ import annotations
 
@@ -36,12 +37,33 @@ def point_maps(pixels, size_hw, sigma_px: float = 0.0):
 
 
 def expected_positions(maps):
-    """(..., H, W) maps -> (..., 2) expected (row, col) under each map (torch)."""
-    import torch
+    """(..., H, W) maps -> (..., 2) expected (row, col) under each map: float32 for a torch tensor (float64 if
+    it is float64), float64 for a numpy array (what the drawing and the probes pass)."""
+    import torch  # lazy: torch
 
+    if isinstance(maps, np.ndarray):
+        return expected_positions(torch.from_numpy(np.asarray(maps, np.float64))).numpy()
     h, w = maps.shape[-2:]
-    maps = maps.float()
+    maps = maps if maps.dtype == torch.float64 else maps.float()
     mass = maps.sum(dim=(-2, -1)).clamp_min(1e-12)
-    rows = torch.arange(h, dtype=torch.float32, device=maps.device)
-    cols = torch.arange(w, dtype=torch.float32, device=maps.device)
+    rows = torch.arange(h, dtype=maps.dtype, device=maps.device)
+    cols = torch.arange(w, dtype=maps.dtype, device=maps.device)
     return torch.stack([(maps.sum(-1) * rows).sum(-1) / mass, (maps.sum(-2) * cols).sum(-1) / mass], -1)
+
+
+def distance_maps(pixels, size_hw):
+    """(..., 2) float (row, col) pixels, a torch tensor -> (..., H, W): every image pixel's Euclidean distance
+    (px) from its pixel, in the pixels' dtype."""
+    import torch  # lazy: torch
+
+    h, w = size_hw
+    rows = torch.arange(h, dtype=pixels.dtype, device=pixels.device)[:, None]  # (H, 1)
+    cols = torch.arange(w, dtype=pixels.dtype, device=pixels.device)[None, :]  # (1, W)
+    return ((rows - pixels[..., 0, None, None]) ** 2 + (cols - pixels[..., 1, None, None]) ** 2).sqrt()
+
+
+def expected_distance_px(maps, targets):
+    """Expected Euclidean distance (px) of each map's mass from its target (paper eq. 3's per-step term):
+    maps (..., H, W), targets (..., 2) row, col -> (...,)."""
+    grid = distance_maps(targets.to(maps.dtype), maps.shape[-2:])  # (..., H, W)
+    return (maps * grid).sum((-2, -1)) / maps.sum((-2, -1)).clamp_min(1e-12)

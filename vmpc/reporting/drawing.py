@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from vmpc.planning.pixel_maps import expected_positions
+
 # Chosen to stand out from the red arm, the white table and the primary-coloured objects.
 COLORS = [(255, 0, 220), (0, 220, 255), (255, 230, 0), (0, 235, 0), (255, 140, 0), (160, 100, 255)]
 
@@ -39,15 +41,7 @@ def overlay_pixel_dists(frame: np.ndarray, dists: np.ndarray, scale: int) -> np.
             continue
         alpha = upscale(np.sqrt(dist / peak)[..., None], scale)  # (H*scale, W*scale, 1) in [0, 1]
         base = base * (1 - alpha) + np.asarray(color(p), np.float32) * alpha
-    return draw_markers(base.clip(0, 255).astype(np.uint8), scale, starts=expected_pixels(dists))
-
-
-def expected_pixels(dists: np.ndarray) -> np.ndarray:
-    """(P, H, W) maps -> (P, 2) expected (row, col) under each map."""
-    dists = np.asarray(dists, np.float64)
-    mass = dists.sum(axis=(1, 2)).clip(1e-12)
-    rows, cols = np.arange(dists.shape[1]), np.arange(dists.shape[2])
-    return np.stack([(dists.sum(2) * rows).sum(1) / mass, (dists.sum(1) * cols).sum(1) / mass], -1)
+    return draw_markers(base.clip(0, 255).astype(np.uint8), scale, starts=expected_positions(dists))
 
 
 def _centre(pixel, scale: int) -> tuple[int, int]:  # (row, col) -> cv2 point (x, y) of the block centre

@@ -8,6 +8,9 @@ import time
 
 import torch
 
+from vmpc.data.windows import to_model_batch
+from vmpc.planning.pixel_maps import expected_distance_px, point_maps
+
 
 def psnr(mse: float) -> float:
     """Peak signal-to-noise ratio (dB) of images in [0, 1] from their mean squared error."""
@@ -64,29 +67,15 @@ class WindowLoss(torch.nn.Module):
 def start_maps(labels, size_hw) -> torch.Tensor:
     """(B, K, 3) row, col, visible -> (B, K, H, W) one-hot maps at the visible pixels; an invisible label
     gets a uniform map (carried along, never scored)."""
-    from vmpc.planning.pixel_maps import point_maps
-
     h, w = size_hw
     one_hot = point_maps(labels[..., :2].round(), size_hw)  # (B, K, H, W): an integer pixel gets all the mass
     visible = labels[..., 2, None, None] > 0
     return torch.where(visible, one_hot, torch.full_like(one_hot, 1.0 / (h * w)))
 
 
-def expected_distance_px(maps, targets) -> torch.Tensor:
-    """Expected Euclidean distance (px) of each map's mass to its target: maps (B, T, K, H, W),
-    targets (B, T, K, 2) row, col -> (B, T, K). The planning cost `expected-distance`, against the truth."""
-    h, w = maps.shape[-2:]
-    rows = torch.arange(h, device=maps.device, dtype=maps.dtype).view(h, 1)
-    cols = torch.arange(w, device=maps.device, dtype=maps.dtype).view(1, w)
-    d = torch.sqrt((rows - targets[..., 0, None, None]) ** 2 + (cols - targets[..., 1, None, None]) ** 2 + 1e-6)
-    return (maps * d).sum((-2, -1)) / maps.sum((-2, -1)).clamp_min(1e-12)
-
-
 @torch.no_grad()
 def evaluate(objective: WindowLoss, windows: dict, batch_size: int, device) -> dict:
     """Validation MSE/PSNR of free-running prediction (no ground truth fed) and of the copy-last baseline."""
-    from vmpc.data.windows import to_model_batch
-
     was_training = objective.training
     objective.eval()
     n = windows["image"].shape[0]
