@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import difflib
 import types
 import typing
 from typing import Annotated
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, ValidationError, ValidationInfo, field_validator
 
-from vmpc.errors import ConfigError, clipped, shown
+from vmpc.errors import ConfigError, clipped, did_you_mean, shown
 
 KINDS = ("predictor", "cost", "sampler", "optimizer", "env")
 
@@ -88,8 +87,7 @@ def _pydantic_message(err: dict, config_cls) -> str:
     loc = err.get("loc", ())
     if kind == "extra_forbidden":
         fields = list(config_cls.model_fields) if len(loc) == 1 else []
-        close = difflib.get_close_matches(str(loc[-1]), fields, n=1)
-        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        hint = did_you_mean(loc[-1], fields, otherwise="")
         return f"unknown key{hint}; valid keys: {', '.join(fields)}" if fields else "unknown key"
     msg = err.get("msg", "invalid value")
     for prefix in ("Value error, ", "Assertion failed, "):

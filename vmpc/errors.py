@@ -3,6 +3,7 @@
 A message shows a value the user wrote through `shown` (a repr) or `clipped` (a key or name as written): a
 value of any size, a self-containing list or a control character never makes the line long or unreadable."""
 
+import difflib
 import reprlib
 
 SHOWN_CHARS = 80  # the most of one user value an error line carries
@@ -27,6 +28,16 @@ def shown(value, limit: int = SHOWN_CHARS) -> str:
     if isinstance(value, int) and value.bit_length() > 4 * limit:  # repr itself refuses past 4300 digits
         return f"an integer of about {int(value.bit_length() * 0.30103) + 1} digits"
     return clipped(_REPR.repr(value), limit)
+
+
+def did_you_mean(word, choices, otherwise: str | None = None) -> str:
+    """" (did you mean 'CHOICE'?)" for the choice closest to `word`; where none is close, `otherwise`
+    (by default "; valid: CHOICE, ...")."""
+    choices = [str(c) for c in choices]
+    close = difflib.get_close_matches(str(word), choices, n=1)
+    if close:
+        return f" (did you mean '{close[0]}'?)"
+    return f"; valid: {', '.join(choices)}" if otherwise is None else otherwise
 
 
 class VmpcError(Exception):

@@ -15,7 +15,6 @@ holds the merged result.
 from __future__ import annotations
 
 import copy
-import difflib
 import re
 import time
 from dataclasses import dataclass, field
@@ -25,7 +24,7 @@ from typing import Any
 import yaml
 
 from vmpc.config import check_seed
-from vmpc.errors import CheckpointError, ConfigError, PluginError, RecipeError, clipped, shown
+from vmpc.errors import CheckpointError, ConfigError, PluginError, RecipeError, clipped, did_you_mean, shown
 from vmpc.safe_yaml import loads
 
 SCHEMA_VERSION = 1
@@ -335,11 +334,6 @@ def resolve_path(recipe_path: Path, value: str, key: str, must_exist: bool) -> P
                           f"(looked in {', '.join(str(c.parent) for c in candidates)})")
     # an output that does not exist yet: relative to the repository root (where `runs/`, `data/` live)
     return candidates[-1]
-
-
-def did_you_mean(word: str, choices) -> str:
-    close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1)
-    return f" (did you mean '{close[0]}'?)" if close else f"; valid: {', '.join(choices)}"
 
 
 def section_params(recipe: Recipe, section: str) -> dict[str, Any]:

@@ -7,7 +7,6 @@ names a module with a `vmpc_components` hook implementation. Component classes m
 
 from __future__ import annotations
 
-import difflib
 import importlib.metadata as md
 import os
 from dataclasses import dataclass, field
@@ -18,7 +17,7 @@ from pydantic import BaseModel
 
 from vmpc import hookspecs
 from vmpc.config import KINDS, resolve_target, validate_config
-from vmpc.errors import PluginError, clipped
+from vmpc.errors import PluginError, clipped, did_you_mean
 
 GROUP = "vmpc"
 
@@ -74,10 +73,7 @@ class Registry:
 
 
 def unknown_name_message(kind: str, name: str, choices: list[str]) -> str:
-    msg = f"unknown {kind} '{clipped(name)}'"
-    close = difflib.get_close_matches(str(name), choices, n=1)
-    if close:
-        msg += f" (did you mean '{close[0]}'?)"
+    msg = f"unknown {kind} '{clipped(name)}'" + did_you_mean(name, choices, otherwise="")
     return msg + (f"; available: {', '.join(choices)}" if choices else "; none installed")
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from vmpc.errors import CheckpointError, ConfigError, RecipeError, shown
+from vmpc.errors import CheckpointError, ConfigError, RecipeError, did_you_mean, shown
 from vmpc.interfaces import Task, attr_of, capability, offers
 from vmpc.planning.config import MpcConfig
 from vmpc.planning.task import TaskConfig, check_index, resolve_task
@@ -15,8 +15,6 @@ from vmpc.planning.task import TaskConfig, check_index, resolve_task
 def suite_size(env, suite: str, key: str = "task.suite") -> int | None:
     """How many tasks the env declares for `suite` (suites()), None when it declares none; raises
     ConfigError(key) for a suite it does not have."""
-    from vmpc.recipe import did_you_mean
-
     suites = capability(env, "suites")
     if suites is None:
         return None
@@ -28,8 +26,6 @@ def suite_size(env, suite: str, key: str = "task.suite") -> int | None:
 def check_task_names(config: TaskConfig, env) -> None:
     """The task's suite, index and object names against what the env declares (suites(), object_names()),
     without building the suite or simulating; an env that declares nothing is not checked."""
-    from vmpc.recipe import did_you_mean
-
     if config.suite is not None:
         count = suite_size(env, config.suite)
         if count is not None:
