@@ -84,6 +84,17 @@ def _first_realised(env, name, seeds, objects, generator, goal_px=GOAL_PX) -> Ta
 PRACTICE_STREAM = 0x9AC7  # the practice tasks' layout-seed stream
 PRACTICE_SEEDS = (2_000_000_000, 2**32 - 1)  # layout seeds of practice tasks: clear of suites and random data
 
+# Where each use of sawyer-push's scene seeds lives, [first, last): the one table the other docstrings point
+# at. The suites' span follows from SUITES; random data and the probes start where the core's defaults say
+# (`collect.base_seed`, vmpc.evaluation.probes.HELD_OUT_SEED), which tests/unit/test_env_config.py holds to it.
+SEED_RANGES = {
+    "benchmark suites": (min(first for first, *_ in SUITES.values()),
+                         max(first + count * SEEDS_PER_TASK for first, _, count, _ in SUITES.values())),
+    "random training data (collect.base_seed)": (1_000_000, 9_000_000),
+    "predictor probes (vmpc probe)": (9_000_000, 10_000_000),
+    "practice tasks (collect.planner)": PRACTICE_SEEDS,
+}
+
 
 def practice_task(env, seed: int) -> Task:
     """A push-near task (one object of the env's object set, the arm behind it, a goal 10-25 px away) drawn

@@ -137,3 +137,18 @@ def test_unknown_suite_lists_the_valid_ones_without_building_the_simulator():
     with pytest.raises(VmpcError, match="unknown task suite 'push'; valid suites: push-seen, push-unseen"):
         env.tasks("push")
     assert env._sim is None
+
+
+def test_seed_ranges_are_disjoint_and_hold_the_cores_defaults():
+    from vmpc_envs.tasks import SEED_RANGES, SEEDS_PER_TASK, SUITES
+
+    from vmpc.data.collect import CollectConfig
+    from vmpc.evaluation.probes import HELD_OUT_SEED, STAYS_PUT_SEED
+
+    spans = sorted(SEED_RANGES.values())
+    assert all(first < last <= following for (first, last), (following, _) in zip(spans, spans[1:], strict=False))
+    low, high = SEED_RANGES["benchmark suites"]
+    assert all(low <= first and first + count * SEEDS_PER_TASK <= high for first, _, count, _ in SUITES.values())
+    assert SEED_RANGES["random training data (collect.base_seed)"][0] == CollectConfig().base_seed
+    probes_low, probes_high = SEED_RANGES["predictor probes (vmpc probe)"]
+    assert probes_low == HELD_OUT_SEED and STAYS_PUT_SEED + 1000 <= probes_high

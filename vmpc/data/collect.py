@@ -46,7 +46,7 @@ class CollectConfig(ComponentConfig):
     out: str = path_field("data/push-seen", kind="output", description="dataset folder")
     episodes_per_shard: int = Field(50, ge=1, description="episodes per HDF5 shard")
     base_seed: Seed = Field(1_000_000, description="seed of episode 0; the default keeps training "
-                           "scenes apart from the built-in env's benchmark task seeds (100,000-780,000)")
+                           "scenes apart from the built-in env's benchmark task seeds (vmpc_envs.tasks.SEED_RANGES)")
     compression: Literal["gzip", "lzf", "none"] = Field("gzip", description="HDF5 filter for the arrays")
     policy: dict = Field(default_factory=dict, description="options of the env's random policy "
                          "(its random_policy_config; the built-in pusher's: docs/data.md), defaults filled in by it")
@@ -319,15 +319,13 @@ def collect(env_section: dict, config: CollectConfig, *, progress: bool = True, 
 def planner_identity(config: CollectConfig) -> dict:
     """What makes a planner's episodes what they are: its merged recipe (with overrides) and the sha256 of
     its checkpoint, so a dataset folder refuses to be continued by another planner."""
-    import hashlib
-
     from vmpc.recipe import load_recipe
 
     recipe = load_recipe(config.planner, config.planner_overrides)
     sections = {key: recipe.data.get(key) for key in ("seed", "predictor", "cost", "sampler", "optimizer", "mpc")}
     checkpoint = (recipe.data.get("predictor") or {}).get("checkpoint")
     if checkpoint:
-        sections["checkpoint_sha256"] = hashlib.sha256(Path(checkpoint).read_bytes()).hexdigest()
+        sections["checkpoint_sha256"] = data.sha256_file(Path(checkpoint))
     return json.loads(data.canonical_json(sections))
 
 

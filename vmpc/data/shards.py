@@ -164,14 +164,6 @@ def _write_episode(data: h5py.Group, ep: dict, options: dict, frames_per_chunk: 
 # ----------------------------------------------------------------------------------------------- reading
 
 
-def read_shard_identity(path: Path) -> dict:
-    try:
-        with h5py.File(path, "r") as f:
-            return json.loads(f["data"].attrs["identity"])
-    except (OSError, KeyError, ValueError, RuntimeError) as exc:
-        raise DataError(f"{path}: unreadable shard ({_short(exc)})") from None
-
-
 def inspect_shard(path: Path) -> dict:
     """Read every array of a shard (checksums verified) and check its structure.
 

@@ -250,10 +250,9 @@ class Method(NamedTuple):
 def method_recipes(recipe, config: BenchConfig) -> dict:
     """{method: Method}, each recipe loaded once here (and only here in this process), so that a broken
     method recipe (or a missing checkpoint) fails before any episode runs. The fingerprint is the sha256 of the
-    method's validated recipe (and of its checkpoint file), kept in every episode record so a resumed bench
-    cannot mix two setups."""
-    import hashlib
-
+    method's validated recipe (and of its checkpoint file), taken like a dataset's (`vmpc.data.shards.fingerprint`)
+    and kept in every episode record, so a resumed bench cannot mix two setups."""
+    from vmpc.data.shards import fingerprint, sha256_file  # lazy: h5py
     from vmpc.recipe import load_recipe, resolve_path
 
     methods = {}
@@ -269,8 +268,8 @@ def method_recipes(recipe, config: BenchConfig) -> dict:
         identity = {"recipe": loaded.data}
         weights = (loaded.data.get("predictor") or {}).get("checkpoint")
         if weights:  # retrained weights at the same path are another setup too
-            identity["checkpoint_sha256"] = hashlib.sha256(Path(weights).read_bytes()).hexdigest()
-        digest = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()
+            identity["checkpoint_sha256"] = sha256_file(Path(weights))
+        digest = fingerprint(identity)
         methods[name] = Method(str(path), overrides, digest, loaded)
     return methods
 

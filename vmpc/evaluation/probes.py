@@ -14,8 +14,9 @@
 Each checkpoint is probed in the env its training data was collected with (its `training.env` metadata; only
 the scene fields change, e.g. to a single object). Designated pixels are the projection of an object's top
 centre, as in the benchmark tasks, and a seed whose designated pixel does not show the object at the start is
-skipped. Episodes come from seeds clear of the training data (base_seed 1,000,000) and of the benchmark tasks
-(100,000-780,000), so they are held out. Run: `vmpc probe follow checkpoints/sna-push64.pt` (see docs/mpc.md).
+skipped. Episodes come from seeds clear of the training data and of the benchmark tasks (the built-in env's
+table of seed ranges: vmpc_envs.tasks.SEED_RANGES), so they are held out.
+Run: `vmpc probe follow checkpoints/sna-push64.pt` (see docs/mpc.md).
 """
 
 from __future__ import annotations
