@@ -133,6 +133,10 @@ def test_the_exploitation_gap_gets_its_own_column_for_the_methods_that_measured_
             "s / step |") in table
     assert "| sna | 100 % [34, 100] (2/2) | 3.00 ± 1.00 | 7.00 ± 1.00 | 2.00 ± 0.50 | 2 | 0.50 |" in table
     assert "| random | 0 % [0, 66] (0/2) | 8.50 ± 0.50 | 1.50 ± 0.50 | – | 2 | 0.50 |" in table
+    assert "within the task's threshold of their goals (4 px in these episodes)" in table  # what they recorded
+    records["sna"][0]["metrics"]["success_px"] = 6.0  # an episode run at 96 x 96
+    assert "(4/6 px in these episodes)" in bench_results.results_markdown(
+        bench_results.summarize("push-seen", records), records)
     only_random = {"random": records["random"]}
     summary = bench_results.summarize("push-seen", only_random)
     assert "plan gap" not in bench_results.results_markdown(summary, only_random)

@@ -67,10 +67,13 @@ def results_markdown(results: dict, records: dict) -> str:
     gap = any(GAP in m for m in results["methods"].values())
     header += ["plan gap (px)"] if gap else []
     header += ["episodes", "s / step"]
+    # the thresholds the episodes themselves recorded (each task's, scaled with the image it was run at)
+    thresholds = sorted({t for m in results["methods"].values() for t in m["success"]["threshold_px"]})
+    threshold = "/".join(f"{t:g}" for t in thresholds) or "–"
     lines = [f"# {results['suite']}", "",
              "Mean ± std (population) over the suite's tasks; distances are true (simulator) positions of the "
              "designated pixels in the image. Success: the pixels that had to move ended within the task's "
-             "threshold of their goals (4 px at 64×64 unless the task sets one) and those that had to stay "
+             f"threshold of their goals ({threshold} px in these episodes) and those that had to stay "
              "put moved no further, with the Wilson 95 % interval. Stationary improvement: minus how far a "
              "pixel that had to stay put was pushed."
              + (" Plan gap: how far each chosen plan's predicted final designated pixel was from where the "
