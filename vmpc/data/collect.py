@@ -25,7 +25,8 @@ import numpy as np
 from pydantic import Field
 
 from vmpc.data import shards as data
-from vmpc.config import Seed
+from vmpc import registry
+from vmpc.config import Seed, validate_config
 from vmpc.data.folder import DatasetFolder
 from vmpc.errors import ConfigError, RecipeError, WorkerLost, shown
 from vmpc.interfaces import ComponentConfig, capability, offers, path_field
@@ -64,8 +65,6 @@ class CollectConfig(ComponentConfig):
 def random_policy_config(env_cls: type, params: dict):
     """`collect.policy` validated by the env's own policy options (`random_policy_config`), defaults filled
     in. Raises ConfigError("collect.policy[.option]") for an env without a random policy or a bad option."""
-    from vmpc.config import validate_config
-
     policy_cls = env_cls.random_policy_config
     if policy_cls is None:
         raise ConfigError("collect.policy", f"env '{env_cls.name or env_cls.__name__}' has no random policy to collect "
@@ -239,8 +238,6 @@ def env_identity(env_section: dict) -> tuple[type, object, dict]:
     """(env class, validated Config, identity) for an env section {type: ..., ...}. The identity holds the validated
     config with every default filled in, plus whatever else the env says shapes its data
     (`config_fingerprint()`, e.g. the object catalogue; such envs must construct without simulating)."""
-    from vmpc import registry
-
     params = {k: v for k, v in env_section.items() if k != "type"}
     env_type = env_section["type"]
     validated = registry.validate_params("env", env_type, params)
@@ -354,13 +351,11 @@ def check_collect_recipe(recipe) -> tuple[CollectConfig, ComponentConfig]:
     """`vmpc validate` of a collection recipe, without simulating: an env section, and a policy the env
     has and accepts. Returns the collect config and the validated policy options; raises RecipeError
     naming the file and key."""
-    from vmpc.registry import get_class
-
     config = recipe.config("collect")
     if "env" not in recipe.data:
         raise RecipeError(f"{recipe.path}: env: missing section (collection needs an env)")
     try:
-        policy = random_policy_config(get_class("env", recipe.data["env"]["type"]), config.policy)
+        policy = random_policy_config(registry.get_class("env", recipe.data["env"]["type"]), config.policy)
     except ConfigError as exc:
         raise RecipeError(f"{recipe.path}: {exc.key}: {exc.message}") from None
     if config.planner:
@@ -371,14 +366,13 @@ def check_collect_recipe(recipe) -> tuple[CollectConfig, ComponentConfig]:
 def check_planner(recipe, config: CollectConfig) -> None:
     """collect.planner: a recipe that plans, with an env that draws practice tasks; one-line RecipeErrors."""
     from vmpc.recipe import load_recipe
-    from vmpc.registry import get_class
 
     planner = load_recipe(config.planner, config.planner_overrides)  # its own errors name its file
     if planner.config("mpc").policy != "plan":
         raise RecipeError(f"{recipe.path}: collect.planner: {config.planner} does not plan "
                           f"(mpc.policy {shown(planner.config('mpc').policy)}); collect random data without planner")
     env_type = recipe.data["env"]["type"]
-    if not offers(get_class("env", env_type), "practice_task"):
+    if not offers(registry.get_class("env", env_type), "practice_task"):
         raise RecipeError(f"{recipe.path}: collect.planner: env '{env_type}' draws no practice tasks "
                           f"(it declares no practice_task)")
     if "predictor" not in planner.data:

@@ -25,9 +25,11 @@ import contextlib
 
 import numpy as np
 
-from vmpc.errors import VmpcError, shown
-from vmpc.interfaces import ScriptedEpisode
-from vmpc.planning.pixel_maps import expected_positions
+from vmpc import registry
+from vmpc.errors import CheckpointError, ConfigError, PluginError, VmpcError, shown
+from vmpc.interfaces import ScriptedEpisode, offers
+from vmpc.planning.pixel_maps import expected_positions, one_hot_pixels
+from vmpc.planning.tracking import TRACKERS
 
 HELD_OUT_SEED = 9_000_000  # follow: seeds 9,000,000 + i; occlusion: 9,500,000 + i; stays-put: 9,700,000 + i
 STAYS_PUT_SEED = HELD_OUT_SEED + 700_000
@@ -35,8 +37,6 @@ STAYS_PUT_SEED = HELD_OUT_SEED + 700_000
 
 def scripted_episodes(env, script: str, steps: int, context_frames: int):
     """seed -> the env's scripted episode `script` (a ScriptedEpisode, None where the layout has no room)."""
-    from vmpc.interfaces import offers
-
     if not offers(env, "probe_episode"):
         raise VmpcError(f"env '{getattr(env, 'name', '') or type(env).__name__}' has no scripted probe "
                         f"episodes (probe_episode)")
@@ -85,8 +85,6 @@ def predict(predictor, frames, states, actions, p0) -> np.ndarray:
 
 
 def _one_hot(pixel, size_hw) -> np.ndarray:  # (2,) -> (H, W)
-    from vmpc.planning.pixel_maps import one_hot_pixels
-
     return one_hot_pixels(np.asarray(pixel)[None], size_hw)[0]
 
 
@@ -113,8 +111,6 @@ def closed_loop_maps(predictor, episode: ScriptedEpisode, context_frames: int,
     tracker = None
     if tracking is not None:
         import torch
-
-        from vmpc.planning.tracking import TRACKERS
 
         if tracking not in TRACKERS or tracking == "model":
             raise VmpcError(f"--tracking: {shown(tracking)} is not a camera tracker "
@@ -303,9 +299,7 @@ def probe_env_config(predictor, object_set: str | None = None, single: bool = Fa
     (metadata `training.env`, whose `type` names the env), with only its scene changed by the env's own
     `probe_params` (where it has one): `object_set` draws the scenes from that set, `single` keeps one
     object per scene."""
-    from vmpc import registry
-    from vmpc.checkpoint import trained_env
-    from vmpc.errors import CheckpointError, PluginError
+    from vmpc.checkpoint import trained_env  # lazy: torch
 
     trained = trained_env(predictor)
     if not isinstance(trained, dict) or not trained.get("type"):
@@ -324,9 +318,6 @@ def probe_env_config(predictor, object_set: str | None = None, single: bool = Fa
 
 def make_env(kind: str, params: dict, path="checkpoint"):
     """Build the env `probe_env_config` chose for the checkpoint at `path`; errors name its metadata key."""
-    from vmpc import registry
-    from vmpc.errors import CheckpointError, ConfigError, PluginError
-
     try:
         return registry.create("env", kind, params)
     except ConfigError as exc:

@@ -43,6 +43,7 @@ from vmpc.planning.episode import (
     success_threshold,
 )
 from vmpc.planning.pixel_maps import one_hot_pixels
+from vmpc.planning.tracking import TRACKERS
 from vmpc.planning.truth import EpisodeTrack, GapRecorder
 from vmpc.planning.validation import (
     check_observation,
@@ -201,8 +202,6 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
     plans, timing = [], []
     tracker = None
     if planning and mpc.pixel_tracking != "model":
-        from vmpc.planning.tracking import TRACKERS
-
         tracker = TRACKERS[mpc.pixel_tracking]()
         tracker.start(track.frames[0], starts)  # the designated pixels are given in the reset image
     gap = GapRecorder(track, cost, goals[own], size_hw, frames=simulator_frames and planning) \

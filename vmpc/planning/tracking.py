@@ -27,6 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vmpc.planning.pixel_maps import expected_positions, one_hot_pixels, point_maps
+
 
 @dataclass(kw_only=True)
 class _CameraPrior:
@@ -55,8 +57,6 @@ class AppearanceTracker(_CameraPrior):
         """Take each designated pixel's template from `frame` (the reset image)."""
         import torch
 
-        from vmpc.planning.pixel_maps import one_hot_pixels
-
         index = one_hot_pixels(designated, frame.shape[:2]).reshape(len(designated), -1).argmax(1)  # (P,)
         self._templates = self._patches(frame)[torch.from_numpy(index)]  # (P, 3k^2)
 
@@ -80,8 +80,6 @@ class AppearanceTracker(_CameraPrior):
         """The next P_0 (P, H, W) for `frame`, from the model's carried maps `predicted` and the last P_0
         `previous` (torch (P, H, W)); and per designated pixel whether the camera's match was used."""
         import torch
-
-        from vmpc.planning.pixel_maps import expected_positions, point_maps
 
         mismatch = self.mismatch(frame)  # (P, H, W)
         predicted_cpu = predicted.float().cpu()
@@ -140,8 +138,6 @@ class ColourTracker(_CameraPrior):
     def correct(self, frame, predicted, previous):
         """As AppearanceTracker.correct: the next P_0 (P, H, W) and whether each pixel's blob was used."""
         import torch
-
-        from vmpc.planning.pixel_maps import point_maps
 
         image, labelled = _image(frame), {}
         predicted_cpu = predicted.float().cpu()

@@ -13,7 +13,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from vmpc import registry
 from vmpc.errors import CheckpointError, VmpcError, shown
+from vmpc.files import write_atomic
+from vmpc.weights import runtime_fields
 
 STATE_FILE = "train_state.pt"
 STATE_FORMAT = "vmpc-train-state-1"
@@ -21,8 +24,6 @@ STATE_FORMAT = "vmpc-train-state-1"
 
 def atomic_torch_save(obj, path: Path) -> None:
     """torch.save through vmpc.files.write_atomic: a crash leaves the previous file, never half a file."""
-    from vmpc.files import write_atomic
-
     write_atomic(Path(path), lambda f: torch.save(obj, f))
 
 
@@ -72,8 +73,6 @@ def load_train_state(path: Path, predictor_type: str, predictor_params: dict) ->
     if saved["type"] != predictor_type:
         raise CheckpointError(f"{path}: is a training state of predictor '{saved['type']}', "
                               f"but the recipe trains '{predictor_type}'")
-    from vmpc import registry
-    from vmpc.weights import runtime_fields
 
     # options that may change between a run and its resumption: they do not shape the weights
     runtime = {*runtime_fields(registry.get_class("predictor", predictor_type).Config), "checkpoint"}
