@@ -25,7 +25,8 @@ import numpy as np
 from pydantic import Field
 
 from vmpc.data import shards as data
-from vmpc.config import Seed
+from vmpc import registry
+from vmpc.config import Seed, validate_config
 from vmpc.data.folder import DatasetFolder
 from vmpc.errors import ConfigError, RecipeError, WorkerLost, shown
 from vmpc.interfaces import ComponentConfig, capability, offers, path_field
@@ -47,7 +48,7 @@ class CollectConfig(ComponentConfig):
     out: str = path_field("data/push-seen", kind="output", description="dataset folder")
     episodes_per_shard: int = Field(50, ge=1, description="episodes per HDF5 shard")
     base_seed: Seed = Field(1_000_000, description="seed of episode 0; the default keeps training "
-                           "scenes apart from the built-in env's benchmark task seeds (100,000-780,000)")
+                           "scenes apart from the built-in env's benchmark task seeds (vmpc_envs.tasks.SEED_RANGES)")
     compression: Literal["gzip", "lzf", "none"] = Field("gzip", description="HDF5 filter for the arrays")
     policy: dict = Field(default_factory=dict, description="options of the env's random policy "
                          "(its random_policy_config; the built-in pusher's: docs/data.md), defaults filled in by it")
@@ -65,9 +66,7 @@ class CollectConfig(ComponentConfig):
 def random_policy_config(env_cls: type, params: dict):
     """`collect.policy` validated by the env's own policy options (`random_policy_config`), defaults filled
     in. Raises ConfigError("collect.policy[.option]") for an env without a random policy or a bad option."""
-    from vmpc.config import validate_config
-
-    policy_cls = getattr(env_cls, "random_policy_config", None)
+    policy_cls = env_cls.random_policy_config
     if policy_cls is None:
         raise ConfigError("collect.policy", f"env '{env_cls.name or env_cls.__name__}' has no random policy to collect "
                                             f"with (it declares no random_policy_config)")
@@ -101,7 +100,7 @@ class EpisodeRunner:
         if self.planner is not None:
             return self.planner.episode(self.env, seed, self.config.steps)
         env, steps = self.env, self.config.steps
-        unstable = getattr(env, "unstable", lambda: None)  # an optional Env method (the interface's says None)
+        unstable = env.unstable  # an optional Env method (the interface's says None)
         obs = env.reset(seed=seed)
         labels = capability(env, "object_pixels")  # optional: pixel labels for the tracking loss
         policy = env.random_policy(self.policy_config, seed)  # obs -> (A,) action
@@ -144,13 +143,13 @@ class PlannedEpisodes:
 
         torch.set_num_threads(cores_per_worker(config.workers))  # workers share the cores
         self.planner = Planner(load_recipe(config.planner, config.planner_overrides))
-        self.context = int(getattr(self.planner.predictor, "context_frames", 1))  # check_planner: < steps
+        self.context = int(self.planner.predictor.context_frames)  # check_planner: < steps
 
     def episode(self, env, seed: int, steps: int) -> dict:
         """An episode dict of `steps` frames: the context frames, then the planner's executed actions."""
         mpc = self.planner.mpc.model_copy(update={"steps": steps - self.context, "exploitation_gap": False})
         labels = env.object_pixels if offers(env, "object_pixels") else dict
-        unstable = getattr(env, "unstable", lambda: None)
+        unstable = env.unstable
         episode = self.planner.episode(env, env.practice_task(seed), seed, mpc, progress=False,
                                        observe=lambda: (labels(), unstable()))
         reasons = [reason for _, reason in episode.observed[1:] if reason]
@@ -240,8 +239,6 @@ def env_identity(env_section: dict) -> tuple[type, object, dict]:
     """(env class, validated Config, identity) for an env section {type: ..., ...}. The identity holds the validated
     config with every default filled in, plus whatever else the env says shapes its data
     (`config_fingerprint()`, e.g. the object catalogue; such envs must construct without simulating)."""
-    from vmpc import registry
-
     params = {k: v for k, v in env_section.items() if k != "type"}
     env_type = env_section["type"]
     validated = registry.validate_params("env", env_type, params)
@@ -320,15 +317,13 @@ def collect(env_section: dict, config: CollectConfig, *, progress: bool = True, 
 def planner_identity(config: CollectConfig) -> dict:
     """What makes a planner's episodes what they are: its merged recipe (with overrides) and the sha256 of
     its checkpoint, so a dataset folder refuses to be continued by another planner."""
-    import hashlib
-
     from vmpc.recipe import load_recipe
 
     recipe = load_recipe(config.planner, config.planner_overrides)
     sections = {key: recipe.data.get(key) for key in ("seed", "predictor", "cost", "sampler", "optimizer", "mpc")}
     checkpoint = (recipe.data.get("predictor") or {}).get("checkpoint")
     if checkpoint:
-        sections["checkpoint_sha256"] = hashlib.sha256(Path(checkpoint).read_bytes()).hexdigest()
+        sections["checkpoint_sha256"] = data.sha256_file(Path(checkpoint))
     return json.loads(data.canonical_json(sections))
 
 
@@ -357,13 +352,11 @@ def check_collect_recipe(recipe) -> tuple[CollectConfig, ComponentConfig]:
     """`vmpc validate` of a collection recipe, without simulating: an env section, and a policy the env
     has and accepts. Returns the collect config and the validated policy options; raises RecipeError
     naming the file and key."""
-    from vmpc.registry import get_class
-
     config = recipe.config("collect")
     if "env" not in recipe.data:
         raise RecipeError(f"{recipe.path}: env: missing section (collection needs an env)")
     try:
-        policy = random_policy_config(get_class("env", recipe.data["env"]["type"]), config.policy)
+        policy = random_policy_config(registry.get_class("env", recipe.data["env"]["type"]), config.policy)
     except ConfigError as exc:
         raise RecipeError(f"{recipe.path}: {exc.key}: {exc.message}") from None
     if config.planner:
@@ -374,19 +367,18 @@ def check_collect_recipe(recipe) -> tuple[CollectConfig, ComponentConfig]:
 def check_planner(recipe, config: CollectConfig) -> None:
     """collect.planner: a recipe that plans, with an env that draws practice tasks; one-line RecipeErrors."""
     from vmpc.recipe import load_recipe
-    from vmpc.registry import get_class
 
     planner = load_recipe(config.planner, config.planner_overrides)  # its own errors name its file
     if planner.config("mpc").policy != "plan":
         raise RecipeError(f"{recipe.path}: collect.planner: {config.planner} does not plan "
                           f"(mpc.policy {shown(planner.config('mpc').policy)}); collect random data without planner")
     env_type = recipe.data["env"]["type"]
-    if not offers(get_class("env", env_type), "practice_task"):
+    if not offers(registry.get_class("env", env_type), "practice_task"):
         raise RecipeError(f"{recipe.path}: collect.planner: env '{env_type}' draws no practice tasks "
                           f"(it declares no practice_task)")
     if "predictor" not in planner.data:
         raise RecipeError(f"{recipe.path}: collect.planner: {config.planner} has no predictor section")
-    context = int(getattr(build_predictor(planner), "context_frames", 1))
+    context = int(build_predictor(planner).context_frames)
     if config.steps <= context:
         raise RecipeError(f"{recipe.path}: collect.steps: {config.steps} frames leave no planned step after the "
                           f"{context} context frames of {config.planner}'s predictor")

@@ -14,8 +14,9 @@
 Each checkpoint is probed in the env its training data was collected with (its `training.env` metadata; only
 the scene fields change, e.g. to a single object). Designated pixels are the projection of an object's top
 centre, as in the benchmark tasks, and a seed whose designated pixel does not show the object at the start is
-skipped. Episodes come from seeds clear of the training data (base_seed 1,000,000) and of the benchmark tasks
-(100,000-780,000), so they are held out. Run: `vmpc probe follow checkpoints/sna-push64.pt` (see docs/mpc.md).
+skipped. Episodes come from seeds clear of the training data and of the benchmark tasks (the built-in env's
+table of seed ranges: vmpc_envs.tasks.SEED_RANGES), so they are held out.
+Run: `vmpc probe follow checkpoints/sna-push64.pt` (see docs/mpc.md).
 """
 
 from __future__ import annotations
@@ -24,9 +25,11 @@ import contextlib
 
 import numpy as np
 
-from vmpc.errors import VmpcError, shown
-from vmpc.interfaces import ScriptedEpisode
-from vmpc.reporting.drawing import expected_pixels
+from vmpc import registry
+from vmpc.errors import CheckpointError, ConfigError, PluginError, VmpcError, shown
+from vmpc.interfaces import ScriptedEpisode, offers
+from vmpc.planning.pixel_maps import expected_positions, one_hot_pixels
+from vmpc.planning.tracking import TRACKERS
 
 HELD_OUT_SEED = 9_000_000  # follow: seeds 9,000,000 + i; occlusion: 9,500,000 + i; stays-put: 9,700,000 + i
 STAYS_PUT_SEED = HELD_OUT_SEED + 700_000
@@ -34,8 +37,6 @@ STAYS_PUT_SEED = HELD_OUT_SEED + 700_000
 
 def scripted_episodes(env, script: str, steps: int, context_frames: int):
     """seed -> the env's scripted episode `script` (a ScriptedEpisode, None where the layout has no room)."""
-    from vmpc.interfaces import offers
-
     if not offers(env, "probe_episode"):
         raise VmpcError(f"env '{getattr(env, 'name', '') or type(env).__name__}' has no scripted probe "
                         f"episodes (probe_episode)")
@@ -84,8 +85,6 @@ def predict(predictor, frames, states, actions, p0) -> np.ndarray:
 
 
 def _one_hot(pixel, size_hw) -> np.ndarray:  # (2,) -> (H, W)
-    from vmpc.planning.pixel_maps import one_hot_pixels
-
     return one_hot_pixels(np.asarray(pixel)[None], size_hw)[0]
 
 
@@ -113,8 +112,6 @@ def closed_loop_maps(predictor, episode: ScriptedEpisode, context_frames: int,
     if tracking is not None:
         import torch
 
-        from vmpc.planning.tracking import TRACKERS
-
         if tracking not in TRACKERS or tracking == "model":
             raise VmpcError(f"--tracking: {shown(tracking)} is not a camera tracker "
                             f"(one of {', '.join(t for t in TRACKERS if t != 'model')})")
@@ -136,7 +133,7 @@ def closed_loop_maps(predictor, episode: ScriptedEpisode, context_frames: int,
 
 def drift_px(maps: np.ndarray, reference: np.ndarray) -> np.ndarray:
     """(T, H, W) maps, (T, 2) true pixels -> (T,) distance of each map's expected position from its pixel."""
-    return np.linalg.norm(expected_pixels(maps) - np.asarray(reference, np.float64), axis=-1)
+    return np.linalg.norm(expected_positions(maps) - np.asarray(reference, np.float64), axis=-1)
 
 
 def mass_near(maps: np.ndarray, pixel, radius: int = 1) -> np.ndarray:
@@ -159,7 +156,7 @@ def follow(predictor, env, episodes=8, steps=14, min_motion_px=2.0, margin_px=1.
         maps = predict_maps(predictor, episode, c0)
         start, true_final = episode.pixels[c0 - 1], episode.pixels[-1]
         fed = designated_pixel(episode, c0)  # where the one-hot P_0 sits: a map left in place ends there
-        predicted_final = expected_pixels(maps[-1][None])[0]
+        predicted_final = expected_positions(maps[-1])
         rows.append({"seed": episode.seed, "object": episode.obj,
                      "moved_px": float(np.linalg.norm(true_final - start)),
                      "start_error_px": float(np.linalg.norm(fed - true_final)),
@@ -302,9 +299,7 @@ def probe_env_config(predictor, object_set: str | None = None, single: bool = Fa
     (metadata `training.env`, whose `type` names the env), with only its scene changed by the env's own
     `probe_params` (where it has one): `object_set` draws the scenes from that set, `single` keeps one
     object per scene."""
-    from vmpc import registry
-    from vmpc.checkpoint import trained_env
-    from vmpc.errors import CheckpointError, PluginError
+    from vmpc.checkpoint import trained_env  # lazy: torch
 
     trained = trained_env(predictor)
     if not isinstance(trained, dict) or not trained.get("type"):
@@ -316,17 +311,13 @@ def probe_env_config(predictor, object_set: str | None = None, single: bool = Fa
         env_cls = registry.get_class("env", kind)
     except PluginError as exc:
         raise CheckpointError(f"{path}: training.env.type: {exc}") from None
-    variant = getattr(env_cls, "probe_params", None)
-    if variant is not None and (object_set is not None or single):
-        params = variant(params, object_set=object_set, single=single)
+    if object_set is not None or single:
+        params = env_cls.probe_params(params, object_set=object_set, single=single)
     return kind, params
 
 
 def make_env(kind: str, params: dict, path="checkpoint"):
     """Build the env `probe_env_config` chose for the checkpoint at `path`; errors name its metadata key."""
-    from vmpc import registry
-    from vmpc.errors import CheckpointError, ConfigError, PluginError
-
     try:
         return registry.create("env", kind, params)
     except ConfigError as exc:

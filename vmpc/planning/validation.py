@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from vmpc.errors import CheckpointError, ConfigError, RecipeError, shown
-from vmpc.interfaces import Task, capability, offers
+from vmpc.errors import CheckpointError, ConfigError, RecipeError, did_you_mean, shown
+from vmpc.interfaces import Task, attr_of, capability, offers
 from vmpc.planning.config import MpcConfig
 from vmpc.planning.task import TaskConfig, check_index, resolve_task
 
@@ -15,8 +15,6 @@ from vmpc.planning.task import TaskConfig, check_index, resolve_task
 def suite_size(env, suite: str, key: str = "task.suite") -> int | None:
     """How many tasks the env declares for `suite` (suites()), None when it declares none; raises
     ConfigError(key) for a suite it does not have."""
-    from vmpc.recipe import did_you_mean
-
     suites = capability(env, "suites")
     if suites is None:
         return None
@@ -28,8 +26,6 @@ def suite_size(env, suite: str, key: str = "task.suite") -> int | None:
 def check_task_names(config: TaskConfig, env) -> None:
     """The task's suite, index and object names against what the env declares (suites(), object_names()),
     without building the suite or simulating; an env that declares nothing is not checked."""
-    from vmpc.recipe import did_you_mean
-
     if config.suite is not None:
         count = suite_size(env, config.suite)
         if count is not None:
@@ -66,14 +62,6 @@ def check_designated(env, task: Task) -> None:
 
 
 # --- validation ---------------------------------------------------------------------------------------
-
-
-def attr_of(component, name):
-    """A component's `name` attribute, or its config's, or None when it does not say."""
-    value = getattr(component, name, None)
-    if value is None:
-        value = getattr(getattr(component, "config", None), name, None)
-    return value
 
 
 def sampler_action_dim(sampler, horizon: int) -> int:
@@ -125,7 +113,7 @@ def validate(env, task: Task | None, mpc: MpcConfig, predictor=None, sampler=Non
             raise ConfigError("task.goals", "every goal equals its start: at least one pixel must move")
     if sampler is None:
         raise ConfigError("sampler", "missing: both policies draw actions from a sampler")
-    if mpc.policy == "expert" and env is not None and not hasattr(env, "expert_action"):
+    if mpc.policy == "expert" and env is not None and not offers(env, "expert_action"):
         raise ConfigError("mpc.policy", f"'expert' needs an env with a scripted pusher (expert_action); "
                                         f"env '{attr_of(env, 'name')}' has none")
     if mpc.policy == "plan":
@@ -182,7 +170,8 @@ class ConfigOnly:
     """A component not built, known by its validated config and its class's capability flags (what
     `validate` reads through `attr_of`)."""
 
-    _FLAGS = ("name", "needs_env", "can_save_state", "expert_action")
+    _FLAGS = ("name", "needs_env", "can_save_state")
+    checkpoint_metadata = None  # set where the config names a checkpoint
 
     def __init__(self, config, cls=None):
         self.config = config
