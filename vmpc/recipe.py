@@ -221,6 +221,11 @@ def apply_override(path: Path, data: dict, item: str) -> None:
             raise RecipeError(f"{path}: --set {clipped(key)}: {clipped('.'.join(parts[:i + 1]))} is not a section")
         node = child
     node[parts[-1]] = value
+    # a core section may adjust its other fields to the one set, e.g. `task` switching between its two forms
+    on_set = getattr(_core_class(path, parts[0]), "on_set", None) if len(parts) == 2 and parts[0] in CORE_SECTIONS \
+        else None
+    if on_set is not None and isinstance(data.get(parts[0]), dict):
+        on_set(data[parts[0]], parts[1])
 
 
 def validate(path: Path, data: dict) -> Recipe:
@@ -280,13 +285,17 @@ def validate(path: Path, data: dict) -> Recipe:
     return recipe
 
 
-def _validate_core(path: Path, section: str, params: dict):
+def _core_class(path: Path, section: str):
     from vmpc.config import resolve_target
 
     try:
-        config_cls = resolve_target(CORE_SECTIONS[section])
+        return resolve_target(CORE_SECTIONS[section])
     except (ImportError, AttributeError) as exc:
         raise RecipeError(f"{path}: {section}: this installation cannot read it ({exc})") from None
+
+
+def _validate_core(path: Path, section: str, params: dict):
+    config_cls = _core_class(path, section)
     params = dict(params)
     resolve_paths(path, section, config_cls, params)
     return _validated(path, section, config_cls, params)

@@ -385,11 +385,50 @@ def test_validate_show_prints_the_merged_recipe(root, capsys):
     from vmpc.cli.main import main
 
     assert main(["validate", str(root / "recipes" / "sna_mppi.yaml"), "--show", "--set", "seed=4"]) == 0
-    out = capsys.readouterr().out
-    shown = yaml.safe_load(out[:out.rindex("\n", 0, len(out) - 1)])  # all but the closing "ok" line
+    captured = capsys.readouterr()
+    shown = yaml.safe_load(captured.out)  # the recipe alone: the ok line goes to stderr
+    assert captured.err.startswith(f"{root / 'recipes' / 'sna_mppi.yaml'}: ok (")
     assert shown["name"] == "sna-mppi" and shown["seed"] == 4
     assert shown["optimizer"]["type"] == "mppi" and shown["predictor"]["type"] == "sna"
     assert shown["mpc"]["pixel_tracking"] == "appearance"  # from recipes/base/planner.yaml, two bases up
+
+
+def test_what_validate_show_prints_validates_again(root, tmp_path, capsys):
+    from vmpc.cli.main import main
+
+    assert main(["validate", str(root / "recipes" / "sna_expdist.yaml"), "--show", "--set", "task.index=3"]) == 0
+    shown = tmp_path / "shown.yaml"
+    shown.write_text(capsys.readouterr().out)
+    assert main(["validate", str(shown)]) == 0
+    assert capsys.readouterr().out == f"{shown}: ok (env, predictor, cost, sampler, optimizer, mpc, task)\n"
+    assert load_recipe(shown).data["task"]["index"] == 3
+
+
+EXPLICIT = ["task.seed=3", "task.objects=[cube]", "task.designated=[[22, 29]]", "task.goals=[[22, 44]]"]
+
+
+def test_setting_explicit_task_fields_replaces_a_suite_task(root):
+    recipe = load_recipe(root / "recipes" / "random.yaml", EXPLICIT)
+    task = recipe.data["task"]
+    assert task["suite"] is None and task["index"] is None
+    assert (task["seed"], task["objects"], task["designated"], task["goals"]) == (3, ["cube"], [[22, 29]], [[22, 44]])
+    # and back: a suite set on the command line replaces the explicit task's fields
+    back = load_recipe(root / "recipes" / "random.yaml", [*EXPLICIT, "task.suite=push-unseen"]).data["task"]
+    assert back["suite"] == "push-unseen" and back["seed"] is back["designated"] is back["objects"] is None
+    # a field set to null switches nothing: the suite task stays
+    assert load_recipe(root / "recipes" / "random.yaml", ["task.seed=null"]).data["task"]["suite"] == "push-seen"
+
+
+@pytest.mark.parametrize(("overrides", "message"), [
+    (["task.seed=4242"], "task: needs suite (+ index) or all of seed, designated, goals, objects (missing "
+                         "designated, goals, objects; `vmpc scene RECIPE --seed 4242` prints a task line with all "
+                         "four)"),
+    ([*EXPLICIT, "task.index=2"], "task: index needs a suite (set task.suite too)"),
+])
+def test_a_half_switched_task_says_what_is_missing(root, capsys, overrides, message):
+    path = root / "recipes" / "random.yaml"
+    assert _validate(capsys, path, *[a for item in overrides for a in ("--set", item)]) == (
+        2, f"vmpc: error: {path}: {message}")
 
 
 # issue 38: numbers a Config takes only if they make sense (F3, F4, F5, F7, F15, samples 1e12)

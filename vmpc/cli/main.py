@@ -79,7 +79,8 @@ def build_parser() -> argparse.ArgumentParser:
                  "methods (recursively, checkpoints included).", "vmpc validate recipes/bench/push-seen.yaml")
     _recipe_args(p, "recipes/sna_expdist.yaml")
     p.add_argument("--show", action="store_true",
-                   help="print the recipe as it will run: `extends:` bases merged, overrides and defaults applied")
+                   help="print the recipe as it will run (`extends:` bases merged, overrides and defaults applied) on "
+                        "stdout, and the ok line on stderr")
     p.set_defaults(func="vmpc.cli.main:cmd_validate")
 
     p = _command(sub, "collect", "collect random pushing episodes into HDF5 shards (resumable)",
@@ -256,12 +257,13 @@ def cmd_validate(args) -> int:
         from vmpc.training.train import check_train_recipe
 
         check_train_recipe(recipe)
-    if getattr(args, "show", False):
+    show = getattr(args, "show", False)
+    if show:  # the recipe alone on stdout, so `> FILE` writes a recipe that validates and runs as shown
         import yaml
 
         print(yaml.safe_dump(recipe.data, sort_keys=False), end="")
     sections = [s for s in recipe.data if isinstance(recipe.data[s], dict)]
-    print(f"{recipe.path}: ok ({', '.join(sections)})")
+    print(f"{recipe.path}: ok ({', '.join(sections)})", file=sys.stderr if show else sys.stdout)
     return 0
 
 

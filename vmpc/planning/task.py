@@ -3,6 +3,8 @@ and the Task it resolves to in an env."""
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 from pydantic import Field, field_validator, model_validator
 
@@ -16,6 +18,9 @@ Pixel = tuple[float, float]
 class TaskConfig(ComponentConfig):
     """Either a benchmark task `{suite, index}` or an explicit one `{seed, objects, designated, goals}`."""
 
+    # The two forms' own fields (`name` and `success_px` serve both): see on_set.
+    FORMS: ClassVar[tuple[tuple[str, ...], ...]] = (("suite", "index"), ("seed", "designated", "goals", "objects"))
+
     suite: str | None = Field(None, description="task suite of the env, e.g. push-seen")
     index: int | None = Field(None, ge=0, description="task index within the suite (default 0)")
     seed: Seed | None = Field(None, description="scene seed of an explicit task (same layout as env.reset(seed))")
@@ -27,6 +32,17 @@ class TaskConfig(ComponentConfig):
                                      description="final distance (px) that counts as success (default 4 px at "
                                                  "64 x 64, scaled with the image; with a suite task, replaces "
                                                  "the suite's)")
+
+    @classmethod
+    def on_set(cls, params: dict, key: str) -> None:
+        """`--set task.KEY=VALUE` (already in `params`, the task section) with a field of one form drops the
+        other form's fields, so a suite recipe takes an explicit task field by field and back: `--set
+        task.seed=4 ...` replaces its suite and index, `--set task.suite=push-unseen` an explicit task's
+        seed, pixels and objects. Setting a field to null switches nothing."""
+        for own, other in (cls.FORMS, cls.FORMS[::-1]):
+            if key in own and params.get(key) is not None:
+                for field in other:
+                    params.pop(field, None)
 
     @field_validator("goals", "objects")
     @classmethod
@@ -47,11 +63,13 @@ class TaskConfig(ComponentConfig):
                 raise ValueError(f"give either suite/index or seed/designated/goals/objects, not both "
                                  f"(got suite and {', '.join(given)})")
         elif self.index is not None:
-            raise ValueError("index needs a suite")
+            raise ValueError("index needs a suite (set task.suite too)")
         elif len(given) < len(explicit):
             missing = [k for k in explicit if explicit[k] is None]
+            hint = (f"; `vmpc scene RECIPE --seed {self.seed}` prints a task line with all four"
+                    if self.seed is not None else "")
             raise ValueError(f"needs suite (+ index) or all of seed, designated, goals, objects "
-                             f"(missing {', '.join(missing)})")
+                             f"(missing {', '.join(missing)}{hint})")
         elif not self.designated:
             raise ValueError("needs at least one designated pixel")
         return self
