@@ -473,3 +473,25 @@ def test_samples_times_horizon_times_image_size_has_a_memory_budget(root):
     assert str(info.value) == (f"{path}: optimizer.samples: 900000 samples x mpc.horizon 15 x 64x64 images need "
                                "824 GiB per planning step (at most 64 GiB): lower samples or the horizon")
     check_recipe(load_recipe(path, ["optimizer.samples=20000"]))  # 19 GiB: allowed
+
+
+@pytest.mark.parametrize(("available", "count", "device", "have"), [
+    (False, 0, "cuda", "no CUDA device torch can use"),
+    (True, 1, "cuda:1", "only 1 CUDA device (cuda:0..cuda:0)"),
+])
+def test_a_device_the_machine_lacks_is_refused_by_validate_and_run(root, tmp_path, capsys, monkeypatch, available,
+                                                                   count, device, have):
+    import torch
+
+    from vmpc.cli.main import main
+
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: available)
+    monkeypatch.setattr(torch.cuda, "device_count", lambda: count)
+    path = root / "recipes" / "sna_expdist.yaml"
+    message = f"vmpc: error: {path}: predictor.device: is {device} but this machine has {have}: use cpu or auto"
+    assert _validate(capsys, path, "--set", f"predictor.device={device}") == (2, message)
+    # the recipe's top-level device: reaches the predictor, and is refused under the predictor's key
+    assert _validate(capsys, path, "--set", f"device={device}") == (2, message)
+    out = tmp_path / "run"
+    assert main(["run", str(path), "--set", f"predictor.device={device}", "--out", str(out)]) == 2
+    assert capsys.readouterr().err.strip() == message and not out.exists()

@@ -47,6 +47,7 @@ from vmpc.planning.pixel_maps import one_hot_pixels
 from vmpc.planning.task import TaskConfig, resolve_task
 from vmpc.planning.truth import EpisodeTrack, GapRecorder
 from vmpc.planning.validation import (
+    check_devices,
     check_observation,
     prefixed,
     sampler_action_dim,
@@ -323,6 +324,10 @@ def main_run(recipe, args) -> int:
     from vmpc.runtime.threads import set_threads
 
     set_threads(getattr(args, "threads", None))
+    try:
+        check_devices(recipe)
+    except ConfigError as exc:
+        raise prefixed(recipe, exc) from None
     predictor = build_predictor(recipe) if planning else None
     parts = {"sampler": recipe.build("sampler")}
     if planning:

@@ -178,6 +178,23 @@ def validate(env, task: Task | None, mpc: MpcConfig, predictor=None, sampler=Non
                                                       f"cannot); leave it unset or false")
 
 
+def check_devices(recipe) -> None:
+    """Refuse a component whose `device` option (e.g. predictor.device=cuda) names a torch device this machine
+    lacks, before anything is built on it: ConfigError naming `<section>.device`."""
+    import torch
+
+    for section in recipe.data:
+        device = getattr(recipe.configs.get(section), "device", None)
+        if not isinstance(device, str) or not device.startswith("cuda"):
+            continue
+        count = torch.cuda.device_count() if torch.cuda.is_available() else 0
+        index = int(device.partition(":")[2] or 0)
+        if index >= count:
+            have = f"only {count} CUDA device{'s' if count > 1 else ''} (cuda:0..cuda:{count - 1})" if count \
+                else "no CUDA device torch can use"
+            raise ConfigError(f"{section}.device", f"is {device} but this machine has {have}: use cpu or auto")
+
+
 class ConfigOnly:
     """A component not built, known by its validated config and its class's capability flags (what
     `validate` reads through `attr_of`)."""
@@ -201,6 +218,7 @@ def check_recipe(recipe) -> None:
     task_config: TaskConfig = recipe.config("task")
     planning = mpc.policy == "plan"
     try:
+        check_devices(recipe)
         task = resolve_task(task_config, None) if task_config.suite is None else None
         # Sections the recipe lacks stay None: `validate` says which one is missing.
         parts = {section: recipe.build(section) if section in recipe.data else None
