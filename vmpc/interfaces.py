@@ -257,6 +257,21 @@ class Env:  # kind "env"; wraps robosuite
         """Object name -> (H, W) bool: where the object is visible in the current frame."""
         raise NotImplementedError
 
+    # Optional capability: where a goal can be. `vmpc validate` and `vmpc run` refuse a goal outside it, and
+    # `vmpc scene` outlines it on its picture.
+    def workspace_pixels(self, name: str) -> np.ndarray:
+        """(K, 2) float (row, col), a convex polygon's corners in order: the region of the current camera image
+        where object `name`'s designated pixel (its top centre) can be pushed to, e.g. the image of the table
+        area the arm reaches. Fractional pixels as project() gives them."""
+        raise NotImplementedError
+
+    # Optional capability: what a seed's scene holds without a task. `reset(seed, task)` places the task's
+    # objects instead (in their order), so a task naming other objects, or only some of them, gets another
+    # layout; the designated-pixel check says so when it finds a pixel off its object.
+    def scene_objects(self, seed: int) -> list:
+        """The objects `reset(seed)` places, in the order that sets their layout."""
+        raise NotImplementedError
+
     # Optional capability: `vmpc collect` with `collect.planner` plans towards these goals to record data.
     def practice_task(self, seed: int) -> Task:
         """A task drawn deterministically from `seed`, apart from the benchmark suites' (it may reset the env)."""
@@ -299,8 +314,12 @@ def images_option(predictor, with_images: bool) -> dict:
 
 def capability(component, method: str, *args):
     """component.<method>(*args) for an optional capability, None when the component does not offer it
-    (the interface's default raises NotImplementedError)."""
+    (the interface's default raises NotImplementedError; a component not derived from the interface may
+    lack the method)."""
+    call = getattr(component, method, None)
+    if call is None:
+        return None
     try:
-        return getattr(component, method)(*args)
+        return call(*args)
     except NotImplementedError:
         return None

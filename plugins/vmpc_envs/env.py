@@ -68,7 +68,7 @@ class SawyerPushEnv(Env):
     # -- Env interface --------------------------------------------------------------------------------
 
     def scene_objects(self, seed: int | None) -> list[str]:
-        """The objects of the scene `reset(seed)` builds (without a task)."""
+        """The objects of the scene `reset(seed)` builds (without a task), in the order that sets their layout."""
         if self.config.objects is not None:
             return list(self.config.objects)
         rng = stream(seed, "objects")
@@ -268,6 +268,14 @@ class SawyerPushEnv(Env):
         geom_body = self._sim.sim.model.geom_bodyid
         body_of_pixel = np.where(geom_ids >= 0, geom_body[np.maximum(geom_ids, 0)], -1)
         return {name: body_of_pixel == self._sim.object_body_ids[name] for name in self._scene}
+
+    def workspace_pixels(self, name: str) -> np.ndarray:  # (4, 2) float (row, col)
+        """The image of the workspace (where the end-effector goes, so where it can push an object's centre
+        to) at the height of object `name`'s top face, which is where its designated pixel is."""
+        (x0, x1), (y0, y1) = self.workspace_xy
+        top_z = self.sim_env.table_top_z + 2 * CATALOGUE[name].half_height_m
+        corners = [(x0, y0, top_z), (x1, y0, top_z), (x1, y1, top_z), (x0, y1, top_z)]
+        return np.asarray(self.project(corners), dtype=np.float64)
 
     def object_pixels(self) -> dict:
         """Object name -> (row, col, visible): the projection of the object's top centre (where a task puts

@@ -1,6 +1,7 @@
 """Checks that a run's parts agree, before anything is simulated (and the few that need the first
-observation): `validate` for built components, `check_recipe` for `vmpc validate` (configs only, no
-simulator, no weights), and the task-name checks against what an env declares."""
+observation): `validate` for built components, `check_recipe` for `vmpc validate` (configs only, no weights;
+the simulator only to reset an explicit task's scene), and the task-name checks against what an env
+declares."""
 
 from __future__ import annotations
 
@@ -62,7 +63,58 @@ def check_designated(env, task: Task) -> None:
             where = (f"; its top centre is at ({r:.0f}, {c:.0f})" if visible else
                      "; it is hidden in this image")
         raise ConfigError("task.designated", f"pixel {p} ({row}, {col}) is not on '{name}' in the first image"
-                                             f"{where} (see it with `vmpc scene RECIPE --seed {task.seed}`)")
+                                             f"{where}{layout_note(env, task)}")
+
+
+def layout_note(env, task: Task) -> str:
+    """Where to see a task's own scene: `reset(seed, task)` lays out the task's objects, in their order, which
+    may be another layout than the seed's own scene when the objects differ from it."""
+    objects = list(dict.fromkeys(task.objects))
+    own = capability(env, "scene_objects", task.seed)
+    differs = "" if own is None or list(own) == objects else (
+        f": seed {task.seed} alone holds {', '.join(own)}, but a task's objects ({', '.join(objects)}), in their "
+        f"order, set the layout")
+    return f" (see it with `{scene_command(task)}`{differs})"
+
+
+def scene_command(task: Task) -> str:
+    """The `vmpc scene` command that shows a task's own scene (its seed, laid out with its objects)."""
+    return f"vmpc scene RECIPE --seed {task.seed} --objects {','.join(dict.fromkeys(task.objects))}"
+
+
+def outside_workspace(polygon, pixel) -> bool:
+    """Whether `pixel` (row, col) is more than half a pixel outside `polygon` (K, 2) (a task's pixels are
+    whole pixels, the polygon's corners are not)."""
+    import cv2
+
+    contour = np.asarray(polygon, dtype=np.float32)[:, ::-1].reshape(-1, 1, 2)  # (K, 1, 2) as (x, y)
+    return cv2.pointPolygonTest(contour, (float(pixel[1]), float(pixel[0])), True) < -0.75
+
+
+def check_goals(env, task: Task) -> None:
+    """Raise ConfigError('task.goals') for a goal of a pixel that must move outside the image region where the
+    env can push its object to (workspace_pixels, in the env's current scene). Envs without it are not
+    checked."""
+    for p, (start, goal, name) in enumerate(zip(np.asarray(task.designated), np.asarray(task.goals),
+                                                task.objects, strict=True)):
+        if np.all(start == goal):
+            continue
+        polygon = capability(env, "workspace_pixels", name)
+        if polygon is None:
+            return
+        if outside_workspace(polygon, goal):
+            (r0, c0), (r1, c1) = np.asarray(polygon).min(0), np.asarray(polygon).max(0)
+            raise ConfigError("task.goals", f"goal {p} ({goal[0]:.0f}, {goal[1]:.0f}) is where the arm cannot push "
+                                            f"'{name}' to: the table area it can reach spans rows {r0:.0f}-{r1:.0f}, "
+                                            f"columns {c0:.0f}-{c1:.0f} of the image (`{scene_command(task)}` "
+                                            f"outlines it)")
+
+
+def check_scene(env, task: Task) -> None:
+    """`vmpc validate` of an explicit task: reset the env to its scene (nothing is stepped) and make the checks
+    of the first observation that need no predictor: its objects, designated pixels and goals."""
+    obs = env.reset(seed=task.seed, task=task)
+    check_observation(obs, task, None, env=env)
 
 
 # --- validation ---------------------------------------------------------------------------------------
@@ -183,8 +235,10 @@ def check_devices(recipe) -> None:
     lacks, before anything is built on it: ConfigError naming `<section>.device`."""
     import torch
 
-    for section in recipe.data:
-        device = getattr(recipe.configs.get(section), "device", None)
+    from vmpc.recipe import COMPONENT_SECTIONS
+
+    for section in (s for s in COMPONENT_SECTIONS if s in recipe.data):
+        device = getattr(recipe.config(section), "device", None)
         if not isinstance(device, str) or not device.startswith("cuda"):
             continue
         count = torch.cuda.device_count() if torch.cuda.is_available() else 0
@@ -209,9 +263,10 @@ class ConfigOnly:
 
 
 def check_recipe(recipe) -> None:
-    """`vmpc validate` of a run recipe: the cross-component checks of `vmpc run` that need no simulator and
-    no model weights (the env and the predictor are judged by their configs; with a checkpoint, by the
-    architecture it stores). Raises RecipeError naming the file and key."""
+    """`vmpc validate` of a run recipe: the cross-component checks of `vmpc run` that need no model weights
+    (the env and the predictor are judged by their configs; with a checkpoint, by the architecture it
+    stores), and for an explicit task the checks of its reset scene (check_scene: the simulator starts, nothing
+    is stepped). Raises RecipeError naming the file and key."""
     from vmpc import checkpoint
 
     mpc: MpcConfig = recipe.config("mpc")
@@ -241,6 +296,8 @@ def check_recipe(recipe) -> None:
             validate(env, task, mpc, predictor=predictor, **parts)
             if env is not None:
                 check_task_names(task_config, env)
+                if task is not None:  # the only check that starts the simulator: an explicit task's scene
+                    check_scene(env, task)
         finally:
             if env is not None:
                 env.close()
@@ -263,6 +320,7 @@ def check_observation(obs, task: Task, predictor, key="env", env=None):
                                           f"{', '.join(obs.objects) or 'none'})")
     if env is not None:
         check_designated(env, task)
+        check_goals(env, task)
     if predictor is None:
         return
     size = attr_of(predictor, "image_size")

@@ -102,10 +102,11 @@ def grid(rows: list[list[np.ndarray]], gap: int = 3) -> np.ndarray:
 
 
 def scene_picture(image: np.ndarray, objects: dict, scale: int = 8, step: int = 8, designated=None,
-                  goals=None) -> np.ndarray:
+                  goals=None, outline=None) -> np.ndarray:
     """A scene's first image for choosing pixels: upscaled, a grid line every `step` px with its row / column
     number in the margins, each object's pixel (`objects`: name -> (row, col, visible) or None) as a ring with
-    its name, and a task's designated pixels (rings) and goals (crosses) when given."""
+    its name, a task's designated pixels (rings) and goals (crosses) when given, and `outline` (K, 2), the
+    (row, col) polygon where goals may be, as a dashed line."""
     import cv2
 
     h, w = image.shape[:2]
@@ -114,7 +115,16 @@ def scene_picture(image: np.ndarray, objects: dict, scale: int = 8, step: int = 
         for lines in (big[min(k * scale, h * scale - 1), :], big[:, min(k * scale, w * scale - 1)]):
             dark = lines.mean(-1, keepdims=True) < 110
             lines[...] = 0.4 * lines + 0.6 * np.where(dark, 255.0, 0.0)
-    big = draw_markers(big.clip(0, 255).astype(np.uint8), scale, starts=designated, goals=goals)
+    big = big.clip(0, 255).astype(np.uint8)
+    if outline is not None:  # dashes of black and orange: visible on the table, the arm and the grid
+        corners = np.asarray(outline, np.float64)
+        for a, b in zip(corners, np.roll(corners, -1, axis=0), strict=True):
+            pieces = max(2, int(np.linalg.norm(b - a) * scale / 6))
+            for k, (p, q) in enumerate(zip(np.linspace(0, 1, pieces)[:-1], np.linspace(0, 1, pieces)[1:],
+                                           strict=True)):
+                ends = [_centre(a + t * (b - a), scale) for t in (p, q)]
+                cv2.line(big, *ends, (0, 0, 0) if k % 2 else (255, 120, 0), 2, lineType=cv2.LINE_AA)
+    big = draw_markers(big, scale, starts=designated, goals=goals)
     for name, pixel in ((n, q) for n, q in objects.items() if q is not None):
         centre = _centre(pixel[:2], scale)
         ring = (255, 255, 255) if pixel[2] > 0 else (128, 128, 128)

@@ -18,25 +18,68 @@ from vmpc.outputs import claim
 
 
 def inspect(env, seed: int, objects: list[str] | None = None) -> dict:
-    """Reset `env` to scene `seed` (with `objects`, or the env's own choice) and read the first image and
-    where each object is: {"image": (H, W, 3), "objects": name -> (row, col, visible) | None}."""
+    """Reset `env` to scene `seed` (with `objects`, or the env's own choice) and read the first image, where
+    each object is and where it can be pushed to: {"image": (H, W, 3), "objects": name -> (row, col, visible)
+    | None, "workspace": name -> (K, 2) polygon | None}."""
     task = None if objects is None else Task("scene", int(seed), np.zeros((0, 2)), np.zeros((0, 2)), list(objects))
     obs = env.reset(seed=int(seed), task=task)
     pixels = capability(env, "object_pixels")
     names = list(obs.objects)
     return {"image": obs.image, "objects": {n: (None if pixels is None else
-                                                 tuple(float(v) for v in pixels[n])) for n in names}}
+                                                 tuple(float(v) for v in pixels[n])) for n in names},
+            "workspace": {n: capability(env, "workspace_pixels", n) for n in names}}
+
+
+def common_workspace(scene: dict) -> np.ndarray | None:
+    """(K, 2) the image region every object of the scene can be pushed to (the intersection of their
+    workspace polygons), None when the env does not say."""
+    import cv2
+
+    polygons = [np.asarray(q, np.float32) for q in scene["workspace"].values() if q is not None]
+    if not polygons:
+        return None
+    common = polygons[0]
+    for polygon in polygons[1:]:
+        _, overlap = cv2.intersectConvexConvex(common, polygon)
+        if overlap is None:
+            return None
+        common = overlap.reshape(-1, 2)
+    return common.astype(np.float64)
+
+
+PUSH_PX = 12  # how far the printed task line moves its first object (at 64x64, scaled with the image)
 
 
 def task_line(seed: int, scene: dict) -> str | None:
-    """A `task:` line designating every visible object's pixel, with goals equal to the starts (stay put) for
-    the user to move; None when no object is visible."""
-    visible = {n: p for n, p in scene["objects"].items() if p is not None and p[2] > 0}
-    if not visible:
+    """A `task:` line that validates and runs as printed: every object of the scene designated at its pixel
+    (a task's objects set the layout, so all of them, in the scene's order), the first one's goal PUSH_PX
+    away, inside the region it can be pushed to and as far from the others as can be (they stay put). None
+    when an object is hidden, or the env does not say where its objects are or where they can go."""
+    from vmpc.planning.validation import outside_workspace
+
+    objects = scene["objects"]
+    region = scene["workspace"].get(next(iter(objects), None))
+    if not objects or region is None or any(p is None or p[2] <= 0 for p in objects.values()):
         return None
-    names = ", ".join(visible)
-    pixels = ", ".join(f"[{round(p[0])}, {round(p[1])}]" for p in visible.values())
-    return f"task: {{seed: {seed}, objects: [{names}], designated: [{pixels}], goals: [{pixels}]}}"
+    starts = np.array([[round(p[0]), round(p[1])] for p in objects.values()], dtype=np.float64)  # (P, 2)
+    middle = np.asarray(region).mean(0)
+    angles = np.linspace(0, 2 * np.pi, 16, endpoint=False)
+    step = PUSH_PX * scene["image"].shape[0] / 64
+    candidates = np.rint(starts[0] + step * np.stack([np.sin(angles), np.cos(angles)], -1))  # (16, 2)
+    inside = [g for g in candidates if not outside_workspace(region, g)]
+    if not inside:
+        return None
+    # the farthest from every other object (the one it is pushed past must stay put), then nearest the middle
+    goal = max(inside, key=lambda g: (round(min((float(np.linalg.norm(g - o)) for o in starts[1:]), default=0.0)),
+                                      -float(np.linalg.norm(g - middle))))
+    goals = starts.copy()
+    goals[0] = goal
+
+    def pixels(rows):
+        return ", ".join(f"[{int(r)}, {int(c)}]" for r, c in rows)
+
+    return (f"task: {{seed: {seed}, objects: [{', '.join(objects)}], designated: [{pixels(starts)}], "
+            f"goals: [{pixels(goals)}]}}")
 
 
 def main_scene(recipe, args) -> int:
@@ -70,13 +113,15 @@ def main_scene(recipe, args) -> int:
 
     out = claim(args.out or Path("runs") / f"scene-{seed}", "scene", force=getattr(args, "force", False),
                 resume=not args.out)  # the default folder's scene is a function of the seed: shown again
+    workspace = common_workspace(scene)
     picture = drawing.scene_picture(scene["image"], scene["objects"],
                                     designated=None if task is None else task.designated,
-                                    goals=None if task is None else task.goals)
+                                    goals=None if task is None else task.goals, outline=workspace)
     drawing.write_png(out / "scene.png", picture)
     record = {"seed": seed, "image_size": list(scene["image"].shape[:2]),
               "objects": {n: (None if p is None else {"row": p[0], "col": p[1], "visible": bool(p[2])})
-                          for n, p in scene["objects"].items()}}
+                          for n, p in scene["objects"].items()},
+              "workspace": None if workspace is None else workspace.tolist()}
     if task is not None:
         record["task"] = {"name": task.name, "designated": np.asarray(task.designated).tolist(),
                           "goals": np.asarray(task.goals).tolist(), "objects": list(task.objects)}
@@ -95,8 +140,21 @@ def main_scene(recipe, args) -> int:
         for p, (start, goal, name) in enumerate(zip(task.designated, task.goals, task.objects, strict=True)):
             print(f"  task {task.name} pixel {p}: {name} at ({start[0]:.0f}, {start[1]:.0f}) -> goal "
                   f"({goal[0]:.0f}, {goal[1]:.0f})")
+    names = ",".join(scene["objects"])
+    print(f"  the objects set the layout: a task on this scene names all of them, in this order (with other objects, "
+          f"or fewer, they may lie elsewhere: see them with --objects); this scene is `--seed {seed} --objects "
+          f"{names}`")
+    if workspace is not None:
+        (r0, c0), (r1, c1) = workspace.min(0), workspace.max(0)
+        print(f"  goals must be inside the outlined region the arm can push the objects to (rows {r0:.0f}-{r1:.0f}, "
+              f"columns {c0:.0f}-{c1:.0f})")
     line = task_line(seed, scene)
     if line:
-        print(f"an explicit task on this scene (goals = starts: move them where the objects should go):\n  {line}")
+        first = next(iter(scene["objects"]))
+        print(f"an explicit task on this scene: {first} pushed {PUSH_PX} px, any other object kept where it "
+              f"is (move the goals where the objects should go); as a recipe's task: line, or with --set:\n"
+              f"  {line}\n  --set 'task={line.removeprefix('task: ')}'")
+    else:
+        print("no task line: an object is hidden (or the env does not say where it is); choose another seed")
     print(f"picture: {out / 'scene.png'} (grid every 8 px)")
     return 0
