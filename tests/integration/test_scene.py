@@ -97,6 +97,15 @@ def test_validate_resets_an_explicit_task_s_scene_and_refuses_what_it_shows_wron
     assert captured.out == "" and captured.err == f"vmpc: error: {path}: {message}\n"
 
 
+def test_run_refuses_a_goal_the_arm_cannot_push_to_before_making_its_folder(tmp_path, capsys):
+    path, out = ROOT / "recipes" / "random.yaml", tmp_path / "run"
+    task = "{seed: 3, objects: [cube], designated: [[22, 29]], goals: [[50, 29]]}"
+    assert main(["run", str(path), "--out", str(out), "--set", f"task={task}"]) == 2
+    assert capsys.readouterr().err.startswith(f"vmpc: error: {path}: task.goals: goal 0 (50, 29) is where the arm "
+                                              f"cannot push 'cube' to")
+    assert not out.exists()
+
+
 def test_run_refuses_a_designated_pixel_off_its_object(tmp_path, vmpc_cli):
     # Seed 3's cube is near (22, 29) in this scene; (60, 5) is table.
     task = "{seed: 3, objects: [cube], designated: [[60, 5]], goals: [[50, 5]]}"
@@ -107,3 +116,4 @@ def test_run_refuses_a_designated_pixel_off_its_object(tmp_path, vmpc_cli):
     assert len(lines) == 1 and lines[0].startswith(
         f"vmpc: error: {ROOT / 'recipes' / 'random.yaml'}: task.designated: pixel 0 (60, 5) is not on 'cube' in "
         "the first image; its top centre is at (22, 29)"), lines
+    assert not (tmp_path / "run").exists()

@@ -1,8 +1,8 @@
 """The `vmpc` console script.
 
 Every subcommand imports its implementation on demand, so `vmpc --help`, `vmpc list` and `vmpc validate` stay
-light (neither robosuite nor mujoco is imported by them). User errors (VmpcError) and usage errors print one
-line and exit 2.
+light (neither robosuite nor mujoco is imported by them, except to reset an explicit task's scene). User errors
+(VmpcError) and usage errors print one line and exit 2.
 """
 
 from __future__ import annotations
@@ -74,8 +74,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func="vmpc.cli.main:cmd_list")
 
     p = _command(sub, "validate", "validate a recipe without running anything",
-                 "Checks what needs no simulation: every section and option, that the components agree, the "
-                 "task's suite, index and objects, a training recipe's dataset folder, and a suite recipe's "
+                 "Checks every section and option, that the components agree, the task's suite, index and "
+                 "objects, an explicit task's scene (reset, nothing stepped: each designated pixel on its object, "
+                 "each goal where the arm can push it), a training recipe's dataset folder, and a suite recipe's "
                  "methods (recursively, checkpoints included).", "vmpc validate recipes/bench/push-seen.yaml")
     _recipe_args(p, "recipes/sna_expdist.yaml")
     p.add_argument("--show", action="store_true",

@@ -49,6 +49,7 @@ from vmpc.planning.truth import EpisodeTrack, GapRecorder
 from vmpc.planning.validation import (
     check_devices,
     check_observation,
+    check_scene,
     prefixed,
     sampler_action_dim,
     validate,
@@ -337,6 +338,8 @@ def main_run(recipe, args) -> int:
         try:
             task = resolve_task(task_config, env)
             validate(env, task, mpc, predictor=predictor, **parts)
+            if task_config.suite is None:  # an explicit task's scene, checked before the run folder exists
+                check_scene(env, task)
         except ConfigError as exc:
             raise prefixed(recipe, exc) from None
         run_dir = recipe.run_dir(getattr(args, "out", None), command="run", force=getattr(args, "force", False))
