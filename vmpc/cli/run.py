@@ -6,7 +6,7 @@ from vmpc.errors import ConfigError, PredictionError
 from vmpc.planning.episode import save_episode
 from vmpc.planning.planner import Planner
 from vmpc.planning.task import TaskConfig, resolve_task
-from vmpc.planning.validation import prefixed
+from vmpc.planning.validation import check_devices, check_scene, prefixed
 from vmpc.runtime.threads import set_threads
 
 
@@ -15,6 +15,10 @@ def main_run(recipe, args) -> int:
 
     task_config: TaskConfig = recipe.config("task")
     set_threads(getattr(args, "threads", None))
+    try:
+        check_devices(recipe)
+    except ConfigError as exc:
+        raise prefixed(recipe, exc) from None
     planner = Planner(recipe)
     env = recipe.build("env")
     try:
@@ -23,6 +27,11 @@ def main_run(recipe, args) -> int:
         except ConfigError as exc:
             raise prefixed(recipe, exc) from None
         planner.check(env, task)
+        if task_config.suite is None:  # an explicit task's scene, checked before the run folder exists
+            try:
+                check_scene(env, task)
+            except ConfigError as exc:
+                raise prefixed(recipe, exc) from None
         run_dir = recipe.run_dir(getattr(args, "out", None), command="run", force=getattr(args, "force", False))
         failed = None
         try:
