@@ -109,7 +109,8 @@ def save_episode(episode: Episode, run_dir) -> None:
     """metrics.json, timing.json and episode.npz (everything the report draws) into `run_dir`."""
     run_dir = Path(run_dir)
     task = episode.task
-    metrics = dict(episode.metrics, task=task.name, seed=int(task.seed), policy=episode.policy,
+    # scene_seed: the recipe's `seed` is the planner's; records before it was renamed say `seed`
+    metrics = dict(episode.metrics, task=task.name, scene_seed=int(task.seed), policy=episode.policy,
                    steps=len(episode.actions) - episode.first_step)
     write_json_atomic(run_dir / "metrics.json", metrics, indent=2)
     write_json_atomic(run_dir / "timing.json", timing_summary(episode.timing), indent=2)

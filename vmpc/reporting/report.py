@@ -309,7 +309,7 @@ def build_run_report(run_dir) -> Path:
              f"<p class='verdict'>{html.escape(verdict(metrics))}</p>",
              f"<p class='error'>Stopped: {html.escape(str(metrics['error']))}</p>" if "error" in metrics else "",
              f"<p>policy <b>{html.escape(str(metrics.get('policy', '?')))}</b>, scene seed "
-             f"{metrics.get('seed', '?')}, {metrics.get('steps', '?')} executed steps. "
+             f"{metrics.get('scene_seed', metrics.get('seed', '?'))}, {metrics.get('steps', '?')} executed steps. "
              f"<a href='recipe.yaml'>recipe</a> · <a href='metrics.json'>metrics.json</a> · "
              f"<a href='timing.json'>timing.json</a></p>",
              f"<p>{components}</p>" if components else "",
