@@ -154,6 +154,8 @@ def test_replay_command_loads_the_episodes_recipe(monkeypatch):
                                 "push-unseen", 12, 112)
     words = shlex.split(line)
     assert words[:3] == ["vmpc", "run", "recipes/sna_expdist.yaml"]  # relative to the current folder
+    assert words.count("seed=112") == 1 and "seed=100" not in words  # each key set once: the one that counts
+    assert not any(word.startswith("task.") for word in words)
     args = build_parser().parse_args(words[1:])
     assert args.threads == 3
     recipe = load_recipe(args.recipe, args.overrides)

@@ -131,9 +131,16 @@ def replay_command(recipe_path: str, overrides: list[str], suite: str, index: in
     with contextlib.suppress(ValueError):  # a recipe below the current folder is named relative to it
         path = path.resolve().relative_to(Path.cwd())
     words = ["vmpc", "run", str(path)]
-    for item in [*overrides, f"task={{suite: {suite}, index: {index}}}", f"seed={planner_seed}"]:
+    kept = [item for item in overrides if not _replaced(item)]  # the method's own seed and task: set below
+    for item in [*kept, f"task={{suite: {suite}, index: {index}}}", f"seed={planner_seed}"]:
         words += ["--set", item]
     return shlex.join([*words, "--threads", str(torch.get_num_threads())])
+
+
+def _replaced(override: str) -> bool:
+    """Whether an override sets what a replay line sets again: the planner seed or (part of) the task."""
+    key = override.partition("=")[0].strip()
+    return key in ("seed", "task") or key.startswith("task.")
 
 
 _RUNNERS: dict = {}
