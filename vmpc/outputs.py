@@ -15,6 +15,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from vmpc.errors import VmpcError, clipped
+from vmpc.runtime.log import folder_claimed
 
 # command -> the names (glob patterns) only that command writes at the top of its folder
 SIGNATURES = {
@@ -49,9 +50,12 @@ def folder_command(folder: Path) -> tuple[str | None, str | None]:
 
 
 def claim(folder, command: str, *, force: bool = False, resume: bool = False, key: str = "--out") -> Path:
-    """Check that `command` may write into `folder` (`check`), then create it. Returns the folder."""
+    """Check that `command` may write into `folder` (`check`), then create it; from here on the command's log
+    goes into it too (vmpc.runtime.log). Returns the folder."""
     folder = check(folder, command, force=force, resume=resume, key=key)
+    created = [p for p in (*reversed(folder.absolute().parents), folder.absolute()) if not p.exists()]
     folder.mkdir(parents=True, exist_ok=True)
+    folder_claimed(folder, created, resume)
     return folder
 
 

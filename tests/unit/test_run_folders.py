@@ -2,11 +2,21 @@
 results, nothing at all when it fails before its first step; and the CLI's -q / -v and help texts."""
 
 import json
+import logging
+import sys
+from pathlib import Path
 
+import pytest
 from test_report import hand_made_episode
+from tqdm import tqdm
 
+from vmpc.cli.main import main
+from vmpc.errors import VmpcError
 from vmpc.planning.episode import save_episode
 from vmpc.reporting import report
+from vmpc.runtime.log import show_progress
+
+ROOT = Path(__file__).parents[2]
 
 
 def test_metrics_name_the_scene_seed_and_the_report_reads_old_records_too(tmp_path):
@@ -17,3 +27,88 @@ def test_metrics_name_the_scene_seed_and_the_report_reads_old_records_too(tmp_pa
     metrics["seed"] = metrics.pop("scene_seed") - 4  # a record written before the rename
     (tmp_path / "metrics.json").write_text(json.dumps(metrics))
     assert "scene seed 7," in report.build_run_report(tmp_path).read_text()
+
+
+RANDOM = str(ROOT / "recipes" / "random.yaml")
+
+
+def _fake_run(steps: int, fail: VmpcError | None = None):
+    """A `vmpc run` handler that claims its folder as the real one does, draws a progress bar over `steps`
+    steps, warns, and then fails with `fail` or prints its result line."""
+
+    def main_run(recipe, args):
+        folder = recipe.run_dir(args.out, command="run", force=args.force)
+        for _ in tqdm(range(steps), desc="steps", file=sys.stderr, disable=not show_progress()):
+            pass
+        print("recipe.yaml: warning: a warning the log keeps", file=sys.stderr)  # as Planner warns
+        logging.getLogger("vmpc.test").warning("a logged warning")
+        logging.getLogger("vmpc.test").debug("a verbose line")
+        if fail is not None:
+            raise fail
+        (folder / "episode.npz").write_bytes(b"")
+        print("result: 1.00 px")
+
+    return main_run
+
+
+def test_a_commands_output_is_kept_in_its_folder(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr("vmpc.cli.run.main_run", _fake_run(steps=7))
+    out = tmp_path / "run"
+    assert main(["run", RANDOM, "--out", str(out)]) == 0
+    printed = capsys.readouterr()
+    log = (out / "log.txt").read_text().splitlines()
+    assert log[0].startswith(f"# vmpc run {RANDOM} --out {out}  (")  # the command line, then what it printed
+    assert [line for line in log if line.startswith("steps:")] == [next(
+        line for line in printed.err.replace("\r", "\n").splitlines()[::-1] if line.startswith("steps:"))]
+    assert "7/7" in next(line for line in log if line.startswith("steps:"))  # the bar's final state, once
+    assert "recipe.yaml: warning: a warning the log keeps" in log and log[-1] == "result: 1.00 px"
+    assert "warning: a logged warning" in log
+    assert "a verbose line" not in printed.err + "".join(log)
+    assert printed.out == "result: 1.00 px\n"
+
+
+def test_quiet_draws_no_bar_and_verbose_adds_detail_before_or_after_the_command(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr("vmpc.cli.run.main_run", _fake_run(steps=3))
+    assert main(["-q", "run", RANDOM, "--out", str(tmp_path / "q")]) == 0
+    quiet = capsys.readouterr()
+    assert "steps:" not in quiet.err and "a warning the log keeps" in quiet.err and quiet.out == "result: 1.00 px\n"
+    assert main(["run", "-v", RANDOM, "--out", str(tmp_path / "v")]) == 0
+    assert "a verbose line" in capsys.readouterr().err
+    assert "a verbose line" in (tmp_path / "v" / "log.txt").read_text()
+    with pytest.raises(SystemExit) as exit_status:  # one or the other
+        main(["run", "-q", "-v", RANDOM])
+    assert exit_status.value.code == 2
+    assert "-v/--verbose: not allowed with argument -q/--quiet" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("out", ["run", "new/parents/run"])
+def test_a_command_that_fails_before_its_first_step_leaves_no_folder(tmp_path, monkeypatch, capsys, out):
+    monkeypatch.setattr("vmpc.cli.run.main_run", _fake_run(steps=2, fail=VmpcError("env: the scene fell apart")))
+    assert main(["run", RANDOM, "--out", str(tmp_path / out)]) == 2
+    assert capsys.readouterr().err.endswith("vmpc: error: env: the scene fell apart\n")
+    assert list(tmp_path.iterdir()) == []  # neither the run folder nor the parents made for it
+
+
+def test_a_failure_removes_no_folder_the_command_did_not_make_nor_one_with_results(tmp_path, monkeypatch):
+    (tmp_path / "mine").mkdir()  # the user's, empty
+    monkeypatch.setattr("vmpc.cli.run.main_run", _fake_run(steps=1, fail=VmpcError("stopped")))
+    assert main(["run", RANDOM, "--out", str(tmp_path / "mine")]) == 2
+    assert sorted(p.name for p in (tmp_path / "mine").iterdir()) == ["log.txt", "recipe.yaml"]
+
+    def fails_after_a_result(recipe, args):
+        folder = recipe.run_dir(args.out, command="run")
+        (folder / "episode.npz").write_bytes(b"")  # what ran is kept, e.g. for its report
+        raise VmpcError("the second plan was not finite")
+
+    monkeypatch.setattr("vmpc.cli.run.main_run", fails_after_a_result)
+    assert main(["run", RANDOM, "--out", str(tmp_path / "partial")]) == 2
+    log = (tmp_path / "partial" / "log.txt").read_text()
+    assert log.endswith("vmpc: error: the second plan was not finite\n")
+
+
+def test_a_non_empty_out_is_refused_in_one_line_and_left_as_it_was(tmp_path, capsys):
+    (tmp_path / "episode.npz").write_bytes(b"earlier")
+    assert main(["run", RANDOM, "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--out: holds an earlier `vmpc run` (episode.npz)" in err and "--force" in err
+    assert [p.name for p in tmp_path.iterdir()] == ["episode.npz"]

@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import contextlib
 import json
-import sys
+import logging
 from pathlib import Path
 
 from vmpc.errors import ConfigError, RecipeError, VmpcError
 from vmpc.evaluation.bench import BenchConfig, episode_count, episode_path, load_records, method_recipes, run_jobs
 from vmpc.evaluation.results import write_results
+from vmpc.runtime.log import show_progress
+
+log = logging.getLogger(__name__)
 
 
 def main_bench(recipe, args) -> int:
@@ -41,15 +44,17 @@ def main_bench(recipe, args) -> int:
             for name, (path, overrides, digest, _) in methods.items() for i in indices
             if not episode_path(out, name, i).is_file()]
     done = len(methods) * episodes - len(jobs)
-    print(f"{config.suite}: {len(methods)} methods x {episodes} tasks -> {out} ({done} done, {len(jobs)} to run, "
-          f"{workers} workers)", file=sys.stderr)
+    log.info("%s: %d methods x %d tasks -> %s (%d done, %d to run, %d workers)", config.suite, len(methods),
+             episodes, out, done, len(jobs), workers)
     records = run_jobs(jobs, min(workers, max(1, len(jobs))), config.executor)
     # (closing: an interruption ends the workers at once, not when the generator is collected)
-    with tqdm(total=len(jobs), desc=config.suite, unit="episode", file=sys.stderr) as bar, \
+    with tqdm(total=len(jobs), desc=config.suite, unit="episode", disable=not show_progress()) as bar, \
             contextlib.closing(records):
         for record in records:
             bar.update(1)
             bar.set_postfix(last=f"{record['method']} {record['metrics'].get('final_distance_px', 0):.1f}px")
+            log.debug("%s %03d: final distance %.2f px in %.1f s", record["method"], record["index"],
+                      record["metrics"].get("final_distance_px", float("nan")), record.get("wall_s", float("nan")))
     write_results(out, config.suite, load_records(out, methods, indices))
     print((out / "results.md").read_text() + f"\nresults: {out / 'results.json'}")
     return 0

@@ -16,7 +16,7 @@ from vmpc.evaluation.compare import (
 )
 from vmpc.evaluation.results import results_plot
 from vmpc.files import write_json_atomic
-from vmpc.outputs import check
+from vmpc.outputs import check, claim
 
 
 def main_compare(args) -> int:
@@ -34,7 +34,7 @@ def main_compare(args) -> int:
     table = compare_markdown(result)
     print(table, end="")
     if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
+        out = claim(out, "compare", force=getattr(args, "force", False))  # made now: nothing to write before
         write_json_atomic(out / "compare.json", result, indent=2)
         (out / "compare.md").write_text(table)
         results_plot(result, in_task_order(methods, groups), out / "compare.png")

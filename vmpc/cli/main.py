@@ -2,7 +2,7 @@
 
 Every subcommand imports its implementation on demand, so `vmpc --help`, `vmpc list` and `vmpc validate` stay
 light (neither robosuite nor mujoco is imported by them). User errors (VmpcError) and usage errors print one
-line and exit 2.
+line and exit 2. What a command prints is also kept in the folder it writes (vmpc.runtime.log).
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ import shlex
 import sys
 
 from vmpc.errors import VmpcError, clipped
+from vmpc.runtime.log import QUIET, VERBOSE, CommandLog
 
 EXIT_USER_ERROR = 2
 USAGE_ERROR_CHARS = 240  # argparse's message names the option and repeats what was typed
@@ -26,10 +27,21 @@ class Parser(argparse.ArgumentParser):
                                    f"(see `{self.prog} --help`)\n")
 
 
+def _verbosity_args(p: argparse.ArgumentParser, default=0) -> None:
+    """-q / -v, before the command or after it (a subcommand's are SUPPRESS: not given, the top level's stand)."""
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("-q", "--quiet", dest="verbosity", action="store_const", const=QUIET, default=default,
+                       help="no progress bars or progress lines: the results, warnings and errors only")
+    group.add_argument("-v", "--verbose", dest="verbosity", action="store_const", const=VERBOSE, default=default,
+                       help="more detail, e.g. every plan's timing")
+
+
 def _command(sub, name: str, summary: str, description: str, example: str) -> argparse.ArgumentParser:
     """A subcommand with a one-line summary (in `vmpc --help`), a description and an example of its own."""
-    return sub.add_parser(name, help=summary, description=f"{summary[0].upper()}{summary[1:]}. {description}",
-                          epilog=f"Example: {example}", formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = sub.add_parser(name, help=summary, description=f"{summary[0].upper()}{summary[1:]}. {description}",
+                       epilog=f"Example: {example}", formatter_class=argparse.RawDescriptionHelpFormatter)
+    _verbosity_args(p, argparse.SUPPRESS)
+    return p
 
 
 FORCE_HELP = ("write into --out even if it is not new, empty, or this command's own folder that it resumes "
@@ -65,6 +77,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="vmpc", description="Visual model-predictive control with action-conditioned video prediction.",
         epilog="Example: vmpc run recipes/sna_expdist.yaml")
     parser.add_argument("--version", action="version", version=f"vmpc {__version__}")
+    _verbosity_args(parser)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     p = _command(sub, "list", "list installed components by kind, and plugins that failed to load",
@@ -94,6 +107,7 @@ def build_parser() -> argparse.ArgumentParser:
     q = data_sub.add_parser("check", help="verify a dataset folder and print its statistics",
                             description="Verify every shard of a dataset folder (checksums, shapes) and print "
                                         "its statistics.", epilog="Example: vmpc data check data/push-seen")
+    _verbosity_args(q, argparse.SUPPRESS)
     q.add_argument("dir", help="dataset folder (with manifest.json)")
     q.set_defaults(func="vmpc.cli.collect:main_data_check")
     p.set_defaults(subparser=p)
@@ -195,6 +209,14 @@ def main(argv: list[str] | None = None) -> int:
     from vmpc.runtime.malloc import keep_freed_memory
 
     keep_freed_memory()  # planning, training and collection reuse their freed buffers (see vmpc/runtime/malloc.py)
+    command_line = "vmpc " + shlex.join(sys.argv[1:] if argv is None else argv)
+    with CommandLog(args.verbosity, command_line) as log:  # log.txt in the folder the command writes
+        code = _dispatch(args, command_line)
+        log.close(failed=code != 0)
+        return code
+
+
+def _dispatch(args, command_line: str) -> int:
     try:
         from vmpc.config import resolve_target
 
@@ -203,7 +225,7 @@ def main(argv: list[str] | None = None) -> int:
             from vmpc.recipe import load_recipe
 
             recipe = load_recipe(args.recipe, args.overrides)
-            recipe.command = "vmpc " + shlex.join(sys.argv[1:] if argv is None else argv)
+            recipe.command = command_line
             return int(func(recipe, args) or 0)
         return int(func(args) or 0)
     except VmpcError as exc:

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import json
-import sys
+import logging
 from pathlib import Path
 
 from vmpc.errors import VmpcError
 from vmpc.evaluation.probes import PLOTS, PROBES, STAYS_PUT_MODES, make_env, probe_env_config
 from vmpc.files import write_json_atomic
 from vmpc.outputs import claim
+
+log = logging.getLogger(__name__)
 
 
 def main_probe(args) -> int:
@@ -53,7 +55,7 @@ def main_probe(args) -> int:
         write_json_atomic(out / f"{args.probe}.json", results)
         if args.probe in PLOTS:
             PLOTS[args.probe](results, out / f"{args.probe}.png")
-        print(f"wrote {out}/{args.probe}.json", file=sys.stderr)
+        log.info("wrote %s/%s.json", out, args.probe)
     unjudged = [name for name, res in results.items() if args.probe == "follow" and not res["used"]]
     if unjudged:  # the means would be NaN: say why instead of printing them
         raise VmpcError(f"--steps: in no episode did the object move >= {results[unjudged[0]]['min_motion_px']} px "

@@ -7,6 +7,7 @@ from vmpc.planning.episode import save_episode
 from vmpc.planning.planner import Planner
 from vmpc.planning.task import TaskConfig, resolve_task
 from vmpc.planning.validation import prefixed
+from vmpc.runtime.log import show_progress
 from vmpc.runtime.threads import set_threads
 
 
@@ -26,7 +27,8 @@ def main_run(recipe, args) -> int:
         run_dir = recipe.run_dir(getattr(args, "out", None), command="run", force=getattr(args, "force", False))
         failed = None
         try:
-            episode = planner.episode(env, task, recipe.seed, validated=True, simulator_frames=True)
+            episode = planner.episode(env, task, recipe.seed, validated=True, simulator_frames=True,
+                                      progress=show_progress())
         except PredictionError as exc:  # the run folder still shows what ran, the unusable plan included
             failed, episode = exc, exc.episode
     finally:

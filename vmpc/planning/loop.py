@@ -26,6 +26,7 @@ Torch and the components are imported inside the functions that need them.
 
 from __future__ import annotations
 
+import logging
 import sys
 import time
 from functools import partial
@@ -49,6 +50,8 @@ from vmpc.planning.validation import (
     sampler_action_dim,
     validate,
 )
+
+log = logging.getLogger(__name__)
 
 
 def _gap_enabled(env, mpc: MpcConfig) -> bool:
@@ -256,6 +259,8 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
             getattr(optimizer, "advance", lambda n: None)(executed)  # a warm start shifts the plan it carries
         # A plan's seconds are spread over the steps it executed, so every step has one timing entry.
         timing.extend({k: v / executed for k, v in clock.seconds.items()} for _ in range(executed))
+        log.debug("plan %d at step %d: %s", len(plans), step, ", ".join(  # -v
+            f"{k.removesuffix('_s')} {v:.2f} s" for k, v in clock.seconds.items()))
         step += executed
         bar.update(executed)
         distance_px = np.linalg.norm(track.true_pixels[-1] - task.goals, axis=-1)[moving].mean()

@@ -31,6 +31,7 @@ from vmpc.data.windows import (
     to_model_batch,
 )
 from vmpc.errors import CheckpointError, DataError, RecipeError, VmpcError
+from vmpc.runtime.log import show_progress
 from vmpc.training.config import TrainConfig, ground_truth_probability, scaled_sampling_k
 from vmpc.training.loss import RunningMeans, WindowLoss, evaluate
 from vmpc.training.state import (
@@ -288,7 +289,7 @@ def _loop(run: _Run) -> tuple[int, int | None]:
     cfg, dist = run.cfg, run.dist
     log = ScalarLog(run.run_dir) if dist.is_main else None
     progress = tqdm(total=cfg.iterations, initial=run.start, desc=f"train {run.predictor_type}", unit="it",
-                    disable=not dist.is_main, dynamic_ncols=True)
+                    disable=not (dist.is_main and show_progress()), dynamic_ncols=True)
     means = RunningMeans()
     iteration, stopped_by = run.start, None
     try:
