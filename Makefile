@@ -11,10 +11,9 @@ $(STAMP): pyproject.toml plugins/vmpc-example/pyproject.toml scripts/setup.sh
 
 setup: $(STAMP)
 
-# One episode plans five times: compiling the predictor's planning step (up to a minute with a cold cache)
-# costs more than it saves there, so the demo plans eager; vmpc bench and collect keep the recipe's compile.
+# One episode (vmpc run plans it eager: compiling would cost more than it saves; see predictor.compile)
 run: $(STAMP)
-	$(VENV)/bin/vmpc run recipes/sna_expdist.yaml --set predictor.compile=false
+	$(VENV)/bin/vmpc run recipes/sna_expdist.yaml
 
 test: $(STAMP)
 	$(VENV)/bin/ruff check .

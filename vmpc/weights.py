@@ -105,6 +105,8 @@ def resolve_config(config_cls, config, ckpt: dict, path):
     for key in runtime:
         if key in config.model_fields_set and key in given:
             stored[key] = given[key]
+        elif key in given and config_cls.model_fields[key].default is None:  # decided where it runs (compile:
+            stored[key] = None  # by the command), not by the value the checkpoint was trained with
     stored["checkpoint"] = given["checkpoint"]
     try:
         return validate_config(config_cls, stored)

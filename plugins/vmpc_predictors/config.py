@@ -59,10 +59,11 @@ class Config(ComponentConfig):
     inference_chunk: int = Field(50, ge=0, description="without autograd (planning), predict this many "
                                                        "action sequences at a time, to bound memory (0: all "
                                                        "at once)")
-    compile: bool = Field(True, description="planning (no autograd, >= 8 action sequences a chunk): run the "
-                                            "predicted steps through torch.compile, which fuses the kernel "
-                                            "taps and compositing (tens of seconds to compile once per "
-                                            "shape; eager if compiling fails)")
+    compile: bool | None = Field(None, description="planning (no autograd, >= 8 action sequences a chunk): run "
+                                                   "the predicted steps through torch.compile, which fuses the "
+                                                   "kernel taps and compositing (tens of seconds to compile once "
+                                                   "per shape; eager if compiling fails); null: as the command "
+                                                   "decides (vmpc run: eager; vmpc bench, collect: compiled)")
     checkpoint: str | None = path_field(None, description="trained weights (.pt from vmpc.checkpoint.save); "
                                                           "the architecture then comes from the file")
 

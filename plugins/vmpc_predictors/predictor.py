@@ -16,6 +16,7 @@ import torch
 from torch import Tensor, nn
 
 from vmpc.interfaces import Prediction, VideoPredictor
+from vmpc.runtime.compiling import compiles
 from vmpc.runtime.malloc import keep_freed_memory
 from vmpc_predictors.compiled import COMPILE_MIN_BATCH, compile_failed, compile_step, fast_bf16, run_guarded
 from vmpc_predictors.config import Config
@@ -316,9 +317,9 @@ class AdvectionPredictor(VideoPredictor):
         return state, memory
 
     def _compiled_step(self):
-        """`_planning_step` through torch.compile (config `compile`), or None: not asked for, or compiling
-        failed once in this process (then roll-outs stay eager, with one warning)."""
-        if not self.config.compile or compile_failed():
+        """`_planning_step` through torch.compile (config `compile`; null: as the command chose), or None: not
+        asked for, or compiling failed once in this process (then roll-outs stay eager, with one warning)."""
+        if not compiles(self.config.compile) or compile_failed():
             return None
         if self._compiled is None:
             self._compiled = compile_step(self._planning_step)

@@ -397,7 +397,7 @@ def test_planning_stays_eager_when_compiling_fails(monkeypatch):
 
     monkeypatch.setattr(compiled_module.torch, "compile", broken_compile)
     model = randomise(registry.create("predictor", "sna", {**SMALL, "head_stride": 2, "dna_dilation": 2,
-                                                           "inference_chunk": 0}), scale=0.25)
+                                                           "inference_chunk": 0, "compile": True}), scale=0.25)
     images, states, actions, maps = inputs(batch=compiled_module.COMPILE_MIN_BATCH, frames=3, points=2)
     with torch.inference_mode():
         with pytest.warns(UserWarning, match="torch.compile of the planning step failed .*no compiler here"):

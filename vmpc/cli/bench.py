@@ -10,6 +10,7 @@ from pathlib import Path
 from vmpc.errors import ConfigError, RecipeError, VmpcError
 from vmpc.evaluation.bench import BenchConfig, episode_count, episode_path, load_records, method_recipes, run_jobs
 from vmpc.evaluation.results import write_results
+from vmpc.runtime.compiling import compile_by_default
 from vmpc.runtime.log import show_progress
 
 log = logging.getLogger(__name__)
@@ -48,8 +49,9 @@ def main_bench(recipe, args) -> int:
              episodes, out, done, len(jobs), workers)
     records = run_jobs(jobs, min(workers, max(1, len(jobs))), config.executor)
     # (closing: an interruption ends the workers at once, not when the generator is collected)
-    with tqdm(total=len(jobs), desc=config.suite, unit="episode", disable=not show_progress()) as bar, \
-            contextlib.closing(records):
+    # (compiled: a method plans many times, unless its recipe says predictor.compile: false)
+    with compile_by_default(True), contextlib.closing(records), \
+            tqdm(total=len(jobs), desc=config.suite, unit="episode", disable=not show_progress()) as bar:
         for record in records:
             bar.update(1)
             bar.set_postfix(last=f"{record['method']} {record['metrics'].get('final_distance_px', 0):.1f}px")

@@ -7,6 +7,7 @@ import signal
 from vmpc.data.check import check_dataset, format_stats
 from vmpc.data.collect import check_collect_recipe, collect, format_summary
 from vmpc.outputs import claim
+from vmpc.runtime.compiling import compile_by_default
 from vmpc.runtime.log import show_progress
 
 
@@ -20,7 +21,8 @@ def main_collect(recipe, args) -> int:
           key="--out" if getattr(args, "out", None) else "collect.out")
     previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
-        print(format_summary(collect(dict(recipe.data["env"]), config, policy=policy, progress=show_progress())))
+        with compile_by_default(True):  # a planner (collect.planner) plans many times: compiling pays
+            print(format_summary(collect(dict(recipe.data["env"]), config, policy=policy, progress=show_progress())))
     finally:
         signal.signal(signal.SIGTERM, previous)
     return 0

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from vmpc.errors import CheckpointError, RecipeError, VmpcError
+from vmpc.runtime.compiling import compile_by_default
 from vmpc.training.state import STATE_FILE, Distributed
 from vmpc.training.train import FINAL_FILE, train
 
@@ -37,9 +38,10 @@ def main_train(recipe, args) -> int:
     except VmpcError as exc:
         raise RecipeError(f"{recipe.path}: {exc}") from None
     try:
-        return train(cfg, lambda: recipe.build("predictor"), predictor_type, section_params(recipe, "predictor"),
-                     lambda: _run_dir(recipe, out, resume, force, dist), seed=recipe.seed,
-                     resume=resume, dist=dist)
+        with compile_by_default(True):  # the validation passes' roll-outs, one compile a run
+            return train(cfg, lambda: recipe.build("predictor"), predictor_type,
+                         section_params(recipe, "predictor"), lambda: _run_dir(recipe, out, resume, force, dist),
+                         seed=recipe.seed, resume=resume, dist=dist)
     finally:
         dist.close()
 
