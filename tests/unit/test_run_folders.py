@@ -1,8 +1,11 @@
 """What a command leaves in its folder: the scene seed named as such in metrics.json, the log beside the
 results, nothing at all when it fails before its first step; and the CLI's -q / -v and help texts."""
 
+import argparse
 import json
 import logging
+import os
+import shlex
 import sys
 from pathlib import Path
 
@@ -13,7 +16,9 @@ from tqdm import tqdm
 from vmpc.cli.main import main
 from vmpc.errors import VmpcError
 from vmpc.planning.episode import save_episode
+from vmpc.recipe import load_recipe
 from vmpc.reporting import report
+from vmpc.runtime import compiling
 from vmpc.runtime.log import show_progress
 
 ROOT = Path(__file__).parents[2]
@@ -112,3 +117,80 @@ def test_a_non_empty_out_is_refused_in_one_line_and_left_as_it_was(tmp_path, cap
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--out: holds an earlier `vmpc run` (episode.npz)" in err and "--force" in err
     assert [p.name for p in tmp_path.iterdir()] == ["episode.npz"]
+
+
+def test_compile_is_the_commands_choice_unless_the_recipe_says(monkeypatch):
+    monkeypatch.delenv(compiling.ENV_VAR, raising=False)
+    assert compiling.compiles(None) is False  # outside a command (and in `vmpc run`): eager
+    with compiling.compile_by_default(True):
+        assert compiling.compiles(None) is True and compiling.compiles(False) is False
+        with compiling.compile_by_default(False):
+            assert compiling.compiles(None) is False and compiling.compiles(True) is True
+        assert compiling.compiles(None) is True
+    assert compiling.ENV_VAR not in os.environ  # what spawned workers inherit, and only while it runs
+
+
+def test_a_checkpoints_stored_compile_does_not_decide(monkeypatch):
+    """The shipped checkpoints store compile: true (the old default); a recipe that leaves it unset gets the
+    command's choice, one that sets it gets its own."""
+    from vmpc_predictors.config import Config
+
+    from vmpc.weights import resolve_config
+
+    stored = {**Config().model_dump(mode="json"), "compile": True, "inference_chunk": 20}
+    ckpt = {"config": stored}
+    unset = resolve_config(Config, Config(checkpoint="x.pt"), ckpt, "x.pt")
+    assert unset.compile is None and unset.inference_chunk == 20  # other runtime fields: still the stored ones
+    assert resolve_config(Config, Config(checkpoint="x.pt", compile=False), ckpt, "x.pt").compile is False
+
+
+def test_collect_compiles_its_planner_by_default(tmp_path, monkeypatch, capsys):
+    seen = []
+
+    def collect(env, config, policy=None, progress=True):
+        seen.append(compiling.compiles(None))
+        return {}
+
+    monkeypatch.setattr("vmpc.cli.collect.collect", collect)
+    monkeypatch.setattr("vmpc.cli.collect.format_summary", lambda summary: "collected")
+    assert main(["collect", str(ROOT / "recipes" / "collect_push.yaml"), "--out", str(tmp_path / "data")]) == 0
+    assert seen == [True] and compiling.ENV_VAR not in os.environ
+
+
+def _subcommands(parser):
+    action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    for name, sub in action.choices.items():
+        yield name, sub
+        if any(isinstance(a, argparse._SubParsersAction) for a in sub._actions):
+            yield from ((f"{name} {n}", s) for n, s in _subcommands(sub))
+
+
+def test_every_help_states_exit_status_2_and_its_example_changes_something():
+    from vmpc.cli.main import build_parser
+
+    parser = build_parser()
+    epilogs = {"vmpc": parser.epilog, **{name: sub.epilog for name, sub in _subcommands(parser)}}
+    for name, epilog in epilogs.items():
+        assert "Exit status: 0 done; 2 bad input" in " ".join(epilog.split()), name
+        assert "-q, --quiet" in (parser if name == "vmpc" else dict(_subcommands(parser))[name]).format_help()
+    example = shlex.split(epilogs["run"].splitlines()[0].removeprefix("Example: "))
+    recipe = load_recipe(example[2])
+    changed = load_recipe(example[2], [v for k, v in zip(example, example[1:], strict=False) if k == "--set"])
+    assert changed.data["task"] != recipe.data["task"]  # not the recipe's own task again
+    compare = shlex.split(epilogs["compare"].splitlines()[0].removeprefix("Example: "))
+    folders = [w for w in compare[2:] if "/" in w]
+    assert len(folders) == 3 and all((ROOT / f / "results.json").is_file() for f in folders)
+    descriptions = {name: sub.description for name, sub in _subcommands(parser)}
+    assert "Plans eager" in descriptions["run"] and "predictor.compile: true" in descriptions["run"]
+    for name in ("bench", "collect", "train"):
+        assert "compiled" in descriptions[name] and "predictor.compile: false" in descriptions[name], name
+
+
+def test_the_compare_example_runs(monkeypatch, capsys):
+    from vmpc.cli.main import build_parser
+
+    monkeypatch.chdir(ROOT)
+    epilog = dict(_subcommands(build_parser()))["compare"].epilog
+    example = shlex.split(epilog.splitlines()[0].removeprefix("Example: "))
+    assert main(example[1:]) == 0
+    assert "| icem-seeds |" in capsys.readouterr().out

@@ -10,11 +10,15 @@ from __future__ import annotations
 import argparse
 import shlex
 import sys
+import textwrap
 
 from vmpc.errors import VmpcError, clipped
 from vmpc.runtime.log import QUIET, VERBOSE, CommandLog
 
 EXIT_USER_ERROR = 2
+EXIT_STATUS = ("Exit status: 0 done; 2 bad input (a recipe key, an option, a folder), in one line naming the file "
+               "and the key to change; 130 interrupted.")
+HELP_WIDTH = 100  # the epilogs' text, wrapped (their examples are kept on one line, to copy)
 USAGE_ERROR_CHARS = 240  # argparse's message names the option and repeats what was typed
 
 
@@ -36,10 +40,17 @@ def _verbosity_args(p: argparse.ArgumentParser, default=0) -> None:
                        help="more detail, e.g. every plan's timing")
 
 
-def _command(sub, name: str, summary: str, description: str, example: str) -> argparse.ArgumentParser:
-    """A subcommand with a one-line summary (in `vmpc --help`), a description and an example of its own."""
+def _epilog(example: str, exit_status: str = EXIT_STATUS) -> str:
+    return f"Example: {example}\n\n{textwrap.fill(exit_status, HELP_WIDTH)}"
+
+
+def _command(sub, name: str, summary: str, description: str, example: str,
+             exit_status: str = EXIT_STATUS) -> argparse.ArgumentParser:
+    """A subcommand with a one-line summary (in `vmpc --help`), a description, an example that changes something
+    and its exit statuses."""
     p = sub.add_parser(name, help=summary, description=f"{summary[0].upper()}{summary[1:]}. {description}",
-                       epilog=f"Example: {example}", formatter_class=argparse.RawDescriptionHelpFormatter)
+                       epilog=_epilog(example, exit_status),
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     _verbosity_args(p, argparse.SUPPRESS)
     return p
 
@@ -75,7 +86,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = Parser(
         prog="vmpc", description="Visual model-predictive control with action-conditioned video prediction.",
-        epilog="Example: vmpc run recipes/sna_expdist.yaml")
+        epilog=_epilog("vmpc -q run recipes/sna_expdist.yaml --set task.index=3",
+                       f"-q and -v go before or after the command. {EXIT_STATUS}"),
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=f"vmpc {__version__}")
     _verbosity_args(parser)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
@@ -96,7 +109,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func="vmpc.cli.main:cmd_validate")
 
     p = _command(sub, "collect", "collect random pushing episodes into HDF5 shards (resumable)",
-                 "Kill it and run the same command again to continue where it stopped.",
+                 "Kill it and run the same command again to continue where it stopped. With collect.planner, its "
+                 "predictor's planning steps are compiled (many plans pay the compile back) unless the recipe "
+                 "sets predictor.compile: false.",
                  "vmpc collect recipes/collect_push.yaml --episodes 200 --workers 2")
     _recipe_args(p, "recipes/collect_push.yaml", out="dataset folder (default: the recipe's collect.out)",
                  episodes="number of episodes (default: the recipe's)")
@@ -106,7 +121,9 @@ def build_parser() -> argparse.ArgumentParser:
     data_sub = p.add_subparsers(dest="data_command", metavar="DATA_COMMAND")
     q = data_sub.add_parser("check", help="verify a dataset folder and print its statistics",
                             description="Verify every shard of a dataset folder (checksums, shapes) and print "
-                                        "its statistics.", epilog="Example: vmpc data check data/push-seen")
+                                        "its statistics.",
+                            epilog=_epilog("vmpc data check data/push-seen"),
+                            formatter_class=argparse.RawDescriptionHelpFormatter)
     _verbosity_args(q, argparse.SUPPRESS)
     q.add_argument("dir", help="dataset folder (with manifest.json)")
     q.set_defaults(func="vmpc.cli.collect:main_data_check")
@@ -115,7 +132,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = _command(sub, "train", "train a video predictor (also under torchrun)",
                  "The final checkpoint goes to the run folder's predictor.pt unless train.output names a path; "
                  "an existing checkpoint is overwritten only with --force. SIGTERM or Ctrl-C saves a resumable "
-                 "state.", "vmpc train recipes/train_sna.yaml --iterations 3000")
+                 "state. The validation roll-outs are compiled unless the recipe sets predictor.compile: false.",
+                 "vmpc train recipes/train_sna.yaml --iterations 3000 --set train.batch_size=16",
+                 EXIT_STATUS.replace("; 130 interrupted.", "; 128 + the signal's number when SIGTERM or Ctrl-C "
+                                                           "stopped it (its state saved: add --resume)."))
     _recipe_args(p, "recipes/train_sna.yaml",
                  out="run folder: logs, resumable state, GIFs (default runs/<name>-<time>/; with --resume: the "
                      "newest run of this recipe)", force="overwrite an existing final checkpoint (train.output or "
@@ -128,14 +148,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = _command(sub, "run", "run visual MPC on one task and write a run folder with a report",
                  "Plans, executes and replans on the recipe's task, then writes metrics.json, an episode GIF, the "
-                 "plans and index.html.", "vmpc run recipes/sna_expdist.yaml --set task.index=3")
+                 "plans and index.html. Plans eager (one episode does not pay a compile back) unless the recipe "
+                 "sets predictor.compile: true.",
+                 "vmpc run recipes/sna_expdist.yaml --set task.index=3 --out runs/push-seen-03")
     _recipe_args(p, "recipes/sna_expdist.yaml", out="run folder (default runs/<name>-<time>/)")
     p.add_argument("--threads", type=int, default=None,
                    help="torch CPU threads (default: torch's; use 1 when other jobs share the cores)")
     p.set_defaults(func="vmpc.cli.run:main_run", needs_recipe=True)
 
     p = _command(sub, "bench", "run a benchmark suite for several methods (resumable)",
-                 "Every method on every task of the suite; rerun the same command to resume.",
+                 "Every method on every task of the suite; rerun the same command to resume. The predictors' "
+                 "planning steps are compiled (many plans pay the compile back) unless a method's recipe sets "
+                 "predictor.compile: false.",
                  "vmpc bench recipes/bench/push-seen.yaml --episodes 4 --workers 2")
     _recipe_args(p, "recipes/bench/push-seen.yaml",
                  out="results folder (default: the recipe's bench.out, or runs/<name>-<time>/)",
@@ -146,7 +170,8 @@ def build_parser() -> argparse.ArgumentParser:
                  "Merges the episode records of several `vmpc bench` folders and prints, per method, its mean "
                  "final distance and improvement, its share of the reference's improvement and its final "
                  "distance over the baseline's, each over the tasks the two share.",
-                 "vmpc compare runs/bench/near-seen-refs runs/bench/near-seen-oracle runs/bench/near-seen-sna")
+                 "vmpc compare docs/results/v2/push-seen-behind/refs docs/results/v2/push-seen-behind/oracle "
+                 "docs/results/v2/push-seen-behind/icem --group icem-seeds=sna-icem,sna-icem-s100 --against random")
     p.add_argument("folders", nargs="+", help="benchmark folders (each with episodes/<method>/NNN.json)")
     p.add_argument("--reference", default=None,
                    help="method whose improvement the shares divide by (default: oracle-expdist, if present)")
