@@ -29,8 +29,11 @@ def _run(tmp_path, recipe, *overrides) -> dict:
                  *overrides]) == 0
     for name in ("recipe.yaml", "metrics.json", "timing.json", "episode.gif", "distance.png", "index.html"):
         assert (out / name).stat().st_size > 0, name
+    log = (out / "log.txt").read_text().splitlines()  # what it printed: the bar's last state, the result
+    assert log[0].startswith("# vmpc run ") and log[-1] == f"report: {out / 'index.html'}"
+    assert sum(" 3/3 [" in line for line in log) == 1, log
     metrics = json.loads((out / "metrics.json").read_text())
-    assert metrics["steps"] == 3
+    assert metrics["steps"] == 3 and "scene_seed" in metrics
     for key in ("initial_distance_px", "final_distance_px", "improvement_px"):
         assert np.isfinite(metrics[key]), key
     assert metrics["improvement_px"] == pytest.approx(metrics["initial_distance_px"] - metrics["final_distance_px"])
