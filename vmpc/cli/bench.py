@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import json
 import logging
+import sys
 from pathlib import Path
 
 from vmpc.errors import ConfigError, RecipeError, VmpcError
@@ -45,8 +46,9 @@ def main_bench(recipe, args) -> int:
             for name, (path, overrides, digest, _) in methods.items() for i in indices
             if not episode_path(out, name, i).is_file()]
     done = len(methods) * episodes - len(jobs)
-    log.info("%s: %d methods x %d tasks -> %s (%d done, %d to run, %d workers)", config.suite, len(methods),
-             episodes, out, done, len(jobs), workers)
+    if show_progress():
+        print(f"{config.suite}: {len(methods)} methods x {episodes} tasks -> {out} ({done} done, {len(jobs)} to run, "
+              f"{workers} workers)", file=sys.stderr)
     records = run_jobs(jobs, min(workers, max(1, len(jobs))), config.executor)
     # (closing: an interruption ends the workers at once, not when the generator is collected)
     # (compiled: a method plans many times, unless its recipe says predictor.compile: false)

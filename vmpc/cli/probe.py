@@ -3,15 +3,14 @@
 from __future__ import annotations
 
 import json
-import logging
+import sys
 from pathlib import Path
 
 from vmpc.errors import VmpcError
 from vmpc.evaluation.probes import PLOTS, PROBES, STAYS_PUT_MODES, make_env, probe_env_config
 from vmpc.files import write_json_atomic
 from vmpc.outputs import claim
-
-log = logging.getLogger(__name__)
+from vmpc.runtime.log import show_progress
 
 
 def main_probe(args) -> int:
@@ -55,7 +54,8 @@ def main_probe(args) -> int:
         write_json_atomic(out / f"{args.probe}.json", results)
         if args.probe in PLOTS:
             PLOTS[args.probe](results, out / f"{args.probe}.png")
-        log.info("wrote %s/%s.json", out, args.probe)
+        if show_progress():
+            print(f"wrote {out}/{args.probe}.json", file=sys.stderr)
     unjudged = [name for name, res in results.items() if args.probe == "follow" and not res["used"]]
     if unjudged:  # the means would be NaN: say why instead of printing them
         raise VmpcError(f"--steps: in no episode did the object move >= {results[unjudged[0]]['min_motion_px']} px "
