@@ -23,9 +23,12 @@ from typing import Any
 
 import yaml
 
-from vmpc.config import check_seed
+from vmpc import registry
+from vmpc.config import check_seed, resolve_target, validate_config
 from vmpc.errors import CheckpointError, ConfigError, PluginError, RecipeError, clipped, did_you_mean, shown
-from vmpc.safe_yaml import loads
+from vmpc.files import write_text_atomic
+from vmpc.outputs import claim
+from vmpc.safe_yaml import loads, read_mapping
 
 SCHEMA_VERSION = 1
 COMPONENT_SECTIONS = {"env": "env", "predictor": "predictor", "cost": "cost", "sampler": "sampler",
@@ -74,8 +77,6 @@ class Recipe:
 
     def build(self, section: str):
         """Instantiate the component of a section through the registry."""
-        from vmpc import registry
-
         if section not in COMPONENT_SECTIONS:
             raise ValueError(f"{section} is not a component section")
         if section not in self.data:
@@ -98,8 +99,6 @@ class Recipe:
                 force: bool = False, resume: bool = False) -> Path:
         """Create the run folder of `command` (default a new runs/<name>-<time>/; `out` only as
         vmpc.outputs.claim allows, with `force` and `resume`) and write the resolved recipe into it."""
-        from vmpc.outputs import claim
-
         out = claim(new_run_folder(name or self.name) if out is None else out, command, force=force,
                     resume=resume)
         self.write_to(out)
@@ -107,8 +106,6 @@ class Recipe:
 
     def write_to(self, folder: Path) -> None:
         """The resolved recipe as `folder`/recipe.yaml, headed by the command line that ran it."""
-        from vmpc.files import write_text_atomic
-
         header = f"# {clipped(self.command, 10_000)}\n" if self.command else ""
         write_text_atomic(Path(folder) / "recipe.yaml", header + yaml.safe_dump(self.data, sort_keys=False))
 
@@ -179,8 +176,6 @@ def _check_version(path: Path, data: dict) -> None:
 
 
 def read_yaml(path: Path) -> dict:
-    from vmpc.safe_yaml import read_mapping
-
     return read_mapping(path)
 
 
@@ -228,8 +223,6 @@ def apply_override(path: Path, data: dict, item: str) -> None:
 
 
 def validate(path: Path, data: dict) -> Recipe:
-    from vmpc import registry
-
     data = copy.deepcopy(data)
     _check_version(path, data)
     for key in data:
@@ -285,8 +278,6 @@ def validate(path: Path, data: dict) -> Recipe:
 
 
 def _core_class(path: Path, section: str):
-    from vmpc.config import resolve_target
-
     try:
         return resolve_target(CORE_SECTIONS[section])
     except (ImportError, AttributeError) as exc:
@@ -301,8 +292,6 @@ def _validate_core(path: Path, section: str, params: dict):
 
 
 def _validated(path: Path, section: str, config_cls, params: dict):
-    from vmpc.config import validate_config
-
     try:
         return validate_config(config_cls, params)
     except ConfigError as exc:

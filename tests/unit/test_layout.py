@@ -105,3 +105,13 @@ def test_no_core_or_plugin_file_over_the_line_limit():
     files = [*CORE.rglob("*.py"), *(ROOT / "plugins").rglob("*.py")]
     long = [f"{path.relative_to(ROOT)}: {n}" for path in files if (n := len(path.read_text().splitlines())) > MAX_LINES]
     assert long == []
+
+
+def test_an_import_inside_a_function_says_why_it_is_lazy():
+    unexplained = []
+    for path in CORE.rglob("*.py"):
+        lines = path.read_text().splitlines()
+        for target, statement, in_function in imports(path):
+            if in_function and target.startswith("vmpc") and "# lazy" not in lines[statement.lineno - 1]:
+                unexplained.append(f"{path.relative_to(ROOT)}:{statement.lineno} imports {target}")
+    assert sorted(set(unexplained)) == []

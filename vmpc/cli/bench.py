@@ -11,6 +11,8 @@ from pathlib import Path
 from vmpc.errors import ConfigError, RecipeError, VmpcError
 from vmpc.evaluation.bench import BenchConfig, episode_count, episode_path, load_records, method_recipes, run_jobs
 from vmpc.evaluation.results import write_results
+from vmpc.outputs import claim
+from vmpc.recipe import new_run_folder, with_options
 from vmpc.runtime.compiling import compile_by_default
 from vmpc.runtime.log import show_progress
 
@@ -21,13 +23,11 @@ def main_bench(recipe, args) -> int:
     """`vmpc bench SUITE_RECIPE [--episodes N] [--workers N] [--out DIR]`."""
     from tqdm import tqdm
 
-    from vmpc.outputs import claim
-    from vmpc.recipe import new_run_folder, with_options
 
     recipe = with_options(recipe, "bench", args, ("episodes", "workers"), paths=("out",))
     config: BenchConfig = recipe.config("bench")
     if config.executor == "ray":
-        from vmpc.data.collect import _require_ray
+        from vmpc.data.collect import _require_ray  # lazy: torch
 
         try:
             _require_ray("bench.executor")

@@ -7,14 +7,13 @@ import signal
 from vmpc.data.check import check_dataset, format_stats
 from vmpc.data.collect import check_collect_recipe, collect, format_summary
 from vmpc.outputs import claim
+from vmpc.recipe import with_options
 from vmpc.runtime.compiling import compile_by_default
 from vmpc.runtime.log import show_progress
 
 
 def main_collect(recipe, args) -> int:
     """`vmpc collect RECIPE [--episodes N] [--workers N] [--out DIR]`."""
-    from vmpc.recipe import with_options
-
     recipe = with_options(recipe, "collect", args, ("episodes", "workers"), paths=("out",))
     config, policy = check_collect_recipe(recipe)
     claim(config.out, "collect", force=getattr(args, "force", False), resume=True,

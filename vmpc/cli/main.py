@@ -13,8 +13,13 @@ import shlex
 import sys
 import textwrap
 
+from vmpc import __version__
+from vmpc.config import KINDS, resolve_target
 from vmpc.errors import VmpcError, clipped
+from vmpc.recipe import load_recipe
+from vmpc.registry import registry
 from vmpc.runtime.log import QUIET, VERBOSE, CommandLog
+from vmpc.runtime.malloc import keep_freed_memory
 
 EXIT_USER_ERROR = 2
 EXIT_STATUS = ("Exit status: 0 done; 2 bad input (a recipe key, an option, a folder), in one line naming the file "
@@ -82,9 +87,6 @@ def _recipe_args(p: argparse.ArgumentParser, example: str, out: str | None = Non
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from vmpc import __version__
-    from vmpc.config import KINDS
-
     parser = Parser(
         prog="vmpc", description="Visual model-predictive control with action-conditioned video prediction.",
         epilog=_epilog("vmpc -q run recipes/sna_expdist.yaml --set task.index=3",
@@ -234,7 +236,6 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         (getattr(args, "subparser", None) or parser).print_help()  # `vmpc data`: the data commands' help
         return EXIT_USER_ERROR if args.command else 0
-    from vmpc.runtime.malloc import keep_freed_memory
 
     keep_freed_memory()  # planning, training and collection reuse their freed buffers (see vmpc/runtime/malloc.py)
     command_line = "vmpc " + shlex.join(sys.argv[1:] if argv is None else argv)
@@ -246,12 +247,8 @@ def main(argv: list[str] | None = None) -> int:
 
 def _dispatch(args, command_line: str) -> int:
     try:
-        from vmpc.config import resolve_target
-
         func = resolve_target(args.func)
         if getattr(args, "needs_recipe", False):
-            from vmpc.recipe import load_recipe
-
             recipe = load_recipe(args.recipe, args.overrides)
             recipe.command = command_line
             return int(func(recipe, args) or 0)
@@ -265,9 +262,6 @@ def _dispatch(args, command_line: str) -> int:
 
 
 def cmd_list(args) -> int:
-    from vmpc.config import KINDS
-    from vmpc.registry import registry
-
     reg = registry()
     kinds = [args.kind] if args.kind else list(KINDS)
     for kind in kinds:
@@ -287,23 +281,21 @@ def cmd_list(args) -> int:
 
 
 def cmd_validate(args) -> int:
-    from vmpc.recipe import load_recipe
-
     recipe = load_recipe(args.recipe, args.overrides)
     if "task" in recipe.data or "mpc" in recipe.data:  # a `vmpc run` recipe: do its components agree?
-        from vmpc.planning.validation import check_recipe
+        from vmpc.planning.validation import check_recipe  # lazy: torch
 
         check_recipe(recipe)
     if "bench" in recipe.data:  # a suite recipe: its suite and every method recipe, recursively
-        from vmpc.evaluation.bench import check_bench_recipe
+        from vmpc.evaluation.bench import check_bench_recipe  # lazy: torch
 
         check_bench_recipe(recipe)
     if "collect" in recipe.data:
-        from vmpc.data.collect import check_collect_recipe
+        from vmpc.data.collect import check_collect_recipe  # lazy: torch
 
         check_collect_recipe(recipe)
     if "train" in recipe.data:
-        from vmpc.training.train import check_train_recipe
+        from vmpc.training.train import check_train_recipe  # lazy: torch
 
         check_train_recipe(recipe)
     show = getattr(args, "show", False)

@@ -11,11 +11,11 @@ from vmpc.evaluation.probes import PLOTS, PROBES, STAYS_PUT_MODES, make_env, pro
 from vmpc.files import write_json_atomic
 from vmpc.outputs import claim
 from vmpc.runtime.log import show_progress
+from vmpc.runtime.threads import set_threads
 
 
 def main_probe(args) -> int:
-    from vmpc import checkpoint
-    from vmpc.runtime.threads import set_threads
+    from vmpc import checkpoint  # lazy: torch
 
     set_threads(args.threads)
     if args.tracking is not None and args.probe != "stays-put":

@@ -7,13 +7,12 @@ from vmpc.planning.episode import save_episode
 from vmpc.planning.planner import Planner
 from vmpc.planning.task import TaskConfig, resolve_task
 from vmpc.planning.validation import check_devices, check_scene, prefixed
+from vmpc.reporting import report
 from vmpc.runtime.log import show_progress
 from vmpc.runtime.threads import set_threads
 
 
 def main_run(recipe, args) -> int:
-    from vmpc.reporting import report
-
     task_config: TaskConfig = recipe.config("task")
     set_threads(getattr(args, "threads", None))
     try:

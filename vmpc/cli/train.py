@@ -5,6 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from vmpc.errors import CheckpointError, RecipeError, VmpcError
+from vmpc.outputs import check
+from vmpc.recipe import section_params, with_options
 from vmpc.runtime.compiling import compile_by_default
 from vmpc.training.state import STATE_FILE, Distributed
 from vmpc.training.train import FINAL_FILE, train
@@ -13,8 +15,6 @@ from vmpc.training.train import FINAL_FILE, train
 def main_train(recipe, args) -> int:
     """`vmpc train`: returns 0 when training completed, 128 + signal number when stopped by SIGTERM/SIGINT
     (after writing a resumable state)."""
-    from vmpc.recipe import section_params, with_options
-
     if "predictor" not in recipe.data:
         raise RecipeError(f"{recipe.path}: predictor: section missing (e.g. `predictor: {{type: sna}}`)")
     recipe = with_options(recipe, "train", args, ("iterations",), paths=("data",))
@@ -23,7 +23,6 @@ def main_train(recipe, args) -> int:
     force = bool(getattr(args, "force", False))
     out = _checked_out(recipe, getattr(args, "out", None), resume)
     if out is not None:  # before any work; the folder itself is made once the inputs are checked
-        from vmpc.outputs import check
 
         check(out, "train", force=force, resume=resume)
     # --force is the one way to replace a checkpoint: training on for longer (--resume) included

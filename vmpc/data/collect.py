@@ -11,6 +11,8 @@ A rerun skips every seed that is in a verified shard or was dropped as unstable.
 
 from __future__ import annotations
 
+from vmpc.recipe import load_recipe
+
 import contextlib
 import json
 import logging
@@ -139,7 +141,6 @@ class PlannedEpisodes:
     def __init__(self, config: CollectConfig):
         import torch
 
-        from vmpc.recipe import load_recipe
 
         torch.set_num_threads(cores_per_worker(config.workers))  # workers share the cores
         self.planner = Planner(load_recipe(config.planner, config.planner_overrides))
@@ -317,8 +318,6 @@ def collect(env_section: dict, config: CollectConfig, *, progress: bool = True, 
 def planner_identity(config: CollectConfig) -> dict:
     """What makes a planner's episodes what they are: its merged recipe (with overrides) and the sha256 of
     its checkpoint, so a dataset folder refuses to be continued by another planner."""
-    from vmpc.recipe import load_recipe
-
     recipe = load_recipe(config.planner, config.planner_overrides)
     sections = {key: recipe.data.get(key) for key in ("seed", "predictor", "cost", "sampler", "optimizer", "mpc")}
     checkpoint = (recipe.data.get("predictor") or {}).get("checkpoint")
@@ -366,8 +365,6 @@ def check_collect_recipe(recipe) -> tuple[CollectConfig, ComponentConfig]:
 
 def check_planner(recipe, config: CollectConfig) -> None:
     """collect.planner: a recipe that plans, with an env that draws practice tasks; one-line RecipeErrors."""
-    from vmpc.recipe import load_recipe
-
     planner = load_recipe(config.planner, config.planner_overrides)  # its own errors name its file
     if planner.config("mpc").policy != "plan":
         raise RecipeError(f"{recipe.path}: collect.planner: {config.planner} does not plan "

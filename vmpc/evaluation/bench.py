@@ -32,6 +32,8 @@ from vmpc.errors import ConfigError, RecipeError, VmpcError
 from vmpc.files import write_json_atomic  # a killed bench leaves a finished episode or none
 from vmpc.interfaces import ComponentConfig, path_field
 from vmpc.planning.planner import Planner
+from vmpc.recipe import load_recipe, resolve_path
+from vmpc.reporting import report
 from vmpc.runtime.threads import cores_per_worker
 from vmpc.runtime.workers import close_pool, completed, process_pool, start_worker
 
@@ -84,8 +86,6 @@ class MethodRunner:
     _envs: dict = {}  # env section json -> (env, {suite: tasks})
 
     def __init__(self, recipe_path: str, overrides: list[str]):
-        from vmpc.recipe import load_recipe
-
         self.recipe_path, self.overrides = recipe_path, list(overrides)
         self.recipe = load_recipe(recipe_path, overrides)
         key = json.dumps(self.recipe.data["env"], sort_keys=True)
@@ -100,16 +100,14 @@ class MethodRunner:
         return self._tasks[suite]
 
     def run(self, suite: str, index: int, media_dir: Path | None = None) -> dict:
-        from vmpc.planning.episode import save_episode, timing_summary
-        from vmpc.planning.task import TaskConfig, resolve_task
+        from vmpc.planning.episode import save_episode, timing_summary  # lazy: torch
+        from vmpc.planning.task import TaskConfig, resolve_task  # lazy: torch
 
         task = resolve_task(TaskConfig(suite=suite, index=index), self)  # it only asks for .tasks(suite)
         planner_seed = self.recipe.seed + index
         episode = self.planner.episode(self.env, task, planner_seed, progress=False,
                                        simulator_frames=media_dir is not None)
         if media_dir is not None:
-            from vmpc.reporting import report
-
             media_dir.mkdir(parents=True, exist_ok=True)
             save_episode(episode, media_dir)
             report.build_run_report(media_dir)
@@ -178,7 +176,7 @@ def run_ray_jobs(jobs: list[dict], workers: int):
     """Ray tasks, at most `workers` in flight, each reserving an equal share of the cluster's CPUs (at
     least one); completion order. Recipes, checkpoints (and `media`) must be at the same paths on every
     node: a local instance, or a cluster on a shared file system."""
-    from vmpc.data.collect import _require_ray
+    from vmpc.data.collect import _require_ray  # lazy: torch
 
     ray = _require_ray("bench.executor")
     if not ray.is_initialized():
@@ -261,7 +259,6 @@ def method_recipes(recipe, config: BenchConfig) -> dict:
     method's validated recipe (and of its checkpoint file), taken like a dataset's (`vmpc.data.shards.fingerprint`)
     and kept in every episode record, so a resumed bench cannot mix two setups."""
     from vmpc.data.shards import fingerprint, sha256_file  # lazy: h5py
-    from vmpc.recipe import load_recipe, resolve_path
 
     methods = {}
     for name, method in config.methods.items():
@@ -285,7 +282,7 @@ def method_recipes(recipe, config: BenchConfig) -> dict:
 def _task_count(method_recipe, suite: str, key: str = "bench.suite") -> int:
     """How many tasks `suite` has in the method recipe's env: what the env declares (suites()), else by
     building the suite. Raises ConfigError(key) for a suite the env does not have."""
-    from vmpc.planning.validation import suite_size
+    from vmpc.planning.validation import suite_size  # lazy: torch
 
     env = method_recipe.build("env")
     try:
@@ -312,7 +309,7 @@ def episode_count(recipe, config: BenchConfig, methods: dict) -> int:
 def check_bench_recipe(recipe) -> None:
     """`vmpc validate` of a suite recipe, without simulating: the suite exists, bench.episodes fits it, and
     every method recipe loads (its checkpoint included) and passes `vmpc validate` on the suite's first task."""
-    from vmpc.planning.validation import check_recipe
+    from vmpc.planning.validation import check_recipe  # lazy: torch
 
     config: BenchConfig = recipe.config("bench")
     methods = method_recipes(recipe, config)

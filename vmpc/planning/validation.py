@@ -7,10 +7,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from vmpc import registry
 from vmpc.errors import CheckpointError, ConfigError, RecipeError, did_you_mean, shown
 from vmpc.interfaces import Task, attr_of, capability, offers
 from vmpc.planning.config import MpcConfig
 from vmpc.planning.task import TaskConfig, check_index, resolve_task
+from vmpc.recipe import COMPONENT_SECTIONS
 
 
 def suite_size(env, suite: str, key: str = "task.suite") -> int | None:
@@ -179,7 +181,7 @@ def validate(env, task: Task | None, mpc: MpcConfig, predictor=None, sampler=Non
         raise ConfigError("env.image_size", f"is {env_size} but the predictor works on {model_size}x{model_size}"
                                             f" images")
     if mpc.policy == "plan":
-        from vmpc.checkpoint import check_env
+        from vmpc.checkpoint import check_env  # lazy: torch
 
         check_env(predictor, env)  # a checkpoint plans only in the world its data was collected in
     size = env_size if env_size is not None else model_size
@@ -223,7 +225,6 @@ def check_devices(recipe) -> None:
     lacks, before anything is built on it: ConfigError naming `<section>.device`."""
     import torch
 
-    from vmpc.recipe import COMPONENT_SECTIONS
 
     for section in (s for s in COMPONENT_SECTIONS if s in recipe.data):
         device = getattr(recipe.config(section), "device", None)
@@ -295,8 +296,6 @@ def check_recipe(recipe) -> None:
 
 
 def section_class(recipe, section):
-    from vmpc import registry
-
     return registry.get_class(section, recipe.data[section]["type"])
 
 

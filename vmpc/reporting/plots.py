@@ -22,7 +22,7 @@ def distance_plot(run: dict, path, success_px: float | None = None, cm_per_px: f
     replanning, the success threshold as a band, and with `cm_per_px` the same distance in cm on the right."""
     import matplotlib.ticker
 
-    from vmpc.interfaces import stationary_pixels
+    from vmpc.interfaces import stationary_pixels  # lazy: torch
 
     plt = _pyplot()
     first = int(run["first_step"])

@@ -25,6 +25,7 @@ from vmpc.reporting.drawing import (
 )
 from vmpc.reporting.plots import distance_plot, exploitation_plot
 from vmpc.reporting.yardsticks import bench_neighbours, cm_per_px
+from vmpc.safe_yaml import read_mapping
 
 PAGE_PX = 1180  # the page's content width: no picture is wider, so a 1280 px browser window never scrolls sideways
 
@@ -47,7 +48,7 @@ def prediction_frames(model, window: dict, device, panel_px: int = 192) -> list[
     map (see episode_panels). Context frames show the truth."""
     import torch
 
-    from vmpc.data.windows import to_model_batch
+    from vmpc.data.windows import to_model_batch  # lazy: torch
 
     batch = to_model_batch({k: v[:1] for k, v in window.items()}, device)
     images, c0 = batch["image"], model.context_frames
@@ -119,7 +120,7 @@ def filmstrip(run: dict, tile_px: int = 192, most: int = 12) -> np.ndarray:
     """Large tiles of evenly spaced real frames from the first planned one (start) to the last (end), at most
     `most`, in whole rows of the page: goal cross, start ring and true current dot drawn on each, captioned
     with the step and the (mean) distance of the pixels that must move to their goals."""
-    from vmpc.interfaces import stationary_pixels
+    from vmpc.interfaces import stationary_pixels  # lazy: torch
 
     frames, first = run["frames"], int(run["first_step"])
     last = len(frames) - 1
@@ -180,8 +181,6 @@ def plan_strip(run: dict, k: int, scale: int = 2) -> np.ndarray:
 
 def run_recipe(run_dir: Path) -> dict:
     """The run folder's recipe.yaml (what ran); RecipeError naming it if it is unreadable or not a mapping."""
-    from vmpc.safe_yaml import read_mapping
-
     return read_mapping(run_dir / "recipe.yaml", what="a run's recipe")
 
 

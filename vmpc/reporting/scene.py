@@ -15,6 +15,7 @@ from vmpc.errors import ConfigError, RecipeError, VmpcError
 from vmpc.files import write_json_atomic
 from vmpc.interfaces import Task, capability
 from vmpc.outputs import claim
+from vmpc.reporting import drawing
 
 
 def inspect(env, seed: int, objects: list[str] | None = None) -> dict:
@@ -55,7 +56,7 @@ def task_line(seed: int, scene: dict) -> str | None:
     (a task's objects set the layout, so all of them, in the scene's order), the first one's goal PUSH_PX
     away, inside the region it can be pushed to and as far from the others as can be (they stay put). None
     when an object is hidden, or the env does not say where its objects are or where they can go."""
-    from vmpc.planning.validation import outside_workspace
+    from vmpc.planning.validation import outside_workspace  # lazy: torch
 
     objects = scene["objects"]
     region = scene["workspace"].get(next(iter(objects), None))
@@ -85,8 +86,7 @@ def task_line(seed: int, scene: dict) -> str | None:
 def main_scene(recipe, args) -> int:
     """`vmpc scene RECIPE [--seed N] [--objects a,b]`: scene.png and scene.json in --out (default
     runs/scene-<seed>/), and the object pixels and a ready task line on stdout."""
-    from vmpc.planning.task import resolve_task
-    from vmpc.reporting import drawing
+    from vmpc.planning.task import resolve_task  # lazy: torch
 
     if "env" not in recipe.data:
         raise RecipeError(f"{recipe.path}: env: section missing (vmpc scene shows the recipe's env)")

@@ -9,6 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
+from vmpc.errors import PluginError
+from vmpc.registry import registry
+
 
 def table(header: list[str], rows: list[list]) -> str:
     def cell(v):
@@ -83,9 +86,6 @@ def recipe_summary(recipe: dict) -> str:
 
 def cost_meaning(recipe: dict) -> str:
     """The cost component's own one-line description, as `vmpc list` shows it."""
-    from vmpc.errors import PluginError
-    from vmpc.registry import registry
-
     try:
         cost = recipe.get("cost") or {}
         return f"{cost['type']}: {registry().get('cost', str(cost['type'])).description}"

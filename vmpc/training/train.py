@@ -31,7 +31,10 @@ from vmpc.data.windows import (
     to_model_batch,
 )
 from vmpc.errors import CheckpointError, DataError, RecipeError, VmpcError
+from vmpc.files import write_json_atomic
 from vmpc.interfaces import attr_of
+from vmpc.reporting.drawing import write_gif
+from vmpc.reporting.report import prediction_frames
 from vmpc.runtime.log import show_progress
 from vmpc.training.config import TrainConfig, ground_truth_probability, scaled_sampling_k
 from vmpc.training.loss import RunningMeans, WindowLoss, evaluate
@@ -88,7 +91,7 @@ def check_train_recipe(recipe) -> None:
 
 
 def _open_data(cfg: TrainConfig, verify: bool):
-    from vmpc.data.shards import open_dataset
+    from vmpc.data.shards import open_dataset  # lazy: h5py
 
     if not Path(cfg.data).is_dir():
         raise DataError(f"{cfg.data}: dataset folder not found (collect one with `vmpc collect` or pass --data)")
@@ -99,7 +102,7 @@ def _open_mix(cfg: TrainConfig, ds, verify: bool) -> list:
     """train.mix_data's folders, opened: datasets of the same env (and image size) as train.data. Only the
     scenes may differ (which objects: SCENE_FIELDS and the catalogue entries they draw from), not how the env
     renders or moves."""
-    from vmpc.data.shards import open_dataset
+    from vmpc.data.shards import open_dataset  # lazy: h5py
 
     mixes = []
     for i, folder in enumerate(cfg.mix_folders):
@@ -117,7 +120,7 @@ def _open_mix(cfg: TrainConfig, ds, verify: bool) -> list:
 
 def _without_scene(section):
     """A manifest's env section (or env_details) without what only chooses the scene's objects."""
-    from vmpc.checkpoint import SCENE_FIELDS
+    from vmpc.checkpoint import SCENE_FIELDS  # lazy: torch
 
     if not isinstance(section, dict):
         return section
@@ -244,9 +247,6 @@ class _Run:
                           self.run_dir / STATE_FILE)
 
     def save_gif(self, iteration: int) -> None:
-        from vmpc.reporting.drawing import write_gif
-        from vmpc.reporting.report import prediction_frames
-
         write_gif(self.run_dir / f"prediction-{iteration:07d}.gif",
                   prediction_frames(self.model, self.gif_window, self.dist.device), 0.25)
 
@@ -350,7 +350,7 @@ def initialise_from(model, path, verbose: bool = True) -> dict:
     """Copy into `model` every tensor of the checkpoint at `path` whose name and shape match its own; the
     rest keep their fresh initialisation. -> {"checkpoint", "predictor", "copied", "fresh"} (tensor names).
     A checkpoint that shares no tensor with the model is a CheckpointError naming `train.init_from`."""
-    from vmpc.weights import read
+    from vmpc.weights import read  # lazy: torch
 
     ckpt = read(path)
     own = model.state_dict()
@@ -371,8 +371,7 @@ def initialise_from(model, path, verbose: bool = True) -> dict:
 def _save_final(model, cfg: TrainConfig, run_dir: Path, training: dict) -> None:
     """The predictor checkpoint (vmpc.checkpoint.save) and the metrics JSON beside it and in the run folder,
     then one line saying where it went and how it scored against copying the last frame."""
-    from vmpc.checkpoint import save
-    from vmpc.files import write_json_atomic
+    from vmpc.checkpoint import save  # lazy: torch
 
     output = Path(cfg.output) if cfg.output else run_dir / FINAL_FILE
     save(model, output, {"training": training})
