@@ -196,3 +196,17 @@ def test_bench_results_count_successes_also_in_records_made_before_runs_recorded
     assert summary["threshold_px"] == [4.0, 8.0]
     assert summary["ci95"] == pytest.approx(bench_results.wilson_interval(2, 3))
     assert bench_results.success_cell(summary) == "67 % [21, 94] (2/3)"
+
+
+def test_a_later_range_of_the_suite_runs_into_its_own_folder(tmp_path, fake_episodes):
+    path = bench_recipe(tmp_path).path
+    out = tmp_path / "later"
+    args = SimpleNamespace(out=str(out), episodes=None, workers=1)
+    assert main_bench(load_recipe(path, ["bench.first=1"]), args) == 0
+    assert sorted(FakeRunner.runs) == [(False, 1), (False, 2), (True, 1), (True, 2)]
+    assert sorted(p.name for p in (out / "episodes" / "random").iterdir()) == ["001.json", "002.json"]
+    with pytest.raises(RecipeError, match=r"bench\.episodes: 3 is more than the 2 tasks of suite 'push-seen' from "
+                                          r"task 1"):
+        main_bench(load_recipe(path, ["bench.first=1"]), SimpleNamespace(out=None, episodes=3, workers=1))
+    with pytest.raises(RecipeError, match=r"bench\.first: 3 is past the last of the 3 tasks"):
+        main_bench(load_recipe(path, ["bench.first=3"]), SimpleNamespace(out=None, episodes=None, workers=1))

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from vmpc.errors import ConfigError, RecipeError, VmpcError
-from vmpc.evaluation.bench import BenchConfig, episode_count, episode_path, load_records, method_recipes, run_jobs
+from vmpc.evaluation.bench import BenchConfig, episode_path, load_records, method_recipes, run_jobs, task_indices
 from vmpc.evaluation.results import write_results
 from vmpc.outputs import claim
 from vmpc.recipe import new_run_folder, with_options
@@ -23,7 +23,6 @@ def main_bench(recipe, args) -> int:
     """`vmpc bench SUITE_RECIPE [--episodes N] [--workers N] [--out DIR]`."""
     from tqdm import tqdm
 
-
     recipe = with_options(recipe, "bench", args, ("episodes", "workers"), paths=("out",))
     config: BenchConfig = recipe.config("bench")
     if config.executor == "ray":
@@ -34,11 +33,11 @@ def main_bench(recipe, args) -> int:
         except ConfigError as exc:
             raise RecipeError(f"{recipe.path}: {exc}") from None
     methods = method_recipes(recipe, config)
-    episodes = episode_count(recipe, config, methods)
+    indices = task_indices(recipe, config, methods)
+    episodes = len(indices)
     workers = config.workers
     out = claim(config.out or new_run_folder(recipe.name), "bench", force=getattr(args, "force", False),
                 resume=True, key="--out" if getattr(args, "out", None) else "bench.out")
-    indices = range(episodes)
     _check_resumable(out, methods, indices)
     recipe.write_to(out)
     jobs = [{"method": name, "recipe": path, "overrides": overrides, "fingerprint": digest, "suite": config.suite,

@@ -141,7 +141,6 @@ class PlannedEpisodes:
     def __init__(self, config: CollectConfig):
         import torch
 
-
         torch.set_num_threads(cores_per_worker(config.workers))  # workers share the cores
         self.planner = Planner(load_recipe(config.planner, config.planner_overrides))
         self.context = int(self.planner.predictor.context_frames)  # check_planner: < steps

@@ -46,7 +46,10 @@ class MethodConfig(ComponentConfig):
 class BenchConfig(ComponentConfig):
     suite: str = Field(description="the env's task suite, e.g. push-seen")
     methods: dict[str, MethodConfig] = Field(description="method name -> recipe (a path, or {recipe, overrides})")
-    episodes: int | None = Field(None, ge=1, description="run the first N tasks of the suite (default: all)")
+    episodes: int | None = Field(None, ge=1, description="run N tasks of the suite from `first` (default: all the "
+                                                         "rest)")
+    first: int = Field(0, ge=0, description="index of the first task to run (a later range of the suite goes into "
+                                            "a folder of its own; `vmpc compare` merges folders)")
     workers: int = Field(1, ge=1, description="parallel worker processes (ray: episodes in flight)")
     executor: Literal["multiprocessing", "ray"] = Field(
         "multiprocessing", description="ray (pip install 'vmpc[ray]') runs the episodes as Ray tasks on a local "
@@ -292,18 +295,22 @@ def _task_count(method_recipe, suite: str, key: str = "bench.suite") -> int:
         env.close()
 
 
-def episode_count(recipe, config: BenchConfig, methods: dict) -> int:
-    """How many of the suite's tasks to run (bench.episodes, which --episodes sets, else all), checked
-    against the suite the first method's env declares."""
+def task_indices(recipe, config: BenchConfig, methods: dict) -> range:
+    """The suite's tasks to run: bench.episodes of them (which --episodes sets; else all the rest) from
+    bench.first, checked against the suite the first method's env declares."""
     try:
         count = _task_count(next(iter(methods.values())).recipe, config.suite)
     except ConfigError as exc:
         raise RecipeError(f"{recipe.path}: {exc}") from None
-    episodes = config.episodes or count
-    if episodes > count:
-        raise RecipeError(f"{recipe.path}: bench.episodes: {episodes} is more than the {count} tasks of suite "
-                          f"'{config.suite}'")
-    return episodes
+    if config.first >= count:
+        raise RecipeError(f"{recipe.path}: bench.first: {config.first} is past the last of the {count} tasks of "
+                          f"suite '{config.suite}'")
+    episodes = config.episodes or count - config.first
+    if config.first + episodes > count:
+        since = f" from task {config.first}" if config.first else ""
+        raise RecipeError(f"{recipe.path}: bench.episodes: {episodes} is more than the {count - config.first} "
+                          f"tasks of suite '{config.suite}'{since}")
+    return range(config.first, config.first + episodes)
 
 
 def check_bench_recipe(recipe) -> None:
@@ -313,6 +320,6 @@ def check_bench_recipe(recipe) -> None:
 
     config: BenchConfig = recipe.config("bench")
     methods = method_recipes(recipe, config)
-    episode_count(recipe, config, methods)
+    task_indices(recipe, config, methods)
     for method in methods.values():
         check_recipe(method.recipe.with_overrides([f"task={{suite: {config.suite}, index: 0}}"]))

@@ -225,7 +225,6 @@ def check_devices(recipe) -> None:
     lacks, before anything is built on it: ConfigError naming `<section>.device`."""
     import torch
 
-
     for section in (s for s in COMPONENT_SECTIONS if s in recipe.data):
         device = getattr(recipe.config(section), "device", None)
         if not isinstance(device, str) or not device.startswith("cuda"):
