@@ -194,3 +194,25 @@ def test_the_compare_example_runs(monkeypatch, capsys):
     example = shlex.split(epilog.splitlines()[0].removeprefix("Example: "))
     assert main(example[1:]) == 0
     assert "| icem-seeds |" in capsys.readouterr().out
+
+
+def test_a_refused_command_leaves_an_existing_folder_untouched(tmp_path):
+    from vmpc.outputs import claim
+    from vmpc.runtime.log import CommandLog
+
+    folder = tmp_path / "earlier"
+    folder.mkdir()
+    (folder / "manifest.json").write_text("{}")  # an earlier collection's folder
+    (folder / "log.txt").write_text("the earlier run's log\n")
+    with pytest.raises(RuntimeError):
+        with CommandLog(header="vmpc collect again"):
+            claim(folder, "collect", resume=True)
+            print("checking the folder")
+            raise RuntimeError("refused")
+    assert (folder / "log.txt").read_text() == "the earlier run's log\n"
+    with CommandLog(header="vmpc collect again"):
+        claim(folder, "collect", resume=True)
+        print("resumed")
+        (folder / "shard-00001.h5").write_bytes(b"")
+    assert (folder / "log.txt").read_text().startswith("the earlier run's log\n# vmpc collect again")
+    assert "resumed" in (folder / "log.txt").read_text()

@@ -133,8 +133,16 @@ class CommandLog:
     def attach(self, folder: Path, created: list[Path], resume: bool) -> None:
         if self.folder is not None:  # one log a command: in the first folder it claims
             return
-        self.folder, self.created = folder, created
-        self.lines.open(folder / LOG_FILE, append=resume)
+        self.folder, self.created, self._append = folder, created, resume
+        self._claimed_at = time.time()
+        if created:  # a folder of its own: the log is written as it goes
+            self.lines.open(folder / LOG_FILE, append=resume)
+        # a folder that was there (resumed, or --force): the log is added when the command ends, and not at all
+        # when it fails before writing anything there, so a refused command leaves the folder as it was
+
+    def _wrote_into_folder(self) -> bool:
+        return any(path.name != LOG_FILE and path.stat().st_mtime >= self._claimed_at
+                   for path in self.folder.rglob("*") if path.is_file())
 
     def close(self, failed: bool) -> None:
         """Restore the streams; after a failure remove the folder this command made and wrote no result into."""
@@ -148,6 +156,9 @@ class CommandLog:
         logger.removeHandler(handler)
         logger.setLevel(level)
         logger.propagate = propagate
+        if self.folder is not None and not self.created and self.folder.is_dir() \
+                and (not failed or self._wrote_into_folder()):
+            self.lines.open(self.folder / LOG_FILE, append=self._append)
         self.lines.close()
         if failed and self.created and self.folder is not None and self.folder.is_dir() \
                 and {p.name for p in self.folder.iterdir()} <= START_FILES:
