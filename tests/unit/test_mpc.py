@@ -1,8 +1,6 @@
-"""The visual MPC loop against an analytic predictor and a fake env whose geometry the predictor knows exactly.
-
-Fake world: 100 pixels per metre, row = 32 - 100 y, col = 32 + 100 x. The "cube" moves with every action
-(dx, dy), the "post" never moves. The analytic predictor shifts frames and the maps of the pixels on the cube by the
-action converted to pixels (bilinear, so mass is conserved), which is what the fake env does to the cube.
+"""The visual MPC loop against the shared analytic predictor and fake env (tests/fakes.py), whose geometry the
+predictor knows exactly: the "cube" moves with every action (dx, dy), the "post" never moves, and the predictor
+shifts frames and the maps of the pixels on the cube by the action converted to pixels (bilinear).
 """
 
 import json
@@ -13,19 +11,12 @@ import numpy as np
 import pydantic
 import pytest
 import torch
-import torch.nn.functional as F
+from fakes import PX_PER_M, SIZE, AnalyticPredictor, FakeEnv, SavingFakeEnv, to_pixel
 
 from vmpc import registry
 from vmpc.cli.run import main_run
 from vmpc.errors import ConfigError, RecipeError, VmpcError
-from vmpc.interfaces import (
-    ComponentConfig,
-    Env,
-    Observation,
-    Prediction,
-    Task,
-    VideoPredictor,
-)
+from vmpc.interfaces import ComponentConfig, Task
 from vmpc.planning.config import MpcConfig
 from vmpc.planning.episode import episode_metrics
 from vmpc.planning.loop import run_episode
@@ -33,98 +24,6 @@ from vmpc.planning.pixel_maps import one_hot_pixels
 from vmpc.planning.task import TaskConfig, resolve_task
 from vmpc.planning.validation import validate
 from vmpc.recipe import load_recipe, read_recipe
-
-PX_PER_M = 100.0
-SIZE = 64
-
-
-def to_pixel(xyz):
-    return np.array([32.0 - PX_PER_M * xyz[1], 32.0 + PX_PER_M * xyz[0]])
-
-
-class FakeEnv(Env):
-    name = "fake"
-    image_size = SIZE
-    action_dim = 3
-    max_step_m = 0.07
-
-    def __init__(self, tasks=None):
-        self._tasks = tasks or [
-            Task("push-right", 7, np.array([[32.0, 20.0]]), np.array([[32.0, 44.0]]), ["cube"]),
-            Task("push-keep-post", 8, np.array([[32.0, 20.0], [20.0, 40.0]]),
-                 np.array([[40.0, 36.0], [20.0, 40.0]]), ["cube", "post"]),
-        ]
-        self.resets, self.actions = 0, []
-
-    def tasks(self, suite):
-        if suite != "push-seen":
-            raise VmpcError(f"unknown suite {suite}")
-        return self._tasks
-
-    def project(self, world_xyz):
-        return to_pixel(world_xyz)
-
-    def reset(self, seed=None, task=None):
-        self.resets += 1
-        # The task's first designated pixel sits on the cube; the post sits at (20, 40).
-        row, col = task.designated[0]
-        self.cube = np.array([(col - 32.0) / PX_PER_M, (32.0 - row) / PX_PER_M, 0.02])
-        self.post = np.array([0.08, 0.12, 0.02])
-        return self._observe()
-
-    def step(self, action):
-        action = np.asarray(action, dtype=np.float64)
-        self.actions.append(action)
-        self.cube[:2] += np.clip(action[:2], -self.max_step_m, self.max_step_m)
-        return self._observe()
-
-    def _observe(self):
-        image = np.zeros((SIZE, SIZE, 3), np.uint8)
-        for xyz, channel in ((self.cube, 0), (self.post, 2)):
-            r, c = np.round(to_pixel(xyz)).astype(int)
-            image[max(r - 1, 0):r + 2, max(c - 1, 0):c + 2, channel] = 255
-        return Observation(image, self.cube.copy(), {"cube": self.cube.copy(), "post": self.post.copy()})
-
-
-_ROWS, _COLS = torch.meshgrid(torch.arange(SIZE) + 0.5, torch.arange(SIZE) + 0.5, indexing="ij")
-_GRID = torch.stack([_COLS, _ROWS], -1) * (2.0 / SIZE) - 1.0  # (H, W, 2) pixel centres, grid_sample's (x, y)
-
-
-def shift(maps, drow, dcol):
-    """Move (B, C, H, W) maps by (drow, dcol) pixels per batch element (B,), bilinear, zero outside."""
-    offset = torch.stack([dcol, drow], -1) * (2.0 / SIZE)  # (B, 2): sample the input at (x - dcol, y - drow)
-    grid = _GRID[None] - offset[:, None, None]  # (B, H, W, 2)
-    return F.grid_sample(maps, grid, mode="bilinear", padding_mode="zeros", align_corners=False)
-
-
-class AnalyticPredictor(VideoPredictor):
-    name = "analytic"
-    context_frames = 2
-    image_size = SIZE
-    action_dim = 3
-    state_dim = 3
-
-    def __init__(self, moves=(True, False)):
-        super().__init__()
-        self.moves = torch.tensor(moves)  # per designated pixel: does it sit on the cube (which actions move)?
-        self.calls = []  # (images, states, actions, pixel_dists[0]) of every forward
-
-    def forward(self, images, states, actions, pixel_dists=None, *, ground_truth=None, sampling_prob=0.0):
-        c0 = images.shape[1]
-        horizon = actions.shape[1] - c0 + 1
-        self.calls.append((images[0].clone(), states.shape, actions.clone(), pixel_dists[0].clone()))
-        frame, maps = images[:, -1], pixel_dists  # (B, 3, H, W), (B, P, H, W)
-        frames, dists = [], []
-        for t in range(horizon):
-            step = actions[:, c0 - 1 + t].clamp(-0.07, 0.07)  # (B, A)
-            drow, dcol = -PX_PER_M * step[:, 1], PX_PER_M * step[:, 0]
-            frame = shift(frame, drow, dcol)
-            moving = self.moves[:maps.shape[1]]
-            maps = torch.where(moving[None, :, None, None], shift(maps, drow, dcol), maps)
-            maps = maps / maps.sum(dim=(-2, -1), keepdim=True).clamp_min(1e-12)
-            frames.append(frame)
-            dists.append(maps)
-        return Prediction(torch.stack(frames, 1), torch.stack(dists, 1))  # (B, T, 3|P, H, W)
 
 
 def components(samples=100, **kw):
@@ -144,7 +43,7 @@ def test_loop_reaches_goal_and_keeps_the_post():
     assert m["improvement_px"] == pytest.approx(m["initial_distance_px"] - m["final_distance_px"])
     assert m["stationary_improvement_px"] == 0.0  # the post never moves
     # The metrics use the simulator's truth: the cube's final projected position.
-    np.testing.assert_allclose(m["pixels"][0]["final"], to_pixel(env.cube), atol=1e-9)
+    np.testing.assert_allclose(m["pixels"][0]["final"], to_pixel(env.objects["cube"]), atol=1e-9)
     assert len(episode.plans) == 8 and len(episode.timing) == 8
     assert episode.frames.shape == (1 + 1 + 8, SIZE, SIZE, 3)  # reset, one zero-action context step, 8 steps
     for entry in episode.timing:
@@ -403,9 +302,14 @@ def test_missing_checkpoint_is_a_one_line_recipe_error(tmp_path):
     assert "\n" not in str(info.value)
 
 
-def test_validate_accepts_a_consistent_setup():
-    env = FakeEnv()
-    validate(env, env.tasks("push-seen")[1], MpcConfig(), **components())
+def test_validate_accepts_a_consistent_setup_without_simulating_and_refuses_a_changed_one():
+    env, parts = FakeEnv(), components()
+    task = env.tasks("push-seen")[1]
+    assert validate(env, task, MpcConfig(), **parts) is None
+    assert env.resets == 0 and env.actions == []
+    parts["predictor"].image_size = 48  # the one thing changed: the predictor's image size
+    with pytest.raises(ConfigError, match="env.image_size: is 64 but the predictor works on 48x48"):
+        validate(env, task, MpcConfig(), **parts)
 
 
 def test_timing_summary_has_the_median_step_beside_the_mean():
@@ -420,21 +324,8 @@ def test_timing_summary_has_the_median_step_beside_the_mean():
     assert summary["total"]["predictor_s"] == pytest.approx(33.0)
 
 
-class ImageSkippingPredictor(AnalyticPredictor):
-    can_skip_images = True
-
-    def __init__(self):
-        super().__init__()
-        self.with_images = []
-
-    def forward(self, images, states, actions, pixel_dists=None, *, with_images=True, **kwargs):
-        self.with_images.append(with_images)
-        prediction = super().forward(images, states, actions, pixel_dists, **kwargs)
-        return prediction if with_images else Prediction(None, prediction.pixel_dists)
-
-
 def test_candidates_are_predicted_without_images_and_the_chosen_plan_with_them():
-    env, parts = FakeEnv(), {**components(), "predictor": ImageSkippingPredictor()}
+    env, parts = FakeEnv(), {**components(), "predictor": AnalyticPredictor(can_skip_images=True)}
     task = env.tasks("push-seen")[1]
     episode = run_episode(env, task, MpcConfig(horizon=3, steps=2), seed=0, progress=False, **parts)
     calls = parts["predictor"].with_images
@@ -446,49 +337,11 @@ def test_candidates_are_predicted_without_images_and_the_chosen_plan_with_them()
 # --- action projection, the exploitation gap, privileged predictors --------------------------------------
 
 
-class SimFakeEnv(FakeEnv):
-    """FakeEnv whose state can be saved and restored, with a wall: the cube's x cannot pass X_MAX_M (step()
-    clips there silently, like the real env's workspace), and feasible_actions says so."""
+WALL_X_M = 0.05  # column 37
 
-    name = "sim-fake"
-    can_save_state = True
-    X_MAX_M = 0.05
 
-    def step(self, action):
-        action = np.asarray(action, dtype=np.float64)
-        self.actions.append(action)
-        move = np.clip(action[:2], -self.max_step_m, self.max_step_m)
-        self.cube[0] = min(self.cube[0] + move[0], self.X_MAX_M)
-        self.cube[1] += move[1]
-        return self._observe()
-
-    def feasible_actions(self, actions, state):  # the cube is the end-effector here: state = its position
-        out = torch.as_tensor(actions).clone()
-        x = torch.full((out.shape[0],), float(state[0]), dtype=out.dtype)
-        for t in range(out.shape[1]):
-            dx = torch.minimum(out[:, t, 0].clamp(-self.max_step_m, self.max_step_m), self.X_MAX_M - x)
-            out[:, t, 0] = dx
-            x = x + dx
-        return out
-
-    def project(self, world_xyz):  # (..., 3) -> (..., 2)
-        xyz = np.asarray(world_xyz, dtype=np.float64)
-        return np.stack([32.0 - PX_PER_M * xyz[..., 1], 32.0 + PX_PER_M * xyz[..., 0]], -1)
-
-    def save_state(self):
-        return {"cube": self.cube.copy(), "post": self.post.copy(), "actions": len(self.actions)}
-
-    def restore_state(self, state):
-        self.cube, self.post = state["cube"].copy(), state["post"].copy()
-        del self.actions[state["actions"]:]
-
-    def rollout(self, actions):
-        state = self.save_state()
-        try:
-            steps = [self._observe().objects] + [self.step(a).objects for a in actions]
-        finally:
-            self.restore_state(state)
-        return {name: np.stack([s[name] for s in steps]) for name in ("cube", "post")}
+def walled_env():  # the cube's x stops at WALL_X_M, and the env can save its state
+    return SavingFakeEnv(wall_x_m=WALL_X_M)
 
 
 def wall_task():  # the goal lies beyond the wall, so unprojected plans would push into it
@@ -496,7 +349,7 @@ def wall_task():  # the goal lies beyond the wall, so unprojected plans would pu
 
 
 def test_planner_scores_and_executes_only_projected_actions():
-    env, parts = SimFakeEnv(), components(samples=50)
+    env, parts = walled_env(), components(samples=50)
     mpc = MpcConfig(horizon=4, steps=4, exploitation_gap=False)
     episode = run_episode(env, wall_task(), mpc, seed=0, progress=False, **parts)
     calls = parts["predictor"].calls
@@ -508,29 +361,29 @@ def test_planner_scores_and_executes_only_projected_actions():
         seen = actions[:, 1:]  # after the one history action
         # every sequence the predictor saw is already feasible from where its plan started ...
         torch.testing.assert_close(env.feasible_actions(seen, start), seen, atol=1e-7, rtol=0)
-        crossing += int((start[0] + seen[..., 0].cumsum(1) >= SimFakeEnv.X_MAX_M - 1e-6).any())
+        crossing += int((start[0] + seen[..., 0].cumsum(1) >= WALL_X_M - 1e-6).any())
     assert crossing > 0  # ... and some ran up against the wall, so the projection did something
     for k, plan in enumerate(episode.plans):  # what ran is what was predicted: step() had nothing to clip
         np.testing.assert_array_equal(plan.actions, calls[(k + 1) * per_plan - 1][2][0, 1:])
     np.testing.assert_allclose(episode.actions[episode.first_step:], np.stack([p.actions[0] for p in episode.plans]))
 
     # the same planner without the projection: the predictor is asked about pushes through the wall
-    class Unprojected(SimFakeEnv):
+    class Unprojected(SavingFakeEnv):
         def feasible_actions(self, actions, state):
             return actions
 
     parts = components(samples=50)
-    run_episode(Unprojected(), wall_task(), mpc, seed=0, progress=False, **parts)
+    run_episode(Unprojected(wall_x_m=WALL_X_M), wall_task(), mpc, seed=0, progress=False, **parts)
     start_x = (30.0 - 32.0) / PX_PER_M
     assert max(float((start_x + a[:, 1:, 0].cumsum(1)).max()) for _, _, a, _ in parts["predictor"].calls) \
-        > SimFakeEnv.X_MAX_M + 0.01
+        > WALL_X_M + 0.01
 
 
 def test_exploitation_gap_is_zero_for_an_exact_model_and_large_for_a_wrong_one(tmp_path):
     from vmpc.planning.episode import save_episode
     from vmpc.reporting.report import build_run_report
 
-    env = SimFakeEnv()
+    env = walled_env()
     task = env.tasks("push-seen")[0]
     exact = run_episode(env, task, MpcConfig(horizon=3, steps=3), seed=0, progress=False, simulator_frames=True,
                         **components())
@@ -543,7 +396,7 @@ def test_exploitation_gap_is_zero_for_an_exact_model_and_large_for_a_wrong_one(t
         np.testing.assert_allclose(entry["true_executed_px"], exact.true_pixels[exact.first_step + plan.step + 1],
                                    atol=1e-9)
     # the roll-outs left no trace: the same episode without measuring the gap is identical
-    plain = run_episode(SimFakeEnv(), task, MpcConfig(horizon=3, steps=3, exploitation_gap=False), seed=0,
+    plain = run_episode(walled_env(), task, MpcConfig(horizon=3, steps=3, exploitation_gap=False), seed=0,
                         progress=False, **components())
     assert "exploitation" not in plain.metrics
     np.testing.assert_array_equal(plain.frames, exact.frames)
@@ -551,7 +404,7 @@ def test_exploitation_gap_is_zero_for_an_exact_model_and_large_for_a_wrong_one(t
 
     wrong = components()
     wrong["predictor"].moves = torch.tensor([False, False])  # predicts that nothing ever moves
-    episode = run_episode(SimFakeEnv(), task, MpcConfig(horizon=3, steps=3), seed=0, progress=False, **wrong)
+    episode = run_episode(walled_env(), task, MpcConfig(horizon=3, steps=3), seed=0, progress=False, **wrong)
     per_plan = episode.metrics["exploitation"]["per_plan"]
     np.testing.assert_allclose(per_plan[0]["predicted_final_px"], task.designated, atol=1e-5)  # never moves
     for entry in per_plan:
@@ -624,7 +477,7 @@ def test_a_predictor_that_needs_the_simulator_is_refused_for_an_env_without_stat
                     progress=False, **components())
     assert env.resets == 0
     # with an env that can, the loop attaches it after reset
-    sim = SimFakeEnv()
+    sim = walled_env()
     run_episode(sim, sim.tasks("push-seen")[0], MpcConfig(horizon=3, steps=1), progress=False, **parts)
     assert parts["predictor"].attached == (sim, sim.tasks("push-seen")[0])
 
@@ -632,7 +485,7 @@ def test_a_predictor_that_needs_the_simulator_is_refused_for_an_env_without_stat
 def test_sim_oracle_predicts_the_simulator_from_the_executed_history_on():
     """The oracle through the registry, in process, on the fake simulator: it skips the history actions (they
     already ran), so its maps sit exactly where the env then puts the pixels, at every replanning."""
-    env = SimFakeEnv()
+    env = walled_env()
     oracle = registry.create("predictor", "sim-oracle", {"workers": 0, "sigma_px": 0.0})
     assert oracle.needs_env and registry.registry().get("predictor", "sim-oracle").dist == "vmpc"
     assert "privileged" in registry.registry().get("predictor", "sim-oracle").description
@@ -668,10 +521,11 @@ def test_point_maps_sum_to_one_with_their_mean_at_the_pixel():
 
 # ------------------------------------------------------------------------------------- designated pixels
 
-class _MaskedEnv:
+class _MaskedEnv(FakeEnv):
     """Object masks and pixels as an env reports them after a reset (the optional Env capability)."""
 
     def __init__(self, masks, pixels=None):
+        super().__init__()
         self.masks, self.pixels = masks, pixels or {}
 
     def object_mask(self):
@@ -719,7 +573,7 @@ def test_patch_pixels_keeps_each_designated_pixel_first_and_moves_its_goal_with_
 
 
 def test_a_designated_patch_is_planned_with_and_the_record_keeps_the_designated_pixel():
-    env = SimFakeEnv()
+    env = walled_env()
     task = env.tasks("push-seen")[0]
     patch = [[1.0, 0.0], [0.0, -2.0]]
     parts = components()
