@@ -8,32 +8,35 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import torch
+from fakes import AnalyticPredictor, FakeEnv
 from vmpc_envs import probe_scripts
 
 from vmpc.errors import CheckpointError, VmpcError
 from vmpc.evaluation import probes
-from vmpc.interfaces import Observation, Prediction, ScriptedEpisode
+from vmpc.interfaces import ScriptedEpisode
 
 ROOT = Path(__file__).parents[2]
 SIZE = 32
 
 
-class ShiftPredictor(torch.nn.Module):
-    """Moves P_0 `shift_px` columns right per predicted step; records the first pixel of each context frame."""
-
-    context_frames = 2
+class ShiftPredictor(AnalyticPredictor):
+    """The shared analytic predictor, but moving P_0 `shift_px` columns right per predicted step whatever the
+    actions; `seen_frames`: the first pixel of each context frame of every call."""
 
     def __init__(self, shift_px: int):
-        super().__init__()
+        super().__init__(image_size=SIZE)
         self.shift_px = shift_px
-        self.seen_frames = []
 
-    def forward(self, images, states, actions, pixel_dists):  # images (1, C0, 3, H, W), pixel_dists (1, P, H, W)
+    def displacement_px(self, actions):  # (B, T, A) -> (B, T, 2)
+        return torch.tensor([0.0, float(self.shift_px)]).expand(*actions.shape[:2], 2)
+
+    def forward(self, images, states, actions, pixel_dists=None, **kwargs):  # images (1, C0, 3, H, W)
         assert images.shape[1] == states.shape[1] == self.context_frames
-        horizon = actions.shape[1] - self.context_frames + 1
-        self.seen_frames.append([round(float(v) * 255) for v in images[0, :, 0, 0, 0]])
-        maps = torch.stack([torch.roll(pixel_dists, self.shift_px * (k + 1), dims=-1) for k in range(horizon)], 1)
-        return Prediction(images=None, pixel_dists=maps)  # (1, T, P, H, W)
+        return super().forward(images, states, actions, pixel_dists, **kwargs)
+
+    @property
+    def seen_frames(self):
+        return [[round(float(v) * 255) for v in call.images[:, 0, 0, 0]] for call in self.calls]
 
 
 def fake_episode(steps=6, designated=(10.0, 8.0)) -> ScriptedEpisode:
@@ -95,32 +98,29 @@ def test_drift_summary():
     assert summary == {"mean_worst_px": 2.0, "worst_px": 3.0, "worst_seed": 6, "mean_drift_px": [1.0, 2.0]}
 
 
-class StillObjectEnv:
-    """One cube at pixel (10, 8) that the arm never reaches; seed % 3 == 0: the cube creeps 2 mm per step
-    anyway; seed % 3 == 1: the designated pixel shows something else."""
+CUBE_XY = np.array([-0.08, 0.06])  # pixel (10, 8)
 
-    scene = ["cube"]
+
+class StillObjectEnv(FakeEnv):
+    """The shared fake env with one cube at pixel (10, 8) that the arm never reaches and blank frames; seed % 3
+    == 0: the cube creeps 2 mm per step anyway; seed % 3 == 1: the designated pixel shows something else."""
+
+    def __init__(self):
+        super().__init__(image_size=SIZE, carried=(), still={"cube": (*CUBE_XY, 0.02)})
 
     def probe_episode(self, script, seed, steps, context_frames):  # the built-in env's scripts
         return probe_scripts.SCRIPTS[script](self, seed, steps, context_frames)
 
-    def reset(self, seed):
-        self.seed, self.cube = seed, np.array([0.1, 0.0, 0.8])
-        self.state = np.array([0.0, 0.05, 0.83])
-        return self._observe()
-
     def step(self, action):
-        self.state = self.state + np.array([action[0], action[1], 0.0])
         if self.seed % 3 == 0:
-            self.cube = self.cube + np.array([0.002, 0.0, 0.0])
-        return self._observe()
+            self.objects["cube"][0] += 0.002
+        return super().step(action)
 
     def object_pixels(self):
-        return {"cube": np.array([10.0, 8.0, float(self.seed % 3 != 1)], np.float32)}
+        return {"cube": np.array([*self.project(self.objects["cube"]), float(self.seed % 3 != 1)])}
 
-    def _observe(self):
-        return Observation(image=np.zeros((SIZE, SIZE, 3), np.uint8), state=self.state.copy(),
-                           objects={"cube": self.cube.copy()})
+    def render(self):
+        return np.zeros((SIZE, SIZE, 3), np.uint8)
 
 
 def test_stays_put_skips_touched_and_hidden_objects(tmp_path):
@@ -139,8 +139,7 @@ def test_stays_put_skips_touched_and_hidden_objects(tmp_path):
 
 def test_the_away_script_moves_the_arm_away_from_the_object():
     episode = probe_scripts.away_episode(StillObjectEnv(), 2, steps=5, context_frames=2)
-    cube_xy = np.array([0.1, 0.0])
-    distance = np.linalg.norm(episode.states[:, :2] - cube_xy, axis=-1)
+    distance = np.linalg.norm(episode.states[:, :2] - CUBE_XY, axis=-1)
     assert np.all(episode.actions[0] == 0)  # the context step holds still
     assert np.all(np.diff(distance[1:]) > 0.03)  # then every step takes it 3.5 cm further away
 
