@@ -2,7 +2,7 @@
 
 The fake world is a table seen from straight above, PX_PER_M pixels per metre with the world origin at the
 picture's centre: row = size/2 - PX_PER_M y, col = size/2 + PX_PER_M x. The end-effector carries some objects
-(each action moves them by its (dx, dy), clipped to MAX_STEP_M) and leaves the others where they are. The
+(each action moves them by its (dx, dy), clipped to max_step_m) and leaves the others where they are. The
 analytic predictor moves the frames and the designated-pixel maps by the same displacement, so it is an exact
 model of the env: a planning test then checks the planning logic alone.
 """
@@ -24,14 +24,14 @@ MAX_STEP_M = 0.07  # what step() clips each of dx, dy to
 SIZE = 64
 
 
-def to_pixel(xyz, size=SIZE):  # (..., 3) world metres -> (..., 2) (row, col)
+def to_pixel(xyz, size=SIZE, px_per_m=PX_PER_M):  # (..., 3) world metres -> (..., 2) (row, col)
     xyz = np.asarray(xyz, dtype=np.float64)
-    return np.stack([size / 2 - PX_PER_M * xyz[..., 1], size / 2 + PX_PER_M * xyz[..., 0]], -1)
+    return np.stack([size / 2 - px_per_m * xyz[..., 1], size / 2 + px_per_m * xyz[..., 0]], -1)
 
 
-def to_world(pixel, size=SIZE, z=0.02):  # (row, col) -> (3,) the table point under it
+def to_world(pixel, size=SIZE, px_per_m=PX_PER_M, z=0.02):  # (row, col) -> (3,) the table point under it
     row, col = pixel
-    return np.array([(col - size / 2) / PX_PER_M, (size / 2 - row) / PX_PER_M, z])
+    return np.array([(col - size / 2) / px_per_m, (size / 2 - row) / px_per_m, z])
 
 
 def default_tasks():
@@ -48,6 +48,8 @@ class FakeEnv(Env):
 
     name = "fake"
     action_dim = 3
+    max_step_m = MAX_STEP_M
+    px_per_m = PX_PER_M
 
     def __init__(self, tasks=None, image_size=SIZE, carried=("cube",), still=None, wall_x_m=None,
                  lift_values=None):
@@ -69,12 +71,13 @@ class FakeEnv(Env):
         return self._tasks
 
     def project(self, world_xyz):
-        return to_pixel(world_xyz, self.size)
+        return to_pixel(world_xyz, self.size, self.px_per_m)
 
     def reset(self, seed=None, task=None):
         self.resets += 1
         self.seed = seed
-        self.ee = to_world(task.designated[0], self.size) if task is not None else np.array([0.0, 0.0, 0.1])
+        start = to_world(task.designated[0], self.size, self.px_per_m) if task is not None else (0.0, 0.0, 0.1)
+        self.ee = np.array(start, dtype=np.float64)
         self.objects = {name: self.ee.copy() for name in self.carried}
         self.objects.update({name: np.array(xyz, dtype=np.float64) for name, xyz in self.still.items()})
         return self.observe()
@@ -82,13 +85,16 @@ class FakeEnv(Env):
     def step(self, action):
         action = np.asarray(action, dtype=np.float64)
         self.actions.append(action)
-        move = np.clip(action[:2], -MAX_STEP_M, MAX_STEP_M)
+        move = np.clip(action[:2], -self.max_step_m, self.max_step_m)
         if self.wall_x_m is not None:
             move[0] = min(move[0], self.wall_x_m - self.ee[0])
         self.ee[:2] += move
+        self.push_objects(move)
+        return self.observe()
+
+    def push_objects(self, move):  # the end-effector just moved by `move` (dx, dy)
         for name in self.carried:
             self.objects[name][:2] += move
-        return self.observe()
 
     def feasible_actions(self, actions, state):  # state: the end-effector's position
         if self.wall_x_m is None:
@@ -96,7 +102,7 @@ class FakeEnv(Env):
         out = torch.as_tensor(actions).clone()
         x = torch.full((out.shape[0],), float(state[0]), dtype=out.dtype)
         for t in range(out.shape[1]):
-            dx = torch.minimum(out[:, t, 0].clamp(-MAX_STEP_M, MAX_STEP_M), self.wall_x_m - x)
+            dx = torch.minimum(out[:, t, 0].clamp(-self.max_step_m, self.max_step_m), self.wall_x_m - x)
             out[:, t, 0] = dx
             x = x + dx
         return out

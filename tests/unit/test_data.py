@@ -16,6 +16,7 @@ from types import SimpleNamespace
 import h5py
 import numpy as np
 import pytest
+from fakes import FakeEnv
 from pydantic import Field
 from vmpc_envs.random_policy import PolicyConfig, PushPolicy
 
@@ -25,18 +26,18 @@ from vmpc.data import check as data_check
 from vmpc.data import shards as data
 from vmpc.data.collect import CollectConfig, collect, random_policy_config
 from vmpc.errors import ConfigError, DataError, RecipeError, WorkerLost
-from vmpc.interfaces import ComponentConfig, Env, Observation
+from vmpc.interfaces import ComponentConfig
 from vmpc.recipe import load_recipe
 
 
-class FakePushEnv(Env):
-    """A flat 0.4 m square table seen from above: the end-effector is a red dot, objects green squares that
-    slide with the end-effector when it touches them on the table (lift 0)."""
+class FakePushEnv(FakeEnv):
+    """The shared fake env as a flat 0.4 m square table filling the picture, built from a Config like a real
+    env: objects start at random places and slide with the end-effector when it touches them on the table
+    (lift 0)."""
 
     name = "fake-push"
     workspace_xy = ((-0.2, 0.2), (-0.2, 0.2))
     max_step_m = 0.05
-    lift_values = 4
     touch_m = 0.04
     catalogue = {"cube": {"size_m": 0.04}}
 
@@ -50,7 +51,9 @@ class FakePushEnv(Env):
         crash_marker: str | None = None
 
     def __init__(self, config):
+        super().__init__(tasks=[], image_size=config.image_size, carried=(), still={}, lift_values=4)
         self.config = config
+        self.px_per_m = config.image_size / 0.4
 
     def reset(self, seed=None, task=None):
         marker = self.config.crash_marker
@@ -61,18 +64,18 @@ class FakePushEnv(Env):
         self.seed, self.t, self.lifted = seed, 0, 0
         self.ee = np.array([*rng.uniform(-0.15, 0.15, 2), 0.1])
         self.objects = {name: np.array([*rng.uniform(-0.15, 0.15, 2), 0.02]) for name in self.config.objects}
-        return self._observe()
+        return self.observe()
 
     def step(self, action):
         time.sleep(self.config.step_delay_s)
-        move = np.clip(np.asarray(action[:2], dtype=float), -self.max_step_m, self.max_step_m)
         self.lifted = max(self.lifted - 1, int(action[2]))
-        self.ee[:2] += move
+        self.t += 1
+        return super().step(action)
+
+    def push_objects(self, move):
         for pos in self.objects.values():
             if not self.lifted and np.linalg.norm(pos[:2] - self.ee[:2]) < self.touch_m:
                 pos[:2] += move
-        self.t += 1
-        return self._observe()
 
     random_policy_config = PolicyConfig  # sawyer-push's random pusher needs only workspace_xy, max_step_m, lifts
 
@@ -86,18 +89,6 @@ class FakePushEnv(Env):
         if self.seed in self.config.unstable_seeds and self.t >= 2:
             return f"object left the table (step {self.t})"
         return None
-
-    def project(self, world_xyz):
-        size = self.config.image_size
-        x, y = np.asarray(world_xyz)[:2]
-        return np.array([(0.2 - y) / 0.4 * (size - 1), (x + 0.2) / 0.4 * (size - 1)])
-
-    def _observe(self):
-        image = np.zeros((self.config.image_size,) * 2 + (3,), np.uint8)
-        for pos, channel in [*((p, 1) for p in self.objects.values()), (self.ee, 0)]:
-            row, col = np.clip(np.round(self.project(pos)).astype(int), 0, self.config.image_size - 1)
-            image[row, col, channel] = 255
-        return Observation(image, self.ee.copy(), {n: p.copy() for n, p in self.objects.items()})
 
 
 def register_fake_env():
@@ -517,7 +508,8 @@ def test_the_policy_options_are_the_envs_and_checked_before_anything_runs(tmp_pa
 
 def test_sigkill_mid_collection_then_rerun_loses_and_duplicates_nothing(tmp_path):
     out = tmp_path / "killed"
-    script = (f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import test_data; "
+    here = Path(__file__).parent
+    script = (f"import sys; sys.path[:0] = [{str(here)!r}, {str(here.parent)!r}]; import test_data; "
               f"test_data.run_fake_collection({str(out)!r}, 12, 0.03)")
     proc = subprocess.Popen([sys.executable, "-c", script])
     deadline = time.monotonic() + 60
