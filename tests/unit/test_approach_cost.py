@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 import torch
+from fakes import FakeEnv
 from vmpc_costs.approach import camera_matrix, project_points
 
 from vmpc import registry
@@ -19,14 +20,14 @@ def look_down(xyz):  # (..., 3) -> (..., 2) (row, col): x to the right, y up the
     return np.stack([32 - FOCAL_PX * xyz[..., 1] / depth, 32 + FOCAL_PX * xyz[..., 0] / depth], -1)
 
 
-class Camera(Env):
+class Camera(FakeEnv):  # the shared fake env seen through a perspective camera
     name = "camera"
 
     def project(self, world_xyz):
         return look_down(world_xyz)
 
 
-class Blind(Env):
+class Blind(Env):  # the interface's own project(): it cannot say where a point is
     name = "blind"
 
 
