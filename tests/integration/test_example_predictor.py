@@ -8,6 +8,7 @@ import json
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 import yaml
@@ -66,5 +67,9 @@ def test_collect_train_and_plan_with_the_example_predictor(tmp_path, capsys):
     assert main(["run", str(plan), "--out", str(out)]) == 0
     assert "push-seen/00: initial_distance_px" in capsys.readouterr().out
     metrics = json.loads((out / "metrics.json").read_text())
-    assert metrics["task"] == "push-seen/00" and metrics["final_distance_px"] >= 0
+    assert metrics["task"] == "push-seen/00" and metrics["steps"] == 2
+    # the distance reported is that of the pixels the simulator ended with, from their goals
+    moving = [pixel for pixel in metrics["pixels"] if not pixel["stationary"]]
+    assert moving and metrics["final_distance_px"] == pytest.approx(
+        np.mean([np.hypot(*np.subtract(p["final"], p["goal"])) for p in moving]))
     assert (out / "index.html").is_file()

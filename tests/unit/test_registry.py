@@ -127,8 +127,16 @@ def test_help_and_list_do_not_even_import_torch(argv, root):
     assert res.stdout.strip().endswith("HEAVY []"), res.stdout[-300:] + res.stderr[-300:]
 
 
-def test_kinds_are_the_design_kinds():
-    assert KINDS == ("predictor", "cost", "sampler", "optimizer", "env")
+def test_every_kind_has_built_ins_and_every_component_implements_its_kinds_interface():
+    from vmpc import interfaces
+
+    bases = {"predictor": interfaces.VideoPredictor, "cost": interfaces.PlanningCost,
+             "sampler": interfaces.ActionSampler, "optimizer": interfaces.Optimizer, "env": interfaces.Env}
+    assert sorted(KINDS) == sorted(bases)  # the design's five kinds, each with its interface
+    entries = registry.registry().entries.values()
+    assert {entry.kind for entry in entries if entry.dist == "vmpc"} == set(KINDS)  # a built-in of each
+    for entry in entries:
+        assert issubclass(entry.load(), bases[entry.kind]), f"{entry.kind} {entry.name}"
 
 
 def test_offers_tells_an_implemented_optional_method_from_the_interface_default():
