@@ -90,8 +90,10 @@ def test_a_replanning_scores_the_shifted_plan_and_shifted_elites_first():
     sampler = registry.create("sampler", "hybrid-lift", WIDE)
     objective = quadratic(TARGET_XY)
     generator = torch.Generator().manual_seed(0)
-    first = optimizer.optimize(objective, sampler, 15, generator)
-    elites = optimizer._last[1]  # (K, D) raw final elites
+    first_run = Recording(objective)
+    first = optimizer.optimize(first_run, sampler, 15, generator)
+    scored = torch.cat(first_run.batches)  # every candidate the first planning scored
+    best_three = scored[torch.topk(objective(scored), 3, largest=False).indices]  # the best 3 of its final elites
     optimizer.advance(3)  # one distinct step executed
     recording = Recording(objective)
     optimizer.optimize(recording, sampler, 15, generator)
@@ -99,8 +101,7 @@ def test_a_replanning_scores_the_shifted_plan_and_shifted_elites_first():
     head = recording.batches[0][:4]  # the carried plan, then ceil(0.3 * 10) = 3 shifted elites
     torch.testing.assert_close(head[0, :12], first[3:])
     assert head[0, 12:].tolist() == [[0.0, 0.0, 0.0]] * 3
-    shifted = sampler.to_actions(elites.reshape(10, 5, 3)[:3, 1:])  # their steps 2..5
-    torch.testing.assert_close(head[1:, :12], shifted)
+    torch.testing.assert_close(head[1:, :12], best_three[:, 3:])  # their steps 2..5
     optimizer.reset()
     recording = Recording(objective)
     optimizer.optimize(recording, sampler, 15, generator)

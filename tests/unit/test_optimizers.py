@@ -218,8 +218,14 @@ def test_a_carried_plan_moves_on_one_distinct_step_per_repeat_executed_actions()
     torch.testing.assert_close(firsts[3], plan[3, :2])
     # a plan that is not the carried one starts now: its first step is kept for 3 actions again
     optimizer.advance(1)
-    optimizer.optimize(lambda actions: -torch.arange(len(actions), dtype=torch.float32), sampler, 15, generator)
-    assert optimizer._last[3] == 0
+    fresh = optimizer.optimize(lambda actions: -torch.arange(len(actions), dtype=torch.float32), sampler, 15,
+                               generator)  # the last candidate wins: a newly sampled plan
+    assert not torch.equal(fresh[0, :2], plan[3, :2])
+    for executed in (1, 2, 3):
+        optimizer.advance(1)
+        recording = Recording(lambda actions: torch.arange(len(actions), dtype=torch.float32))  # row 0 wins
+        chosen = optimizer.optimize(recording, sampler, 15, generator)
+        torch.testing.assert_close(chosen[0, :2], fresh[0 if executed < 3 else 3, :2])
 
 
 def test_without_warm_start_advance_changes_nothing():
