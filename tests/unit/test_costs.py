@@ -72,15 +72,16 @@ def test_expected_distance_matches_direct_product_on_random_maps():
     torch.testing.assert_close(cost(wide, goals, weights), expected.double(), rtol=1e-5, atol=1e-4)
 
 
-def test_distance_grid_is_cached_per_goals():
+def test_distance_grid_is_built_once_per_goals():
     cost = registry.create("cost", "expected-distance", {})
+    built, goal_kernel = [], cost.goal_kernel
+    cost.goal_kernel = lambda goals, height, width: (built.append(goals.tolist()), goal_kernel(goals, height, width))[1]
     maps = one_hot_maps([[[(0, 0)]]])
-    cost(maps, torch.tensor([[0.0, 3.0]]))
-    first = cost._cache_kernel
+    assert cost(maps, torch.tensor([[0.0, 3.0]])).item() == pytest.approx(3.0)
     assert cost(maps, [[0.0, 3.0]]).item() == pytest.approx(3.0)
-    assert cost._cache_kernel is first  # same goals (as a list this time): no rebuild
+    assert built == [[[0.0, 3.0]]]  # same goals (as a list this time): no rebuild
     assert cost(maps, [[4.0, 0.0]]).item() == pytest.approx(4.0)
-    assert cost._cache_kernel is not first
+    assert built == [[[0.0, 3.0]], [[4.0, 0.0]]]
 
 
 def test_neg_log_prob_eps_and_weights():
