@@ -296,28 +296,34 @@ def test_data_check_names_a_shard_on_disk_the_manifest_does_not_list_and_the_cli
 _FORKED: dict = {}  # what a forked child inherits as it is (a Pool's task arguments would be pickled)
 
 
+def open_shard_ids(folder) -> set:
+    """The HDF5 file ids this process holds open on the shards in `folder` (h5py's own account)."""
+    return {fid.id for fid in h5py.h5f.get_obj_ids(types=h5py.h5f.OBJ_FILE)
+            if Path(fid.name.decode()).parent == Path(folder)}
+
+
 def test_dataset_reopens_files_in_a_forked_process_and_pickles_without_handles(tmp_path):
     write_dataset(tmp_path, [[1, 2]])
     ds = data.open_dataset(tmp_path)
     parent_seed = ds.read_episode(0)["seed"]  # the parent now holds an open h5py handle
-    assert len(ds._files) == 1
+    assert len(open_shard_ids(tmp_path)) == 1
     _FORKED["ds"] = ds
     try:
         with multiprocessing.get_context("fork").Pool(1) as pool:
-            child = pool.apply(_read_in_child)
+            child = pool.apply(_read_in_child, (str(tmp_path),))
     finally:
         _FORKED.clear()
-    assert child == (parent_seed, 2, 1, True)
+    assert child == (parent_seed, 2, 1, 1)
     assert ds.read_episode(1)["seed"] == 2  # the parent's own handle still works
-    clone = pickle.loads(pickle.dumps(ds))
-    assert clone._files == {} and clone.read_episode(1)["seed"] == 2
+    clone = pickle.loads(pickle.dumps(ds))  # h5py handles cannot be pickled: the clone has none
+    assert clone.read_episode(1)["seed"] == 2 and len(open_shard_ids(tmp_path)) == 2  # it opened its own
 
 
-def _read_in_child():
+def _read_in_child(folder):
     ds = _FORKED["ds"]
-    inherited = dict(ds._files)  # the parent's handle, inherited with the fork
+    inherited = open_shard_ids(folder)  # the parent's handle, inherited with the fork
     seeds = ds.read_episode(0)["seed"], ds.read_episode(1)["seed"]
-    return (*seeds, len(inherited), all(ds._files[p] is not h for p, h in inherited.items()))
+    return (*seeds, len(inherited), len(open_shard_ids(folder) - inherited))  # one handle of its own
 
 
 # --------------------------------------------------------------------------------------------- policy
