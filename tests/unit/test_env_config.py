@@ -132,11 +132,15 @@ def test_fingerprint_is_json_and_tracks_what_shapes_the_data():
     assert bigger.config_fingerprint() != base
 
 
-def test_unknown_suite_lists_the_valid_ones_without_building_the_simulator():
+def test_unknown_suite_lists_the_valid_ones_without_building_the_simulator(monkeypatch):
+    from vmpc_envs import env as sawyer
+
+    built = []
+    monkeypatch.setattr(sawyer, "make_robosuite_task", lambda config: built.append(config))
     env = vmpc.registry.create("env", "sawyer-push", {})
     with pytest.raises(VmpcError, match="unknown task suite 'push'; valid suites: push-seen, push-unseen"):
         env.tasks("push")
-    assert env._sim is None
+    assert built == []
 
 
 def test_seed_ranges_are_disjoint_and_hold_the_cores_defaults():
