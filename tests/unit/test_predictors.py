@@ -390,7 +390,11 @@ def test_planning_stays_eager_when_compiling_fails(monkeypatch):
     """No C++ compiler, an unsupported backend: one warning, eager numbers, no second try."""
     monkeypatch.setattr(compiled_module, "_COMPILE_FAILED", False)
 
+    compiled = []
+
     def broken_compile(fn, **kwargs):
+        compiled.append(fn)
+
         def run(*args):
             raise RuntimeError("no compiler here\nsecond line")
         return run
@@ -402,10 +406,12 @@ def test_planning_stays_eager_when_compiling_fails(monkeypatch):
     with torch.inference_mode():
         with pytest.warns(UserWarning, match="torch.compile of the planning step failed .*no compiler here"):
             planned = model(images, states, actions, maps)
+        again = model(images, states, actions, maps)  # still asked to compile: no second try, no second warning
         model.config.compile = False
         eager = model(images, states, actions, maps)
-    assert compiled_module._COMPILE_FAILED and model._compiled_step() is None
+    assert compiled_module.compile_failed() and len(compiled) == 1
     torch.testing.assert_close(planned.pixel_dists, eager.pixel_dists, atol=0, rtol=0)
+    torch.testing.assert_close(again.pixel_dists, eager.pixel_dists, atol=0, rtol=0)
 
 
 @pytest.mark.parametrize("name", ["sna", "sna-general"])
