@@ -71,6 +71,18 @@ class Registry:
     def names(self, kind: str) -> list[str]:
         return sorted(n for (k, n) in self.entries if k == kind)
 
+    def add(self, entry: Entry) -> None:
+        """Register `entry`, as discovery does each plugin's component. A (kind, name) that another
+        distribution already provides is recorded in `duplicates`, and get() then refuses that key."""
+        key = (entry.kind, entry.name)
+        other = self.entries.get(key)
+        if other is not None and other.dist != entry.dist:
+            message = (f"{entry.kind} '{entry.name}' is provided by two distributions: {other.dist} and "
+                       f"{entry.dist} (uninstall one, or set VMPC_DISABLE_PLUGINS={entry.dist})")
+            self.duplicates.append(message)
+            self.duplicated[key] = message
+        self.entries[key] = entry
+
 
 def unknown_name_message(kind: str, name: str, choices: list[str]) -> str:
     msg = f"unknown {kind} '{clipped(name)}'" + did_you_mean(name, choices, otherwise="")
@@ -108,21 +120,10 @@ def discover() -> Registry:
                 spec = hookspecs.ComponentSpec(*spec)
                 if spec.kind not in KINDS:
                     raise PluginError(f"component '{spec.name}' has unknown kind '{spec.kind}'")
-                _add(reg, Entry(spec.kind, spec.name, spec.target, spec.description, dist, version))
+                reg.add(Entry(spec.kind, spec.name, spec.target, spec.description, dist, version))
         except Exception as exc:  # one broken plugin must not take the others down
             reg.failed.append((dist, ep.name, f"{type(exc).__name__}: {exc}"))
     return reg
-
-
-def _add(reg: Registry, entry: Entry) -> None:
-    key = (entry.kind, entry.name)
-    other = reg.entries.get(key)
-    if other is not None and other.dist != entry.dist:
-        message = (f"{entry.kind} '{entry.name}' is provided by two distributions: {other.dist} and {entry.dist} "
-                   f"(uninstall one, or set VMPC_DISABLE_PLUGINS={entry.dist})")
-        reg.duplicates.append(message)
-        reg.duplicated[key] = message
-    reg.entries[key] = entry
 
 
 _REGISTRY: Registry | None = None

@@ -182,10 +182,12 @@ class _NoConfig:  # a plugin component that forgot its Config (issue 38, F13)
 
 
 def _with_entries(monkeypatch, *entries):
-    reg = registry.Registry()
-    for entry in [*registry.registry().entries.values(), *entries]:
-        registry._add(reg, entry)
-    monkeypatch.setattr(registry, "_REGISTRY", reg)
+    """The live registry with `entries` added as if a plugin provided them (undone after the test)."""
+    reg = registry.registry()
+    for name in ("entries", "duplicates", "duplicated"):
+        monkeypatch.setattr(reg, name, type(getattr(reg, name))(getattr(reg, name)))
+    for entry in entries:
+        reg.add(entry)
     return reg
 
 
