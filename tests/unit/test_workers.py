@@ -82,10 +82,10 @@ def _gone(pid: int, within_s: float = 30.0) -> bool:
 def test_closing_a_pool_finishes_its_running_task_or_after_an_interruption_ends_its_workers(interrupted):
     pool = process_pool(multiprocessing.get_context("spawn"), 1, die_with_parent, (os.getpid(),))
     assert mapped(pool, _sleep, [0.0], "lost") == [0.0]  # started
+    pids = [pool.submit(os.getpid).result(timeout=30)]  # its one worker
     running = pool.submit(_sleep, 2.0 if not interrupted else 600.0)
     queued = [pool.submit(_sleep, 0.0) for _ in range(4)]  # (the first ones are already handed to the worker)
     time.sleep(0.5)
-    pids = list(pool._processes)
     close_pool(pool, interrupted=interrupted)
     if interrupted:  # a 600 s task: its worker would still be running if it were waited for
         assert all(_gone(pid) for pid in pids)
