@@ -226,10 +226,22 @@ class SawyerPushEnv(Env):
         return Observation(image=self.render(), state=self.ee_position(),
                            objects={name: self._sim.object_position(name) for name in self._scene})
 
-    def render(self) -> np.ndarray:  # (H, W, 3) uint8, row 0 = top
+    @property
+    def renderer(self):
+        """The fixed-camera renderer (built on first use) that render(), project() and the masks read; its
+        `cull` (default True) switches frustum culling, which must leave every picture as it is."""
         if self._renderer is None:
             self._build()
-        return self._renderer.render()
+        return self._renderer
+
+    @property
+    def lean_stepping(self) -> bool:
+        """Whether step() runs this reset's controllers through the lean control loop (`lean_control`, where
+        the controllers support it); False: every control step goes through robosuite's own env.step."""
+        return self._control_step is not None
+
+    def render(self) -> np.ndarray:  # (H, W, 3) uint8, row 0 = top
+        return self.renderer.render()
 
     def project(self, world_xyz) -> np.ndarray:  # (..., 2) float (row, col)
         if self._renderer is None:

@@ -28,7 +28,7 @@ def test_lean_steps_are_robosuites_steps_bit_for_bit():
     lean, reference = _pair()
     try:
         obs, ref_obs = lean.reset(seed=SEED), reference.reset(seed=SEED)
-        assert lean._control_step is not None and reference._control_step is None
+        assert lean.lean_stepping and not reference.lean_stepping  # else it compares robosuite with itself
         np.testing.assert_array_equal(_qpos(lean), _qpos(reference))
         # straight into the cube and through it, a lift over, then back: contact, lift and landing
         towards = obs.objects["cube"][:2] - obs.state[:2]

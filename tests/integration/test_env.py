@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from vmpc_envs.layout import sample_layout
 from vmpc_envs.objects import CATALOGUE, OBJECT_SETS
+from vmpc_envs.tasks import build_suite
 
 import vmpc.registry
 from vmpc.errors import VmpcError
@@ -65,7 +66,7 @@ def test_image_rows_start_at_the_top_and_projection_lands_on_objects(env):
 
 def test_frustum_culling_leaves_the_picture_unchanged(env):
     env.reset(seed=8)
-    renderer = env._renderer
+    renderer = env.renderer
     for action in ([0.0, 0.0, 0], [0.06, -0.05, 0], [-0.07, 0.07, 2]):
         env.step(action)
         culled = renderer.render()
@@ -226,8 +227,7 @@ def test_stationary_and_lift_over_suites(env):
             moving = np.linalg.norm(task.goals[0] - task.designated[0])
             assert 10 <= moving <= 25
     before = env.tasks("stationary-seen")
-    env._suites.clear()  # rebuild from scratch: the same tasks
-    after = env.tasks("stationary-seen")
+    after = build_suite(env, "stationary-seen")  # rebuilt from scratch: the same tasks
     for a, b in zip(before, after, strict=True):
         assert (a.name, a.seed, a.objects) == (b.name, b.seed, b.objects)
         np.testing.assert_array_equal(a.designated, b.designated)
