@@ -368,7 +368,7 @@ def test_compiled_planning_steps_equal_eager(name, autocast, monkeypatch):
         compiled = model.forward_with_states(images, states, actions, maps)
     assert len(steps) == 4  # every step that predicts a frame
     assert compiled_counts() == graphs + 1 and not counters["graph_break"]  # one graph for all of them
-    assert not compiled_module._COMPILE_FAILED
+    assert not compiled_module.compile_failed()
     if autocast == "none":
         torch.testing.assert_close(compiled.images, eager.images, atol=1e-5, rtol=1e-5)
         torch.testing.assert_close(compiled.pixel_dists, eager.pixel_dists, atol=1e-6, rtol=1e-4)
@@ -444,7 +444,7 @@ def test_with_images_false_gives_the_same_pixel_maps_and_no_images(name, mode, m
         maps_only = model(images, states, actions, maps, with_images=False)
         full = model(images, states, actions, maps)
     assert maps_only.images is None and full.images is not None
-    assert compiled_module._COMPILE_FAILED == (mode == "fallback")
+    assert compiled_module.compile_failed() == (mode == "fallback")
     torch.testing.assert_close(maps_only.pixel_dists, full.pixel_dists, atol=1e-6, rtol=1e-5)
     torch.testing.assert_close(maps_only.pixel_dists, reference.pixel_dists, atol=1e-6, rtol=1e-4)
     torch.testing.assert_close(full.images, reference.images, atol=1e-5, rtol=1e-5)
