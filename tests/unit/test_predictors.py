@@ -368,7 +368,7 @@ def test_compiled_planning_steps_equal_eager(name, autocast, monkeypatch):
         compiled = model.forward_with_states(images, states, actions, maps)
     assert len(steps) == 4  # every step that predicts a frame
     assert compiled_counts() == graphs + 1 and not counters["graph_break"]  # one graph for all of them
-    assert not compiled_module._COMPILE_FAILED
+    assert not compiled_module.compile_failed()
     if autocast == "none":
         torch.testing.assert_close(compiled.images, eager.images, atol=1e-5, rtol=1e-5)
         torch.testing.assert_close(compiled.pixel_dists, eager.pixel_dists, atol=1e-6, rtol=1e-4)
@@ -390,7 +390,11 @@ def test_planning_stays_eager_when_compiling_fails(monkeypatch):
     """No C++ compiler, an unsupported backend: one warning, eager numbers, no second try."""
     monkeypatch.setattr(compiled_module, "_COMPILE_FAILED", False)
 
+    compiled = []
+
     def broken_compile(fn, **kwargs):
+        compiled.append(fn)
+
         def run(*args):
             raise RuntimeError("no compiler here\nsecond line")
         return run
@@ -402,10 +406,12 @@ def test_planning_stays_eager_when_compiling_fails(monkeypatch):
     with torch.inference_mode():
         with pytest.warns(UserWarning, match="torch.compile of the planning step failed .*no compiler here"):
             planned = model(images, states, actions, maps)
+        again = model(images, states, actions, maps)  # still asked to compile: no second try, no second warning
         model.config.compile = False
         eager = model(images, states, actions, maps)
-    assert compiled_module._COMPILE_FAILED and model._compiled_step() is None
+    assert compiled_module.compile_failed() and len(compiled) == 1
     torch.testing.assert_close(planned.pixel_dists, eager.pixel_dists, atol=0, rtol=0)
+    torch.testing.assert_close(again.pixel_dists, eager.pixel_dists, atol=0, rtol=0)
 
 
 @pytest.mark.parametrize("name", ["sna", "sna-general"])
@@ -438,7 +444,7 @@ def test_with_images_false_gives_the_same_pixel_maps_and_no_images(name, mode, m
         maps_only = model(images, states, actions, maps, with_images=False)
         full = model(images, states, actions, maps)
     assert maps_only.images is None and full.images is not None
-    assert compiled_module._COMPILE_FAILED == (mode == "fallback")
+    assert compiled_module.compile_failed() == (mode == "fallback")
     torch.testing.assert_close(maps_only.pixel_dists, full.pixel_dists, atol=1e-6, rtol=1e-5)
     torch.testing.assert_close(maps_only.pixel_dists, reference.pixel_dists, atol=1e-6, rtol=1e-4)
     torch.testing.assert_close(full.images, reference.images, atol=1e-5, rtol=1e-5)
