@@ -105,6 +105,19 @@ def test_seeds_pool_into_a_group_and_rows_pair_against_one(tmp_path, capsys):
     assert "-1.00 ± 0.00 (closer on 2 of 2)" in out
 
 
+def test_a_method_run_over_two_folders_is_one_method(tmp_path, capsys):
+    a, b = tmp_path / "a", tmp_path / "b"  # tasks 0-1 and tasks 2-3 of one bench, run apart (bench.first)
+    write_method(a, "sna", [5.0, 4.0])
+    write_method(a, "random", [10.0, 9.0])
+    write_method(b, "sna", [2.0, 3.0], first=2)
+    write_method(b, "random", [10.0, 10.0], first=2)
+    code, out, err = run(capsys, a, b, "--reference", "sna", "--out", tmp_path / "cmp")
+    assert code == 0, err
+    methods = json.loads((tmp_path / "cmp" / "compare.json").read_text())["methods"]
+    assert methods["sna"]["episodes"] == 4 and methods["random"]["episodes"] == 4
+    assert methods["sna"]["final_distance_px"]["mean"] == pytest.approx(3.5)
+
+
 @pytest.mark.parametrize("case", ["clash", "suite", "corrupt", "empty", "reference", "member", "taken",
                                   "against", "twice", "disjoint"])
 def test_folders_that_do_not_fit_together_give_one_line_naming_the_place(tmp_path, capsys, case):
@@ -112,8 +125,8 @@ def test_folders_that_do_not_fit_together_give_one_line_naming_the_place(tmp_pat
     write_method(a, "sna", [5.0, 4.0])
     argv = [a] if case in ("member", "taken", "against", "twice", "disjoint") else [a, b]
     if case == "clash":
-        write_method(b, "sna", [3.0])
-        expected = f"{b}: method 'sna' is also in {a}"
+        write_method(b, "sna", [3.0], first=1)
+        expected = f"{b}: method 'sna' task 1 is also in {a} (each task of a method once)"
     elif case == "suite":
         write_method(b, "expert", [3.0], suite="push-unseen")
         expected = f"{b}: episodes/expert holds suite 'push-unseen', the others 'push-seen'"

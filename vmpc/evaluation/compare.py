@@ -68,20 +68,24 @@ def _suite(record: dict) -> str:
 
 
 def merge_folders(folders: list[Path]) -> tuple[str, dict]:
-    """(suite, {method: {index: record}}) over the folders; a method in two folders or a second suite is an
-    error naming the folder."""
+    """(suite, {method: {index: record}}) over the folders. A method may be in several folders with different
+    tasks (ranges of a suite run apart, `bench.first`); one task of a method in two folders, or a second suite,
+    is an error naming the folders."""
     suite, merged, origin = None, {}, {}
     for folder in folders:
         for method, records in load_bench_folder(folder).items():
-            if method in merged:
-                raise VmpcError(f"{folder}: method '{method}' is also in {origin[method]} (each method once)")
+            twice = sorted(set(records) & set(merged.get(method, {})))
+            if twice:
+                raise VmpcError(f"{folder}: method '{method}' task {twice[0]} is also in {origin[(method, twice[0])]} "
+                                f"(each task of a method once)")
             suites = {_suite(r) for r in records.values()}
             if suite is None:
                 suite = sorted(suites)[0]
             if suites != {suite}:
                 other = sorted(suites - {suite})[0]
                 raise VmpcError(f"{folder}: episodes/{method} holds suite '{other}', the others '{suite}'")
-            merged[method], origin[method] = records, folder
+            merged.setdefault(method, {}).update(records)
+            origin.update({(method, index): folder for index in records})
     return suite, merged
 
 
