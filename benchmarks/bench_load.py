@@ -1,0 +1,83 @@
+"""Seconds per plan while another process keeps one core busy: torch's count of all cores against the count
+`vmpc run` now takes by default (vmpc.runtime.threads.free_cores: the cores less the load average).
+
+One episode of the shipped planner (eager, as `vmpc run` plans) on a task, three times in this process: on the
+idle machine with all cores, then beside a busy-looping process with the free-core count and with all cores.
+Prints and writes the median plan of each with the same run's float32 matmul rate and the load averages.
+
+    .venv/bin/python benchmarks/bench_load.py [--task push-seen/12] [--out benchmarks/results/load.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import torch
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).parent))
+from bench_planning import _benchmark, cpu_flags, plan_seconds  # noqa: E402  (a sibling script)
+
+SETTLE_S = 75  # the 1-minute load average reaches about 70 % of a new steady load in this time
+
+
+def episode_plans(runner, task, seed: int, threads: int) -> dict:
+    torch.set_num_threads(threads)
+    load = os.getloadavg()[0]
+    start = time.perf_counter()
+    episode = runner.planner.episode(runner.env, task, seed, progress=False)
+    plans = plan_seconds(episode)
+    return {"threads": threads, "load_average_before": load, "plans_s": plans,
+            "median_plan_s": statistics.median(plans), "episode_s": time.perf_counter() - start,
+            "final_distance_px": episode.metrics["final_distance_px"]}
+
+
+def main(argv=None) -> int:
+    from vmpc.evaluation.bench import MethodRunner
+    from vmpc.runtime.threads import free_cores, usable_cores
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--task", default="push-seen/12")
+    parser.add_argument("--out", default=str(Path(__file__).parent / "results" / "load.json"))
+    args = parser.parse_args(argv)
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    cores = usable_cores()
+    torch.set_num_threads(cores)
+    matmul = _benchmark("bench_predictor").matmul_gflops(torch.float32)
+    print(f"{cores} cores, float32 matmul (2048²) {matmul:.0f} GFLOP/s, flags {' '.join(cpu_flags())}, load "
+          f"{os.getloadavg()[0]:.2f}", flush=True)
+    runner = MethodRunner(str(ROOT / "recipes" / "sna_expdist.yaml"), ["predictor.compile=false"])
+    suite, index = args.task.rsplit("/", 1)
+    task, seed = runner.tasks(suite)[int(index)], runner.recipe.seed + int(index)
+    results = {"date": time.strftime("%Y-%m-%d %H:%M"), "cpu": _benchmark("bench_cem").cpu_name(),
+               "cpu_flags": cpu_flags(), "cores": cores, "matmul_gflops_float32": matmul, "task": args.task}
+    results["idle_all_cores"] = episode_plans(runner, task, seed, cores)
+    hog = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        time.sleep(SETTLE_S)
+        results["busy_free_cores"] = episode_plans(runner, task, seed, free_cores())
+        results["busy_all_cores"] = episode_plans(runner, task, seed, cores)
+    finally:
+        hog.kill()
+    idle = results["idle_all_cores"]["median_plan_s"]
+    for name in ("idle_all_cores", "busy_free_cores", "busy_all_cores"):
+        entry = results[name]
+        print(f"{name}: {entry['threads']} threads, load {entry['load_average_before']:.2f}, median plan "
+              f"{entry['median_plan_s']:.2f} s = {entry['median_plan_s'] / idle:.2f} x idle (plans "
+              + " ".join(f"{s:.2f}" for s in entry["plans_s"]) + ")", flush=True)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(results, indent=2) + "\n")
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
