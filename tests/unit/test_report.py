@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from vmpc.cli.report import main_report
 from vmpc.errors import VmpcError
 from vmpc.interfaces import Task
 from vmpc.planning.episode import TIMING_KEYS, Episode, PlanRecord, episode_metrics, save_episode
@@ -72,12 +73,12 @@ def test_run_report_writes_index_gif_and_plan_strips(tmp_path):
 
 def test_main_report_rebuilds_and_refuses_other_folders(tmp_path, capsys):
     save_episode(hand_made_episode(), tmp_path)
-    assert report.main_report(SimpleNamespace(run_dir=str(tmp_path))) == 0
+    assert main_report(SimpleNamespace(run_dir=str(tmp_path))) == 0
     out = capsys.readouterr().out
     assert (tmp_path / "index.html").is_file() and str(tmp_path / "index.html") in out
     assert f"open it in a browser: {(tmp_path / 'index.html').resolve().as_uri()}" in out
     with pytest.raises(VmpcError, match="not a run folder"):
-        report.main_report(SimpleNamespace(run_dir=str(tmp_path / "plans")))
+        main_report(SimpleNamespace(run_dir=str(tmp_path / "plans")))
 
 
 def test_report_names_the_components_and_explains_the_cost(tmp_path):
@@ -101,7 +102,7 @@ def test_report_on_an_unreadable_recipe_is_one_line_and_still_written(tmp_path, 
     save_episode(hand_made_episode(), tmp_path)
     (tmp_path / "recipe.yaml").write_bytes(content)
     with pytest.raises(VmpcError) as caught:
-        report.main_report(SimpleNamespace(run_dir=str(tmp_path)))
+        main_report(SimpleNamespace(run_dir=str(tmp_path)))
     message = str(caught.value)
     assert message.startswith(f"{tmp_path / 'recipe.yaml'}: {problem} (report written") and "\n" not in message
     assert "<h1>" in (tmp_path / "index.html").read_text()

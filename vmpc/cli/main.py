@@ -220,13 +220,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=None, help="scene seed (default: the recipe's task)")
     p.add_argument("--objects", default=None, help="comma-separated objects of the scene, e.g. cube,cylinder "
                                                    "(default: the env's choice for the seed)")
-    p.set_defaults(func="vmpc.reporting.scene:main_scene", needs_recipe=True)
+    p.set_defaults(func="vmpc.cli.scene:main_scene", needs_recipe=True)
 
     p = _command(sub, "report", "(re)build the HTML report of a run folder",
                  "From its episode.npz and metrics.json; prints where index.html is and how to open it.",
                  "vmpc report runs/sna-expdist-20261216-120000")
     p.add_argument("run_dir", help="a folder written by `vmpc run`")
-    p.set_defaults(func="vmpc.reporting.report:main_report")
+    p.set_defaults(func="vmpc.cli.report:main_report")
     return parser
 
 
