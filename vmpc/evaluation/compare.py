@@ -212,9 +212,11 @@ def compare_markdown(result: dict) -> str:
     against = result.get("against")
     has_paired = any("paired" in e for e in result["methods"].values())
     header += [f"final − {against}'s (px)"] if has_paired else []
+    thresholds = sorted({t for e in result["methods"].values() for t in e.get("success", {}).get("threshold_px", [])})
+    threshold = " / ".join(f"{t:g} px" for t in thresholds) or "as each episode recorded"
     note = ("Mean ± std (population) over each method's tasks (a group: over its members' episodes on the tasks "
-            "they all ran, pooled). Success: episodes that ended within the task's threshold (4 px at 64×64 "
-            "unless the task sets one), with the Wilson 95 % interval over those episodes (a group's pools "
+            f"they all ran, pooled). Success: episodes that ended within the task's threshold ({threshold} in "
+            "these episodes), with the Wilson 95 % interval over those episodes (a group's pools "
             "its members' episodes, which have their tasks in common, so its interval is narrower than the tasks "
             "warrant).")
     if has_share:
