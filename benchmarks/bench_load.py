@@ -11,7 +11,6 @@ Prints and writes the median plan of each with the same run's float32 matmul rat
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import statistics
 import subprocess
@@ -20,6 +19,8 @@ import time
 from pathlib import Path
 
 import torch
+
+from vmpc.files import write_json_atomic
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).parent))
@@ -74,7 +75,7 @@ def main(argv=None) -> int:
               + " ".join(f"{s:.2f}" for s in entry["plans_s"]) + ")", flush=True)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(results, indent=2) + "\n")
+    write_json_atomic(out, results, indent=2)
     print(f"wrote {out}")
     return 0
 

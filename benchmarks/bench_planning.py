@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
-import json
 import os
 import platform
 import statistics
@@ -25,6 +24,8 @@ import time
 from pathlib import Path
 
 import torch
+
+from vmpc.files import write_json_atomic
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_TASKS = "push-seen/12,push-seen/01,push-unseen/00,push-unseen/05"
@@ -164,7 +165,7 @@ def main(argv=None) -> int:
         print(f"{name}: {entry['median_plan_s'] / base:.2f} x the first variant's median plan")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(results, indent=2) + "\n")
+    write_json_atomic(out, results, indent=2)
     print(f"wrote {out}")
     return 0
 
