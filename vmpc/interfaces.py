@@ -313,6 +313,12 @@ class Env:  # kind "env"; wraps robosuite
         Needs `can_save_state`."""
         raise NotImplementedError
 
+    def rollouts(self, actions) -> dict:  # actions (B, T, A) -> object name -> (B, T+1, 3) world positions
+        """rollout() of each of B sequences, all from the current state; the env is left as it was. An env
+        that simulates many candidates together (what `sim-oracle` asks for) overrides it."""
+        results = [self.rollout(plan) for plan in actions]
+        return {name: np.stack([result[name] for result in results]) for name in results[0]}
+
 
 # --- how the core reads what is optional -----------------------------------------------------------------
 # Flags, declared values and no-op methods have their default above, so the core reads and calls them like

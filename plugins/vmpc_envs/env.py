@@ -45,6 +45,7 @@ class SawyerPushEnv(Env):
         self._scene: list[str] = []
         self._suites: dict = {}  # suite -> list[Task], built once per env
         self._control_step = None  # ControlStep of the current controllers, or None: robosuite's own step
+        self._batch = None  # BatchRollout of the current controllers (built on first rollouts())
         self.lean_control = True  # False: every control step through robosuite's env.step
 
     # -- construction ---------------------------------------------------------------------------------
@@ -90,7 +91,7 @@ class SawyerPushEnv(Env):
 
         with sim_timestep(macros, self.config.sim_timestep_s):  # the reset rebuilds the controllers
             env.reset()
-        self._control_step = None
+        self._control_step = self._batch = None
         if self.lean_control:
             from vmpc_envs.control_step import ControlStep
 
@@ -168,45 +169,19 @@ class SawyerPushEnv(Env):
         return out if isinstance(actions, torch.Tensor) else out.numpy()
 
     def save_state(self) -> dict:
-        """Physics (MuJoCo's full integration state), the controllers' goals, the robosuite step counters, the
-        lift countdown and the scene: restored in this env, or in another built from the same config."""
-        import mujoco
+        """Physics (MuJoCo's full integration state and the poses between steps), the controllers' goals, the
+        robosuite step counters, the lift countdown and the scene (vmpc_envs.sim_state): restored in this env,
+        or in another built from the same config."""
+        from vmpc_envs.sim_state import save
 
-        sim = self.sim_env.sim
-        model, data = sim.model._model, sim.data._data
-        physics = np.empty(mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_INTEGRATION))
-        mujoco.mj_getState(model, data, physics, mujoco.mjtState.mjSTATE_INTEGRATION)
-        goals = [{k: (None if v is None else np.array(v)) for k, v in vars(controller).items()
-                  if k.startswith("goal_")}
-                 for robot in self._sim.robots for controller in robot.part_controllers.values()]
-        # robosuite grippers integrate their command (current_action moves by `speed` per step towards it)
-        grippers = [np.array(gripper.current_action) for robot in self._sim.robots
-                    for gripper in robot.gripper.values()]
-        kinematics = {name: np.array(getattr(data, name)) for name in _KINEMATICS}
-        return {"physics": physics, "kinematics": kinematics, "goals": goals, "grippers": grippers,
-                "timestep": self._sim.timestep, "cur_time": self._sim.cur_time,
-                "lift_steps_left": self._lift_steps_left, "scene": list(self._scene)}
+        return {**save(self.sim_env), "lift_steps_left": self._lift_steps_left, "scene": list(self._scene)}
 
     def restore_state(self, state: dict) -> None:
-        import mujoco
+        from vmpc_envs.sim_state import restore
 
-        sim = self.sim_env.sim
-        mujoco.mj_setState(sim.model._model, sim.data._data, state["physics"], mujoco.mjtState.mjSTATE_INTEGRATION)
-        controllers = [c for robot in self._sim.robots for c in robot.part_controllers.values()]
-        for controller, goals in zip(controllers, state["goals"], strict=True):
-            for key, value in goals.items():
-                setattr(controller, key, None if value is None else np.array(value))
-        grippers = [gripper for robot in self._sim.robots for gripper in robot.gripper.values()]
-        for gripper, action in zip(grippers, state["grippers"], strict=True):
-            gripper.current_action = np.array(action)
-        self._sim.timestep, self._sim.cur_time = state["timestep"], state["cur_time"]
+        restore(self.sim_env, state)
         self._lift_steps_left = state["lift_steps_left"]
         self._scene = list(state["scene"])
-        sim.forward()
-        # After a step, MuJoCo's poses are those of the last substep's start (mj_step computes them before it
-        # integrates); what step() and observe() read before the next substep's forward must be those too.
-        for name, value in state["kinematics"].items():
-            getattr(sim.data._data, name)[:] = value
 
     def rollout(self, actions) -> dict:  # (T, A) -> object name -> (T+1, 3), row 0 = now
         """Object positions now and after each action of `actions` from the current state, nothing rendered;
@@ -221,6 +196,20 @@ class SawyerPushEnv(Env):
             self.restore_state(state)
         positions = np.asarray(steps, dtype=np.float64).reshape(len(steps), len(self._scene), 3)
         return {name: positions[:, i] for i, name in enumerate(self._scene)}
+
+    def rollouts(self, actions) -> dict:  # (B, T, A) -> object name -> (B, T+1, 3), row 0 = now
+        """rollout() of every sequence of `actions`, all from the current state and simulated together
+        (vmpc_envs.batch_rollout) where the lean control step holds; the env is left as it was."""
+        actions = np.asarray(actions, dtype=float)
+        if not self.lean_stepping:
+            return super().rollouts(actions)
+        if self._batch is None:
+            from vmpc_envs.batch_rollout import BatchRollout
+
+            self._batch = BatchRollout(self, _GRIP_CLOSED)  # bound to this reset's controllers
+        bodies = [self._sim.object_body_ids[name] for name in self._scene]
+        positions = self._batch.run(actions, bodies)  # (B, T+1, K, 3)
+        return {name: positions[:, :, i] for i, name in enumerate(self._scene)}
 
     def observe(self) -> Observation:
         return Observation(image=self.render(), state=self.ee_position(),
@@ -377,11 +366,6 @@ class SawyerPushEnv(Env):
 
     def _warning_count(self) -> int:
         return int(sum(w.number for w in self._sim.sim.data._data.warning))
-
-
-# mjData poses that the env (ee_position, object positions) and the renderer read between steps
-_KINEMATICS = ("xpos", "xquat", "xmat", "xipos", "ximat", "geom_xpos", "geom_xmat", "site_xpos", "site_xmat",
-               "cam_xpos", "cam_xmat", "light_xpos", "light_xdir")
 
 
 def _check_scene(names, held) -> None:

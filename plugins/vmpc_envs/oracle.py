@@ -2,8 +2,8 @@
 
 It has the VideoPredictor interface, so any recipe can swap it in for a learned model and read its results
 against an oracle: same planner, cost, sampler and optimizer, but predictions that are the simulator's own.
-Each forward() call rolls every candidate out from the env's current state (env.rollout: the state is saved,
-the sequence executed through the same SawyerPushEnv.step code path without rendering, the state restored)
+Each forward() call rolls every candidate out from the env's current state (env.rollouts: the candidates
+simulated from the saved state, bit for bit what env.step would do, without rendering; the env left as it was)
 and returns, per predicted step, a narrow map at the true pixel of each designated pixel: its start (the
 expected position of the map it was given) moved by the projected displacement of the object it sits on, as
 the MPC loop tracks true pixels. Frames are rendered only when asked for (the chosen plan, for the report).
@@ -87,18 +87,17 @@ class SimOracle(VideoPredictor):
 
     # -- roll-outs ------------------------------------------------------------------------------------
 
-    def _designated_positions(self, objects: dict) -> np.ndarray:  # name -> (T+1, 3)  ->  (T+1, P, 3)
-        return np.stack([objects[name] for name in self._objects], axis=1)
+    def _designated_positions(self, objects: dict) -> np.ndarray:  # name -> (B, T+1, 3)  ->  (B, T+1, P, 3)
+        return np.stack([objects[name] for name in self._objects], axis=2)
 
     def _rollouts(self, plans) -> np.ndarray:  # (B, T, A) -> (B, T+1, P, 3)
         if self._pool is None or len(plans) < 2:
-            return np.stack([self._designated_positions(self._env.rollout(plan)) for plan in plans])
+            return self._designated_positions(self._env.rollouts(plans))
         state = self._env.save_state()
         chunks = np.array_split(plans, min(self.config.workers, len(plans)))
         results = mapped(self._pool, _worker_rollouts, [(state, chunk) for chunk in chunks],
                          "sim-oracle: a roll-out worker died (killed, or out of memory)")
-        return np.concatenate([[self._designated_positions(objects) for objects in result]
-                               for result in results])
+        return np.concatenate([self._designated_positions(objects) for objects in results])
 
     def _rendered_rollouts(self, plans):  # (B, T, A) -> positions (B, T+1, P, 3), frames (B, T, 3, H, W)
         env = self._env
@@ -151,7 +150,7 @@ def _init_worker(parent_pid: int, env_name: str, config_json: str) -> None:
     _WORKER_ENV.reset(seed=0)  # builds the simulator; restore_state then sets the scene and everything else
 
 
-def _worker_rollouts(job) -> list[dict]:  # (state, plans (k, T, A)) -> [name -> (T+1, 3)] * k
+def _worker_rollouts(job) -> dict:  # (state, plans (k, T, A)) -> name -> (k, T+1, 3)
     state, plans = job
     _WORKER_ENV.restore_state(state)
-    return [_WORKER_ENV.rollout(plan) for plan in plans]
+    return _WORKER_ENV.rollouts(plans)
