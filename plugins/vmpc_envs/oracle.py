@@ -21,13 +21,14 @@ from __future__ import annotations
 import json
 import os
 import weakref
+from typing import Literal
 
 import numpy as np
 import torch
 from pydantic import Field
 
 from vmpc.errors import ConfigError
-from vmpc.interfaces import ComponentConfig, Prediction, VideoPredictor
+from vmpc.interfaces import ComponentConfig, Env, Prediction, VideoPredictor, offers
 from vmpc.planning.pixel_maps import expected_positions, point_maps
 from vmpc.planning.truth import stepped_rollout
 from vmpc.runtime.workers import in_worker, mapped, process_pool, start_worker
@@ -46,6 +47,10 @@ class SimOracle(VideoPredictor):
                                                         "its own simulator; 0 or 1: in this process")
         context_frames: int = Field(2, ge=1, description="real frames the planner passes (as for the learned "
                                                          "predictors); only the last one's maps are used")
+        rollouts: Literal["auto", "batched", "each"] = Field(
+            "auto", description="how candidates are simulated: batched (the env's own env.rollouts, all "
+                                "candidates side by side; refused where the env has none), each (env.rollout "
+                                "per candidate), auto: batched where the env offers it")
 
     def __init__(self, config: SimOracle.Config):
         super().__init__()
@@ -61,6 +66,10 @@ class SimOracle(VideoPredictor):
         if not env.can_save_state:
             raise ConfigError("env.type", f"env '{getattr(env, 'name', type(env).__name__)}' cannot save and "
                                           f"restore its simulator state, which predictor 'sim-oracle' needs")
+        if self.config.rollouts == "batched" and not offers(env, "rollouts"):
+            raise ConfigError("predictor.rollouts", f"is batched but env '{getattr(env, 'name', type(env).__name__)}' "
+                                                    f"has no batched roll-outs of its own (Env.rollouts): use auto "
+                                                    f"or each")
         self._env, self._objects = env, list(task.objects)
         # in a pool worker (of `vmpc bench`), roll out in the worker itself
         if self.config.workers > 1 and not in_worker():
@@ -92,10 +101,10 @@ class SimOracle(VideoPredictor):
 
     def _rollouts(self, plans) -> np.ndarray:  # (B, T, A) -> (B, T+1, P, 3)
         if self._pool is None or len(plans) < 2:
-            return self._designated_positions(self._env.rollouts(plans))
+            return self._designated_positions(_rollouts(self._env, plans, self.config.rollouts))
         state = self._env.save_state()
         chunks = np.array_split(plans, min(self.config.workers, len(plans)))
-        results = mapped(self._pool, _worker_rollouts, [(state, chunk) for chunk in chunks],
+        results = mapped(self._pool, _worker_rollouts, [(state, chunk, self.config.rollouts) for chunk in chunks],
                          "sim-oracle: a roll-out worker died (killed, or out of memory)")
         return np.concatenate([self._designated_positions(objects) for objects in results])
 
@@ -150,7 +159,13 @@ def _init_worker(parent_pid: int, env_name: str, config_json: str) -> None:
     _WORKER_ENV.reset(seed=0)  # builds the simulator; restore_state then sets the scene and everything else
 
 
-def _worker_rollouts(job) -> dict:  # (state, plans (k, T, A)) -> name -> (k, T+1, 3)
-    state, plans = job
+def _worker_rollouts(job) -> dict:  # (state, plans (k, T, A), how) -> name -> (k, T+1, 3)
+    state, plans, how = job
     _WORKER_ENV.restore_state(state)
-    return _WORKER_ENV.rollouts(plans)
+    return _rollouts(_WORKER_ENV, plans, how)
+
+
+def _rollouts(env, plans, how: str) -> dict:  # (B, T, A) -> name -> (B, T+1, 3)
+    if how == "each":
+        return Env.rollouts(env, plans)  # the interface's: env.rollout per candidate
+    return env.rollouts(plans)

@@ -505,6 +505,21 @@ def test_sim_oracle_predicts_the_simulator_from_the_executed_history_on():
         np.testing.assert_array_equal(plan.p0, prev.pixel_dists[0])
 
 
+def test_sim_oracle_rollouts_setting_is_checked_against_the_env():
+    from vmpc.errors import ConfigError
+
+    env = walled_env()  # SavingFakeEnv: rollout() only, no batched roll-outs of its own
+    env.reset(seed=0, task=wall_task())
+    batched = registry.create("predictor", "sim-oracle", {"workers": 0, "rollouts": "batched"})
+    with pytest.raises(ConfigError) as caught:
+        batched.attach(env, wall_task())
+    assert caught.value.key == "predictor.rollouts" and "Env.rollouts" in str(caught.value)
+    for how in ("auto", "each"):  # the interface's rollout per candidate, as `each` asks
+        registry.create("predictor", "sim-oracle", {"workers": 0, "rollouts": how}).attach(env, wall_task())
+    with pytest.raises(ConfigError, match="'auto', 'batched' or 'each'"):
+        registry.create("predictor", "sim-oracle", {"rollouts": "sometimes"})
+
+
 def test_point_maps_sum_to_one_with_their_mean_at_the_pixel():
     from vmpc.planning.pixel_maps import expected_positions, point_maps
 
@@ -648,3 +663,18 @@ def test_a_nan_pixel_map_is_drawn_as_no_map():
     drawn = overlay_pixel_dists(frame, np.concatenate([peaked, nan]), 4)  # neither paint nor ring of map 1
     np.testing.assert_array_equal(drawn, overlay_pixel_dists(frame, peaked, 4))
     assert not np.array_equal(drawn, overlay_pixel_dists(frame, nan, 4))  # the finite map is drawn
+
+
+def test_env_rollouts_default_is_rollout_per_sequence_from_the_same_state():
+    env = walled_env()
+    env.reset(seed=0, task=wall_task())
+    before = env.save_state()
+    plans = np.array([[[0.02, 0.0, 0.0]] * 3, [[-0.02, 0.01, 0.0]] * 3, [[0.0, 0.0, 0.0]] * 3])
+    batch = env.rollouts(plans)  # the interface's default: SavingFakeEnv has rollout() only
+    assert set(batch) == set(env.objects)
+    for name, positions in batch.items():
+        assert positions.shape == (3, 4, 3)
+        for b, plan in enumerate(plans):
+            np.testing.assert_array_equal(positions[b], env.rollout(plan)[name])
+    assert not np.array_equal(batch["cube"][0, -1], batch["cube"][1, -1])  # the sequences differ in effect
+    np.testing.assert_array_equal(env.save_state()["ee"], before["ee"])  # the env is left as it was

@@ -1,0 +1,129 @@
+"""The sim-oracle's cost: candidate roll-outs per second three ways, and seconds per executed step in episodes.
+
+Roll-outs: from one state of a push task, the same candidates (`--candidates` x 15 steps) rolled out
+  - batched: `env.rollouts`, the candidates simulated side by side with the compiled arm law;
+  - stepped: `env.rollout` per candidate (the env's own lean control step, the same compiled law);
+  - robosuite: `env.rollout` per candidate through robosuite's own env.step (`lean_control = False`);
+in this process, one core; the three must agree bit for bit (`identical`), and their ratios are printed.
+
+Episodes: each variant (a recipe plus overrides, default the shipped oracle recipe) plans a fixed handful of
+tasks with `vmpc bench`'s planner seeds, its roll-out workers as configured; per variant the median seconds
+per plan, per executed step (plan / mpc.execute_steps), roll-outs per plan and the quality (final distance,
+success). The same run's float32 matmul rate, the load average and the CPU flags are recorded beside them.
+
+    .venv/bin/python benchmarks/bench_oracle.py [--tasks push-seen/00,...] [--candidates 40]
+        [--variant NAME=RECIPE[,OVERRIDE...]] [--out benchmarks/results/oracle.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from vmpc.files import write_json_atomic
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT_TASKS = "push-seen/00,push-seen/03,push-unseen/00,push-unseen/05"
+DEFAULT_VARIANTS = ["oracle=recipes/oracle_expdist.yaml"]
+
+
+def _benchmark(name: str):  # a sibling script as a module (the folder holds scripts, not a package)
+    spec = importlib.util.spec_from_file_location(name, Path(__file__).parent / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def rollout_rates(candidates: int, steps: int = 15) -> dict:
+    from vmpc import registry
+
+    env, reference = (registry.create("env", "sawyer-push", {}) for _ in range(2))
+    reference.lean_control = False
+    try:
+        task = env.tasks("push-seen")[0]
+        env.reset(task=task)
+        reference.reset(task=task)
+        rng = np.random.default_rng(0)
+        plans = np.concatenate([rng.normal(0.0, env.max_step_m, (candidates, steps, 2)),
+                                rng.integers(0, env.lift_values, (candidates, steps, 1))
+                                * (rng.random((candidates, steps, 1)) < 0.1)], axis=2)
+        env.rollouts(plans[:1, :1])  # compile (or load) the arm law first
+        timed, results = {}, {}
+        for name, run in [("batched", lambda: env.rollouts(plans)),
+                          ("stepped", lambda: _each(env, plans)),
+                          ("robosuite", lambda: _each(reference, plans))]:
+            start = time.perf_counter()
+            results[name] = run()
+            timed[name] = (time.perf_counter() - start) / candidates * 1e3
+        identical = all(np.array_equal(results["batched"][k], results[other][k])
+                        for other in ("stepped", "robosuite") for k in results["batched"])
+    finally:
+        env.close()
+        reference.close()
+    out = {"candidates": candidates, "steps": steps, "ms_per_candidate": timed, "identical": identical,
+           "batched_over_stepped": timed["stepped"] / timed["batched"],
+           "batched_over_robosuite": timed["robosuite"] / timed["batched"]}
+    print(f"roll-outs of {candidates} x {steps} steps, ms per candidate: " + ", ".join(
+        f"{k} {v:.1f}" for k, v in timed.items()) + f"; batched {out['batched_over_stepped']:.2f}x stepped, "
+        f"{out['batched_over_robosuite']:.2f}x robosuite's step; bit for bit: {identical}", flush=True)
+    return out
+
+
+def _each(env, plans) -> dict:
+    results = [env.rollout(plan) for plan in plans]
+    return {name: np.stack([r[name] for r in results]) for name in results[0]}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--tasks", default=DEFAULT_TASKS, help="SUITE/INDEX,... planned by every variant "
+                                                               "(empty: roll-outs only)")
+    parser.add_argument("--candidates", type=int, default=40, help="candidates of the roll-out comparison")
+    parser.add_argument("--variant", action="append", help="NAME=RECIPE[,OVERRIDE...] (repeatable; default: "
+                                                           "recipes/oracle_expdist.yaml)")
+    parser.add_argument("--out", default=str(Path(__file__).parent / "results" / "oracle.json"))
+    args = parser.parse_args(argv)
+    if args.candidates < 1:
+        parser.error("--candidates must be >= 1")
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    planning = _benchmark("bench_planning")
+    predictor_bench = _benchmark("bench_predictor")
+    import torch
+
+    load_before = os.getloadavg()
+    matmul = predictor_bench.matmul_gflops(torch.float32)
+    print(f"float32 matmul (2048², {torch.get_num_threads()} threads) {matmul:.0f} GFLOP/s; flags "
+          f"{' '.join(planning.cpu_flags())}; load {load_before[0]:.2f}", flush=True)
+    results = {"date": time.strftime("%Y-%m-%d %H:%M"), "cpu": _benchmark("bench_cem").cpu_name(),
+               "cpu_flags": planning.cpu_flags(), "cores": os.cpu_count(), "float32_matmul_gflops": matmul,
+               "load_average_before": load_before, "rollouts": rollout_rates(args.candidates)}
+    tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
+    results["tasks"], results["variants"] = tasks, {}
+    for name, recipe_path, overrides in ([planning.parse_variant(v) for v in (args.variant or DEFAULT_VARIANTS)]
+                                         if tasks else []):
+        entry = planning.bench_variant(name, recipe_path, overrides, tasks, flops_per_frame=0.0)
+        entry.pop("model_gflops")  # the oracle predicts with the simulator, not with a model's FLOPs
+        from vmpc.recipe import load_recipe
+
+        execute = load_recipe(ROOT / recipe_path, overrides).config("mpc").execute_steps
+        entry["execute_steps"] = execute
+        entry["median_step_s"] = entry["median_plan_s"] / execute
+        results["variants"][name] = entry
+        print(f"{name}: median plan {entry['median_plan_s']:.2f} s = {entry['median_step_s']:.2f} s per executed "
+              f"step, {entry['predictions_per_plan']:.0f} roll-outs per plan; final "
+              f"{entry['mean_final_distance_px']:.2f} px, {entry['successes']}/{len(tasks)} successes", flush=True)
+    results["load_average_after"] = os.getloadavg()
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(out, results, indent=2)
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
