@@ -58,6 +58,10 @@ class VideoPredictor(_Module):  # kind "predictor"
     def attach(self, env, task) -> None:
         """Give a `needs_env` predictor the env (just reset to `task`'s scene) its forward() reads from."""
 
+    def check_planning_env(self, env) -> None:
+        """Raise ConfigError (naming the recipe key) where this predictor cannot plan in `env`; the planner's
+        validation calls it before anything runs (a setting the env does not support, say)."""
+
     def forward(self, images, states, actions, pixel_dists=None, *, ground_truth=None,
                 sampling_prob=0.0) -> Prediction:
         # images (B, C0, 3, H, W) context; states (B, C0, S); actions (B, C0+T-1, A);

@@ -62,14 +62,17 @@ class SimOracle(VideoPredictor):
         self._pool_key = None  # (env name, env config) the pool's simulators were built from
         self.last_pixels = None  # (B, T, P, 2) float64: the true pixels of the last forward()
 
-    def attach(self, env, task) -> None:
+    def check_planning_env(self, env) -> None:
+        name = getattr(env, "name", type(env).__name__)
         if not env.can_save_state:
-            raise ConfigError("env.type", f"env '{getattr(env, 'name', type(env).__name__)}' cannot save and "
-                                          f"restore its simulator state, which predictor 'sim-oracle' needs")
+            raise ConfigError("env.type", f"env '{name}' cannot save and restore its simulator state, which "
+                                          f"predictor 'sim-oracle' needs")
         if self.config.rollouts == "batched" and not offers(env, "rollouts"):
-            raise ConfigError("predictor.rollouts", f"is batched but env '{getattr(env, 'name', type(env).__name__)}' "
-                                                    f"has no batched roll-outs of its own (Env.rollouts): use auto "
-                                                    f"or each")
+            raise ConfigError("predictor.rollouts", f"is batched but env '{name}' has no batched roll-outs of "
+                                                    f"its own (Env.rollouts): use auto or each")
+
+    def attach(self, env, task) -> None:
+        self.check_planning_env(env)
         self._env, self._objects = env, list(task.objects)
         # in a pool worker (of `vmpc bench`), roll out in the worker itself
         if self.config.workers > 1 and not in_worker():

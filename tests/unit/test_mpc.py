@@ -511,9 +511,11 @@ def test_sim_oracle_rollouts_setting_is_checked_against_the_env():
     env = walled_env()  # SavingFakeEnv: rollout() only, no batched roll-outs of its own
     env.reset(seed=0, task=wall_task())
     batched = registry.create("predictor", "sim-oracle", {"workers": 0, "rollouts": "batched"})
-    with pytest.raises(ConfigError) as caught:
-        batched.attach(env, wall_task())
+    with pytest.raises(ConfigError) as caught:  # the planner's validation, before anything runs
+        validate(env, wall_task(), MpcConfig(horizon=3, steps=3), **{**components(), "predictor": batched})
     assert caught.value.key == "predictor.rollouts" and "Env.rollouts" in str(caught.value)
+    with pytest.raises(ConfigError, match="Env.rollouts"):
+        batched.attach(env, wall_task())
     for how in ("auto", "each"):  # the interface's rollout per candidate, as `each` asks
         registry.create("predictor", "sim-oracle", {"workers": 0, "rollouts": how}).attach(env, wall_task())
     with pytest.raises(ConfigError, match="'auto', 'batched' or 'each'"):

@@ -184,6 +184,9 @@ def validate(env, task: Task | None, mpc: MpcConfig, predictor=None, sampler=Non
         from vmpc.checkpoint import check_env  # lazy: torch
 
         check_env(predictor, env)  # a checkpoint plans only in the world its data was collected in
+        check = getattr(predictor, "check_planning_env", None)  # absent on a config-only stand-in
+        if env is not None and callable(check):
+            check(env)
     size = env_size if env_size is not None else model_size
     if size is not None and task is not None:
         for key, pixels in (("task.designated", designated), ("task.goals", goals)):
