@@ -18,4 +18,4 @@ collect:
   base_seed: 3000000        # clear of the random data's seeds (1,000,000 on)
   compression: gzip
   planner: recipes/sna_expdist.yaml
-  planner_overrides: [optimizer.samples=100]  # half the shipped planner's samples: twice the episodes
+  planner_overrides: [optimizer.samples=100]  # the iCEM its data was collected with (100, 67, 44)
