@@ -20,11 +20,9 @@ from pathlib import Path
 
 import torch
 
-from vmpc.files import write_json_atomic
-
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).parent))
-from bench_planning import _benchmark, cpu_flags, plan_seconds  # noqa: E402  (a sibling script)
+from bench_planning import _benchmark, cpu_flags, plan_seconds, write_results  # noqa: E402  (a sibling script)
 
 SETTLE_S = 75  # the 1-minute load average reaches about 70 % of a new steady load in this time
 
@@ -73,10 +71,7 @@ def main(argv=None) -> int:
         print(f"{name}: {entry['threads']} threads, load {entry['load_average_before']:.2f}, median plan "
               f"{entry['median_plan_s']:.2f} s = {entry['median_plan_s'] / idle:.2f} x idle (plans "
               + " ".join(f"{s:.2f}" for s in entry["plans_s"]) + ")", flush=True)
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    write_json_atomic(out, results, indent=2)
-    print(f"wrote {out}")
+    write_results(args.out, results)
     return 0
 
 

@@ -25,8 +25,6 @@ from pathlib import Path
 
 import numpy as np
 
-from vmpc.files import write_json_atomic
-
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_TASKS = "push-seen/00,push-seen/03,push-unseen/00,push-unseen/05"
 DEFAULT_VARIANTS = ["oracle=recipes/oracle_expdist.yaml"]
@@ -118,10 +116,7 @@ def main(argv=None) -> int:
               f"step, {entry['predictions_per_plan']:.0f} roll-outs per plan; final "
               f"{entry['mean_final_distance_px']:.2f} px, {entry['successes']}/{len(tasks)} successes", flush=True)
     results["load_average_after"] = os.getloadavg()
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    write_json_atomic(out, results, indent=2)
-    print(f"wrote {out}")
+    planning.write_results(args.out, results)
     return 0
 
 

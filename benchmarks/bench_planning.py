@@ -73,6 +73,14 @@ def parse_variant(text: str) -> tuple[str, str, list[str]]:
     return name.strip(), parts[0].strip(), [p.strip() for p in parts[1:] if p.strip()]
 
 
+def write_results(path, results: dict) -> None:
+    """A benchmark's JSON (its folder made if needed), and where it went."""
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(out, results, indent=2)
+    print(f"wrote {out}")
+
+
 def plan_seconds(episode) -> list[float]:
     """Per plan: predictor + cost + optimizer seconds over the steps it executed (the loop spreads a plan's
     time evenly over them)."""
@@ -163,10 +171,7 @@ def main(argv=None) -> int:
     base = next(iter(results["variants"].values()))["median_plan_s"]
     for name, entry in results["variants"].items():
         print(f"{name}: {entry['median_plan_s'] / base:.2f} x the first variant's median plan")
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    write_json_atomic(out, results, indent=2)
-    print(f"wrote {out}")
+    write_results(args.out, results)
     return 0
 
 
