@@ -8,7 +8,7 @@ extends: recipes/base/planner.yaml
 name: sna-expdist
 description: SNA + expected-distance cost (paper eq. 3), iCEM over (dx, dy, lift)
 predictor: {type: sna, checkpoint: checkpoints/sna-push64.pt}
-# push-seen/12: 11.70 -> 0.60 px with this recipe (seed 0, `make run`); docs/results.md has all forty push tasks
+# push-seen/12: 11.70 -> 2.07 px with this recipe (seed 0, `make run`); docs/results.md has all forty push tasks
 # the task is the base's (push-seen/12); or an explicit task (the seed fixes the scene; pixels are (row, col)
 # in the 64x64 reset image):
 # task:    {seed: 3, objects: [cube], designated: [[22, 29]], goals: [[22, 44]]}
