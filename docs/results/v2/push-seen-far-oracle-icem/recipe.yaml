@@ -19,5 +19,5 @@ bench:
   executor: multiprocessing
   overrides:
   - mpc.steps=48
-  out: /work/bt/runs/bench/push-seen-far-oracle-icem
+  out: /work/main/runs/bench/push-seen-far-oracle-icem
   media: false

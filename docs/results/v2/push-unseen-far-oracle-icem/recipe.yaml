@@ -19,5 +19,5 @@ bench:
   executor: multiprocessing
   overrides:
   - mpc.steps=48
-  out: /work/bt/runs/bench/push-unseen-far-oracle-icem
+  out: /work/main/runs/bench/push-unseen-far-oracle-icem
   media: false

@@ -16,5 +16,5 @@ bench:
   workers: 2
   executor: multiprocessing
   overrides: []
-  out: /work/bt/runs/bench/stationary-unseen-oracle-icem60
+  out: /work/main/runs/bench/stationary-unseen-oracle-icem60
   media: false

@@ -34,5 +34,5 @@ bench:
   workers: 2
   executor: multiprocessing
   overrides: []
-  out: /work/bt/runs/bench/push-seen-icem60
+  out: /work/main/runs/bench/push-seen-icem60
   media: false

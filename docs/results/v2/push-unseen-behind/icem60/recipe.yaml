@@ -34,5 +34,5 @@ bench:
   workers: 2
   executor: multiprocessing
   overrides: []
-  out: /work/bt/runs/bench/push-unseen-icem60
+  out: /work/main/runs/bench/push-unseen-icem60
   media: false
