@@ -18,27 +18,24 @@ success). The same run's float32 matmul rate, the load average and the CPU flags
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import os
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).parent))
+import bench_planning as planning  # noqa: E402  (a sibling script)
+from bench_planning import _benchmark  # noqa: E402
+
 DEFAULT_TASKS = "push-seen/00,push-seen/03,push-unseen/00,push-unseen/05"
 DEFAULT_VARIANTS = ["oracle=recipes/oracle_expdist.yaml"]
 
 
-def _benchmark(name: str):  # a sibling script as a module (the folder holds scripts, not a package)
-    spec = importlib.util.spec_from_file_location(name, Path(__file__).parent / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def rollout_rates(candidates: int, steps: int = 15) -> dict:
     from vmpc import registry
+    from vmpc.interfaces import Env
 
     env, reference = (registry.create("env", "sawyer-push", {}) for _ in range(2))
     reference.lean_control = False
@@ -53,8 +50,8 @@ def rollout_rates(candidates: int, steps: int = 15) -> dict:
         env.rollouts(plans[:1, :1])  # compile (or load) the arm law first
         timed, results = {}, {}
         for name, run in [("batched", lambda: env.rollouts(plans)),
-                          ("stepped", lambda: _each(env, plans)),
-                          ("robosuite", lambda: _each(reference, plans))]:
+                          ("stepped", lambda: Env.rollouts(env, plans)),  # the default: rollout() each
+                          ("robosuite", lambda: Env.rollouts(reference, plans))]:
             start = time.perf_counter()
             results[name] = run()
             timed[name] = (time.perf_counter() - start) / candidates * 1e3
@@ -72,11 +69,6 @@ def rollout_rates(candidates: int, steps: int = 15) -> dict:
     return out
 
 
-def _each(env, plans) -> dict:
-    results = [env.rollout(plan) for plan in plans]
-    return {name: np.stack([r[name] for r in results]) for name in results[0]}
-
-
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tasks", default=DEFAULT_TASKS, help="SUITE/INDEX,... planned by every variant "
@@ -89,7 +81,6 @@ def main(argv=None) -> int:
     if args.candidates < 1:
         parser.error("--candidates must be >= 1")
     os.environ.setdefault("MUJOCO_GL", "egl")
-    planning = _benchmark("bench_planning")
     predictor_bench = _benchmark("bench_predictor")
     import torch
 
@@ -106,11 +97,7 @@ def main(argv=None) -> int:
                                          if tasks else []):
         entry = planning.bench_variant(name, recipe_path, overrides, tasks, flops_per_frame=0.0)
         entry.pop("model_gflops")  # the oracle predicts with the simulator, not with a model's FLOPs
-        from vmpc.recipe import load_recipe
-
-        execute = load_recipe(ROOT / recipe_path, overrides).config("mpc").execute_steps
-        entry["execute_steps"] = execute
-        entry["median_step_s"] = entry["median_plan_s"] / execute
+        entry["median_step_s"] = entry["median_plan_s"] / entry["execute_steps"]
         results["variants"][name] = entry
         print(f"{name}: median plan {entry['median_plan_s']:.2f} s = {entry['median_step_s']:.2f} s per executed "
               f"step, {entry['predictions_per_plan']:.0f} roll-outs per plan; final "

@@ -120,6 +120,7 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame) -> dict:
     firsts = [episode_plans[0] for episode_plans in plans]
     gflop = flops_per_frame * horizon * sum(evaluations) / 1e9
     return {"recipe": recipe_path, "overrides": overrides, "predictions_per_plan": statistics.mean(evaluations),
+            "execute_steps": runner.planner.mpc.execute_steps,
             "plans": len(every), "median_plan_s": statistics.median(every),
             "median_first_plan_s": statistics.median(firsts),
             "first_over_median": statistics.median(firsts) / statistics.median(every),

@@ -39,10 +39,8 @@ class BatchRollout:
         task = env.sim_env
         self.task = task
         self.robot = robot = task.robots[0]
-        self.arm = robot.part_controllers["right"]
         self.model = task.sim.model._model
         self.substeps = int(task.control_timestep / task.model_timestep)
-        self.arm_actuators = np.asarray(robot._ref_actuators_indexes_dict["right"], dtype=np.intp)
         gripper = robot.get_gripper_name("right")
         self.gripper_controller = robot.part_controllers[gripper]
         self.gripper = robot.gripper["right"]
@@ -50,10 +48,9 @@ class BatchRollout:
         self.gripper_slice = slice(*robot.composite_controller._action_split_indexes[gripper])
         self.eef_site = robot.eef_site_id["right"]
         self.no_rotation = T.quat2mat(T.axisangle2quat(np.zeros(3)))
-        arm_low = self.model.actuator_ctrlrange[self.arm_actuators, 0]
-        arm_high = self.model.actuator_ctrlrange[self.arm_actuators, 1]
-        self.law = OscLaw(self.arm, self.model, GROUP, arm_low, arm_high)
+        self.law = OscLaw(robot, self.model, GROUP)
         self._datas = [mujoco.MjData(self.model) for _ in range(GROUP)]
+        self.law.bind(self._datas)  # row b is always candidate data b of a group
 
     def run(self, plans, bodies) -> np.ndarray:  # (B, T, A), body ids (K,) -> (B, T+1, K, 3) world positions
         plans = np.asarray(plans, dtype=float)
@@ -74,7 +71,6 @@ class BatchRollout:
         env, model = self.env, self.model
         count, steps = plans.shape[:2]
         datas = self._datas[:count]
-        self.law.bind(datas)
         for data in datas:  # each step's mj_step1 recomputes what a forward would
             load_physics(model, data, state)
         positions = np.empty((count, steps + 1, len(bodies), 3))
@@ -116,7 +112,7 @@ class BatchRollout:
                 goal_ori = np.stack([np.dot(self.no_rotation, law.ref_ori[b]) for b in range(count)])
             ctrl = law.control(count, goal_pos, goal_ori)
             for b, data in enumerate(datas):
-                data.ctrl[self.arm_actuators] = ctrl[b]
+                data.ctrl[law.actuators] = ctrl[b]
                 if substep == 0:
                     data.ctrl[self.gripper_actuators] = gripper_ctrl
                 mujoco.mj_step2(model, data)

@@ -23,7 +23,6 @@ otherwise the env keeps calling robosuite's step.
 from __future__ import annotations
 
 import mujoco
-import numpy as np
 from robosuite.controllers.parts.arm.osc import OperationalSpaceController
 
 from vmpc_envs.osc import OscLaw
@@ -37,13 +36,11 @@ class ControlStep:
             raise ValueError("ControlStep covers one robot with an OSC_POSITION arm in world coordinates")
         self.task = task
         self.robot = robot = task.robots[0]
-        self.arm = arm = robot.part_controllers["right"]
+        self.arm = robot.part_controllers["right"]
         sim = task.sim
         self.model, self.data = sim.model._model, sim.data._data
         self.substeps = int(task.control_timestep / task.model_timestep)  # as robosuite's step loop
-        self.arm_actuators = np.asarray(robot._ref_actuators_indexes_dict["right"], dtype=np.intp)
-        ctrl_range = sim.model.actuator_ctrlrange[self.arm_actuators]
-        self.law = OscLaw(arm, self.model, 1, ctrl_range[:, 0], ctrl_range[:, 1])
+        self.law = OscLaw(robot, self.model, 1)
         self.law.bind([self.data])
 
     @staticmethod
@@ -81,4 +78,4 @@ class ControlStep:
         # robosuite's OSC update() and run_controller() for this set-up, on the current substep's state
         arm, law = self.arm, self.law
         law.gather(0)
-        self.data.ctrl[self.arm_actuators] = law.control(1, arm.goal_pos[None], arm.goal_ori[None])[0]
+        self.data.ctrl[law.actuators] = law.control(1, arm.goal_pos[None], arm.goal_ori[None])[0]

@@ -47,7 +47,8 @@ def _control(count, q0, q1, jacp, jacr, center_jacp, center_jacr, full_mass, qve
 
 
 class OscLaw:
-    """The arm law of one robosuite OperationalSpaceController, for up to `capacity` states at a time."""
+    """The arm law of a robosuite robot's right OperationalSpaceController, for up to `capacity` states at a
+    time; `actuators` are the arm's actuator indices the commands go to."""
 
     @staticmethod
     def covers(arm) -> bool:
@@ -56,7 +57,8 @@ class OscLaw:
         return (len(index) > 0 and np.array_equal(index, np.arange(index[0], index[0] + len(index)))
                 and np.array_equal(np.asarray(arm.qpos_index), index))
 
-    def __init__(self, arm, model, capacity: int, low, high):
+    def __init__(self, robot, model, capacity: int):
+        arm = robot.part_controllers["right"]
         if not self.covers(arm):
             raise ValueError("the batched OSC law covers an arm whose joints are consecutive in qpos and qvel")
         index = np.asarray(arm.qvel_index, dtype=np.intp)
@@ -66,7 +68,9 @@ class OscLaw:
         self.q0, self.q1 = int(index[0]), int(index[-1]) + 1
         self.kp, self.kd = np.array(arm.kp, dtype=float), np.array(arm.kd, dtype=float)
         self.initial_joint = np.array(arm.initial_joint, dtype=float)
-        self.low, self.high = np.array(low, dtype=float), np.array(high, dtype=float)
+        self.actuators = np.asarray(robot._ref_actuators_indexes_dict["right"], dtype=np.intp)
+        self.low = np.array(model.actuator_ctrlrange[self.actuators, 0], dtype=float)
+        self.high = np.array(model.actuator_ctrlrange[self.actuators, 1], dtype=float)
         nv, n, b = model.nv, len(index), capacity
         self.jacp, self.jacr = np.zeros((b, 3, nv)), np.zeros((b, 3, nv))
         self.center_jacp, self.center_jacr = np.zeros((b, 3, nv)), np.zeros((b, 3, nv))
