@@ -4,10 +4,11 @@ Each variant (a recipe plus overrides) plans a fixed handful of tasks in the rea
 with the same planner seeds as `vmpc bench` (the recipe's seed + the task index). Per plan: the seconds spent
 predicting, scoring and in the optimizer (the env's steps and the exploitation gap's roll-outs are not
 planning); per variant: the median and the first plan, the predictions per plan, the model's GFLOP/s while
-planning (GFLOP per predicted frame x frames / predictor seconds) over the same run's float32 and bfloat16
-matmul rate (the ratio is what carries over between hosts), and the quality on those tasks (final
-distance, success). The host's CPU flags and load average are recorded, since timings only compare within
-one run on one host.
+planning (GFLOP per predicted frame x frames / predictor seconds, over the plans after the variant's first,
+which also pays warm-up and any compiling) over the float32 matmul rate measured before and after the
+variant (the ratio is what carries over between hosts; a bfloat16 rate is taken once), and the quality on
+those tasks (final distance, success). The host's CPU flags and load average are recorded, since timings
+only compare within one run on one host.
 
     .venv/bin/python benchmarks/bench_planning.py [--tasks push-seen/12,push-seen/01,...] [--threads 2]
         [--variant NAME=RECIPE[,OVERRIDE...]] [--out benchmarks/results/planning.json]
@@ -81,12 +82,17 @@ def write_results(path, results: dict) -> None:
     print(f"wrote {out}")
 
 
-def plan_seconds(episode) -> list[float]:
-    """Per plan: predictor + cost + optimizer seconds over the steps it executed (the loop spreads a plan's
-    time evenly over them)."""
+def plan_seconds(episode, parts=("predictor_s", "cost_s", "optimizer_s")) -> list[float]:
+    """Per plan: its planning seconds (predictor + cost + optimizer, or the `parts` named) over the steps it
+    executed (the loop spreads a plan's time evenly over them)."""
     steps = [plan.step - episode.plans[0].step for plan in episode.plans] + [len(episode.timing)]
-    return [sum(t["predictor_s"] + t["cost_s"] + t["optimizer_s"] for t in episode.timing[a:b])
+    return [sum(t[part] for t in episode.timing[a:b] for part in parts)
             for a, b in zip(steps[:-1], steps[1:], strict=True)]
+
+
+def model_rate(gflop_per_plan, predictor_s_per_plan) -> float:
+    """The model's GFLOP/s over a run's plans after its first (which also pays warm-up and any compiling)."""
+    return sum(gflop_per_plan[1:]) / sum(predictor_s_per_plan[1:])
 
 
 def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame) -> dict:
@@ -103,14 +109,14 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame) -> dict:
         return out
 
     optimizer.optimize = counted
-    plans, predictor_s, episodes = [], 0.0, []
+    plans, predictor_s, episodes = [], [], []
     for spec in tasks:
         suite, index = spec.rsplit("/", 1)
         task = runner.tasks(suite)[int(index)]
         episode = runner.planner.episode(runner.env, task, runner.recipe.seed + int(index), progress=False)
         seconds = plan_seconds(episode)
         plans.append(seconds)
-        predictor_s += sum(t["predictor_s"] for t in episode.timing)
+        predictor_s += plan_seconds(episode, ("predictor_s",))
         m = episode.metrics
         episodes.append({"task": spec, "plan_s": seconds, "final_distance_px": m["final_distance_px"],
                          "initial_distance_px": m["initial_distance_px"], "success": m.get("success")})
@@ -118,13 +124,14 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame) -> dict:
               + " ".join(f"{s:.2f}" for s in seconds) + " s", flush=True)
     every = [s for episode_plans in plans for s in episode_plans]
     firsts = [episode_plans[0] for episode_plans in plans]
-    gflop = flops_per_frame * horizon * sum(evaluations) / 1e9
+    gflop = [flops_per_frame * horizon * count / 1e9 for count in evaluations]
     return {"recipe": recipe_path, "overrides": overrides, "predictions_per_plan": statistics.mean(evaluations),
             "execute_steps": runner.planner.mpc.execute_steps,
             "plans": len(every), "median_plan_s": statistics.median(every),
             "median_first_plan_s": statistics.median(firsts),
             "first_over_median": statistics.median(firsts) / statistics.median(every),
-            "model_gflops": gflop / predictor_s, "episodes": episodes,
+            "run_first_plan_s": every[0],  # the variant's very first plan: warm-up, and compiling where it compiles
+            "model_gflops": model_rate(gflop, predictor_s), "episodes": episodes,
             "mean_final_distance_px": statistics.mean(e["final_distance_px"] for e in episodes),
             "successes": sum(bool(e["success"]) for e in episodes)}
 
@@ -160,13 +167,21 @@ def main(argv=None) -> int:
                "cpu_flags": cpu_flags(), "machine": platform.machine(), "threads": args.threads,
                "matmul_gflops": matmul, "bf16_matmul_size": bf16_size, "load_average_before": load_before,
                "tasks": tasks, "gflop_per_predicted_frame": flops / 1e9, "variants": {}}
+    before = matmul["float32"]
     for name, recipe_path, overrides in variants:
         entry = bench_variant(name, recipe_path, overrides, tasks, flops)
-        entry["fraction_of_float32_matmul"] = entry["model_gflops"] / matmul["float32"]
+        # this host's speed drifts within minutes: the model's rate is read against the matmul's before and
+        # after the variant (the first variant's before is the run's opening measurement)
+        after = predictor_bench.matmul_gflops(torch.float32)
+        entry["float32_matmul_around_gflops"] = [before, after]
+        entry["fraction_of_float32_matmul"] = entry["model_gflops"] / ((before + after) / 2)
+        before = after
         results["variants"][name] = entry
-        print(f"{name}: median plan {entry['median_plan_s']:.2f} s (first {entry['median_first_plan_s']:.2f} s), "
+        print(f"{name}: median plan {entry['median_plan_s']:.2f} s (first of each episode "
+              f"{entry['median_first_plan_s']:.2f} s, of the run {entry['run_first_plan_s']:.2f} s), "
               f"{entry['predictions_per_plan']:.0f} predictions per plan, model {entry['model_gflops']:.0f} GFLOP/s "
-              f"= {entry['fraction_of_float32_matmul']:.0%} of the float32 matmul; final "
+              f"= {entry['fraction_of_float32_matmul']:.0%} of the float32 matmul (measured "
+              f"{entry['float32_matmul_around_gflops'][0]:.0f} before, {after:.0f} after); final "
               f"{entry['mean_final_distance_px']:.2f} px, {entry['successes']}/{len(tasks)} successes", flush=True)
     results["load_average_after"] = os.getloadavg()
     base = next(iter(results["variants"].values()))["median_plan_s"]

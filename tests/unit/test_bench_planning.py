@@ -20,3 +20,10 @@ def test_a_plan_is_charged_the_planning_seconds_of_the_steps_it_executed(load_be
     plans = [SimpleNamespace(step=s) for s in (0, 3, 6)]
     episode = SimpleNamespace(plans=plans, timing=[step] * 7)  # the last plan ran one step (the episode ended)
     assert bench.plan_seconds(episode) == pytest.approx([2.1, 2.1, 0.7])
+    assert bench.plan_seconds(episode, ("predictor_s",)) == pytest.approx([1.5, 1.5, 0.5])
+
+
+def test_the_models_rate_leaves_out_the_runs_first_plan(load_benchmark):
+    bench = load_benchmark("bench_planning")
+    # the first plan compiled for 40 s: the rate is that of the two after it
+    assert bench.model_rate([10.0, 10.0, 5.0], [40.0, 0.5, 0.25]) == pytest.approx(15.0 / 0.75)
