@@ -7,7 +7,9 @@ Roll-outs: from one state of a push task, the same candidates (`--candidates` x 
 in this process, one core; the three must agree bit for bit (`identical`), and their ratios are printed.
 
 Episodes: each variant (a recipe plus overrides, default the shipped oracle recipe) plans a fixed handful of
-tasks with `vmpc bench`'s planner seeds, its roll-out workers as configured; per variant the median seconds
+tasks with `vmpc bench`'s planner seeds, its roll-out workers as configured, and as `vmpc bench` without
+media plans (the chosen plans' frames not rendered; `vmpc run` renders them, about 0.3 s a plan more);
+per variant the median seconds
 per plan, per executed step (plan / mpc.execute_steps), roll-outs per plan and the quality (final distance,
 success). The same run's float32 matmul rate, the load average and the CPU flags are recorded beside them.
 
@@ -95,7 +97,8 @@ def main(argv=None) -> int:
     results["tasks"], results["variants"] = tasks, {}
     for name, recipe_path, overrides in ([planning.parse_variant(v) for v in (args.variant or DEFAULT_VARIANTS)]
                                          if tasks else []):
-        entry = planning.bench_variant(name, recipe_path, overrides, tasks, flops_per_frame=0.0)
+        # as `vmpc bench` plans without media: the chosen plan's frames are not rendered
+        entry = planning.bench_variant(name, recipe_path, overrides, tasks, flops_per_frame=0.0, plan_frames=False)
         entry.pop("model_gflops")  # the oracle predicts with the simulator, not with a model's FLOPs
         entry["median_step_s"] = entry["median_plan_s"] / entry["execute_steps"]
         results["variants"][name] = entry

@@ -92,10 +92,13 @@ def plan_seconds(episode, parts=("predictor_s", "cost_s", "optimizer_s")) -> lis
 
 def model_rate(gflop_per_plan, predictor_s_per_plan) -> float:
     """The model's GFLOP/s over a run's plans after its first (which also pays warm-up and any compiling)."""
-    return sum(gflop_per_plan[1:]) / sum(predictor_s_per_plan[1:])
+    skip = 1 if len(predictor_s_per_plan) > 1 else 0
+    return sum(gflop_per_plan[skip:]) / sum(predictor_s_per_plan[skip:])
 
 
-def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame) -> dict:
+def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_frames: bool = True) -> dict:
+    """`plan_frames`: each chosen plan's frames are predicted too, as `vmpc run` does for its report (False: as
+    `vmpc bench` plans without media)."""
     from vmpc.evaluation.bench import MethodRunner
 
     runner = MethodRunner(str(ROOT / recipe_path), overrides)
@@ -113,7 +116,8 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame) -> dict:
     for spec in tasks:
         suite, index = spec.rsplit("/", 1)
         task = runner.tasks(suite)[int(index)]
-        episode = runner.planner.episode(runner.env, task, runner.recipe.seed + int(index), progress=False)
+        episode = runner.planner.episode(runner.env, task, runner.recipe.seed + int(index), progress=False,
+                                         plan_frames=plan_frames)
         seconds = plan_seconds(episode)
         plans.append(seconds)
         predictor_s += plan_seconds(episode, ("predictor_s",))

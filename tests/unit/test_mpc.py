@@ -332,6 +332,17 @@ def test_candidates_are_predicted_without_images_and_the_chosen_plan_with_them()
     assert calls == [False, False, True] * 2  # per step: 2 CEM iterations, then the chosen plan once more
     assert all(plan.images is not None and plan.images.shape == (3, SIZE, SIZE, 3) for plan in episode.plans)
     assert episode.metrics["final_distance_px"] < episode.metrics["initial_distance_px"]
+    # without plan frames (a bench without media) the chosen plan is predicted as the candidates were; the
+    # episode is the same
+    parts["predictor"] = AnalyticPredictor(can_skip_images=True)
+    lean = run_episode(env, task, MpcConfig(horizon=3, steps=2), seed=0, progress=False, plan_frames=False,
+                       **parts)
+    assert parts["predictor"].with_images == [False] * 6
+    assert all(plan.images is None for plan in lean.plans)
+    for a, b in zip(episode.plans, lean.plans, strict=True):
+        np.testing.assert_array_equal(a.actions, b.actions)
+        np.testing.assert_array_equal(a.pixel_dists, b.pixel_dists)
+    assert lean.metrics == episode.metrics
 
 
 # --- action projection, the exploitation gap, privileged predictors --------------------------------------

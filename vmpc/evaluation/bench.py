@@ -109,7 +109,7 @@ class MethodRunner:
         task = resolve_task(TaskConfig(suite=suite, index=index), self)  # it only asks for .tasks(suite)
         planner_seed = self.recipe.seed + index
         episode = self.planner.episode(self.env, task, planner_seed, progress=False,
-                                       simulator_frames=media_dir is not None)
+                                       simulator_frames=media_dir is not None, plan_frames=media_dir is not None)
         if media_dir is not None:
             media_dir.mkdir(parents=True, exist_ok=True)
             save_episode(episode, media_dir)

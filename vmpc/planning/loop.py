@@ -98,10 +98,11 @@ def _to_uint8_frames(images) -> np.ndarray:  # (T, 3, H, W) float in [0, 1] -> (
 
 
 def _plan(predictor, cost, optimizer, sampler, mpc, context, p0, goals, generator, clock,
-          feasible=None) -> PlanRecord:
+          feasible=None, frames: bool = True) -> PlanRecord:
     """One replanning: optimise the action sequence, then predict the chosen plan once more (its pixel maps
-    carry over to the next step, its frames go to the report). `feasible` ((n, T, A) -> (n, T, A)) projects
-    sequences onto what the env would execute: candidates are scored, and the plan returned, projected."""
+    carry over to the next step, its frames, with `frames`, go to the report). `feasible` ((n, T, A) ->
+    (n, T, A)) projects sequences onto what the env would execute: candidates are scored, and the plan
+    returned, projected."""
     import torch
 
     feasible = feasible or (lambda actions: actions)
@@ -135,9 +136,10 @@ def _plan(predictor, cost, optimizer, sampler, mpc, context, p0, goals, generato
         best = torch.as_tensor(optimizer.optimize(objective, sampler, mpc.horizon, generator),
                                dtype=torch.float32).cpu()  # (T, A)
         best = torch.as_tensor(feasible(best[None]), dtype=torch.float32)[0]  # what will really be executed
-        chosen = clock.timed("predictor_s", predict, best[None])
+        chosen = clock.timed("predictor_s", predict, best[None], frames)
         chosen_cost = float(clock.timed("cost_s", score, chosen, best[None])[0])
-    return PlanRecord(step=0, actions=best.numpy(), p0=p0.cpu().numpy(), images=_to_uint8_frames(chosen.images[0]),
+    images = _to_uint8_frames(chosen.images[0]) if frames and chosen.images is not None else None
+    return PlanRecord(step=0, actions=best.numpy(), p0=p0.cpu().numpy(), images=images,
                       pixel_dists=chosen.pixel_dists[0].float().cpu().numpy(), cost=chosen_cost)
 
 
@@ -160,12 +162,14 @@ def patch_pixels(designated, goals, patch, size_hw) -> tuple[np.ndarray, np.ndar
 
 def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cost=None, optimizer=None,
                 seed: int = 0, progress: bool = True, validated: bool = False, observe=None,
-                simulator_frames: bool = False) -> Episode:
+                simulator_frames: bool = False, plan_frames: bool = True) -> Episode:
     """Run one visual-MPC episode (see the module docstring) and return its record with metrics.
     `validated`: the caller has already run `validate` on these components and this task. `observe`:
     optional () -> anything, called at every real frame; its results are the episode's `observed`.
     `simulator_frames`: the exploitation gap's roll-out of each chosen plan also renders what the simulator
-    shows (`PlanRecord.true_images`, for a report; off by default, it costs a render per predicted step)."""
+    shows (`PlanRecord.true_images`, for a report; off by default, it costs a render per predicted step).
+    `plan_frames`: each chosen plan's predicted frames are kept (`PlanRecord.images`, for a report); without,
+    it is predicted as its candidates were, pixel maps only (the sim-oracle then renders nothing)."""
     import torch
     from tqdm import tqdm
 
@@ -218,7 +222,7 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
             # projected from where the plan starts: the last real observation's state
             feasible = partial(env.feasible_actions, state=track.states[-1])
             plan = _plan(predictor, cost, optimizer, sampler, mpc, track.context(context_frames), p0, goals,
-                         generator, clock, feasible=feasible)
+                         generator, clock, feasible=feasible, frames=plan_frames)
             patch_maps = plan.pixel_dists  # (T, P*K, H, W): all of them carry over
             if len(own) < len(starts):  # the record keeps the designated pixels' own maps and their cost
                 plan.pixel_dists, plan.p0 = patch_maps[:, own], plan.p0[own]

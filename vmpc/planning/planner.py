@@ -52,8 +52,8 @@ class Planner:
             raise prefixed(self.recipe, exc) from None
 
     def episode(self, env, task: Task, seed: int, mpc: MpcConfig | None = None, **options) -> Episode:
-        """One episode (vmpc.planning.loop.run_episode's options: progress, observe, simulator_frames, ...);
-        a disagreement found on the first observation names the recipe file."""
+        """One episode (vmpc.planning.loop.run_episode's options: progress, observe, simulator_frames,
+        plan_frames, ...); a disagreement found on the first observation names the recipe file."""
         try:
             return run_episode(env, task, mpc or self.mpc, seed=seed, **options, **self.parts)
         except ConfigError as exc:
