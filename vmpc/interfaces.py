@@ -83,14 +83,13 @@ class PlanningCost:  # kind "cost"
     name: ClassVar[str] = ""
     Config: ClassVar[type[ComponentConfig]] = ComponentConfig
 
-    # Optional: a cost that reads the plan itself as well as its predicted maps: every call gets the keywords
-    # actions (B, T, A), the executed candidates, and state (S,), the end-effector state they start from
-    # (`plan_cost` below).
+    # Optional: a cost that reads the plan itself as well as its predicted maps. The MPC loop calls
+    # `attach(env, task)` after each reset, and every call gets the keywords actions (B, T, A), the executed
+    # candidates, and state (S,), the end-effector state they start from (`plan_cost` below).
     reads_plan: ClassVar[bool] = False
 
     def attach(self, env, task) -> None:
-        """Called by the MPC loop after each reset, with the env (just reset to `task`'s scene) and the task:
-        e.g. the env's camera for a `reads_plan` cost, which pixels must stay put for one that weighs them."""
+        """Give a `reads_plan` cost the env (just reset to `task`'s scene), e.g. to read its camera."""
 
     def __call__(self, pixel_dists, goals, weights=None) -> Tensor:  # (B,)
         # pixel_dists (B, T, P, H, W); goals (P, 2) float (row, col); weights (P,), default ones.

@@ -9,7 +9,6 @@ cost is called once per CEM iteration).
 
 from __future__ import annotations
 
-import numpy as np
 import torch
 from pydantic import Field
 from torch import Tensor
@@ -23,29 +22,11 @@ class GoalKernelCost(PlanningCost):
     class Config(ComponentConfig):
         final_step_weight: float = Field(
             0.0, ge=0, description="extra weight on the last predicted step (the step's weight is 1 + this)")
-        stay_put_weight: float = Field(
-            1.0, ge=0, le=1000, description="weight of a designated pixel that must stay put (its goal is its "
-                                            "start), against 1 for each pixel that must move")
 
     def __init__(self, config: GoalKernelCost.Config):
         self.config = config
         self._cache_key = None
         self._cache_kernel = None  # (P, H*W)
-        self._stationary = None  # (P,) bool: the attached task's pixels that must stay put
-
-    def attach(self, env, task) -> None:
-        self._stationary = np.asarray(task.stationary, dtype=bool)
-
-    def task_weights(self, values: Tensor) -> Tensor | None:  # values (..., P) -> (P,) or None (all ones)
-        """The per-pixel weights `stay_put_weight` gives the attached task's pixels (None: equal)."""
-        if self.config.stay_put_weight == 1.0 or self._stationary is None or not self._stationary.any():
-            return None
-        if len(self._stationary) != values.shape[-1]:
-            raise ValueError(f"{values.shape[-1]} pixel maps but the attached task has {len(self._stationary)} "
-                             "designated pixels")
-        weights = torch.ones(values.shape[-1], dtype=values.dtype, device=values.device)
-        weights[torch.from_numpy(self._stationary).to(values.device)] = self.config.stay_put_weight
-        return weights
 
     def goal_kernel(self, goals: Tensor, height: int, width: int) -> Tensor:  # (P, H, W)
         raise NotImplementedError
@@ -75,8 +56,6 @@ class GoalKernelCost(PlanningCost):
         _, t, p = values.shape
         time_weights = torch.ones(t, dtype=values.dtype, device=values.device)
         time_weights[-1] += self.config.final_step_weight
-        if weights is None:
-            weights = self.task_weights(values)
         return torch.einsum("btp,t,p->b", values, time_weights, pixel_weights(weights, values))
 
 

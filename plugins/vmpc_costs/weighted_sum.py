@@ -63,7 +63,8 @@ class WeightedSum(PlanningCost):
 
     def attach(self, env, task) -> None:
         for _, cost in self.terms:
-            cost.attach(env, task)
+            if cost.reads_plan:
+                cost.attach(env, task)
 
     def __call__(self, pixel_dists, goals, weights=None, *, actions=None, state=None) -> Tensor:  # (B,)
         total = 0.0

@@ -2,7 +2,6 @@
 
 import math
 
-import numpy as np
 import pytest
 import torch
 
@@ -54,43 +53,6 @@ def test_expected_distance_weights_and_stationary_pixel():
     assert weighted.tolist() == pytest.approx([3.0, 8 + 0.5 * 6], abs=1e-5)
     with pytest.raises(ValueError, match="3 pixel weights for 2"):
         cost(maps, goals, weights=[1.0, 1.0, 1.0])
-
-
-@pytest.mark.parametrize("name", ["expected-distance", "neg-log-prob"])
-def test_stay_put_weight_weighs_the_attached_tasks_still_pixels(name):
-    from vmpc.interfaces import Task
-
-    start_obstacle = (4, 0)
-    task = Task("t", 0, designated=np.array([[0, 1], start_obstacle]), goals=np.array([[0, 4], start_obstacle]),
-                objects=["a", "b"])
-    goals = torch.tensor(task.goals, dtype=torch.float32)
-    maps = one_hot_maps([[[(0, 1), start_obstacle], [(0, 4), start_obstacle]],
-                         [[(0, 0), (1, 0)], [(0, 0), (1, 0)]]])
-    plain = registry.create("cost", name, {})
-    heavy = registry.create("cost", name, {"stay_put_weight": 3.0})
-    per_pixel = [plain(maps, goals, weights=torch.tensor(w)) for w in ([1.0, 0.0], [0.0, 1.0])]
-    assert torch.equal(heavy(maps, goals), plain(maps, goals))  # nothing attached: equal weights
-    plain.attach(None, task)
-    heavy.attach(None, task)
-    assert torch.equal(plain(maps, goals), per_pixel[0] + per_pixel[1])  # weight 1: as before
-    assert heavy(maps, goals).tolist() == pytest.approx((per_pixel[0] + 3.0 * per_pixel[1]).tolist(), rel=1e-6)
-    assert heavy(maps, goals, weights=torch.tensor([1.0, 1.0])).tolist() == plain(maps, goals).tolist()
-    with pytest.raises(ValueError, match="1 pixel maps but the attached task has 2"):
-        heavy(maps[:, :, :1], goals[:1])
-    with pytest.raises(ConfigError) as err:
-        registry.create("cost", name, {"stay_put_weight": -1})
-    assert err.value.key == "stay_put_weight"
-
-
-def test_weighted_sum_attaches_every_term():
-    from vmpc.interfaces import Task
-
-    task = Task("t", 0, designated=np.array([[0, 1], [4, 0]]), goals=np.array([[0, 4], [4, 0]]), objects=["a", "b"])
-    total = registry.create("cost", "weighted-sum", {"terms": [{"type": "expected-distance", "stay_put_weight": 2}]})
-    total.attach(None, task)
-    maps = one_hot_maps([[[(0, 1), (1, 0)]]])
-    goals = torch.tensor(task.goals, dtype=torch.float32)
-    assert total(maps, goals).item() == pytest.approx(3.0 + 2 * 3.0, abs=1e-5)
 
 
 def test_expected_distance_matches_direct_product_on_random_maps():

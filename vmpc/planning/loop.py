@@ -190,7 +190,8 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
         optimizer.reset()  # nothing carries over from another episode
         if predictor.needs_env:
             predictor.attach(env, task)
-        cost.attach(env, task)
+        if cost.reads_plan:
+            cost.attach(env, task)
     track = EpisodeTrack(env, task, obs, observe)
     for _ in range(context_frames - 1):
         if mpc.context == "zero-actions":
