@@ -1,6 +1,6 @@
 # The true-physics oracle + expected-distance cost: the planner of sna_expdist.yaml with the simulator itself
 # as its predictor (privileged: every candidate is rolled out in MuJoCo), the ceiling a learned model is read
-# against. A candidate is a real 15-step roll-out, about 90 ms of one core (the candidates simulated side by
+# against. A candidate is a real 15-step roll-out, 90-135 ms of one core (the candidates simulated side by
 # side, bit for bit env.step), so this recipe plans with 60 samples x 3 iterations instead of 200 x 3 and
 # executes a whole repeated block (3 actions) per plan: 9-12 s per plan, 3-4 s per executed step with its 2
 # workers on a 2-core machine (docs/benchmarks.md, "The oracle"). iCEM 30 plans three times faster and less
