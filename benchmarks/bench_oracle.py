@@ -8,7 +8,7 @@ in this process, one core; the three must agree bit for bit (`identical`), and t
 
 Episodes: each variant (a recipe plus overrides, default the shipped oracle recipe) plans a fixed handful of
 tasks with `vmpc bench`'s planner seeds, its roll-out workers as configured, and as `vmpc bench` without
-media plans (the chosen plans' frames not rendered; `vmpc run` renders them, about 0.3 s a plan more);
+media plans (the chosen plans' frames not rendered; `vmpc run` renders them, about 0.4 s a plan more);
 per variant the median seconds
 per plan, per executed step (plan / mpc.execute_steps), roll-outs per plan and the quality (final distance,
 success). The same run's float32 matmul rate, the load average and the CPU flags are recorded beside them.
