@@ -138,7 +138,7 @@ def _plan(predictor, cost, optimizer, sampler, mpc, context, p0, goals, generato
         best = torch.as_tensor(feasible(best[None]), dtype=torch.float32)[0]  # what will really be executed
         chosen = clock.timed("predictor_s", predict, best[None], frames)
         chosen_cost = float(clock.timed("cost_s", score, chosen, best[None])[0])
-    images = _to_uint8_frames(chosen.images[0]) if frames and chosen.images is not None else None
+    images = _to_uint8_frames(chosen.images[0]) if frames else None
     return PlanRecord(step=0, actions=best.numpy(), p0=p0.cpu().numpy(), images=images,
                       pixel_dists=chosen.pixel_dists[0].float().cpu().numpy(), cost=chosen_cost)
 
