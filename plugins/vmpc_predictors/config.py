@@ -56,9 +56,9 @@ class Config(ComponentConfig):
                             "float32); auto: bf16 on CUDA and on CPUs with native bf16 (AMX, AVX512-BF16), "
                             "where it is several times faster, float32 elsewhere (emulated bf16 is slower)")
     device: str = Field("cpu", description="torch device the predictor is built on: cpu, cuda, auto")
-    inference_chunk: int = Field(50, ge=0, description="without autograd (planning), predict this many "
-                                                       "action sequences at a time, to bound memory (0: all "
-                                                       "at once)")
+    inference_chunk: int = Field(50, ge=0, description="without autograd (planning), predict about this many "
+                                                       "action sequences at a time, to bound memory: equal "
+                                                       "parts of at most 1.5 x this (0: all at once)")
     compile: bool | None = Field(None, description="planning (no autograd, >= 8 action sequences a chunk): run "
                                                    "the predicted steps through torch.compile, which fuses the "
                                                    "kernel taps and compositing (tens of seconds to compile once "

@@ -116,7 +116,11 @@ class AdvectionPredictor(VideoPredictor):
         masks = torch.softmax(logits[:, :self.num_masks], dim=1, dtype=torch.float32)  # one per s x s block
         taps = self.config.dna_kernel ** 2
         kernels = logits[:, self.num_masks:].reshape(batch, self.num_kernels, taps, height, width)
-        kernels = torch.softmax(kernels, dim=2, dtype=torch.float32)  # transition probabilities
+        # The softmax over the taps (transition probabilities), written out: torch.softmax over a middle
+        # dimension of this strided view copies it first and runs its slow non-innermost path (on CPU 1.8x
+        # the time). Shifting by the (constant) maximum changes nothing but the range.
+        kernels = (kernels - kernels.amax(2, keepdim=True).detach()).exp()
+        kernels = kernels / kernels.sum(2, keepdim=True)
         return Heads(masks, list(kernels.unbind(1)))
 
     # --- the roll-out ---------------------------------------------------------------------------------------
@@ -126,15 +130,14 @@ class AdvectionPredictor(VideoPredictor):
         predicted frames (the planner's candidates: their costs read only the pixel maps)."""
         self._check_lengths(images, states, actions)
         chunk, batch = self.config.inference_chunk, actions.shape[0]
-        if torch.is_grad_enabled() or not chunk or batch <= chunk:
+        if torch.is_grad_enabled() or not chunk or len(chunk_slices(batch, chunk)) == 1:
             rollout = self.forward_with_states(images, states, actions, pixel_dists, ground_truth=ground_truth,
                                                sampling_prob=sampling_prob, with_images=with_images)
             return Prediction(rollout.images if with_images else None, rollout.pixel_dists)
-        # Planning: `chunk` action sequences at a time bound the memory of a step; every chunk writes its
-        # slice of the preallocated output.
+        # Planning: about `chunk` action sequences at a time bound the memory of a step; every chunk writes
+        # its slice of the preallocated output.
         out = self._empty_rollout(images, states, actions, pixel_dists, with_images)
-        for start in range(0, batch, chunk):
-            part = slice(start, start + chunk)
+        for part in chunk_slices(batch, chunk):
             inputs = [t if t is None or t.shape[0] == 1 else t[part]  # batch 1 is shared by all chunks
                       for t in (images, states, pixel_dists, ground_truth)]
             self.forward_with_states(inputs[0], inputs[1], actions[part], inputs[2], ground_truth=inputs[3],
@@ -332,6 +335,16 @@ class AdvectionPredictor(VideoPredictor):
         if self.config.autocast == "bf16" or (self.config.autocast == "auto" and fast_bf16(device)):
             return torch.autocast(device.type, dtype=torch.bfloat16)
         return contextlib.nullcontext()
+
+
+def chunk_slices(batch: int, chunk: int) -> list[slice]:
+    """`batch` split into round(batch / chunk) (at least 1) parts of equal size (the first ones one larger):
+    each at most 1.5 x `chunk`, and no small remainder, which would pay a step's fixed costs for a few
+    sequences (60 at chunks of 50: one part of 60, not 50 and 10)."""
+    parts = max(1, (2 * batch + chunk) // (2 * chunk))  # round half up
+    size, extra = divmod(batch, parts)
+    bounds = [i * size + min(i, extra) for i in range(parts + 1)]
+    return [slice(lo, hi) for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)]
 
 
 def init_identity(bias: Tensor, k: int) -> None:

@@ -7,6 +7,8 @@ import torch
 import vmpc_predictors.compiled as compiled_module
 from torch.utils.flop_counter import FlopCounterMode
 from vmpc_predictors.model import FullFrames, PhaseFrames, Rollout, apply_image_kernels, apply_pixel_kernels
+from vmpc_predictors.predictor import chunk_slices
+from vmpc_predictors.trunk import TrunkOutput
 
 from vmpc import registry
 from vmpc.interfaces import Prediction
@@ -303,6 +305,29 @@ def count_calls(monkeypatch, cls, method) -> list:
 
     monkeypatch.setattr(cls, method, counted)
     return calls
+
+
+@pytest.mark.parametrize(("batch", "chunk", "sizes"), [(60, 50, [60]), (74, 50, [74]), (75, 50, [38, 37]),
+                                                     (200, 50, [50] * 4), (130, 50, [44, 43, 43]),
+                                                     (5, 2, [2, 2, 1]), (1, 50, [1])])
+def test_chunks_are_equal_parts_of_at_most_one_and_a_half_chunks(batch, chunk, sizes):
+    parts = chunk_slices(batch, chunk)
+    assert [p.stop - p.start for p in parts] == sizes
+    assert parts[0].start == 0 and parts[-1].stop == batch
+    assert all(a.stop == b.start for a, b in zip(parts[:-1], parts[1:], strict=True))
+    assert max(sizes) <= 1.5 * chunk
+
+
+def test_kernel_taps_are_the_softmax_of_their_logits():
+    """The written-out softmax over the taps equals torch's, also for logits far from 0."""
+    model = randomise(registry.create("predictor", "sna", {"autocast": "none"}))
+    features = torch.randn(3, model.config.widths[-1], 32, 32) * 30
+    out = TrunkOutput(features, torch.zeros(3, 1))
+    heads = model.heads(out)
+    logits = model.head(features)[:, model.num_masks:].unflatten(1, (model.num_kernels, -1))
+    expected = torch.softmax(logits, 2)
+    torch.testing.assert_close(torch.stack(heads.kernels, 1), expected, atol=1e-6, rtol=1e-5)
+    assert torch.isfinite(logits).all() and logits.abs().max() > 50  # (a range where exp overflows unshifted)
 
 
 def test_planning_chunks_are_separate_predictions():
