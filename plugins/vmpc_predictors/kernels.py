@@ -155,6 +155,10 @@ class FullFrames:
     def maps(self, frame: Tensor, out: Tensor | None = None) -> Tensor:  # -> (B, P, H, W)
         return frame[:, 3:] if out is None else out.copy_(frame[:, 3:])
 
+    def patches(self, frame: Tensor, size: int) -> Tensor:  # -> (B, 3*size*size, H/size, W/size)
+        """The frame's image as size x size patches: F.pixel_unshuffle(image, size)."""
+        return F.pixel_unshuffle(self.image(frame), size)
+
     def pixel_kernels(self, frame: Tensor, kernels: Tensor) -> Tensor:
         return apply_pixel_kernels(frame, kernels, self.dilation)
 
@@ -217,6 +221,15 @@ class PhaseFrames(FullFrames):
 
     def maps(self, frame: Tensor, out: Tensor | None = None) -> Tensor:
         return self._full(self.core(frame)[:, 3:], out)
+
+    def patches(self, frame: Tensor, size: int) -> Tensor:
+        """Straight from the phases, one copy (the stride s divides `size`, both powers of 2): pixel
+        (Y*size + a*s + oy, X*size + b*s + ox) is phase (oy, ox) at block (Y*size/s + a, X*size/s + b)."""
+        s, m = self.stride, size // self.stride
+        image = self.core(frame)[:, :3]
+        batch = image.shape[0]
+        blocks = image.reshape(batch, 3, s, s, self.h // m, m, self.w // m, m)  # [c, oy, ox, Y, a, X, b]
+        return blocks.permute(0, 1, 5, 2, 7, 3, 4, 6).reshape(batch, 3 * size * size, self.h // m, self.w // m)
 
     def pixel_kernels(self, frame: Tensor, kernels: Tensor) -> Tensor:
         """frame padded (Bx, C, s*s, ...), kernels (B, k*k, h, w) -> (B, C, s*s, h, w) (unpadded)."""

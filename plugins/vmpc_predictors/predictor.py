@@ -48,7 +48,6 @@ class _Carry:
     """What one step of a roll-out hands the next."""
 
     frame: Tensor | None = None  # the current frame (3+P channels) as `frames` stores it
-    image: Tensor | None = None  # its image (B|1, 3, H, W); None after a compiled step that stored none
     state: Tensor | None = None  # (B|1, S)
     memory: list | None = None  # the trunk's per-layer (h, c); None before the first step
     anchor: Tensor | None = None  # I_0: the latest real frame
@@ -215,7 +214,7 @@ class AdvectionPredictor(VideoPredictor):
     @staticmethod
     def _read_context(carry: _Carry, image, state, pixel_dists, frames: FullFrames) -> None:
         """A real context frame and state become the current ones, and the anchor I_0."""
-        carry.image, carry.state = image, state
+        carry.state = state
         # Pixel maps are only known at the last context frame; earlier context frames carry the same
         # P_0 (so that sna-general's window over them moves probability mass, not zeros).
         carry.frame = frames.frame(torch.cat(broadcast_batch(image, pixel_dists.to(image.dtype)), 1))
@@ -233,7 +232,6 @@ class AdvectionPredictor(VideoPredictor):
         carry.frame = torch.cat([image, frame[:, 3:]], 1)
         if ground_truth_states is not None:
             carry.state = torch.where(pick, ground_truth_states[:, k].to(carry.state.dtype), carry.state)
-        carry.image = carry.frame[:, :3]
         carry.history[-1] = carry.frame
 
     def _run_compiled(self, compiled, carry: _Carry, action, frames: PhaseFrames, out: Rollout, t) -> None:
@@ -256,14 +254,12 @@ class AdvectionPredictor(VideoPredictor):
         carry.state, carry.memory = compiled(full_batch(carry.state, batch), action, memory, window[-1],
                                              carry.anchor, window, frames, into)
         carry.history = (carry.history + [carry.frame])[-self.history_frames:]
-        carry.image, out.states[:, t] = into.image, carry.state  # (the image for an eager step after a fallback)
+        out.states[:, t] = carry.state
 
     def _run_eager(self, carry: _Carry, action, frames: FullFrames) -> None:
         """One step of the roll-out, eager: the carried frame, state and memory move on one frame."""
-        if carry.image is None:  # after a compiled step that stored no image
-            carry.image = frames.image(carry.frame)
-        carry.frame, carry.state, carry.memory = self._step(carry.image, carry.state, action, carry.memory,
-                                                            carry.frame, carry.anchor, self._window(carry), frames)
+        carry.frame, carry.state, carry.memory = self._step(carry.state, action, carry.memory, carry.frame,
+                                                            carry.anchor, self._window(carry), frames)
         carry.history = (carry.history + [carry.frame])[-self.history_frames:]
 
     @staticmethod
@@ -271,16 +267,16 @@ class AdvectionPredictor(VideoPredictor):
         """Planning: predicted frame t's image, pixel maps and state, written into `out`."""
         if t < 0:  # a context frame's own prediction is not used: the next step reads the real one
             return
-        carry.image = frames.image(carry.frame, out=None if out.images is None else out.images[:, t])
+        if out.images is not None:
+            frames.image(carry.frame, out=out.images[:, t])
         frames.maps(carry.frame, out=out.pixel_dists[:, t])
         out.states[:, t] = carry.state
 
     @staticmethod
     def _keep(carry: _Carry, frames: FullFrames, kept: Rollout, t) -> None:
-        """Full frames: the next step's image; predicted frame t's image, pixel maps and state kept."""
-        carry.image = frames.image(carry.frame)
+        """Full frames: predicted frame t's image, pixel maps and state kept."""
         if t >= 0:
-            kept.images.append(carry.image)
+            kept.images.append(frames.image(carry.frame))
             kept.pixel_dists.append(frames.maps(carry.frame))
             kept.states.append(carry.state)
 
@@ -295,10 +291,11 @@ class AdvectionPredictor(VideoPredictor):
                 result.copy_(part)
         return out
 
-    def _step(self, image, state, action, memory, frame, anchor, window, frames):
+    def _step(self, state, action, memory, frame, anchor, window, frames):
         """One step of the roll-out: frame k, state k, action k -> frame k+1, state k+1, new memory."""
+        patches = frames.patches(frame, self.config.lstm_stride)  # the trunk's input, straight from the frame
         with self._autocast(action.device):  # trunk and heads; the compositing itself runs in float32
-            trunk_out, memory = self.trunk(image, state, action, memory)
+            trunk_out, memory = self.trunk(patches, state, action, memory)
             frame = self.composite(trunk_out, frame, anchor, window, frames)  # next frame, 3+P channels
         frames.renormalise_(frame)
         pooled = trunk_out.bottleneck.float().mean((-2, -1))
@@ -311,8 +308,7 @@ class AdvectionPredictor(VideoPredictor):
         zero-bordered `into.frame`, its image and pixel maps as full frames into `into.image` and `into.maps`
         (views of the result); -> (state, memory). Writing into the result (not returning tensors to copy
         there) and leaving the border alone (not padding again) each save a pass over the frame."""
-        image = frames.image(frame)  # the trunk's input, unpacked from the phases
-        frame, state, memory = self._step(image, state, action, memory, frame, anchor, window, frames)
+        frame, state, memory = self._step(state, action, memory, frame, anchor, window, frames)
         frames.core(into.frame).copy_(frames.core(frame))
         if into.image is not None:
             frames.image(frame, out=into.image)

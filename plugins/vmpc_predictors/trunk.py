@@ -82,21 +82,22 @@ class TrunkOutput(NamedTuple):
 class Trunk(nn.Module):
     """Conv-LSTM encoder-decoder with U-Net skips; action and state are tiled in at the bottleneck.
 
-    image (H) -> space-to-depth + conv -> H/lstm_stride -> conv-LSTMs widths[0..n-1], each level halving the
-    resolution -> bottleneck conv-LSTM widths[n] (+ tiled action and state) -> decoder conv-LSTMs
-    widths[n+1..2n], each doubling it and seeing the encoder layer of its resolution -> transposed convs
-    up to H/head_stride.
+    image (H) as lstm_stride x lstm_stride patches (space-to-depth) -> conv -> H/lstm_stride -> conv-LSTMs
+    widths[0..n-1], each level halving the resolution -> bottleneck conv-LSTM widths[n] (+ tiled action and
+    state) -> decoder conv-LSTMs widths[n+1..2n], each doubling it and seeing the encoder layer of its
+    resolution -> transposed convs up to H/head_stride.
     """
 
     def __init__(self, config: Config):
         super().__init__()
         widths, k, ln = config.widths, config.kernel_size, config.layer_norm
         self.levels = len(widths) // 2
-        # Patchify stem: space-to-depth, then one conv. Much cheaper on CPU than strided convs over a
-        # 3-channel 64x64 image, for the same receptive field.
+        # Patchify stem: one conv over the image's space-to-depth patches (the frame layout makes them,
+        # `FullFrames.patches`). Much cheaper on CPU than strided convs over a 3-channel 64x64 image, for the
+        # same receptive field. (The Identity keeps the conv's state-dict key `stem.1`.)
         stride = config.lstm_stride
-        self.stem = nn.Sequential(nn.PixelUnshuffle(stride),
-                                  nn.Conv2d(3 * stride * stride, widths[0], k, padding=k // 2), nn.ReLU())
+        self.stem = nn.Sequential(nn.Identity(), nn.Conv2d(3 * stride * stride, widths[0], k, padding=k // 2),
+                                  nn.ReLU())
         self.down = nn.ModuleList(
             nn.Conv2d(widths[i], widths[i], 3, stride=2, padding=1) for i in range(self.levels))
         cells = []
@@ -116,11 +117,12 @@ class Trunk(nn.Module):
             up += [nn.ConvTranspose2d(widths[-1], widths[-1], 4, stride=2, padding=1), nn.ReLU()]
         self.up = nn.Sequential(*up)
 
-    def forward(self, image: Tensor, state: Tensor, action: Tensor, memory: list | None):
-        # image (B, 3, H, W); state (B, S); action (B, A); memory: per-layer (h, c) or None
+    def forward(self, patches: Tensor, state: Tensor, action: Tensor, memory: list | None):
+        # patches (B, 3*L*L, H/L, W/L): the image space-to-depth, L = lstm_stride (F.pixel_unshuffle(image, L));
+        # state (B, S); action (B, A); memory: per-layer (h, c) or None
         memory = memory or [None] * len(self.cells)
         new_memory, skips = [], []
-        x = self.stem(image)  # (B, w0, H/lstm_stride, W/lstm_stride)
+        x = self.stem(patches)  # (B, w0, H/lstm_stride, W/lstm_stride)
         for i, cell in enumerate(self.cells):
             if i == self.levels:  # bottleneck: condition on where the arm is and what it is told to do
                 cond = torch.cat(broadcast_batch(state, action.to(state.dtype)), 1)

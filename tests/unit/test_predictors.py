@@ -296,6 +296,18 @@ def test_planning_layout_matches_the_reference(name, params, monkeypatch):
     torch.testing.assert_close(planned.states, reference.states.detach(), atol=1e-5, rtol=1e-5)
 
 
+@pytest.mark.parametrize(("head_stride", "dilation", "patch"), [(2, 2, 4), (1, 3, 2), (2, 4, 2), (4, 4, 8)])
+def test_the_phase_layout_gives_the_trunk_the_image_patches_exactly(head_stride, dilation, patch):
+    """The trunk's input straight from a phase frame is F.pixel_unshuffle of the full image, bit for bit."""
+    config = registry.get_class("predictor", "sna").Config(
+        **{**SMALL, "image_size": 32, "head_stride": head_stride, "dna_dilation": dilation, "lstm_stride": patch})
+    full = torch.randn(2, 5, 32, 32)
+    phases = PhaseFrames(config, 32, 32)
+    expected = torch.nn.functional.pixel_unshuffle(full[:, :3], patch)
+    assert torch.equal(FullFrames(config, 32, 32).patches(full, patch), expected)
+    assert torch.equal(phases.patches(phases.frame(full), patch), expected)
+
+
 def count_calls(monkeypatch, cls, method) -> list:
     calls, original = [], getattr(cls, method)
 
