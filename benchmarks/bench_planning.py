@@ -103,15 +103,19 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_fra
 
     runner = MethodRunner(str(ROOT / recipe_path), overrides)
     optimizer, horizon = runner.planner.parts["optimizer"], runner.planner.mpc.horizon
-    evaluations = []
-    optimize = optimizer.optimize
+    predictor = runner.planner.parts["predictor"]
+    sequences, starts = [], []  # the batch of every prediction; where each plan's began
+    optimize, forward = optimizer.optimize, predictor.forward
 
-    def counted(*args, **kwargs):  # the predictions of every plan, as the optimizer reports them
-        out = optimize(*args, **kwargs)
-        evaluations.append(int(optimizer.last_info["evaluations"]) + 1)  # + the chosen plan's prediction
-        return out
+    def counted_optimize(*args, **kwargs):
+        starts.append(len(sequences))
+        return optimize(*args, **kwargs)
 
-    optimizer.optimize = counted
+    def counted_forward(images, states, actions, *args, **kwargs):  # candidates and the chosen plan, if predicted
+        sequences.append(actions.shape[0])
+        return forward(images, states, actions, *args, **kwargs)
+
+    optimizer.optimize, predictor.forward = counted_optimize, counted_forward
     plans, predictor_s, episodes = [], [], []
     for spec in tasks:
         suite, index = spec.rsplit("/", 1)
@@ -126,6 +130,8 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_fra
                          "initial_distance_px": m["initial_distance_px"], "success": m.get("success")})
         print(f"  {name} {spec}: {m['initial_distance_px']:.2f} -> {m['final_distance_px']:.2f} px, plans "
               + " ".join(f"{s:.2f}" for s in seconds) + " s", flush=True)
+    bounds = [*starts, len(sequences)]
+    evaluations = [sum(sequences[lo:hi]) for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)]
     every = [s for episode_plans in plans for s in episode_plans]
     firsts = [episode_plans[0] for episode_plans in plans]
     gflop = [flops_per_frame * horizon * count / 1e9 for count in evaluations]

@@ -332,17 +332,26 @@ def test_candidates_are_predicted_without_images_and_the_chosen_plan_with_them()
     assert calls == [False, False, True] * 2  # per step: 2 CEM iterations, then the chosen plan once more
     assert all(plan.images is not None and plan.images.shape == (3, SIZE, SIZE, 3) for plan in episode.plans)
     assert episode.metrics["final_distance_px"] < episode.metrics["initial_distance_px"]
-    # without plan frames (a bench without media) the chosen plan is predicted as the candidates were; the
-    # episode is the same
+    # without plan frames (a bench without media) the chosen plan, CEM's best candidate, keeps the maps and
+    # cost it was scored with: not predicted again, and the episode is the same
     parts["predictor"] = AnalyticPredictor(can_skip_images=True)
     lean = run_episode(env, task, MpcConfig(horizon=3, steps=2), seed=0, progress=False, plan_frames=False,
                        **parts)
-    assert parts["predictor"].with_images == [False] * 6
+    assert parts["predictor"].with_images == [False] * 4
     assert all(plan.images is None for plan in lean.plans)
     for a, b in zip(episode.plans, lean.plans, strict=True):
         np.testing.assert_array_equal(a.actions, b.actions)
         np.testing.assert_array_equal(a.pixel_dists, b.pixel_dists)
+        assert a.cost == b.cost
     assert lean.metrics == episode.metrics
+    # a plan that was never scored (CEM's mean) is predicted once more, pixel maps only
+    parts = {**components(), "predictor": AnalyticPredictor(can_skip_images=True),
+             "optimizer": registry.create("optimizer", "cem", {"iterations": 2, "samples": 100, "select": "mean"})}
+    mean = run_episode(env, task, MpcConfig(horizon=3, steps=2), seed=0, progress=False, plan_frames=False,
+                       **parts)
+    assert parts["predictor"].with_images == [False] * 6
+    assert [call.actions.shape[0] for call in parts["predictor"].calls] == [100, 100, 1] * 2
+    assert all(plan.pixel_dists is not None for plan in mean.plans)
 
 
 # --- action projection, the exploitation gap, privileged predictors --------------------------------------

@@ -100,9 +100,10 @@ def _to_uint8_frames(images) -> np.ndarray:  # (T, 3, H, W) float in [0, 1] -> (
 def _plan(predictor, cost, optimizer, sampler, mpc, context, p0, goals, generator, clock,
           feasible=None, frames: bool = True) -> PlanRecord:
     """One replanning: optimise the action sequence, then predict the chosen plan once more (its pixel maps
-    carry over to the next step, its frames, with `frames`, go to the report). `feasible` ((n, T, A) ->
-    (n, T, A)) projects sequences onto what the env would execute: candidates are scored, and the plan
-    returned, projected."""
+    carry over to the next step, its frames, with `frames`, go to the report); without `frames` a chosen plan
+    that was one of the scored candidates keeps the pixel maps and cost it was scored with. `feasible`
+    ((n, T, A) -> (n, T, A)) projects sequences onto what the env would execute: candidates are scored, and
+    the plan returned, projected."""
     import torch
 
     feasible = feasible or (lambda actions: actions)
@@ -127,20 +128,31 @@ def _plan(predictor, cost, optimizer, sampler, mpc, context, p0, goals, generato
         actions = torch.as_tensor(actions, dtype=torch.float32, device=device)
         return plan_cost(cost, prediction.pixel_dists, goals, actions, state)
 
+    lowest = {}  # the lowest-cost candidate scored so far: its actions, pixel maps and cost
+
     def objective(actions):  # (n, T, A) -> (n,)
         actions = feasible(actions)
         prediction = clock.timed("predictor_s", predict, actions, False)
-        return clock.timed("cost_s", score, prediction, actions).cpu()
+        costs = clock.timed("cost_s", score, prediction, actions).cpu()
+        i = int(torch.argmin(torch.nan_to_num(costs, nan=float("inf"))))
+        if not frames and (not lowest or float(costs[i]) < lowest["cost"]):
+            lowest.update(actions=torch.as_tensor(actions[i], dtype=torch.float32).cpu().clone(),
+                          pixel_dists=prediction.pixel_dists[i].float().cpu().clone(), cost=float(costs[i]))
+        return costs
 
     with torch.inference_mode():
         best = torch.as_tensor(optimizer.optimize(objective, sampler, mpc.horizon, generator),
                                dtype=torch.float32).cpu()  # (T, A)
         best = torch.as_tensor(feasible(best[None]), dtype=torch.float32)[0]  # what will really be executed
-        chosen = clock.timed("predictor_s", predict, best[None], frames)
-        chosen_cost = float(clock.timed("cost_s", score, chosen, best[None])[0])
+        if lowest and torch.equal(lowest["actions"], best):  # (only without frames) scored already
+            pixel_dists, chosen_cost = lowest["pixel_dists"], lowest["cost"]
+        else:
+            chosen = clock.timed("predictor_s", predict, best[None], frames)
+            chosen_cost = float(clock.timed("cost_s", score, chosen, best[None])[0])
+            pixel_dists = chosen.pixel_dists[0].float().cpu()
     images = _to_uint8_frames(chosen.images[0]) if frames else None
     return PlanRecord(step=0, actions=best.numpy(), p0=p0.cpu().numpy(), images=images,
-                      pixel_dists=chosen.pixel_dists[0].float().cpu().numpy(), cost=chosen_cost)
+                      pixel_dists=pixel_dists.numpy(), cost=chosen_cost)
 
 
 def _random_plan(sampler, horizon, generator) -> PlanRecord:
@@ -169,7 +181,8 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
     `simulator_frames`: the exploitation gap's roll-out of each chosen plan also renders what the simulator
     shows (`PlanRecord.true_images`, for a report; off by default, it costs a render per predicted step).
     `plan_frames`: each chosen plan's predicted frames are kept (`PlanRecord.images`, for a report); without,
-    it is predicted as its candidates were, pixel maps only (the sim-oracle then renders nothing)."""
+    a chosen plan that was a scored candidate keeps the pixel maps and cost it was scored with, and any other
+    is predicted as the candidates were, pixel maps only (the sim-oracle then renders nothing)."""
     import torch
     from tqdm import tqdm
 
