@@ -5,8 +5,8 @@ with the same planner seeds as `vmpc bench` (the recipe's seed + the task index)
 predicting, scoring and in the optimizer (the env's steps and the exploitation gap's roll-outs are not
 planning); per variant: the median and the first plan, the predictions per plan, the model's GFLOP/s while
 planning (GFLOP per predicted frame x frames / predictor seconds, over the plans after the variant's first,
-which also pays warm-up and any compiling) over the float32 matmul rate measured before and after the
-variant (the ratio is what carries over between hosts; a bfloat16 rate is taken once), and the quality on
+which also pays warm-up and any compiling) and its fraction of the float32 matmul rate measured before and
+after each episode (the ratio is what carries over between hosts; a bfloat16 rate is taken once), and the quality on
 those tasks (final distance, success). The host's CPU flags and load average are recorded, since timings
 only compare within one run on one host.
 
@@ -96,9 +96,20 @@ def model_rate(gflop_per_plan, predictor_s_per_plan) -> float:
     return sum(gflop_per_plan[skip:]) / sum(predictor_s_per_plan[skip:])
 
 
-def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_frames: bool = True) -> dict:
+def matmul_fraction(gflop_per_plan, predictor_s_per_plan, matmul_per_plan) -> float:
+    """The model's work over what the float32 matmul would have done in the same predictor seconds, at the
+    rate measured around each plan's episode (this host's rate moves within minutes), over the plans after
+    the first, as `model_rate`."""
+    skip = 1 if len(predictor_s_per_plan) > 1 else 0
+    matmul_work = sum(s * m for s, m in zip(predictor_s_per_plan[skip:], matmul_per_plan[skip:], strict=True))
+    return sum(gflop_per_plan[skip:]) / matmul_work
+
+
+def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_frames: bool = True,
+                  matmul=None, matmul_before: float | None = None) -> dict:
     """`plan_frames`: each chosen plan's frames are predicted too, as `vmpc run` does for its report (False: as
-    `vmpc bench` plans without media)."""
+    `vmpc bench` plans without media). `matmul`: () -> the float32 matmul's GFLOP/s, measured after every
+    episode (`matmul_before`: the rate before the first) for the model's fraction of it."""
     from vmpc.evaluation.bench import MethodRunner
 
     runner = MethodRunner(str(ROOT / recipe_path), overrides)
@@ -117,6 +128,7 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_fra
 
     optimizer.optimize, predictor.forward = counted_optimize, counted_forward
     plans, predictor_s, episodes = [], [], []
+    matmuls, matmul_per_plan = [matmul_before], []
     for spec in tasks:
         suite, index = spec.rsplit("/", 1)
         task = runner.tasks(suite)[int(index)]
@@ -125,6 +137,9 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_fra
         seconds = plan_seconds(episode)
         plans.append(seconds)
         predictor_s += plan_seconds(episode, ("predictor_s",))
+        if matmul is not None:
+            matmuls.append(matmul())
+            matmul_per_plan += [(matmuls[-2] + matmuls[-1]) / 2] * len(seconds)
         m = episode.metrics
         episodes.append({"task": spec, "plan_s": seconds, "final_distance_px": m["final_distance_px"],
                          "initial_distance_px": m["initial_distance_px"], "success": m.get("success")})
@@ -142,6 +157,9 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_fra
             "first_over_median": statistics.median(firsts) / statistics.median(every),
             "run_first_plan_s": every[0],  # the variant's very first plan: warm-up, and compiling where it compiles
             "model_gflops": model_rate(gflop, predictor_s), "episodes": episodes,
+            **({"float32_matmul_around_episodes_gflops": matmuls,
+                "fraction_of_float32_matmul": matmul_fraction(gflop, predictor_s, matmul_per_plan)}
+               if matmul is not None else {}),
             "mean_final_distance_px": statistics.mean(e["final_distance_px"] for e in episodes),
             "successes": sum(bool(e["success"]) for e in episodes)}
 
@@ -179,19 +197,18 @@ def main(argv=None) -> int:
                "tasks": tasks, "gflop_per_predicted_frame": flops / 1e9, "variants": {}}
     before = matmul["float32"]
     for name, recipe_path, overrides in variants:
-        entry = bench_variant(name, recipe_path, overrides, tasks, flops)
-        # this host's speed drifts within minutes: the model's rate is read against the matmul's before and
-        # after the variant (the first variant's before is the run's opening measurement)
-        after = predictor_bench.matmul_gflops(torch.float32)
-        entry["float32_matmul_around_gflops"] = [before, after]
-        entry["fraction_of_float32_matmul"] = entry["model_gflops"] / ((before + after) / 2)
-        before = after
+        # this host's speed drifts within minutes: the model's rate is read against the matmul's around each
+        # episode (the first variant's first is the run's opening measurement)
+        entry = bench_variant(name, recipe_path, overrides, tasks, flops,
+                              matmul=lambda: predictor_bench.matmul_gflops(torch.float32), matmul_before=before)
+        before = after = entry["float32_matmul_around_episodes_gflops"][-1]
         results["variants"][name] = entry
         print(f"{name}: median plan {entry['median_plan_s']:.2f} s (first of each episode "
               f"{entry['median_first_plan_s']:.2f} s, of the run {entry['run_first_plan_s']:.2f} s), "
               f"{entry['predictions_per_plan']:.0f} predictions per plan, model {entry['model_gflops']:.0f} GFLOP/s "
               f"= {entry['fraction_of_float32_matmul']:.0%} of the float32 matmul (measured "
-              f"{entry['float32_matmul_around_gflops'][0]:.0f} before, {after:.0f} after); final "
+              + "/".join(f"{m:.0f}" for m in entry["float32_matmul_around_episodes_gflops"])
+              + f" around its episodes, {after:.0f} last); final "
               f"{entry['mean_final_distance_px']:.2f} px, {entry['successes']}/{len(tasks)} successes", flush=True)
     results["load_average_after"] = os.getloadavg()
     base = next(iter(results["variants"].values()))["median_plan_s"]

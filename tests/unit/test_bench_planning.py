@@ -27,3 +27,11 @@ def test_the_models_rate_leaves_out_the_runs_first_plan(load_benchmark):
     bench = load_benchmark("bench_planning")
     # the first plan compiled for 40 s: the rate is that of the two after it
     assert bench.model_rate([10.0, 10.0, 5.0], [40.0, 0.5, 0.25]) == pytest.approx(15.0 / 0.75)
+
+
+def test_the_matmul_fraction_weighs_each_plan_by_the_rate_around_its_episode(load_benchmark):
+    bench = load_benchmark("bench_planning")
+    # 1 s of predicting at 100 GFLOP/s matmul and 1 s at 200 could have done 300 GFLOP; the model did 150 (the
+    # compiling first plan left out)
+    assert bench.matmul_fraction([10.0, 50.0, 100.0], [40.0, 1.0, 1.0], [100.0, 100.0, 200.0]) == pytest.approx(0.5)
+    assert bench.matmul_fraction([50.0], [1.0], [100.0]) == pytest.approx(0.5)  # one plan: itself
