@@ -128,7 +128,8 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_fra
 
     optimizer.optimize, predictor.forward = counted_optimize, counted_forward
     plans, predictor_s, episodes = [], [], []
-    matmuls, matmul_per_plan = [matmul_before], []
+    matmuls = [matmul_before if matmul_before is not None or matmul is None else matmul()]
+    matmul_per_plan = []
     for spec in tasks:
         suite, index = spec.rsplit("/", 1)
         task = runner.tasks(suite)[int(index)]

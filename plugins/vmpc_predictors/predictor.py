@@ -193,8 +193,8 @@ class AdvectionPredictor(VideoPredictor):
                 self._sample(carry, ground_truth, ground_truth_states, use_truth, k)
             action = actions[:1, k] if shared and k < c0 - 1 else actions[:, k]
             t = k - (c0 - 1)  # index of the predicted frame; < 0: a context frame's own prediction
-            # From the last context frame on, every planning step is one compiled graph (which also unpacks
-            # the frame's pixel phases into full images).
+            # From the last context frame on, every planning step is one compiled graph (which also cuts the
+            # trunk's patches from the frame's pixel phases, and unpacks the images and maps it stores).
             compiled = (self._compiled_step() if planning and t >= 0 and carry.memory is not None
                         and batch >= COMPILE_MIN_BATCH else None)
             if compiled is not None:

@@ -134,10 +134,13 @@ def _plan(predictor, cost, optimizer, sampler, mpc, context, p0, goals, generato
         actions = feasible(actions)
         prediction = clock.timed("predictor_s", predict, actions, False)
         costs = clock.timed("cost_s", score, prediction, actions).cpu()
-        i = int(torch.argmin(torch.nan_to_num(costs, nan=float("inf"))))
-        if not frames and (not lowest or float(costs[i]) < lowest["cost"]):
-            lowest.update(actions=torch.as_tensor(actions[i], dtype=torch.float32).cpu().clone(),
-                          pixel_dists=prediction.pixel_dists[i].float().cpu().clone(), cost=float(costs[i]))
+        if not frames and costs.numel():
+            ranked = torch.nan_to_num(costs, nan=float("inf"))  # a NaN cost is never the lowest
+            i = int(torch.argmin(ranked))
+            if not lowest or float(ranked[i]) < lowest["rank"]:
+                lowest.update(actions=torch.as_tensor(actions[i], dtype=torch.float32).cpu().clone(),
+                              pixel_dists=prediction.pixel_dists[i].float().cpu().clone(), cost=float(costs[i]),
+                              rank=float(ranked[i]))
         return costs
 
     with torch.inference_mode():
