@@ -106,10 +106,10 @@ def matmul_fraction(gflop_per_plan, predictor_s_per_plan, matmul_per_plan) -> fl
 
 
 def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_frames: bool = True,
-                  matmul=None, matmul_before: float | None = None) -> dict:
+                  matmul=None) -> dict:
     """`plan_frames`: each chosen plan's frames are predicted too, as `vmpc run` does for its report (False: as
-    `vmpc bench` plans without media). `matmul`: () -> the float32 matmul's GFLOP/s, measured after every
-    episode (`matmul_before`: the rate before the first) for the model's fraction of it."""
+    `vmpc bench` plans without media). `matmul`: () -> the float32 matmul's GFLOP/s, measured before the
+    first episode and after every one, for the model's fraction of it."""
     from vmpc.evaluation.bench import MethodRunner
 
     runner = MethodRunner(str(ROOT / recipe_path), overrides)
@@ -128,8 +128,7 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_fra
 
     optimizer.optimize, predictor.forward = counted_optimize, counted_forward
     plans, predictor_s, episodes = [], [], []
-    matmuls = [matmul_before if matmul_before is not None or matmul is None else matmul()]
-    matmul_per_plan = []
+    matmuls, matmul_per_plan = ([matmul()] if matmul is not None else []), []
     for spec in tasks:
         suite, index = spec.rsplit("/", 1)
         task = runner.tasks(suite)[int(index)]
@@ -196,13 +195,12 @@ def main(argv=None) -> int:
                "cpu_flags": cpu_flags(), "machine": platform.machine(), "threads": args.threads,
                "matmul_gflops": matmul, "bf16_matmul_size": bf16_size, "load_average_before": load_before,
                "tasks": tasks, "gflop_per_predicted_frame": flops / 1e9, "variants": {}}
-    before = matmul["float32"]
     for name, recipe_path, overrides in variants:
         # this host's speed drifts within minutes: the model's rate is read against the matmul's around each
-        # episode (the first variant's first is the run's opening measurement)
+        # episode
         entry = bench_variant(name, recipe_path, overrides, tasks, flops,
-                              matmul=lambda: predictor_bench.matmul_gflops(torch.float32), matmul_before=before)
-        before = after = entry["float32_matmul_around_episodes_gflops"][-1]
+                              matmul=lambda: predictor_bench.matmul_gflops(torch.float32))
+        after = entry["float32_matmul_around_episodes_gflops"][-1]
         results["variants"][name] = entry
         print(f"{name}: median plan {entry['median_plan_s']:.2f} s (first of each episode "
               f"{entry['median_first_plan_s']:.2f} s, of the run {entry['run_first_plan_s']:.2f} s), "

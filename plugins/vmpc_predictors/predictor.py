@@ -129,14 +129,15 @@ class AdvectionPredictor(VideoPredictor):
         predicted frames (the planner's candidates: their costs read only the pixel maps)."""
         self._check_lengths(images, states, actions)
         chunk, batch = self.config.inference_chunk, actions.shape[0]
-        if torch.is_grad_enabled() or not chunk or len(chunk_slices(batch, chunk)) == 1:
+        parts = [slice(0, batch)] if torch.is_grad_enabled() or not chunk else chunk_slices(batch, chunk)
+        if len(parts) == 1:
             rollout = self.forward_with_states(images, states, actions, pixel_dists, ground_truth=ground_truth,
                                                sampling_prob=sampling_prob, with_images=with_images)
             return Prediction(rollout.images if with_images else None, rollout.pixel_dists)
         # Planning: about `chunk` action sequences at a time bound the memory of a step; every chunk writes
         # its slice of the preallocated output.
         out = self._empty_rollout(images, states, actions, pixel_dists, with_images)
-        for part in chunk_slices(batch, chunk):
+        for part in parts:
             inputs = [t if t is None or t.shape[0] == 1 else t[part]  # batch 1 is shared by all chunks
                       for t in (images, states, pixel_dists, ground_truth)]
             self.forward_with_states(inputs[0], inputs[1], actions[part], inputs[2], ground_truth=inputs[3],

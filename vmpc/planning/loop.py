@@ -27,6 +27,7 @@ Torch and the components are imported inside the functions that need them.
 from __future__ import annotations
 
 import logging
+import math
 import sys
 import time
 from functools import partial
@@ -135,12 +136,11 @@ def _plan(predictor, cost, optimizer, sampler, mpc, context, p0, goals, generato
         prediction = clock.timed("predictor_s", predict, actions, False)
         costs = clock.timed("cost_s", score, prediction, actions).cpu()
         if not frames and costs.numel():
-            ranked = torch.nan_to_num(costs, nan=float("inf"))  # a NaN cost is never the lowest
-            i = int(torch.argmin(ranked))
-            if not lowest or float(ranked[i]) < lowest["rank"]:
+            i = int(torch.argmin(torch.nan_to_num(costs, nan=float("inf"))))  # a NaN cost is never the lowest
+            cost_i = float(costs[i])
+            if math.isfinite(cost_i) and (not lowest or cost_i < lowest["cost"]):
                 lowest.update(actions=torch.as_tensor(actions[i], dtype=torch.float32).cpu().clone(),
-                              pixel_dists=prediction.pixel_dists[i].float().cpu().clone(), cost=float(costs[i]),
-                              rank=float(ranked[i]))
+                              pixel_dists=prediction.pixel_dists[i].float().cpu().clone(), cost=cost_i)
         return costs
 
     with torch.inference_mode():
