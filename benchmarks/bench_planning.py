@@ -11,7 +11,12 @@ those tasks (final distance, success). The host's CPU flags and load average are
 only compare within one run on one host.
 
     .venv/bin/python benchmarks/bench_planning.py [--tasks push-seen/12,push-seen/01,...] [--threads 2]
-        [--variant NAME=RECIPE[,OVERRIDE...]] [--out benchmarks/results/planning.json]
+        [--variant NAME=RECIPE[,OVERRIDE...]] [--bench-variant NAME=RECIPE[,OVERRIDE...]]
+        [--out benchmarks/results/planning.json]
+
+A `--variant` plans as `vmpc run` does (each chosen plan's frames predicted too, for the report); a
+`--bench-variant` as `vmpc bench` does, without media (a chosen plan that was one of the scored candidates
+keeps the pixel maps it was scored with and is not predicted again).
 """
 
 from __future__ import annotations
@@ -150,7 +155,8 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_fra
     every = [s for episode_plans in plans for s in episode_plans]
     firsts = [episode_plans[0] for episode_plans in plans]
     gflop = [flops_per_frame * horizon * count / 1e9 for count in evaluations]
-    return {"recipe": recipe_path, "overrides": overrides, "predictions_per_plan": statistics.mean(evaluations),
+    return {"recipe": recipe_path, "overrides": overrides, "plan_frames": plan_frames,
+            "predictions_per_plan": statistics.mean(evaluations),
             "execute_steps": runner.planner.mpc.execute_steps,
             "plans": len(every), "median_plan_s": statistics.median(every),
             "median_first_plan_s": statistics.median(firsts),
@@ -169,6 +175,8 @@ def main(argv=None) -> int:
     parser.add_argument("--tasks", default=DEFAULT_TASKS, help="SUITE/INDEX,... planned by every variant")
     parser.add_argument("--variant", action="append", help="NAME=RECIPE[,OVERRIDE...] (repeatable; default: "
                                                            "the shipped iCEM planner and the paper's CEM)")
+    parser.add_argument("--bench-variant", action="append", default=[],
+                        help="NAME=RECIPE[,OVERRIDE...] planned without media, as `vmpc bench` plans (repeatable)")
     parser.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
     parser.add_argument("--out", default=str(Path(__file__).parent / "results" / "planning.json"))
     args = parser.parse_args(argv)
@@ -177,7 +185,11 @@ def main(argv=None) -> int:
     torch.set_num_threads(args.threads)
     os.environ.setdefault("MUJOCO_GL", "egl")
     tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
-    variants = [parse_variant(v) for v in (args.variant or DEFAULT_VARIANTS)]
+    variants = ([(*parse_variant(v), True) for v in (args.variant or ([] if args.bench_variant else DEFAULT_VARIANTS))]
+                + [(*parse_variant(v), False) for v in args.bench_variant])
+    names = [v[0] for v in variants]
+    if len(set(names)) < len(names):
+        parser.error(f"variant names must differ (got {', '.join(names)})")
 
     predictor_bench = _benchmark("bench_predictor")
     load_before = os.getloadavg()
@@ -195,10 +207,10 @@ def main(argv=None) -> int:
                "cpu_flags": cpu_flags(), "machine": platform.machine(), "threads": args.threads,
                "matmul_gflops": matmul, "bf16_matmul_size": bf16_size, "load_average_before": load_before,
                "tasks": tasks, "gflop_per_predicted_frame": flops / 1e9, "variants": {}}
-    for name, recipe_path, overrides in variants:
+    for name, recipe_path, overrides, plan_frames in variants:
         # this host's speed drifts within minutes: the model's rate is read against the matmul's around each
         # episode
-        entry = bench_variant(name, recipe_path, overrides, tasks, flops,
+        entry = bench_variant(name, recipe_path, overrides, tasks, flops, plan_frames=plan_frames,
                               matmul=lambda: predictor_bench.matmul_gflops(torch.float32))
         after = entry["float32_matmul_around_episodes_gflops"][-1]
         results["variants"][name] = entry
