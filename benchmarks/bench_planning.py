@@ -79,6 +79,19 @@ def parse_variant(text: str) -> tuple[str, str, list[str]]:
     return name.strip(), parts[0].strip(), [p.strip() for p in parts[1:] if p.strip()]
 
 
+def variant_list(variants, bench_variants) -> list[tuple[str, str, list[str], bool]]:
+    """(name, recipe, overrides, plan_frames) of every `--variant` (frames predicted, as `vmpc run`) and then
+    every `--bench-variant` (none, as `vmpc bench`); with neither, the default variants."""
+    if not variants and not bench_variants:
+        variants = DEFAULT_VARIANTS
+    out = ([(*parse_variant(v), True) for v in variants or ()]
+           + [(*parse_variant(v), False) for v in bench_variants or ()])
+    names = [name for name, *_ in out]
+    if len(set(names)) < len(names):
+        raise ValueError(f"variant names must differ (got {', '.join(names)})")
+    return out
+
+
 def write_results(path, results: dict) -> None:
     """A benchmark's JSON (its folder made if needed), and where it went."""
     out = Path(path)
@@ -185,11 +198,10 @@ def main(argv=None) -> int:
     torch.set_num_threads(args.threads)
     os.environ.setdefault("MUJOCO_GL", "egl")
     tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
-    variants = ([(*parse_variant(v), True) for v in (args.variant or ([] if args.bench_variant else DEFAULT_VARIANTS))]
-                + [(*parse_variant(v), False) for v in args.bench_variant])
-    names = [v[0] for v in variants]
-    if len(set(names)) < len(names):
-        parser.error(f"variant names must differ (got {', '.join(names)})")
+    try:
+        variants = variant_list(args.variant, args.bench_variant)
+    except ValueError as error:
+        parser.error(str(error))
 
     predictor_bench = _benchmark("bench_predictor")
     load_before = os.getloadavg()

@@ -1,4 +1,4 @@
-"""benchmarks/bench_planning.py's pure parts: variant strings and a plan's seconds from an episode's timing."""
+"""benchmarks/bench_planning.py's pure parts: variant strings and lists, a plan's seconds from an episode's timing."""
 
 from types import SimpleNamespace
 
@@ -12,6 +12,16 @@ def test_a_variant_string_keeps_commas_inside_a_section(load_benchmark):
     assert (name, recipe) == ("cem", "recipes/sna_expdist.yaml")
     assert overrides == ["predictor.compile=false", "optimizer={type: cem, samples: 200}", "mpc.steps=[3]"]
     assert bench.parse_variant("plain=recipes/x.yaml") == ("plain", "recipes/x.yaml", [])
+
+
+def test_bench_variants_plan_without_frames_and_names_must_differ(load_benchmark):
+    bench = load_benchmark("bench_planning")
+    variants = bench.variant_list(["a=recipes/x.yaml,mpc.steps=3"], ["b=recipes/x.yaml"])
+    assert variants == [("a", "recipes/x.yaml", ["mpc.steps=3"], True), ("b", "recipes/x.yaml", [], False)]
+    assert [v[0] for v in bench.variant_list(None, [])] == [bench.parse_variant(v)[0] for v in bench.DEFAULT_VARIANTS]
+    assert bench.variant_list(None, ["b=recipes/x.yaml"]) == [("b", "recipes/x.yaml", [], False)]
+    with pytest.raises(ValueError, match="must differ"):
+        bench.variant_list(["a=recipes/x.yaml"], ["a=recipes/y.yaml"])
 
 
 def test_a_plan_is_charged_the_planning_seconds_of_the_steps_it_executed(load_benchmark):
