@@ -186,8 +186,9 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_fra
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tasks", default=DEFAULT_TASKS, help="SUITE/INDEX,... planned by every variant")
-    parser.add_argument("--variant", action="append", help="NAME=RECIPE[,OVERRIDE...] (repeatable; default: "
-                                                           "the shipped iCEM planner and the paper's CEM)")
+    parser.add_argument("--variant", action="append", help="NAME=RECIPE[,OVERRIDE...] (repeatable; without it "
+                                                           "or --bench-variant: the shipped iCEM planner and the "
+                                                           "paper's CEM)")
     parser.add_argument("--bench-variant", action="append", default=[],
                         help="NAME=RECIPE[,OVERRIDE...] planned without media, as `vmpc bench` plans (repeatable)")
     parser.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
