@@ -108,19 +108,25 @@ def plan_seconds(episode, parts=("predictor_s", "cost_s", "optimizer_s")) -> lis
             for a, b in zip(steps[:-1], steps[1:], strict=True)]
 
 
+def after_first(*per_plan: list) -> list[list]:
+    """Each per-plan list without the run's first plan (which also pays warm-up and any compiling), unless
+    that is the only one."""
+    skip = 1 if len(per_plan[0]) > 1 else 0
+    return [values[skip:] for values in per_plan]
+
+
 def model_rate(gflop_per_plan, predictor_s_per_plan) -> float:
-    """The model's GFLOP/s over a run's plans after its first (which also pays warm-up and any compiling)."""
-    skip = 1 if len(predictor_s_per_plan) > 1 else 0
-    return sum(gflop_per_plan[skip:]) / sum(predictor_s_per_plan[skip:])
+    """The model's GFLOP/s over a run's plans after its first (`after_first`)."""
+    gflop, seconds = after_first(gflop_per_plan, predictor_s_per_plan)
+    return sum(gflop) / sum(seconds)
 
 
 def matmul_fraction(gflop_per_plan, predictor_s_per_plan, matmul_per_plan) -> float:
     """The model's work over what the float32 matmul would have done in the same predictor seconds, at the
     rate measured around each plan's episode (this host's rate moves within minutes), over the plans after
     the first, as `model_rate`."""
-    skip = 1 if len(predictor_s_per_plan) > 1 else 0
-    matmul_work = sum(s * m for s, m in zip(predictor_s_per_plan[skip:], matmul_per_plan[skip:], strict=True))
-    return sum(gflop_per_plan[skip:]) / matmul_work
+    gflop, seconds, matmul = after_first(gflop_per_plan, predictor_s_per_plan, matmul_per_plan)
+    return sum(gflop) / sum(s * m for s, m in zip(seconds, matmul, strict=True))
 
 
 def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_frames: bool = True,
