@@ -1,10 +1,11 @@
 """Many action sequences of `sawyer-push` rolled out together from the env's current state.
 
-`SawyerPushEnv.rollout` steps the env's own simulator one candidate at a time, and its arm controller runs
-in Python at every 4 ms physics substep (50 per control step): about 60 % of a candidate's time. Here
-every candidate gets its own MjData, copied from the env's, and each substep runs MuJoCo's `mj_step1` for
-all of them, robosuite's arm law for all of them at once (`vmpc_envs.osc.OscLaw`), then `mj_step2`: the
-arm's Python cost is paid once per substep instead of once per candidate.
+`SawyerPushEnv.rollout` steps the env's own simulator one candidate at a time. Here every candidate gets its
+own MjData, copied from the env's, and each control step's 50 physics substeps (4 ms each) run for all of them
+in one compiled call (`vmpc_envs.osc.OscLaw.substeps`: `mj_step1`, robosuite's arm law, `mj_step2`, MuJoCo's
+C functions called directly): no Python between substeps. Sensors are switched off while the candidates run
+(they are outputs only, nothing here reads them, and the force-torque sensor costs a pass over every body at
+each substep) and switched back on after.
 
 What each control step does is `SawyerPushEnv.advance` followed by robosuite's control step for the lean
 set-up (`vmpc_envs.control_step`): the (dx, dy) clip, the lift countdown, the target clipped to the
@@ -19,12 +20,11 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
-import robosuite.utils.transform_utils as T
 
 from vmpc_envs.osc import OscLaw
 from vmpc_envs.sim_state import load_physics
 
-# candidates simulated side by side: enough to share the controller's per-call cost, few enough that their
+# candidates simulated side by side: enough to share each control step's Python, few enough that their
 # MjData stay in the CPU's caches (MuJoCo's step slows by a third at 30)
 GROUP = 8
 
@@ -47,7 +47,6 @@ class BatchRollout:
         self.gripper_actuators = np.asarray(robot._ref_actuators_indexes_dict[gripper], dtype=np.intp)
         self.gripper_slice = slice(*robot.composite_controller._action_split_indexes[gripper])
         self.eef_site = robot.eef_site_id["right"]
-        self.no_rotation = T.quat2mat(T.axisangle2quat(np.zeros(3)))
         self.law = OscLaw(robot, self.model, GROUP)
         self._datas = [mujoco.MjData(self.model) for _ in range(GROUP)]
         self.law.bind(self._datas)  # row b is always candidate data b of a group
@@ -58,12 +57,17 @@ class BatchRollout:
         env = self.env
         positions = np.empty((count, steps + 1, len(bodies), 3))
         state = env.save_state()  # also what the gripper's controller (run on the env's own) changes
+        flags = self.model.opt.disableflags
+        # sensors are outputs only (nothing of the dynamics reads them) and the candidates' are never read;
+        # the force-torque sensor costs a pass over all bodies and contacts at every substep
+        self.model.opt.disableflags = flags | mujoco.mjtDisableBit.mjDSBL_SENSOR
         try:
             grippers = [self._gripper_command() for _ in range(steps)]
             for start in range(0, count, GROUP):
                 group = slice(start, min(count, start + GROUP))
                 positions[group] = self._group(plans[group], bodies, state, grippers)
         finally:
+            self.model.opt.disableflags = flags
             env.restore_state(state)
         return positions
 
@@ -102,17 +106,6 @@ class BatchRollout:
                        self.model.actuator_ctrlrange[self.gripper_actuators, 1])
 
     def _control_step(self, datas, goal_pos, gripper_ctrl) -> None:
-        model, law, count = self.model, self.law, len(datas)
-        goal_ori = None
-        for substep in range(self.substeps):
-            for b, data in enumerate(datas):
-                mujoco.mj_step1(model, data)
-                law.gather(b)
-            if substep == 0:  # robosuite's "achieved" orientation goal: the reference site's, rotated by nothing
-                goal_ori = np.stack([np.dot(self.no_rotation, law.ref_ori[b]) for b in range(count)])
-            ctrl = law.control(count, goal_pos, goal_ori)
-            for b, data in enumerate(datas):
-                data.ctrl[law.actuators] = ctrl[b]
-                if substep == 0:
-                    data.ctrl[self.gripper_actuators] = gripper_ctrl
-                mujoco.mj_step2(model, data)
+        for data in datas:  # what the policy substep writes to the gripper (mj_step1 does not read controls)
+            data.ctrl[self.gripper_actuators] = gripper_ctrl
+        self.law.substeps(len(datas), self.substeps, goal_pos)  # goal orientation: robosuite's "achieved"

@@ -8,8 +8,8 @@ substep, and its Python cost was about 80 % of a candidate roll-out's time (MuJo
 `ControlStep` computes the same numbers with less of it. The first substep of a control step (the policy
 step, which sets the controllers' goals and integrates the gripper command) goes through robosuite's own
 `robot.control`; the other substeps recompute only what changes between substeps - the arm's OSC torques,
-robosuite's law compiled with robosuite's own `opspace_matrices` and `orientation_error` (vmpc_envs.osc) -
-and leave the gripper's actuator command as the policy substep wrote it (its
+robosuite's law compiled with robosuite's own `opspace_matrices` and `orientation_error`, all 49 substeps
+in one compiled call (vmpc_envs.osc) - and leave the gripper's actuator command as the policy substep wrote it (its
 controller writes the same value at every substep of a step). Observables are not updated: nothing in vmpc
 reads robosuite's observations.
 
@@ -64,18 +64,10 @@ class ControlStep:
             raise ValueError("executing action in terminated episode")
         task.timestep += 1
         model, data = self.model, self.data
-        for substep in range(self.substeps):
-            mujoco.mj_step1(model, data)
-            if substep == 0:
-                self.robot.control(action, policy_step=True)  # goals, gripper command, robosuite's buffers
-            else:
-                self._arm_control()
-            mujoco.mj_step2(model, data)
+        mujoco.mj_step1(model, data)  # the policy substep through robosuite: goals, gripper, its buffers
+        self.robot.control(action, policy_step=True)
+        mujoco.mj_step2(model, data)
+        arm = self.arm  # the other substeps: the arm's law alone (the gripper's command stays as written)
+        self.law.substeps(1, self.substeps - 1, arm.goal_pos[None], arm.goal_ori[None])
         task.cur_time += task.control_timestep
         task._post_action(action)
-
-    def _arm_control(self) -> None:
-        # robosuite's OSC update() and run_controller() for this set-up, on the current substep's state
-        arm, law = self.arm, self.law
-        law.gather(0)
-        self.data.ctrl[law.actuators] = law.control(1, arm.goal_pos[None], arm.goal_ori[None])[0]

@@ -1,22 +1,27 @@
 """robosuite's OSC_POSITION arm law (world-frame goals, fixed gains, uncoupled) for a batch of simulator states.
 
-robosuite computes one arm's torques per call, in Python. `OscLaw.control` computes them for several states
-in one compiled call with the same operations in the same order: robosuite's own numba-compiled
+robosuite computes one arm's torques per call, in Python. `OscLaw` computes them for several states in
+one compiled call with the same operations in the same order: robosuite's own numba-compiled
 `opspace_matrices` and `orientation_error`, numba's `np.dot` (the BLAS matrix-vector product, on operands in
 the memory layout robosuite's arrays have, which picks the BLAS kernel) and element-wise arithmetic without
 fused multiply-adds. So a state's torques are robosuite's bit for bit (tests/integration/test_control_step.py
 and test_batch_rollout.py compare whole roll-outs with robosuite's own step).
 
-`bind(datas)` names the MjData of each row; `gather(b)` reads what the law needs from row b's (after
-`mj_step1`).
+`bind(datas)` names the MjData of each row; `substeps(count, n, goal_pos, goal_ori)` advances rows
+0..count-1 by n physics substeps under the law: each substep `mj_step1`, what robosuite's controller update
+reads (two site Jacobians, the mass matrix, joint velocities and positions, bias forces, the reference site's
+pose), the torques, the arm's actuator commands, `mj_step2` - all in one compiled call that calls MuJoCo's C
+functions directly (vmpc_envs.mujoco_c), so no Python runs between substeps.
 """
 
 from __future__ import annotations
 
-import mujoco
 import numba
 import numpy as np
+import robosuite.utils.transform_utils as T
 from robosuite.utils.control_utils import opspace_matrices, orientation_error
+
+from vmpc_envs import mujoco_c as mjc
 
 
 @numba.njit(cache=True)
@@ -46,6 +51,52 @@ def _control(count, q0, q1, jacp, jacr, center_jacp, center_jacr, full_mass, qve
         ctrl[b] = np.minimum(np.maximum(torques, low), high)
 
 
+# the addresses bind() records per MjData (columns of OscLaw.rows)
+DATA, QM, QVEL, JOINT_POS, BIAS, REF_POS, REF_ORI, CTRL = range(8)
+
+
+@numba.njit(cache=True)
+def _gather(model, row, b, nv, n, nm, ref_site, center_site, jacp, jacr, center_jacp, center_jacr, full_mass,
+            qvel, joint_pos, bias, ref_pos, ref_ori):
+    # robosuite's OSC update() for this set-up: what it reads from the MjData of `row` after mj_step1
+    data = mjc.pointer(row[DATA])
+    mjc.jac_site(model, data, mjc.doubles(jacp[b].ctypes.data), mjc.doubles(jacr[b].ctypes.data), ref_site)
+    mjc.jac_site(model, data, mjc.doubles(center_jacp[b].ctypes.data), mjc.doubles(center_jacr[b].ctypes.data),
+                 center_site)
+    mjc.full_m(model, mjc.doubles(full_mass[b].ctypes.data), mjc.doubles(row[QM]))
+    qvel[b] = numba.carray(mjc.doubles(row[QVEL]), (nv,))
+    joint_pos[b] = numba.carray(mjc.doubles(row[JOINT_POS]), (n,))
+    bias[b] = numba.carray(mjc.doubles(row[BIAS]), (n,))
+    ref_pos[b] = numba.carray(mjc.doubles(row[REF_POS]), (3,))
+    ref_ori[b] = numba.carray(mjc.doubles(row[REF_ORI]), (3, 3))
+
+
+@numba.njit(cache=True)
+def _substeps(model_address, rows, count, substeps, sizes, sites, achieved, no_rotation, goal_pos, goal_ori,
+              actuators, constants, buffers):
+    model = mjc.pointer(model_address)
+    q0, q1, nv, nm, nu = sizes
+    ref_site, center_site = sites
+    kp, kd, initial_joint, low, high = constants
+    jacp, jacr, center_jacp, center_jacr, full_mass, qvel, joint_pos, bias, ref_pos, ref_ori, ctrl = buffers
+    n = q1 - q0
+    for substep in range(substeps):
+        for b in range(count):
+            mjc.step1(model, mjc.pointer(rows[b, DATA]))
+            _gather(model, rows[b], b, nv, n, nm, ref_site, center_site, jacp, jacr, center_jacp, center_jacr,
+                    full_mass, qvel, joint_pos, bias, ref_pos, ref_ori)
+        if achieved and substep == 0:  # robosuite's "achieved" goal: the reference site's, rotated by nothing
+            for b in range(count):
+                goal_ori[b] = np.dot(no_rotation, np.ascontiguousarray(ref_ori[b]))
+        _control(count, q0, q1, jacp, jacr, center_jacp, center_jacr, full_mass, qvel, joint_pos, bias, ref_pos,
+                 ref_ori, goal_pos, goal_ori, kp, kd, initial_joint, low, high, ctrl)
+        for b in range(count):
+            data_ctrl = numba.carray(mjc.doubles(rows[b, CTRL]), (nu,))
+            for i in range(n):
+                data_ctrl[actuators[i]] = ctrl[b, i]
+            mjc.step2(model, mjc.pointer(rows[b, DATA]))
+
+
 class OscLaw:
     """The arm law of a robosuite robot's right OperationalSpaceController, for up to `capacity` states at a
     time; `actuators` are the arm's actuator indices the commands go to."""
@@ -63,45 +114,44 @@ class OscLaw:
             raise ValueError("the batched OSC law covers an arm whose joints are consecutive in qpos and qvel")
         index = np.asarray(arm.qvel_index, dtype=np.intp)
         self.model = model
-        self.ref_site = model.site(arm.ref_name).id
-        self.center_site = model.site(f"{arm.naming_prefix}{arm.part_name}_center").id
-        self.q0, self.q1 = int(index[0]), int(index[-1]) + 1
-        self.kp, self.kd = np.array(arm.kp, dtype=float), np.array(arm.kd, dtype=float)
-        self.initial_joint = np.array(arm.initial_joint, dtype=float)
+        ref_site = model.site(arm.ref_name).id
+        center_site = model.site(f"{arm.naming_prefix}{arm.part_name}_center").id
+        self.ref_site, self.sites = ref_site, (np.int32(ref_site), np.int32(center_site))
+        self.q0, self.q1 = q0, q1 = int(index[0]), int(index[-1]) + 1
+        self.sizes = (q0, q1, model.nv, model.nM, model.nu)
         self.actuators = np.asarray(robot._ref_actuators_indexes_dict["right"], dtype=np.intp)
-        self.low = np.array(model.actuator_ctrlrange[self.actuators, 0], dtype=float)
-        self.high = np.array(model.actuator_ctrlrange[self.actuators, 1], dtype=float)
+        self.constants = (np.array(arm.kp, dtype=float), np.array(arm.kd, dtype=float),
+                          np.array(arm.initial_joint, dtype=float),
+                          np.array(model.actuator_ctrlrange[self.actuators, 0], dtype=float),
+                          np.array(model.actuator_ctrlrange[self.actuators, 1], dtype=float))
         nv, n, b = model.nv, len(index), capacity
-        self.jacp, self.jacr = np.zeros((b, 3, nv)), np.zeros((b, 3, nv))
-        self.center_jacp, self.center_jacr = np.zeros((b, 3, nv)), np.zeros((b, 3, nv))
-        self.full_mass = np.zeros((b, nv, nv))
-        self.qvel, self.joint_pos, self.bias = np.zeros((b, nv)), np.zeros((b, n)), np.zeros((b, n))
-        self.ref_pos, self.ref_ori = np.zeros((b, 3)), np.zeros((b, 3, 3))
-        self.ctrl = np.zeros((b, n))
+        # jacp, jacr, center_jacp, center_jacr, full_mass, qvel, joint_pos, bias, ref_pos, ref_ori, ctrl
+        self.buffers = (np.zeros((b, 3, nv)), np.zeros((b, 3, nv)), np.zeros((b, 3, nv)), np.zeros((b, 3, nv)),
+                        np.zeros((b, nv, nv)), np.zeros((b, nv)), np.zeros((b, n)), np.zeros((b, n)),
+                        np.zeros((b, 3)), np.zeros((b, 3, 3)), np.zeros((b, n)))
+        self.goal_ori = np.zeros((b, 3, 3))
+        self.no_rotation = T.quat2mat(T.axisangle2quat(np.zeros(3)))  # the 'achieved' goal's zero rotation
+        self.rows = np.zeros((0, 8), dtype=np.uintp)
 
     def bind(self, datas) -> None:
-        """The MjData of rows 0..len(datas)-1 (views into each are made once: MjData's arrays do not move)."""
+        """The MjData of rows 0..len(datas)-1, by address (MjData's arrays do not move; the data are kept)."""
         q0, q1, ref = self.q0, self.q1, self.ref_site
-        self._rows = [(data, data.qM, data.qvel, data.qpos[q0:q1], data.qfrc_bias[q0:q1], data.site_xpos[ref],
-                       data.site_xmat[ref].reshape(3, 3)) for data in datas]
+        self._datas = list(datas)
+        self.rows = np.array([[data._address, data.qM.ctypes.data, data.qvel.ctypes.data,
+                               data.qpos[q0:q1].ctypes.data, data.qfrc_bias[q0:q1].ctypes.data,
+                               data.site_xpos[ref].ctypes.data, data.site_xmat[ref].ctypes.data,
+                               data.ctrl.ctypes.data] for data in self._datas], dtype=np.uintp)
 
-    def gather(self, b: int) -> None:
-        """Row b of the batch: what robosuite's controller update reads from its MjData at this substep."""
-        data, qM, qvel, joint_pos, bias, ref_pos, ref_ori = self._rows[b]
-        model = self.model
-        mujoco.mj_jacSite(model, data, self.jacp[b], self.jacr[b], self.ref_site)
-        mujoco.mj_jacSite(model, data, self.center_jacp[b], self.center_jacr[b], self.center_site)
-        mujoco.mj_fullM(model, self.full_mass[b], qM)
-        self.qvel[b] = qvel
-        self.joint_pos[b] = joint_pos
-        self.bias[b] = bias
-        self.ref_pos[b] = ref_pos
-        self.ref_ori[b] = ref_ori
-
-    def control(self, count: int, goal_pos, goal_ori) -> np.ndarray:  # (count, 3), (count, 3, 3) -> (count, n)
-        """The arm's actuator commands (torques clipped to the actuators' range) of rows 0..count-1."""
-        _control(count, self.q0, self.q1, self.jacp, self.jacr, self.center_jacp, self.center_jacr,
-                 self.full_mass, self.qvel, self.joint_pos, self.bias, self.ref_pos, self.ref_ori,
-                 np.ascontiguousarray(goal_pos, dtype=float), np.ascontiguousarray(goal_ori, dtype=float),
-                 self.kp, self.kd, self.initial_joint, self.low, self.high, self.ctrl)
-        return self.ctrl[:count]
+    def substeps(self, count: int, substeps: int, goal_pos, goal_ori=None) -> None:
+        """Rows 0..count-1 advanced by `substeps` physics substeps under the law towards `goal_pos` (count, 3)
+        and `goal_ori` (count, 3, 3); goal_ori None: robosuite's "achieved" orientation goal with no rotation
+        (the reference site's orientation at the first substep)."""
+        if not 0 <= count <= len(self.rows):
+            raise ValueError(f"{count} rows asked of a law bound to {len(self.rows)}")
+        achieved = goal_ori is None
+        if not achieved:
+            self.goal_ori[:count] = goal_ori
+        _substeps(self.model._address, self.rows, count, substeps, self.sizes, self.sites, achieved,
+                  np.ascontiguousarray(self.no_rotation, dtype=float),
+                  np.ascontiguousarray(goal_pos, dtype=float), self.goal_ori, self.actuators, self.constants,
+                  self.buffers)

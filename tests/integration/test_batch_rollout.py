@@ -52,6 +52,10 @@ def test_batched_rollouts_are_robosuites_steps_bit_for_bit():
         after, ref_after = env.step([0.0, 0.01, 1.0]), reference.step([0.0, 0.01, 1.0])
         np.testing.assert_array_equal(after.image, ref_after.image)
         np.testing.assert_array_equal(env.sim_env.sim.data.qpos, reference.sim_env.sim.data.qpos)
+        # the roll-outs' sensors (off while they run) are the env's again: its force-torque sensor reads
+        assert env.sim_env.sim.model.opt.disableflags == reference.sim_env.sim.model.opt.disableflags
+        assert np.abs(env.sim_env.sim.data.sensordata).max() > 0
+        np.testing.assert_array_equal(env.sim_env.sim.data.sensordata, reference.sim_env.sim.data.sensordata)
     finally:
         env.close()
         reference.close()
