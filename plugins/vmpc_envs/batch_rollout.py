@@ -58,10 +58,10 @@ class BatchRollout:
         positions = np.empty((count, steps + 1, len(bodies), 3))
         state = env.save_state()  # also what the gripper's controller (run on the env's own) changes
         flags = self.model.opt.disableflags
-        # sensors are outputs only (nothing of the dynamics reads them) and the candidates' are never read;
-        # the force-torque sensor costs a pass over all bodies and contacts at every substep
-        self.model.opt.disableflags = flags | mujoco.mjtDisableBit.mjDSBL_SENSOR
         try:
+            # sensors are outputs only (nothing of the dynamics reads them) and the candidates' are never
+            # read; the force-torque sensor costs a pass over all bodies and contacts at every substep
+            self.model.opt.disableflags = flags | mujoco.mjtDisableBit.mjDSBL_SENSOR
             grippers = [self._gripper_command() for _ in range(steps)]
             for start in range(0, count, GROUP):
                 group = slice(start, min(count, start + GROUP))
@@ -106,6 +106,5 @@ class BatchRollout:
                        self.model.actuator_ctrlrange[self.gripper_actuators, 1])
 
     def _control_step(self, datas, goal_pos, gripper_ctrl) -> None:
-        for data in datas:  # what the policy substep writes to the gripper (mj_step1 does not read controls)
-            data.ctrl[self.gripper_actuators] = gripper_ctrl
-        self.law.substeps(len(datas), self.substeps, goal_pos)  # goal orientation: robosuite's "achieved"
+        # the goal orientation: robosuite's "achieved"; the policy substep also writes the gripper's command
+        self.law.substeps(len(datas), self.substeps, goal_pos, first=(self.gripper_actuators, gripper_ctrl))

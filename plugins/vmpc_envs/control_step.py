@@ -9,9 +9,9 @@ substep, and its Python cost was about 80 % of a candidate roll-out's time (MuJo
 step, which sets the controllers' goals and integrates the gripper command) goes through robosuite's own
 `robot.control`; the other substeps recompute only what changes between substeps - the arm's OSC torques,
 robosuite's law compiled with robosuite's own `opspace_matrices` and `orientation_error`, all 49 substeps
-in one compiled call (vmpc_envs.osc) - and leave the gripper's actuator command as the policy substep wrote it (its
-controller writes the same value at every substep of a step). Observables are not updated: nothing in vmpc
-reads robosuite's observations.
+in one compiled call (vmpc_envs.osc) - and leave the gripper's actuator command as the policy substep wrote
+it (its controller writes the same value at every substep of a step). Observables are not updated: nothing
+in vmpc reads robosuite's observations.
 
 The result is the same simulation bit for bit (tests/integration/test_control_step.py compares roll-outs
 against robosuite's step). `ControlStep.supports(task)` says whether a task's controller set-up is the one

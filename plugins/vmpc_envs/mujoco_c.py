@@ -7,8 +7,12 @@ as external symbols, so a jitted loop calls them directly; results are the bindi
 the same code). Pointers are passed as addresses (`MjModel._address`, `MjData._address`, an array's
 `ctypes.data`) and turned into pointers inside the jitted code, so the compiled functions cache on disk.
 
-These calls bypass the bindings' error handling: call them only where the same calls through the bindings
-would not raise (a model and data the bindings have already stepped).
+These calls bypass the bindings' error handling: where the bindings would raise `mujoco.FatalError` (MuJoCo's
+stack overflowing in a state with very many contacts, say), MuJoCo prints its message and the process ends.
+In `vmpc_envs` that is a roll-out worker, or a process whose env.step would have failed in the same state.
+
+numba's on-disk cache of a jitted function is checked against that function's own file only: after changing
+a declaration here, clear the `__pycache__` of the modules that call it (vmpc_envs/osc.py).
 """
 
 from __future__ import annotations
@@ -23,7 +27,9 @@ from numba.extending import intrinsic
 
 def _library() -> str:
     folder = os.path.dirname(mujoco.__file__)
-    names = sorted(name for name in os.listdir(folder) if name.startswith("libmujoco.so"))
+    names = sorted(name for name in os.listdir(folder)
+                   if name.startswith("libmujoco.so")  # Linux; then macOS and Windows
+                   or name.startswith("libmujoco") and name.endswith(".dylib") or name == "mujoco.dll")
     if not names:
         raise ImportError(f"no libmujoco shared library next to the mujoco bindings in {folder}")
     return os.path.join(folder, names[-1])

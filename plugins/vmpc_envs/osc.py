@@ -56,7 +56,7 @@ DATA, QM, QVEL, JOINT_POS, BIAS, REF_POS, REF_ORI, CTRL = range(8)
 
 
 @numba.njit(cache=True)
-def _gather(model, row, b, nv, n, nm, ref_site, center_site, jacp, jacr, center_jacp, center_jacr, full_mass,
+def _gather(model, row, b, nv, n, ref_site, center_site, jacp, jacr, center_jacp, center_jacr, full_mass,
             qvel, joint_pos, bias, ref_pos, ref_ori):
     # robosuite's OSC update() for this set-up: what it reads from the MjData of `row` after mj_step1
     data = mjc.pointer(row[DATA])
@@ -73,9 +73,9 @@ def _gather(model, row, b, nv, n, nm, ref_site, center_site, jacp, jacr, center_
 
 @numba.njit(cache=True)
 def _substeps(model_address, rows, count, substeps, sizes, sites, achieved, no_rotation, goal_pos, goal_ori,
-              actuators, constants, buffers):
+              actuators, first_actuators, first_ctrl, constants, buffers):
     model = mjc.pointer(model_address)
-    q0, q1, nv, nm, nu = sizes
+    q0, q1, nv, nu = sizes
     ref_site, center_site = sites
     kp, kd, initial_joint, low, high = constants
     jacp, jacr, center_jacp, center_jacr, full_mass, qvel, joint_pos, bias, ref_pos, ref_ori, ctrl = buffers
@@ -83,7 +83,7 @@ def _substeps(model_address, rows, count, substeps, sizes, sites, achieved, no_r
     for substep in range(substeps):
         for b in range(count):
             mjc.step1(model, mjc.pointer(rows[b, DATA]))
-            _gather(model, rows[b], b, nv, n, nm, ref_site, center_site, jacp, jacr, center_jacp, center_jacr,
+            _gather(model, rows[b], b, nv, n, ref_site, center_site, jacp, jacr, center_jacp, center_jacr,
                     full_mass, qvel, joint_pos, bias, ref_pos, ref_ori)
         if achieved and substep == 0:  # robosuite's "achieved" goal: the reference site's, rotated by nothing
             for b in range(count):
@@ -94,6 +94,9 @@ def _substeps(model_address, rows, count, substeps, sizes, sites, achieved, no_r
             data_ctrl = numba.carray(mjc.doubles(rows[b, CTRL]), (nu,))
             for i in range(n):
                 data_ctrl[actuators[i]] = ctrl[b, i]
+            if substep == 0:  # other actuators' commands the first substep sets (robosuite's policy substep)
+                for i in range(len(first_actuators)):
+                    data_ctrl[first_actuators[i]] = first_ctrl[i]
             mjc.step2(model, mjc.pointer(rows[b, DATA]))
 
 
@@ -118,8 +121,11 @@ class OscLaw:
         center_site = model.site(f"{arm.naming_prefix}{arm.part_name}_center").id
         self.ref_site, self.sites = ref_site, (np.int32(ref_site), np.int32(center_site))
         self.q0, self.q1 = q0, q1 = int(index[0]), int(index[-1]) + 1
-        self.sizes = (q0, q1, model.nv, model.nM, model.nu)
+        self.sizes = (q0, q1, model.nv, model.nu)
         self.actuators = np.asarray(robot._ref_actuators_indexes_dict["right"], dtype=np.intp)
+        if len(self.actuators) != len(index):
+            raise ValueError("the batched OSC law covers an arm with one actuator per joint")
+        self.capacity = capacity
         self.constants = (np.array(arm.kp, dtype=float), np.array(arm.kd, dtype=float),
                           np.array(arm.initial_joint, dtype=float),
                           np.array(model.actuator_ctrlrange[self.actuators, 0], dtype=float),
@@ -136,22 +142,31 @@ class OscLaw:
     def bind(self, datas) -> None:
         """The MjData of rows 0..len(datas)-1, by address (MjData's arrays do not move; the data are kept)."""
         q0, q1, ref = self.q0, self.q1, self.ref_site
+        if len(datas) > self.capacity:
+            raise ValueError(f"{len(datas)} MjData bound to a law for {self.capacity}")
         self._datas = list(datas)
         self.rows = np.array([[data._address, data.qM.ctypes.data, data.qvel.ctypes.data,
                                data.qpos[q0:q1].ctypes.data, data.qfrc_bias[q0:q1].ctypes.data,
                                data.site_xpos[ref].ctypes.data, data.site_xmat[ref].ctypes.data,
-                               data.ctrl.ctypes.data] for data in self._datas], dtype=np.uintp)
+                               data.ctrl.ctypes.data] for data in self._datas], dtype=np.uintp).reshape(-1, 8)
 
-    def substeps(self, count: int, substeps: int, goal_pos, goal_ori=None) -> None:
+    def substeps(self, count: int, substeps: int, goal_pos, goal_ori=None, first=None) -> None:
         """Rows 0..count-1 advanced by `substeps` physics substeps under the law towards `goal_pos` (count, 3)
         and `goal_ori` (count, 3, 3); goal_ori None: robosuite's "achieved" orientation goal with no rotation
-        (the reference site's orientation at the first substep)."""
+        (the reference site's orientation at the first substep). `first`: (actuator indices, commands) that
+        the first substep also writes, beside the arm's, in every row (the gripper's at a policy step)."""
         if not 0 <= count <= len(self.rows):
             raise ValueError(f"{count} rows asked of a law bound to {len(self.rows)}")
+        goal_pos = np.ascontiguousarray(goal_pos, dtype=float)
+        if goal_pos.shape != (count, 3):
+            raise ValueError(f"goal positions of shape {goal_pos.shape} for {count} rows")
         achieved = goal_ori is None
         if not achieved:
             self.goal_ori[:count] = goal_ori
+        actuators, commands = first if first is not None else ((), ())
+        actuators, commands = np.asarray(actuators, dtype=np.intp), np.asarray(commands, dtype=float)
+        if actuators.shape != commands.shape or actuators.ndim != 1:
+            raise ValueError("the first substep's commands: one per actuator index")
         _substeps(self.model._address, self.rows, count, substeps, self.sizes, self.sites, achieved,
-                  np.ascontiguousarray(self.no_rotation, dtype=float),
-                  np.ascontiguousarray(goal_pos, dtype=float), self.goal_ori, self.actuators, self.constants,
-                  self.buffers)
+                  np.ascontiguousarray(self.no_rotation, dtype=float), goal_pos, self.goal_ori, self.actuators,
+                  actuators, commands, self.constants, self.buffers)

@@ -74,3 +74,21 @@ def test_one_candidate_and_none():
         np.testing.assert_array_equal(empty["cube"][:, 0], obs.objects["cube"][None])
     finally:
         env.close()
+
+
+def test_the_law_refuses_what_its_compiled_loop_cannot_check():
+    env = registry.create("env", "sawyer-push", ENV)
+    try:
+        obs = env.reset(seed=SEED)
+        env.rollouts(_plans(env, obs, 1))
+        law, datas = env._batch.law, env._batch._datas
+        with pytest.raises(ValueError, match="bound to a law"):
+            law.bind(datas + datas[:1])  # more MjData than its buffers hold
+        with pytest.raises(ValueError, match="rows asked"):
+            law.substeps(GROUP + 1, 1, np.zeros((GROUP + 1, 3)))
+        with pytest.raises(ValueError, match="goal positions"):
+            law.substeps(2, 1, np.zeros((3, 3)))
+        with pytest.raises(ValueError, match="one per actuator"):
+            law.substeps(1, 1, np.zeros((1, 3)), first=([0, 1], [0.0]))
+    finally:
+        env.close()
