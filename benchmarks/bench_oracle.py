@@ -11,7 +11,12 @@ tasks with `vmpc bench`'s planner seeds, its roll-out workers as configured, and
 media plans (the chosen plans' frames not rendered; `vmpc run` renders them, about 0.4 s a plan more);
 per variant the median seconds
 per plan, per executed step (plan / mpc.execute_steps), roll-outs per plan and the quality (final distance,
-success). The same run's float32 matmul rate, the load average and the CPU flags are recorded beside them.
+success). One batched roll-out is timed on one core (`--candidates`' first 8, the workers idle) before each
+variant's first episode and after every one, and each plan is read against the mean of the two around its
+episode: `plan_over_rollouts`, the median over the plans after the first of plan / (roll-outs x one roll-out
+/ workers), is 1 where a plan is its roll-outs and nothing else (this host's roll-out time moves by half
+within minutes, so a single timing would not do). The same run's float32 matmul rate, the load average and
+the CPU flags are recorded beside them.
 
     .venv/bin/python benchmarks/bench_oracle.py [--tasks push-seen/00,...] [--candidates 40]
         [--variant NAME=RECIPE[,OVERRIDE...]] [--out benchmarks/results/oracle.json]
@@ -35,6 +40,30 @@ DEFAULT_TASKS = "push-seen/00,push-seen/03,push-unseen/00,push-unseen/05"
 DEFAULT_VARIANTS = ["oracle=recipes/oracle_expdist.yaml"]
 
 
+def candidate_plans(env, candidates: int, steps: int = 15) -> np.ndarray:  # (candidates, steps, 3), seeded
+    rng = np.random.default_rng(0)
+    return np.concatenate([rng.normal(0.0, env.max_step_m, (candidates, steps, 2)),
+                           rng.integers(0, env.lift_values, (candidates, steps, 1))
+                           * (rng.random((candidates, steps, 1)) < 0.1)], axis=2)
+
+
+def rollout_ms(env, plans) -> float:
+    """One batched roll-out's milliseconds on this core: `plans` rolled out together, per candidate."""
+    start = time.perf_counter()
+    env.rollouts(plans)
+    return (time.perf_counter() - start) / len(plans) * 1e3
+
+
+def plan_over_rollouts(entry: dict) -> float:
+    """Median over a variant's plans after the first of plan seconds / (roll-outs x one roll-out / workers),
+    each plan against the roll-out time measured around its episode."""
+    workers = max(1, int((entry["predictor_config"] or {}).get("workers", 1)))
+    seconds = [s for episode in entry["episodes"] for s in episode["plan_s"]]
+    ratios = [s / (count * ms / 1e3 / min(workers, count))
+              for s, count, ms in zip(seconds, entry["plan_predictions"], entry["rollout_ms_per_plan"], strict=True)]
+    return float(np.median(planning.after_first(ratios)[0]))
+
+
 def rollout_rates(candidates: int, steps: int = 15) -> dict:
     from vmpc import registry
     from vmpc.interfaces import Env
@@ -45,10 +74,7 @@ def rollout_rates(candidates: int, steps: int = 15) -> dict:
         task = env.tasks("push-seen")[0]
         env.reset(task=task)
         reference.reset(task=task)
-        rng = np.random.default_rng(0)
-        plans = np.concatenate([rng.normal(0.0, env.max_step_m, (candidates, steps, 2)),
-                                rng.integers(0, env.lift_values, (candidates, steps, 1))
-                                * (rng.random((candidates, steps, 1)) < 0.1)], axis=2)
+        plans = candidate_plans(env, candidates, steps)
         env.rollouts(plans[:1, :1])  # compile (or load) the arm law first
         timed, results = {}, {}
         for name, run in [("batched", lambda: env.rollouts(plans)),
@@ -95,16 +121,28 @@ def main(argv=None) -> int:
                "load_average_before": load_before, "rollouts": rollout_rates(args.candidates)}
     tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
     results["tasks"], results["variants"] = tasks, {}
-    for name, recipe_path, overrides in ([planning.parse_variant(v) for v in (args.variant or DEFAULT_VARIANTS)]
-                                         if tasks else []):
+    variants = [planning.parse_variant(v) for v in (args.variant or DEFAULT_VARIANTS)] if tasks else []
+    if variants:
+        from vmpc import registry
+
+        timer = registry.create("env", "sawyer-push", {})  # the one-core roll-out timed around each episode
+        timer.reset(task=timer.tasks("push-seen")[0])
+        group = candidate_plans(timer, 8)
+        timer.rollouts(group[:1, :1])
+    for name, recipe_path, overrides in variants:
         # as `vmpc bench` plans without media: the chosen plan's frames are not rendered
-        entry = planning.bench_variant(name, recipe_path, overrides, tasks, flops_per_frame=0.0, plan_frames=False)
-        entry.pop("model_gflops")  # the oracle predicts with the simulator, not with a model's FLOPs
+        entry = planning.bench_variant(name, recipe_path, overrides, tasks, flops_per_frame=0.0, plan_frames=False,
+                                       around=("rollout_ms", lambda: rollout_ms(timer, group)))
         entry["median_step_s"] = entry["median_plan_s"] / entry["execute_steps"]
+        entry["plan_over_rollouts"] = plan_over_rollouts(entry)
         results["variants"][name] = entry
         print(f"{name}: median plan {entry['median_plan_s']:.2f} s = {entry['median_step_s']:.2f} s per executed "
-              f"step, {entry['predictions_per_plan']:.0f} roll-outs per plan; final "
-              f"{entry['mean_final_distance_px']:.2f} px, {entry['successes']}/{len(tasks)} successes", flush=True)
+              f"step, {entry['predictions_per_plan']:.0f} roll-outs per plan, {entry['plan_over_rollouts']:.2f} x "
+              f"their time (one roll-out " + "/".join(f"{m:.0f}" for m in entry["rollout_ms_around_episodes"])
+              + f" ms around its episodes); final {entry['mean_final_distance_px']:.2f} px, "
+              f"{entry['successes']}/{len(tasks)} successes", flush=True)
+    if variants:
+        timer.close()
     results["load_average_after"] = os.getloadavg()
     planning.write_results(args.out, results)
     return 0

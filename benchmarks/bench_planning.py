@@ -40,6 +40,7 @@ DEFAULT_VARIANTS = [  # the shipped planner (iCEM) and the paper's CEM, both eag
     "cem-3x200=recipes/sna_expdist.yaml,predictor.compile=false,"
     "optimizer={type: cem, iterations: 3, samples: 200, elites: 10, warm_start: true}",
 ]
+MATMUL = "float32_matmul_gflops"  # what the model's rate is read against, around each episode
 FLAGS = ("avx2", "avx512f", "avx512_bf16", "amx_tile", "amx_bf16")
 
 
@@ -130,10 +131,13 @@ def matmul_fraction(gflop_per_plan, predictor_s_per_plan, matmul_per_plan) -> fl
 
 
 def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_frames: bool = True,
-                  matmul=None) -> dict:
+                  around=None) -> dict:
     """`plan_frames`: each chosen plan's frames are predicted too, as `vmpc run` does for its report (False: as
-    `vmpc bench` plans without media). `matmul`: () -> the float32 matmul's GFLOP/s, measured before the
-    first episode and after every one, for the model's fraction of it."""
+    `vmpc bench` plans without media). `around`: (NAME, () -> float), the host's speed measured before the
+    first episode and after every one (this host's moves within minutes): the entry records the readings
+    (NAME_around_episodes) and, per plan, the mean of the two around its episode (NAME_per_plan). With
+    `flops_per_frame` > 0 (a model), `around` is the float32 matmul's GFLOP/s, and the model's fraction of it
+    is computed; with 0 (the oracle, which predicts with the simulator) there are no model figures."""
     from vmpc.evaluation.bench import MethodRunner
 
     runner = MethodRunner(str(ROOT / recipe_path), overrides)
@@ -152,7 +156,7 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_fra
 
     optimizer.optimize, predictor.forward = counted_optimize, counted_forward
     plans, predictor_s, episodes = [], [], []
-    matmuls, matmul_per_plan = ([matmul()] if matmul is not None else []), []
+    readings, per_plan = ([around[1]()] if around is not None else []), []
     for spec in tasks:
         suite, index = spec.rsplit("/", 1)
         task = runner.tasks(suite)[int(index)]
@@ -161,9 +165,9 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_fra
         seconds = plan_seconds(episode)
         plans.append(seconds)
         predictor_s += plan_seconds(episode, ("predictor_s",))
-        if matmul is not None:
-            matmuls.append(matmul())
-            matmul_per_plan += [(matmuls[-2] + matmuls[-1]) / 2] * len(seconds)
+        if around is not None:
+            readings.append(around[1]())
+            per_plan += [(readings[-2] + readings[-1]) / 2] * len(seconds)
         m = episode.metrics
         episodes.append({"task": spec, "plan_s": seconds, "final_distance_px": m["final_distance_px"],
                          "initial_distance_px": m["initial_distance_px"], "success": m.get("success")})
@@ -174,17 +178,23 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_fra
     every = [s for episode_plans in plans for s in episode_plans]
     firsts = [episode_plans[0] for episode_plans in plans]
     gflop = [flops_per_frame * horizon * count / 1e9 for count in evaluations]
+    model = {}
+    if flops_per_frame > 0:
+        model["model_gflops"] = model_rate(gflop, predictor_s)
+        if around is not None:
+            model["fraction_of_float32_matmul"] = matmul_fraction(gflop, predictor_s, per_plan)
+    config = getattr(predictor, "config", None)
     return {"recipe": recipe_path, "overrides": overrides, "plan_frames": plan_frames,
-            "predictions_per_plan": statistics.mean(evaluations),
+            "predictor_config": config.model_dump(mode="json") if config is not None else None,
+            "predictions_per_plan": statistics.mean(evaluations), "plan_predictions": evaluations,
             "execute_steps": runner.planner.mpc.execute_steps,
             "plans": len(every), "median_plan_s": statistics.median(every),
             "median_first_plan_s": statistics.median(firsts),
             "first_over_median": statistics.median(firsts) / statistics.median(every),
             "run_first_plan_s": every[0],  # the variant's very first plan: warm-up, and compiling where it compiles
-            "model_gflops": model_rate(gflop, predictor_s), "episodes": episodes,
-            **({"float32_matmul_around_episodes_gflops": matmuls,
-                "fraction_of_float32_matmul": matmul_fraction(gflop, predictor_s, matmul_per_plan)}
-               if matmul is not None else {}),
+            **model, "episodes": episodes,
+            **({f"{around[0]}_around_episodes": readings, f"{around[0]}_per_plan": per_plan}
+               if around is not None else {}),
             "mean_final_distance_px": statistics.mean(e["final_distance_px"] for e in episodes),
             "successes": sum(bool(e["success"]) for e in episodes)}
 
@@ -230,14 +240,14 @@ def main(argv=None) -> int:
         # this host's speed drifts within minutes: the model's rate is read against the matmul's around each
         # episode
         entry = bench_variant(name, recipe_path, overrides, tasks, flops, plan_frames=plan_frames,
-                              matmul=lambda: predictor_bench.matmul_gflops(torch.float32))
-        after = entry["float32_matmul_around_episodes_gflops"][-1]
+                              around=(MATMUL, lambda: predictor_bench.matmul_gflops(torch.float32)))
+        after = entry[f"{MATMUL}_around_episodes"][-1]
         results["variants"][name] = entry
         print(f"{name}: median plan {entry['median_plan_s']:.2f} s (first of each episode "
               f"{entry['median_first_plan_s']:.2f} s, of the run {entry['run_first_plan_s']:.2f} s), "
               f"{entry['predictions_per_plan']:.0f} predictions per plan, model {entry['model_gflops']:.0f} GFLOP/s "
               f"= {entry['fraction_of_float32_matmul']:.0%} of the float32 matmul (measured "
-              + "/".join(f"{m:.0f}" for m in entry["float32_matmul_around_episodes_gflops"])
+              + "/".join(f"{m:.0f}" for m in entry[f"{MATMUL}_around_episodes"])
               + f" around its episodes, {after:.0f} last); final "
               f"{entry['mean_final_distance_px']:.2f} px, {entry['successes']}/{len(tasks)} successes", flush=True)
     results["load_average_after"] = os.getloadavg()
