@@ -64,17 +64,17 @@ def plan_over_rollouts(entry: dict) -> float:
     return float(np.median(planning.after_first(ratios)[0]))
 
 
-def rollout_rates(candidates: int, steps: int = 15) -> dict:
+def rollout_rates(env, task, plans) -> dict:
+    """`plans` (candidates, steps, 3) rolled out three ways from `task`'s start; `env` is reset to it and
+    left there (its roll-outs restore its state)."""
     from vmpc import registry
     from vmpc.interfaces import Env
 
-    env, reference = (registry.create("env", "sawyer-push", {}) for _ in range(2))
+    candidates, steps = plans.shape[:2]
+    reference = registry.create("env", "sawyer-push", {})
     reference.lean_control = False
     try:
-        task = env.tasks("push-seen")[0]
-        env.reset(task=task)
         reference.reset(task=task)
-        plans = candidate_plans(env, candidates, steps)
         env.rollouts(plans[:1, :1])  # compile (or load) the arm law first
         timed, results = {}, {}
         for name, run in [("batched", lambda: env.rollouts(plans)),
@@ -86,7 +86,6 @@ def rollout_rates(candidates: int, steps: int = 15) -> dict:
         identical = all(np.array_equal(results["batched"][k], results[other][k])
                         for other in ("stepped", "robosuite") for k in results["batched"])
     finally:
-        env.close()
         reference.close()
     out = {"candidates": candidates, "steps": steps, "ms_per_candidate": timed, "identical": identical,
            "batched_over_stepped": timed["stepped"] / timed["batched"],
@@ -95,6 +94,22 @@ def rollout_rates(candidates: int, steps: int = 15) -> dict:
         f"{k} {v:.1f}" for k, v in timed.items()) + f"; batched {out['batched_over_stepped']:.2f}x stepped, "
         f"{out['batched_over_robosuite']:.2f}x robosuite's step; bit for bit: {identical}", flush=True)
     return out
+
+
+def _plan_variants(out: dict, variants, tasks, timer, group) -> None:
+    """Each variant's episodes into `out`, each plan read against `group`'s roll-out time on `timer`."""
+    for name, recipe_path, overrides in variants:
+        # as `vmpc bench` plans without media: the chosen plan's frames are not rendered
+        entry = planning.bench_variant(name, recipe_path, overrides, tasks, flops_per_frame=0.0, plan_frames=False,
+                                       around=("rollout_ms", lambda: rollout_ms(timer, group)))
+        entry["median_step_s"] = entry["median_plan_s"] / entry["execute_steps"]
+        entry["plan_over_rollouts"] = plan_over_rollouts(entry)
+        out[name] = entry
+        print(f"{name}: median plan {entry['median_plan_s']:.2f} s = {entry['median_step_s']:.2f} s per executed "
+              f"step, {entry['predictions_per_plan']:.0f} roll-outs per plan, {entry['plan_over_rollouts']:.2f} x "
+              f"their time (one roll-out " + "/".join(f"{m:.0f}" for m in entry["rollout_ms_around_episodes"])
+              + f" ms around its episodes); final {entry['mean_final_distance_px']:.2f} px, "
+              f"{entry['successes']}/{len(tasks)} successes", flush=True)
 
 
 def main(argv=None) -> int:
@@ -118,30 +133,21 @@ def main(argv=None) -> int:
           f"{' '.join(planning.cpu_flags())}; load {load_before[0]:.2f}", flush=True)
     results = {"date": time.strftime("%Y-%m-%d %H:%M"), "cpu": _benchmark("bench_cem").cpu_name(),
                "cpu_flags": planning.cpu_flags(), "cores": os.cpu_count(), "float32_matmul_gflops": matmul,
-               "load_average_before": load_before, "rollouts": rollout_rates(args.candidates)}
-    tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
-    results["tasks"], results["variants"] = tasks, {}
-    variants = [planning.parse_variant(v) for v in (args.variant or DEFAULT_VARIANTS)] if tasks else []
-    if variants:
-        from vmpc import registry
+               "load_average_before": load_before}
+    from vmpc import registry
 
-        timer = registry.create("env", "sawyer-push", {})  # the one-core roll-out timed around each episode
-        timer.reset(task=timer.tasks("push-seen")[0])
-        group = candidate_plans(timer, 8)
-        timer.rollouts(group[:1, :1])
-    for name, recipe_path, overrides in variants:
-        # as `vmpc bench` plans without media: the chosen plan's frames are not rendered
-        entry = planning.bench_variant(name, recipe_path, overrides, tasks, flops_per_frame=0.0, plan_frames=False,
-                                       around=("rollout_ms", lambda: rollout_ms(timer, group)))
-        entry["median_step_s"] = entry["median_plan_s"] / entry["execute_steps"]
-        entry["plan_over_rollouts"] = plan_over_rollouts(entry)
-        results["variants"][name] = entry
-        print(f"{name}: median plan {entry['median_plan_s']:.2f} s = {entry['median_step_s']:.2f} s per executed "
-              f"step, {entry['predictions_per_plan']:.0f} roll-outs per plan, {entry['plan_over_rollouts']:.2f} x "
-              f"their time (one roll-out " + "/".join(f"{m:.0f}" for m in entry["rollout_ms_around_episodes"])
-              + f" ms around its episodes); final {entry['mean_final_distance_px']:.2f} px, "
-              f"{entry['successes']}/{len(tasks)} successes", flush=True)
-    if variants:
+    # one env for the roll-out comparison and for the one-core roll-out timed around each episode
+    timer = registry.create("env", "sawyer-push", {})
+    try:
+        task = timer.tasks("push-seen")[0]
+        timer.reset(task=task)
+        plans = candidate_plans(timer, args.candidates)
+        results["rollouts"] = rollout_rates(timer, task, plans)
+        tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
+        results["tasks"], results["variants"] = tasks, {}
+        variants = [planning.parse_variant(v) for v in (args.variant or DEFAULT_VARIANTS)] if tasks else []
+        _plan_variants(results["variants"], variants, tasks, timer, plans[:8])
+    finally:
         timer.close()
     results["load_average_after"] = os.getloadavg()
     planning.write_results(args.out, results)

@@ -136,7 +136,8 @@ class OscLaw:
                         np.zeros((b, nv, nv)), np.zeros((b, nv)), np.zeros((b, n)), np.zeros((b, n)),
                         np.zeros((b, 3)), np.zeros((b, 3, 3)), np.zeros((b, n)))
         self.goal_ori = np.zeros((b, 3, 3))
-        self.no_rotation = T.quat2mat(T.axisangle2quat(np.zeros(3)))  # the 'achieved' goal's zero rotation
+        # the 'achieved' goal's zero rotation
+        self.no_rotation = np.ascontiguousarray(T.quat2mat(T.axisangle2quat(np.zeros(3))), dtype=float)
         self.rows = np.zeros((0, 8), dtype=np.uintp)
 
     def bind(self, datas) -> None:
@@ -168,5 +169,5 @@ class OscLaw:
         if actuators.shape != commands.shape or actuators.ndim != 1:
             raise ValueError("the first substep's commands: one per actuator index")
         _substeps(self.model._address, self.rows, count, substeps, self.sizes, self.sites, achieved,
-                  np.ascontiguousarray(self.no_rotation, dtype=float), goal_pos, self.goal_ori, self.actuators,
+                  self.no_rotation, goal_pos, self.goal_ori, self.actuators,
                   actuators, commands, self.constants, self.buffers)
