@@ -40,7 +40,10 @@ DEFAULT_TASKS = "push-seen/00,push-seen/03,push-unseen/00,push-unseen/05"
 DEFAULT_VARIANTS = ["oracle=recipes/oracle_expdist.yaml"]
 
 
-def candidate_plans(env, candidates: int, steps: int = 15) -> np.ndarray:  # (candidates, steps, 3), seeded
+TIMED_STEPS = 15  # the length of the roll-outs timed
+
+
+def candidate_plans(env, candidates: int, steps: int = TIMED_STEPS) -> np.ndarray:  # (candidates, steps, 3), seeded
     rng = np.random.default_rng(0)
     return np.concatenate([rng.normal(0.0, env.max_step_m, (candidates, steps, 2)),
                            rng.integers(0, env.lift_values, (candidates, steps, 1))
@@ -54,13 +57,15 @@ def rollout_ms(env, plans) -> float:
     return (time.perf_counter() - start) / len(plans) * 1e3
 
 
-def plan_over_rollouts(entry: dict) -> float:
+def plan_over_rollouts(entry: dict, steps: int = TIMED_STEPS) -> float:
     """Median over a variant's plans after the first of plan seconds / (roll-outs x one roll-out / workers),
-    each plan against the roll-out time measured around its episode."""
+    each plan against the roll-out time measured around its episode (`steps` steps long: a plan of a
+    shrinking horizon is read against its own frames' share of it)."""
     workers = max(1, int((entry["predictor_config"] or {}).get("workers", 1)))
     seconds = [s for episode in entry["episodes"] for s in episode["plan_s"]]
-    ratios = [s / (count * ms / 1e3 / min(workers, count))
-              for s, count, ms in zip(seconds, entry["plan_predictions"], entry["rollout_ms_per_plan"], strict=True)]
+    ratios = [s / (frames / steps * ms / 1e3 / min(workers, count))
+              for s, count, frames, ms in zip(seconds, entry["plan_predictions"], entry["plan_predicted_frames"],
+                                               entry["rollout_ms_per_plan"], strict=True)]
     return float(np.median(planning.after_first(ratios)[0]))
 
 
@@ -102,12 +107,12 @@ def _plan_variants(out: dict, variants, tasks, timer, group) -> None:
         # as `vmpc bench` plans without media: the chosen plan's frames are not rendered
         entry = planning.bench_variant(name, recipe_path, overrides, tasks, flops_per_frame=0.0, plan_frames=False,
                                        around=("rollout_ms", lambda: rollout_ms(timer, group)))
-        entry["median_step_s"] = entry["median_plan_s"] / entry["execute_steps"]
         entry["plan_over_rollouts"] = plan_over_rollouts(entry)
         out[name] = entry
-        print(f"{name}: median plan {entry['median_plan_s']:.2f} s = {entry['median_step_s']:.2f} s per executed "
-              f"step, {entry['predictions_per_plan']:.0f} roll-outs per plan, {entry['plan_over_rollouts']:.2f} x "
-              f"their time (one roll-out " + "/".join(f"{m:.0f}" for m in entry["rollout_ms_around_episodes"])
+        print(f"{name}: median plan {entry['median_plan_s']:.2f} s, {entry['mean_step_after_first_s']:.2f} s per "
+              f"executed step, {entry['predictions_per_plan']:.0f} roll-outs per plan, "
+              f"{entry['plan_over_rollouts']:.2f} x their time (one roll-out "
+              + "/".join(f"{m:.0f}" for m in entry["rollout_ms_around_episodes"])
               + f" ms around its episodes); final {entry['mean_final_distance_px']:.2f} px, "
               f"{entry['successes']}/{len(tasks)} successes", flush=True)
 

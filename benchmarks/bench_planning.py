@@ -141,9 +141,10 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_fra
     from vmpc.evaluation.bench import MethodRunner
 
     runner = MethodRunner(str(ROOT / recipe_path), overrides)
-    optimizer, horizon = runner.planner.parts["optimizer"], runner.planner.mpc.horizon
+    optimizer, mpc = runner.planner.parts["optimizer"], runner.planner.mpc
     predictor = runner.planner.parts["predictor"]
-    sequences, starts = [], []  # the batch of every prediction; where each plan's began
+    history = int(getattr(predictor, "context_frames", 1)) - 1  # past actions before each plan's
+    sequences, frames, starts = [], [], []  # each prediction's batch and frames; where each plan's began
     optimize, forward = optimizer.optimize, predictor.forward
 
     def counted_optimize(*args, **kwargs):
@@ -152,6 +153,7 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_fra
 
     def counted_forward(images, states, actions, *args, **kwargs):  # candidates and the chosen plan, if predicted
         sequences.append(actions.shape[0])
+        frames.append(actions.shape[0] * (actions.shape[1] - history))  # a shrinking horizon's vary
         return forward(images, states, actions, *args, **kwargs)
 
     optimizer.optimize, predictor.forward = counted_optimize, counted_forward
@@ -175,9 +177,10 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_fra
               + " ".join(f"{s:.2f}" for s in seconds) + " s", flush=True)
     bounds = [*starts, len(sequences)]
     evaluations = [sum(sequences[lo:hi]) for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)]
+    plan_frames_predicted = [sum(frames[lo:hi]) for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)]
     every = [s for episode_plans in plans for s in episode_plans]
     firsts = [episode_plans[0] for episode_plans in plans]
-    gflop = [flops_per_frame * horizon * count / 1e9 for count in evaluations]
+    gflop = [flops_per_frame * count / 1e9 for count in plan_frames_predicted]
     model = {}
     if flops_per_frame > 0:
         model["model_gflops"] = model_rate(gflop, predictor_s)
@@ -187,8 +190,14 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_fra
     return {"recipe": recipe_path, "overrides": overrides, "plan_frames": plan_frames,
             "predictor_config": config.model_dump(mode="json") if config is not None else None,
             "predictions_per_plan": statistics.mean(evaluations), "plan_predictions": evaluations,
-            "execute_steps": runner.planner.mpc.execute_steps,
+            "predicted_frames_per_plan": statistics.mean(plan_frames_predicted),
+            "plan_predicted_frames": plan_frames_predicted,
+            "execute_steps": mpc.execute_steps, "shrink_horizon": mpc.shrink_horizon,
             "plans": len(every), "median_plan_s": statistics.median(every),
+            # planning seconds over the steps executed: what a shrinking horizon's shorter plans change; also
+            # without the run's first plan (warm-up, compiling, starting workers)
+            "mean_step_s": sum(every) / (mpc.steps * len(episodes)),
+            "mean_step_after_first_s": sum(every[1:]) / max(1, mpc.steps * len(episodes) - mpc.execute_steps),
             "median_first_plan_s": statistics.median(firsts),
             "first_over_median": statistics.median(firsts) / statistics.median(every),
             "run_first_plan_s": every[0],  # the variant's very first plan: warm-up, and compiling where it compiles

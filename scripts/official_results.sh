@@ -2,8 +2,8 @@
 # Rebuild the reference ladder of docs/results.md on the push suites: random and the scripted expert, the
 # true-physics oracle, the shipped SNA, then its probes. Resumable: every bench keeps its finished episodes,
 # so rerun after a stop. Each step's output folder is printed; docs/results.md quotes the committed copies
-# under docs/results/v2/.
-#   bash scripts/official_results.sh                       # everything: ~5 h on 2 idle cores (the oracle ~4 h)
+# under docs/results/v2/ (whose oracle reference is the CEM 3 x 60 recipe before; this runs the shipped one).
+#   bash scripts/official_results.sh                       # everything (the oracle and the SNA about 4 min a suite each)
 #   STEPS="refs sna" bash scripts/official_results.sh      # only some steps
 #   SUITES=push-unseen ORACLE_TASKS=8 bash scripts/official_results.sh
 set -euo pipefail
@@ -13,7 +13,7 @@ VMPC=${VMPC:-.venv/bin/vmpc}
 OUT=${OUT:-runs/official}
 SUITES=${SUITES:-"push-seen push-unseen"}
 STEPS=${STEPS:-"refs oracle sna probes"}
-ORACLE_TASKS=${ORACLE_TASKS:-20}  # the oracle's episodes take 5-15 min each on one core
+ORACLE_TASKS=${ORACLE_TASKS:-20}  # the oracle's episodes take about 20 s each on one core
 CKPT=${CKPT:-checkpoints/sna-push64.pt}
 
 for step in $STEPS; do

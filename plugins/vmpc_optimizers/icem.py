@@ -114,9 +114,11 @@ class ICEM(CarriesPlans):
         steps, dim = mean.numel() // sampler.dim, sampler.dim
         warm, self._warm = self._warm, None
         carried = torch.empty(0, mean.numel(), device=device)  # raw vectors scored again in iteration 0
-        if warm is not None and warm[0].shape == mean.shape:
-            mean = warm[0].to(device=device, dtype=mean.dtype)
-            carried = torch.cat([mean[None], warm[1][: self._kept()].to(device=device, dtype=mean.dtype)])
+        carried_mean = None if warm is None else self.fitted(warm[0], mean)
+        if carried_mean is not None:
+            mean = carried_mean.to(device=device, dtype=mean.dtype)
+            kept = self.fitted(warm[1][: self._kept()], mean)
+            carried = torch.cat([mean[None], kept.to(device=device, dtype=mean.dtype)])
         else:
             warm = None
         kept_raw = torch.empty(0, mean.numel(), device=device)  # kept elites and their costs

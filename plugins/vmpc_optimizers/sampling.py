@@ -70,6 +70,13 @@ class CarriesPlans(Optimizer):
     def carry(self, last, executed: int):  # -> the next optimize's start, or None (it cannot be carried)
         raise NotImplementedError
 
+    @staticmethod
+    def fitted(raw: Tensor, mean: Tensor) -> Tensor | None:  # (..., D') -> (..., D), or None
+        """A carried raw vector (or rows of them) for a plan of `mean`'s size: as it is, or its first distinct
+        steps when this plan's horizon is shorter (`mpc.shrink_horizon`); None when it is longer."""
+        size = mean.shape[-1]
+        return raw[..., :size] if raw.shape[-1] >= size else None
+
 
 class SamplingOptimizer(CarriesPlans):
     class Config(ComponentConfig):
@@ -112,10 +119,9 @@ class SamplingOptimizer(CarriesPlans):
         mean, cov = mean.to(device), cov.to(device)
         initial_cov = cov
         (warm, warm_executed), self._warm = self._warm or (None, 0), None
-        if warm is not None and warm.shape == mean.shape:
+        warm = None if warm is None else self.fitted(warm, mean)
+        if warm is not None:
             mean = warm.to(device=device, dtype=mean.dtype)  # around the carried plan, with the initial spread
-        else:
-            warm = None
         n = self.config.samples
         best_cost, best_actions, best_raw = float("inf"), None, None
         info = {"best_cost": [], "mean_cost": [], "evaluations": 0, "warm_start": warm is not None,

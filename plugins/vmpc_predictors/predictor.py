@@ -53,6 +53,7 @@ class _Carry:
     anchor: Tensor | None = None  # I_0: the latest real frame
     history: list = field(default_factory=list)  # past frames, oldest first, ending with the current one
     buffers: list | None = None  # compiled planning: the zero-bordered frames its steps write into
+    outputs: StepOutputs | None = None  # compiled planning: where a step writes its image and maps (below)
 
 
 class AdvectionPredictor(VideoPredictor):
@@ -249,11 +250,20 @@ class AdvectionPredictor(VideoPredictor):
             # more than the window, so that no buffer is written while a step still reads it.
             carry.buffers = [torch.zeros_like(window[-1], dtype=out.pixel_dists.dtype)  # float32, as eager
                              for _ in range(self.history_frames + 1)]
+            # A step's image and maps go to buffers of their own, then into the result: a view of the
+            # result has strides that hold its horizon, and a graph compiled for one horizon is not reused
+            # for another (a shrinking horizon's plans would each compile anew).
+            carry.outputs = StepOutputs(None, None if out.images is None else torch.empty_like(out.images[:, 0]),
+                                        torch.empty_like(out.pixel_dists[:, 0]))
         carry.frame = carry.buffers[t % len(carry.buffers)]
-        into = StepOutputs(carry.frame, None if out.images is None else out.images[:, t], out.pixel_dists[:, t])
+        into = carry.outputs._replace(frame=carry.frame)
         # (window[-1] is the current frame)
-        carry.state, carry.memory = compiled(full_batch(carry.state, batch), action, memory, window[-1],
-                                             carry.anchor, window, frames, into)
+        # (a contiguous action: a column of the plan's actions has the horizon in its strides too)
+        carry.state, carry.memory = compiled(full_batch(carry.state, batch), action.contiguous(), memory,
+                                             window[-1], carry.anchor, window, frames, into)
+        out.pixel_dists[:, t] = into.maps
+        if into.image is not None:
+            out.images[:, t] = into.image
         carry.history = (carry.history + [carry.frame])[-self.history_frames:]
         out.states[:, t] = carry.state
 

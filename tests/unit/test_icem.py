@@ -85,7 +85,9 @@ def test_icem_reaches_the_optimum_of_a_quadratic_and_is_seeded():
     assert torch.equal(best, again)
 
 
-def test_a_replanning_scores_the_shifted_plan_and_shifted_elites_first():
+def first_planning():
+    """An iCEM that keeps 3 elites, after its first 15-step planning: (optimizer, sampler, objective, generator,
+    the plan, the 3 best candidates it scored, which are the best 3 of its final elites)."""
     optimizer = registry.create("optimizer", "icem", {"samples": 50, "elites": 10, "keep_elites": 0.3})
     sampler = registry.create("sampler", "hybrid-lift", WIDE)
     objective = quadratic(TARGET_XY)
@@ -93,7 +95,12 @@ def test_a_replanning_scores_the_shifted_plan_and_shifted_elites_first():
     first_run = Recording(objective)
     first = optimizer.optimize(first_run, sampler, 15, generator)
     scored = torch.cat(first_run.batches)  # every candidate the first planning scored
-    best_three = scored[torch.topk(objective(scored), 3, largest=False).indices]  # the best 3 of its final elites
+    best_three = scored[torch.topk(objective(scored), 3, largest=False).indices]
+    return optimizer, sampler, objective, generator, first, best_three
+
+
+def test_a_replanning_scores_the_shifted_plan_and_shifted_elites_first():
+    optimizer, sampler, objective, generator, first, best_three = first_planning()
     optimizer.advance(3)  # one distinct step executed
     recording = Recording(objective)
     optimizer.optimize(recording, sampler, 15, generator)
@@ -105,6 +112,23 @@ def test_a_replanning_scores_the_shifted_plan_and_shifted_elites_first():
     optimizer.reset()
     recording = Recording(objective)
     optimizer.optimize(recording, sampler, 15, generator)
+    assert optimizer.last_info["warm_start"] is False
+
+
+def test_a_shorter_replanning_keeps_the_carried_plans_first_steps():
+    """A shrinking horizon (12 frames after 3 of 15 executed): the carried plan and elites lose the tail the
+    shift appended, nothing else; a longer horizon than the carried plan's starts cold."""
+    optimizer, sampler, objective, generator, first, best_three = first_planning()
+    optimizer.advance(3)
+    recording = Recording(lambda actions: objective(torch.cat([actions, actions[:, -3:]], 1)))
+    second = optimizer.optimize(recording, sampler, 12, generator)
+    assert optimizer.last_info["warm_start"] is True and second.shape == (12, 3)
+    head = recording.batches[0][:4]
+    assert head.shape[1] == 12
+    torch.testing.assert_close(head[0], first[3:])
+    torch.testing.assert_close(head[1:], best_three[:, 3:])
+    optimizer.advance(3)
+    optimizer.optimize(objective, sampler, 15, generator)  # 15 frames from a 12-frame plan: nothing to carry
     assert optimizer.last_info["warm_start"] is False
 
 

@@ -77,6 +77,40 @@ def test_executing_a_block_carries_over_the_prediction_of_the_frame_reached():
     assert len(episode.actions) == 1 + 5 and len(episode.timing) == 5
 
 
+def test_a_shrinking_horizon_plans_no_further_than_the_episodes_end(tmp_path):
+    from PIL import Image
+
+    from vmpc.planning.episode import save_episode
+    from vmpc.reporting.report import build_run_report
+
+    env = FakeEnv()
+    task = env.tasks("push-seen")[0]
+    mpc = MpcConfig(horizon=4, steps=5, execute_steps=2, shrink_horizon=True)
+    episode = run_episode(env, task, mpc, seed=0, progress=False, **components())
+    assert [p.step for p in episode.plans] == [0, 2, 4]
+    assert [len(p.actions) for p in episode.plans] == [4, 3, 1]  # 5, 3 and 1 steps left, at most 4
+    assert [len(p.pixel_dists) for p in episode.plans] == [4, 3, 1]
+    assert len(episode.actions) == 1 + 5 and episode.metrics["improvement_px"] > 10
+    # a repeat of 2: each horizon raised to one the sampler accepts
+    parts = components()
+    parts["sampler"] = registry.create("sampler", "continuous", {"repeat": 2})
+    repeated = run_episode(FakeEnv(), task, mpc, seed=0, progress=False, **parts)
+    assert [len(p.actions) for p in repeated.plans] == [4, 4, 2]
+    # the record pads the shorter plans and says how long each was; the report draws each at its length
+    save_episode(episode, tmp_path)
+    with np.load(tmp_path / "episode.npz") as data:
+        assert data["plan_lengths"].tolist() == [4, 3, 1]
+        assert data["plan_actions"].shape == (3, 4, 3) and np.isnan(data["plan_actions"][1, 3:]).all()
+        np.testing.assert_array_equal(data["plan_actions"][1, :3], episode.plans[1].actions)
+        assert data["plan_images"].shape[:2] == (3, 4)
+    build_run_report(tmp_path)
+    widths = [np.asarray(Image.open(tmp_path / "plans" / f"plan-0{k}.png")).shape for k in range(3)]
+    assert widths[2][1] < widths[0][1]  # the one-frame plan's strip is narrower
+    plain = run_episode(FakeEnv(), task, MpcConfig(horizon=4, steps=5, execute_steps=2), seed=0, progress=False,
+                        **components())
+    assert [len(p.actions) for p in plain.plans] == [4, 4, 4]
+
+
 def test_context_frames_and_action_history():
     env, parts = FakeEnv(), components()
     episode = run_episode(env, env.tasks("push-seen")[0], MpcConfig(horizon=3, steps=2), seed=0,

@@ -172,13 +172,16 @@ class Recording:
         return self.objective(actions)
 
 
+def warm_starting(name):
+    """A warm-starting `name` optimizer, the wide hybrid-lift sampler, the quadratic objective, a generator."""
+    params = {"warm_start": True, "samples": 50} | ({"select": "best"} if name == "mppi" else {})
+    return (registry.create("optimizer", name, params), registry.create("sampler", "hybrid-lift", WIDE),
+            quadratic(TARGET_XY), torch.Generator().manual_seed(0))
+
+
 @pytest.mark.parametrize("name", ["cem", "mppi"])
 def test_warm_start_scores_the_shifted_plan_first_and_reset_forgets_it(name):
-    params = {"warm_start": True, "samples": 50} | ({"select": "best"} if name == "mppi" else {})
-    optimizer = registry.create("optimizer", name, params)
-    sampler = registry.create("sampler", "hybrid-lift", WIDE)
-    objective = quadratic(TARGET_XY)
-    generator = torch.Generator().manual_seed(0)
+    optimizer, sampler, objective, generator = warm_starting(name)
     first = optimizer.optimize(objective, sampler, 15, generator)
     assert optimizer.last_info["warm_start"] is False
     optimizer.advance(3)  # one distinct step executed
@@ -196,6 +199,20 @@ def test_warm_start_scores_the_shifted_plan_first_and_reset_forgets_it(name):
     optimizer.optimize(recording, sampler, 15, generator)
     assert optimizer.last_info["warm_start"] is False
     assert not any(torch.equal(row[:12], second[3:]) for row in recording.batches[0])
+
+
+@pytest.mark.parametrize("name", ["cem", "mppi"])
+def test_a_shorter_replanning_starts_from_the_carried_plans_first_steps(name):
+    optimizer, sampler, objective, generator = warm_starting(name)
+    first = optimizer.optimize(objective, sampler, 15, generator)
+    optimizer.advance(3)
+    recording = Recording(lambda actions: objective(torch.cat([actions, actions[:, -3:]], 1)))
+    second = optimizer.optimize(recording, sampler, 12, generator)  # the episode's last 12 steps
+    assert optimizer.last_info["warm_start"] is True and second.shape == (12, 3)
+    torch.testing.assert_close(recording.batches[0][0], first[3:])  # the carried plan without its new tail
+    optimizer.advance(3)
+    optimizer.optimize(objective, sampler, 15, generator)  # longer than what it carries: a cold start
+    assert optimizer.last_info["warm_start"] is False
 
 
 def test_a_carried_plan_moves_on_one_distinct_step_per_repeat_executed_actions():

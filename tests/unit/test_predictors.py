@@ -403,8 +403,12 @@ def test_compiled_planning_steps_equal_eager(name, autocast, monkeypatch):
         assert steps == []
         graphs = compiled_counts()
         compiled = model.forward_with_states(images, states, actions, maps)
-    assert len(steps) == 4  # every step that predicts a frame
-    assert compiled_counts() == graphs + 1 and not counters["graph_break"]  # one graph for all of them
+        assert len(steps) == 4  # every step that predicts a frame
+        shorter = model.forward_with_states(images, states, actions[:, :-2], maps)  # a shrinking horizon's
+    # one graph for all of them, the shorter roll-out's too (nothing it is given holds the horizon)
+    assert compiled_counts() == graphs + 1 and not counters["graph_break"]
+    assert len(steps) == 4 + 2
+    torch.testing.assert_close(shorter.pixel_dists, compiled.pixel_dists[:, :-2], atol=0, rtol=0)
     assert not compiled_module.compile_failed()
     if autocast == "none":
         torch.testing.assert_close(compiled.images, eager.images, atol=1e-5, rtol=1e-5)

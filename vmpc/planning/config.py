@@ -20,6 +20,10 @@ class MpcConfig(ComponentConfig):
                             "distribution (the baseline; needs no predictor, cost or optimizer); expert: the "
                             "env's scripted pusher that reads the true state (a reference; env.expert_action)")
     execute_steps: int = Field(1, ge=1, description="actions of each plan executed before replanning")
+    shrink_horizon: bool = Field(
+        False, description="plan no further than the episode's last step: each plan's horizon is the steps left "
+                           "(raised to the next one the sampler accepts, e.g. a multiple of its repeat), at most "
+                           "`horizon`; off: every plan predicts `horizon` frames (the paper)")
     pixel_tracking: Literal["model", "appearance", "colour"] = Field(
         "model", description="how P_0 follows the designated pixels between replannings: model: the chosen "
                              "plan's predicted map (the paper); appearance: that map corrected by matching each "

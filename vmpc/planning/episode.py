@@ -105,6 +105,16 @@ def timing_summary(timing: list) -> dict:
                                 for k in TIMING_KEYS}}
 
 
+def padded_stack(per_plan: list) -> np.ndarray:  # K arrays (T_k, ...) -> (K, max T_k, ...)
+    """Plan arrays stacked, each shorter one padded at its end: NaN where the dtype has it, else 0."""
+    longest = max(len(a) for a in per_plan)
+    out = np.full((len(per_plan), longest, *per_plan[0].shape[1:]),
+                  np.nan if np.issubdtype(per_plan[0].dtype, np.floating) else 0, per_plan[0].dtype)
+    for k, a in enumerate(per_plan):
+        out[k, :len(a)] = a
+    return out
+
+
 def save_episode(episode: Episode, run_dir) -> None:
     """metrics.json, timing.json and episode.npz (everything the report draws) into `run_dir`."""
     run_dir = Path(run_dir)
@@ -118,17 +128,19 @@ def save_episode(episode: Episode, run_dir) -> None:
               "true_pixels": episode.true_pixels, "first_step": np.int64(episode.first_step),
               "designated": np.asarray(task.designated, np.float64), "goals": np.asarray(task.goals, np.float64),
               "plan_steps": np.array([p.step for p in episode.plans], np.int64),
-              "plan_actions": np.stack([p.actions for p in episode.plans])}
+              # plans of a shrinking horizon are shorter: every plan array is padded to the longest
+              "plan_lengths": np.array([len(p.actions) for p in episode.plans], np.int64),
+              "plan_actions": padded_stack([p.actions for p in episode.plans])}
     for name, positions in episode.objects.items():
         arrays[f"object/{name}"] = positions
     if episode.plans and episode.plans[0].images is not None:
-        arrays.update(plan_images=np.stack([p.images for p in episode.plans]),  # (K, T, H, W, 3)
-                      plan_pixel_dists=np.stack([p.pixel_dists for p in episode.plans]).astype(np.float16),
+        arrays.update(plan_images=padded_stack([p.images for p in episode.plans]),  # (K, T, H, W, 3)
+                      plan_pixel_dists=padded_stack([p.pixel_dists for p in episode.plans]).astype(np.float16),
                       plan_p0=np.stack([p.p0 for p in episode.plans]).astype(np.float16),
                       plan_costs=np.array([p.cost for p in episode.plans], np.float64))
     if episode.plans and episode.plans[0].true_pixels is not None:  # the exploitation gap
-        arrays.update(plan_true_pixels=np.stack([p.true_pixels for p in episode.plans]),  # (K, T, P, 2)
+        arrays.update(plan_true_pixels=padded_stack([p.true_pixels for p in episode.plans]),  # (K, T, P, 2)
                       plan_true_costs=np.array([p.true_cost for p in episode.plans], np.float64))
     if episode.plans and all(p.true_images is not None for p in episode.plans):
-        arrays["plan_true_images"] = np.stack([p.true_images for p in episode.plans])  # (K, T, H, W, 3)
+        arrays["plan_true_images"] = padded_stack([p.true_images for p in episode.plans])  # (K, T, H, W, 3)
     np.savez_compressed(run_dir / "episode.npz", **arrays)

@@ -34,7 +34,7 @@ from functools import partial
 
 import numpy as np
 
-from vmpc.errors import PredictionError
+from vmpc.errors import ConfigError, PredictionError
 from vmpc.interfaces import Task, images_option, plan_cost
 from vmpc.planning.config import MpcConfig
 from vmpc.planning.episode import (
@@ -98,7 +98,7 @@ def _to_uint8_frames(images) -> np.ndarray:  # (T, 3, H, W) float in [0, 1] -> (
     return frames.permute(0, 2, 3, 1).cpu().numpy()
 
 
-def _plan(predictor, cost, optimizer, sampler, mpc, context, p0, goals, generator, clock,
+def _plan(predictor, cost, optimizer, sampler, horizon, context, p0, goals, generator, clock,
           feasible=None, frames: bool = True) -> PlanRecord:
     """One replanning: optimise the action sequence, then predict the chosen plan once more (its pixel maps
     carry over to the next step, its frames, with `frames`, go to the report); without `frames` a chosen plan
@@ -144,7 +144,7 @@ def _plan(predictor, cost, optimizer, sampler, mpc, context, p0, goals, generato
         return costs
 
     with torch.inference_mode():
-        best = torch.as_tensor(optimizer.optimize(objective, sampler, mpc.horizon, generator),
+        best = torch.as_tensor(optimizer.optimize(objective, sampler, horizon, generator),
                                dtype=torch.float32).cpu()  # (T, A)
         best = torch.as_tensor(feasible(best[None]), dtype=torch.float32)[0]  # what will really be executed
         if lowest and torch.equal(lowest["actions"], best):  # (only without frames) scored already
@@ -156,6 +156,20 @@ def _plan(predictor, cost, optimizer, sampler, mpc, context, p0, goals, generato
     images = _to_uint8_frames(chosen.images[0]) if frames else None
     return PlanRecord(step=0, actions=best.numpy(), p0=p0.cpu().numpy(), images=images,
                       pixel_dists=pixel_dists.numpy(), cost=chosen_cost)
+
+
+def plan_horizon(mpc: MpcConfig, sampler, step: int) -> int:
+    """The frames the plan made at `step` predicts: `mpc.horizon`, or with `mpc.shrink_horizon` the episode's
+    steps left, raised to the next horizon the sampler accepts (at most `mpc.horizon`, which it does)."""
+    if not mpc.shrink_horizon:
+        return mpc.horizon
+    for horizon in range(max(1, min(mpc.horizon, mpc.steps - step)), mpc.horizon):
+        try:
+            sampler.initial(horizon)
+        except ConfigError:  # e.g. a repeat that does not divide it
+            continue
+        return horizon
+    return mpc.horizon
 
 
 def _random_plan(sampler, horizon, generator) -> PlanRecord:
@@ -235,10 +249,11 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
     while step < mpc.steps:
         clock = _Clock(device)
         plan_start = time.perf_counter()
+        horizon = plan_horizon(mpc, sampler, step)
         if planning:
             # projected from where the plan starts: the last real observation's state
             feasible = partial(env.feasible_actions, state=track.states[-1])
-            plan = _plan(predictor, cost, optimizer, sampler, mpc, track.context(context_frames), p0, goals,
+            plan = _plan(predictor, cost, optimizer, sampler, horizon, track.context(context_frames), p0, goals,
                          generator, clock, feasible=feasible, frames=plan_frames)
             patch_maps = plan.pixel_dists  # (T, P*K, H, W): all of them carry over
             if len(own) < len(starts):  # the record keeps the designated pixels' own maps and their cost
@@ -250,7 +265,7 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
         elif mpc.policy == "expert":
             plan = PlanRecord(step=0, actions=np.asarray(env.expert_action(task), dtype=np.float32)[None])
         else:
-            plan = _random_plan(sampler, mpc.horizon, generator)
+            plan = _random_plan(sampler, horizon, generator)
         plan.step = step
         clock.seconds["optimizer_s"] = max(0.0, time.perf_counter() - plan_start - clock.seconds["predictor_s"]
                                            - clock.seconds["cost_s"])

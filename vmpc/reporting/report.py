@@ -143,6 +143,12 @@ def filmstrip(run: dict, tile_px: int = 192, most: int = 12) -> np.ndarray:
     return wrap([tiles], PAGE_PX, gap=4)
 
 
+def plan_length(run: dict, k: int) -> int:
+    """Plan k's frames: a shorter plan (a shrinking horizon) is padded to the longest one in the record;
+    records written before plans could differ in length keep no lengths."""
+    return int(run["plan_lengths"][k]) if "plan_lengths" in run else len(run["plan_actions"][k])
+
+
 def plan_strip(run: dict, k: int, scale: int = 2) -> np.ndarray:
     """Plan k, wrapped to the page: top row the real frame it started from then its predicted frames; second
     row the pixel maps (P_0 on the real frame, then the predicted maps on the predicted frames) coloured on one
@@ -150,7 +156,9 @@ def plan_strip(run: dict, k: int, scale: int = 2) -> np.ndarray:
     simulator shows for the same actions, a dot where the designated pixels truly are."""
     step = int(run["first_step"]) + int(run["plan_steps"][k])  # the real frame the plan started from
     frame = run["frames"][step]
-    images, dists = run["plan_images"][k], run["plan_pixel_dists"][k].astype(np.float32)  # (T,H,W,3), (T,P,H,W)
+    length = plan_length(run, k)
+    images = run["plan_images"][k][:length]  # (T, H, W, 3)
+    dists = run["plan_pixel_dists"][k][:length].astype(np.float32)  # (T, P, H, W)
     p0 = run["plan_p0"][k].astype(np.float32)  # (P, H, W)
     # One scale for the whole strip, topped by the predicted maps: a one-hot P_0 would leave them all faint.
     finite = [m for m in (dists, p0) if np.isfinite(m).all() and m.max() > 0]
@@ -170,8 +178,8 @@ def plan_strip(run: dict, k: int, scale: int = 2) -> np.ndarray:
     if "plan_true_images" in run:
         sim = [caption(draw_markers(upscale(frame, scale), scale, goals=goals, current=run["true_pixels"][step]),
                        "simulator")]
-        for t, (image, pixels) in enumerate(zip(run["plan_true_images"][k], run["plan_true_pixels"][k],
-                                                strict=True)):
+        for t, (image, pixels) in enumerate(zip(run["plan_true_images"][k][:length],
+                                                run["plan_true_pixels"][k][:length], strict=True)):
             sim.append(caption(draw_markers(upscale(image, scale), scale, goals=goals, current=pixels),
                                f"t+{t + 1}"))
         rows.append(sim)
@@ -202,7 +210,7 @@ def _plans_section(run: dict, recipe: dict, plan_files: list) -> list[str]:
     for k, name in plan_files:
         cost = f", cost {costs[k]:.3g}" if costs is not None else ""
         cost += f" (true {true_costs[k]:.3g})" if true_costs is not None else ""
-        actions = "; ".join(sections.fmt_action(a) for a in run["plan_actions"][k][:3])
+        actions = "; ".join(sections.fmt_action(a) for a in run["plan_actions"][k][:min(3, plan_length(run, k))])
         parts.append(f"<h3>step {int(run['plan_steps'][k])}{cost}</h3><p class='small'>first actions: "
                      f"{html.escape(actions)} …</p><img src='{name}' alt='plan {k}'>")
     return parts
