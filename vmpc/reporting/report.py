@@ -146,7 +146,9 @@ def filmstrip(run: dict, tile_px: int = 192, most: int = 12) -> np.ndarray:
 def plan_length(run: dict, k: int) -> int:
     """Plan k's frames: a shorter plan (a shrinking horizon) is padded to the longest one in the record;
     records written before plans could differ in length keep no lengths."""
-    return int(run["plan_lengths"][k]) if "plan_lengths" in run else len(run["plan_actions"][k])
+    if "plan_lengths" in run:
+        return int(run["plan_lengths"][k])
+    return len(run["plan_images"][k] if "plan_images" in run else run["plan_actions"][k])
 
 
 def plan_strip(run: dict, k: int, scale: int = 2) -> np.ndarray:
