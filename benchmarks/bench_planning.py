@@ -175,9 +175,12 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_fra
                          "initial_distance_px": m["initial_distance_px"], "success": m.get("success")})
         print(f"  {name} {spec}: {m['initial_distance_px']:.2f} -> {m['final_distance_px']:.2f} px, plans "
               + " ".join(f"{s:.2f}" for s in seconds) + " s", flush=True)
-    bounds = [*starts, len(sequences)]
-    evaluations = [sum(sequences[lo:hi]) for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)]
-    plan_frames_predicted = [sum(frames[lo:hi]) for lo, hi in zip(bounds[:-1], bounds[1:], strict=True)]
+    bounds = list(zip(starts, [*starts[1:], len(sequences)], strict=True))  # each plan's predictions
+
+    def summed(values):  # per plan
+        return [sum(values[lo:hi]) for lo, hi in bounds]
+
+    evaluations, plan_frames_predicted = summed(sequences), summed(frames)
     every = [s for episode_plans in plans for s in episode_plans]
     firsts = [episode_plans[0] for episode_plans in plans]
     gflop = [flops_per_frame * count / 1e9 for count in plan_frames_predicted]
