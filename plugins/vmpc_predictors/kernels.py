@@ -15,6 +15,8 @@ from torch import Tensor
 
 from vmpc_predictors.config import Config
 
+CACHE_LINE = 64  # bytes
+
 
 def apply_pixel_kernels(x: Tensor, kernels: Tensor, dilation: int = 1) -> Tensor:
     """DNA: a normalised k x k kernel per output pixel, or per s x s block of output pixels.
@@ -105,6 +107,19 @@ class _PixelKernels(torch.autograd.Function):
             if kernels.shape[0] != batch:
                 grad_kernels = grad_kernels.sum(0, keepdim=True)
         return grad_x, grad_kernels, None
+
+
+def spaced_planes(x: Tensor) -> Tensor:
+    """x (..., H, W) with the same values, each H x W plane stored one cache line (64 bytes) past the end of
+    the one before.
+
+    For compiled code that reads many planes at once (the k*k taps of the per-pixel kernels): planes of a
+    power-of-two size, 32 x 32 floats = 4 KiB, all start on the same L1 cache sets, which hold 8 lines each,
+    and a loop over 25 of them kept evicting its own lines. Measured on an AVX2 CPU: the compiled taps' loop
+    3-4x faster with the planes spaced out (docs/predictors.md)."""
+    *lead, height, width = x.shape
+    flat = F.pad(x.reshape(*lead, height * width), (0, CACHE_LINE // x.element_size()))
+    return flat[..., :height * width].view(*lead, height, width)
 
 
 def apply_image_kernels(x: Tensor, kernels: Tensor, dilation: int = 1) -> list[Tensor]:

@@ -20,7 +20,7 @@ from vmpc.runtime.compiling import compiles
 from vmpc.runtime.malloc import keep_freed_memory
 from vmpc_predictors.compiled import COMPILE_MIN_BATCH, compile_failed, compile_step, fast_bf16, run_guarded
 from vmpc_predictors.config import Config
-from vmpc_predictors.kernels import FullFrames, PhaseFrames
+from vmpc_predictors.kernels import FullFrames, PhaseFrames, spaced_planes
 from vmpc_predictors.trunk import PointwiseConv, Trunk, TrunkOutput, broadcast_batch, full_batch
 
 
@@ -121,6 +121,8 @@ class AdvectionPredictor(VideoPredictor):
         # the time). Shifting by the (constant) maximum changes nothing but the range.
         kernels = (kernels - kernels.amax(2, keepdim=True).detach()).exp()
         kernels = kernels / kernels.sum(2, keepdim=True)
+        if torch.compiler.is_compiling():  # the taps' loop reads every kernel plane at once (`spaced_planes`)
+            kernels = spaced_planes(kernels)
         return Heads(masks, list(kernels.unbind(1)))
 
     # --- the roll-out ---------------------------------------------------------------------------------------

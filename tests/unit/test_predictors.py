@@ -6,6 +6,7 @@ import pytest
 import torch
 import vmpc_predictors.compiled as compiled_module
 from torch.utils.flop_counter import FlopCounterMode
+from vmpc_predictors.kernels import spaced_planes
 from vmpc_predictors.model import FullFrames, PhaseFrames, Rollout, apply_image_kernels, apply_pixel_kernels
 from vmpc_predictors.predictor import chunk_slices
 from vmpc_predictors.trunk import TrunkOutput
@@ -340,6 +341,16 @@ def test_kernel_taps_are_the_softmax_of_their_logits():
     expected = torch.softmax(logits, 2)
     torch.testing.assert_close(torch.stack(heads.kernels, 1), expected, atol=1e-6, rtol=1e-5)
     assert torch.isfinite(logits).all() and logits.abs().max() > 50  # (a range where exp overflows unshifted)
+
+
+def test_spaced_planes_are_the_same_values_a_cache_line_apart():
+    """`spaced_planes`: the planes of a view equal the input's; each starts 64 bytes past the previous one's
+    end, so that planes of 4 KiB do not all start on the same cache sets."""
+    x = torch.randn(3, 25, 32, 32)
+    spaced = spaced_planes(x)
+    assert torch.equal(spaced, x)
+    assert spaced.stride() == (25 * (32 * 32 + 16), 32 * 32 + 16, 32, 1)
+    assert spaced_planes(x.double()).stride()[-3] == 32 * 32 + 8
 
 
 def test_planning_chunks_are_separate_predictions():
