@@ -115,8 +115,8 @@ def spaced_planes(x: Tensor) -> Tensor:
 
     For compiled code that reads many planes at once (the k*k taps of the per-pixel kernels): planes of a
     power-of-two size, 32 x 32 floats = 4 KiB, all start on the same L1 cache sets, which hold 8 lines each,
-    and a loop over 25 of them kept evicting its own lines. Measured on an AVX2 CPU: the compiled taps' loop
-    3-4x faster with the planes spaced out (docs/predictors.md)."""
+    and a loop over 25 of them kept evicting its own lines. Measured on an AVX2 CPU: the compiled planning
+    step's taps 2.4x faster with the planes spaced out (docs/predictors.md)."""
     *lead, height, width = x.shape
     flat = F.pad(x.reshape(*lead, height * width), (0, CACHE_LINE // x.element_size()))
     return flat[..., :height * width].view(*lead, height, width)
