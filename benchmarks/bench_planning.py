@@ -5,10 +5,11 @@ with the same planner seeds as `vmpc bench` (the recipe's seed + the task index)
 predicting, scoring and in the optimizer (the env's steps and the exploitation gap's roll-outs are not
 planning); per variant: the median and the first plan, the predictions per plan, the model's GFLOP/s while
 planning (GFLOP per predicted frame x frames / predictor seconds, over the plans after the variant's first,
-which also pays warm-up and any compiling) and its fraction of the float32 matmul rate measured before and
-after each episode (the ratio is what carries over between hosts; a bfloat16 rate is taken once), and the quality on
-those tasks (final distance, success). The host's CPU flags and load average are recorded, since timings
-only compare within one run on one host.
+which also pays warm-up and any compiling) and its fraction of the matmul rate, in the precision the model runs
+in (float32, or bfloat16 where it autocasts), measured before and after each episode (the ratio is what carries
+over between hosts; both precisions' rates are also taken once at the start), and the quality on those tasks
+(final distance, success). The host's CPU flags and load average are recorded, since timings only compare
+within one run on one host.
 
     .venv/bin/python benchmarks/bench_planning.py [--tasks push-seen/12,push-seen/01,...] [--threads 2]
         [--variant NAME=RECIPE[,OVERRIDE...]] [--bench-variant NAME=RECIPE[,OVERRIDE...]]
@@ -40,7 +41,6 @@ DEFAULT_VARIANTS = [  # the shipped planner (iCEM) and the paper's CEM, both eag
     "cem-3x200=recipes/sna_expdist.yaml,predictor.compile=false,"
     "optimizer={type: cem, iterations: 3, samples: 200, elites: 10, warm_start: true}",
 ]
-MATMUL = "float32_matmul_gflops"  # what the model's rate is read against, around each episode
 FLAGS = ("avx2", "avx512f", "avx512_bf16", "amx_tile", "amx_bf16")
 
 
@@ -93,6 +93,16 @@ def variant_list(variants, bench_variants) -> list[tuple[str, str, list[str], bo
     return out
 
 
+def variant_dtype(recipe_path, overrides) -> torch.dtype:
+    """The precision a variant's predictor computes its trunk in on this CPU: bfloat16 where it autocasts
+    (`runs_bf16`), float32 otherwise (and for a predictor without a trunk, such as the sim-oracle)."""
+    from vmpc.recipe import load_recipe
+
+    predictor = load_recipe(ROOT / recipe_path, overrides).build("predictor")
+    runs_bf16 = getattr(predictor, "runs_bf16", None)
+    return torch.bfloat16 if runs_bf16 is not None and runs_bf16("cpu") else torch.float32
+
+
 def write_results(path, results: dict) -> None:
     """A benchmark's JSON (its folder made if needed), and where it went."""
     out = Path(path)
@@ -123,9 +133,9 @@ def model_rate(gflop_per_plan, predictor_s_per_plan) -> float:
 
 
 def matmul_fraction(gflop_per_plan, predictor_s_per_plan, matmul_per_plan) -> float:
-    """The model's work over what the float32 matmul would have done in the same predictor seconds, at the
-    rate measured around each plan's episode (this host's rate moves within minutes), over the plans after
-    the first, as `model_rate`."""
+    """The model's work over what the matmul (of the model's precision) would have done in the same predictor
+    seconds, at the rate measured around each plan's episode (this host's rate moves within minutes), over the
+    plans after the first, as `model_rate`."""
     gflop, seconds, matmul = after_first(gflop_per_plan, predictor_s_per_plan, matmul_per_plan)
     return sum(gflop) / sum(s * m for s, m in zip(seconds, matmul, strict=True))
 
@@ -136,8 +146,9 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_fra
     `vmpc bench` plans without media). `around`: (NAME, () -> float), the host's speed measured before the
     first episode and after every one (this host's moves within minutes): the entry records the readings
     (NAME_around_episodes) and, per plan, the mean of the two around its episode (NAME_per_plan). With
-    `flops_per_frame` > 0 (a model), `around` is the float32 matmul's GFLOP/s, and the model's fraction of it
-    is computed; with 0 (the oracle, which predicts with the simulator) there are no model figures."""
+    `flops_per_frame` > 0 (a model), `around` is a matmul's GFLOP/s (NAME: DTYPE_matmul_gflops, the precision
+    the model runs in), and the model's fraction of it is computed (fraction_of_DTYPE_matmul); with 0 (the
+    oracle, which predicts with the simulator) there are no model figures."""
     from vmpc.evaluation.bench import MethodRunner
 
     runner = MethodRunner(str(ROOT / recipe_path), overrides)
@@ -188,7 +199,7 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_fra
     if flops_per_frame > 0:
         model["model_gflops"] = model_rate(gflop, predictor_s)
         if around is not None:
-            model["fraction_of_float32_matmul"] = matmul_fraction(gflop, predictor_s, per_plan)
+            model[f"fraction_of_{around[0].removesuffix('_gflops')}"] = matmul_fraction(gflop, predictor_s, per_plan)
     config = getattr(predictor, "config", None)
     return {"recipe": recipe_path, "overrides": overrides, "plan_frames": plan_frames,
             "predictor_config": config.model_dump(mode="json") if config is not None else None,
@@ -250,16 +261,19 @@ def main(argv=None) -> int:
                "tasks": tasks, "gflop_per_predicted_frame": flops / 1e9, "variants": {}}
     for name, recipe_path, overrides, plan_frames in variants:
         # this host's speed drifts within minutes: the model's rate is read against the matmul's around each
-        # episode
+        # episode, in the precision the model runs in (bf16 autocast where it is native, `predictor.autocast`)
+        dtype = variant_dtype(recipe_path, overrides)
+        key = f"{str(dtype).removeprefix('torch.')}_matmul"
         entry = bench_variant(name, recipe_path, overrides, tasks, flops, plan_frames=plan_frames,
-                              around=(MATMUL, lambda: predictor_bench.matmul_gflops(torch.float32)))
-        after = entry[f"{MATMUL}_around_episodes"][-1]
+                              around=(f"{key}_gflops", lambda dtype=dtype: predictor_bench.matmul_gflops(
+                                  dtype, n=2048 if dtype == torch.float32 else bf16_size)))
+        after = entry[f"{key}_gflops_around_episodes"][-1]
         results["variants"][name] = entry
         print(f"{name}: median plan {entry['median_plan_s']:.2f} s (first of each episode "
               f"{entry['median_first_plan_s']:.2f} s, of the run {entry['run_first_plan_s']:.2f} s), "
               f"{entry['predictions_per_plan']:.0f} predictions per plan, model {entry['model_gflops']:.0f} GFLOP/s "
-              f"= {entry['fraction_of_float32_matmul']:.0%} of the float32 matmul (measured "
-              + "/".join(f"{m:.0f}" for m in entry[f"{MATMUL}_around_episodes"])
+              f"= {entry[f'fraction_of_{key}']:.0%} of the {key.replace('_', ' ')} (measured "
+              + "/".join(f"{m:.0f}" for m in entry[f"{key}_gflops_around_episodes"])
               + f" around its episodes, {after:.0f} last); final "
               f"{entry['mean_final_distance_px']:.2f} px, {entry['successes']}/{len(tasks)} successes", flush=True)
     results["load_average_after"] = os.getloadavg()

@@ -340,9 +340,14 @@ class AdvectionPredictor(VideoPredictor):
     def _guarded_compiled(self, *args):
         return run_guarded(self._compiled, self._planning_step, *args)
 
+    def runs_bf16(self, device) -> bool:
+        """Whether the trunk and heads run under bf16 autocast on `device` (`autocast`: `bf16`, or `auto` where
+        bf16 is native)."""
+        return self.config.autocast == "bf16" or (self.config.autocast == "auto" and fast_bf16(device))
+
     def _autocast(self, device):
-        if self.config.autocast == "bf16" or (self.config.autocast == "auto" and fast_bf16(device)):
-            return torch.autocast(device.type, dtype=torch.bfloat16)
+        if self.runs_bf16(device):
+            return torch.autocast(torch.device(device).type, dtype=torch.bfloat16)
         return contextlib.nullcontext()
 
 

@@ -72,7 +72,7 @@ def _gone(pid: int, within_s: float = 30.0) -> bool:
             with open(f"/proc/{pid}/stat") as stat:
                 if stat.read().rsplit(")", 1)[1].split()[0] in ("Z", "X"):
                     return True
-        except FileNotFoundError:
+        except (FileNotFoundError, ProcessLookupError):  # reaped before the open, or between open and read
             return True
         time.sleep(0.1)
     return False
