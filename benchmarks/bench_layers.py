@@ -6,9 +6,10 @@ the roll-out itself; what the convolutions leave of the roll-out's time is its p
         [--repeats 2] [--threads 2] [--out benchmarks/results/layers.json]
 
 The matmul is measured before and after every repeat, and each rate is read against the mean of the two
-around it (this host's speed drifts within minutes). A layer timed alone finds its input and weights in
-cache: inside a roll-out it may take longer, so what the convolutions leave is an upper bound on the
-pointwise work.
+around it (this host's speed drifts within minutes); so is the same product as oneDNN's 1x1 convolution,
+the library of the model's convolutions, which on some CPUs is much the faster GEMM. A layer timed alone
+finds its input and weights in cache: inside a roll-out it may take longer, so what the convolutions leave
+is an upper bound on the pointwise work.
 """
 
 from __future__ import annotations
@@ -95,23 +96,29 @@ def main(argv=None) -> int:
         rounds = []
         for index in range(args.repeats):
             before = bench_predictor.matmul_gflops(torch.float32)
+            onednn_before = bench_predictor.onednn_gemm_gflops(torch.float32)
             layer_s = {name: median_s(lambda m=m, x=x: m(x), args.timings) for name, (m, x) in layers.items()}
             rollout_s = median_s(lambda: model(*inputs, with_images=False), max(3, args.timings // 3))
             after = bench_predictor.matmul_gflops(torch.float32)
-            matmul = (before + after) / 2
+            onednn_after = bench_predictor.onednn_gemm_gflops(torch.float32)
+            matmul, onednn = (before + after) / 2, (onednn_before + onednn_after) / 2
             convs_s = HORIZON * sum(layer_s.values())  # each runs once per predicted step at the full batch
-            rounds.append({"float32_matmul_gflops": [before, after], "rollout_s": rollout_s,
+            rounds.append({"float32_matmul_gflops": [before, after],
+                           "float32_onednn_gemm_gflops": [onednn_before, onednn_after], "rollout_s": rollout_s,
                            "model_gflops": model_gflop / rollout_s,
                            "model_fraction_of_matmul": model_gflop / rollout_s / matmul,
+                           "model_fraction_of_onednn_gemm": model_gflop / rollout_s / onednn,
                            "convolutions_s_alone": convs_s, "convolutions_share_of_rollout": convs_s / rollout_s,
                            "layers": {name: {"input": list(layers[name][1].shape), "gflop": flops[name],
                                              "ms": 1e3 * s, "gflops": flops[name] / s,
                                              "fraction_of_matmul": flops[name] / s / matmul}
                                       for name, s in layer_s.items()}})
             conv_gflop = sum(flops.values())
-            print(f"round {index}: float32 matmul {before:.0f}/{after:.0f} GFLOP/s; roll-out of {args.batch} x "
+            print(f"round {index}: float32 matmul {before:.0f}/{after:.0f} GFLOP/s (as oneDNN's 1x1 convolution "
+                  f"{onednn_before:.0f}/{onednn_after:.0f}); roll-out of {args.batch} x "
                   f"{HORIZON} {rollout_s:.3f} s, the model {model_gflop / rollout_s:.0f} GFLOP/s = "
-                  f"{model_gflop / rollout_s / matmul:.0%} of the matmul; its convolutions alone "
+                  f"{model_gflop / rollout_s / matmul:.0%} of the matmul ({model_gflop / rollout_s / onednn:.0%} of "
+                  f"oneDNN's); its convolutions alone "
                   f"{conv_gflop * HORIZON / convs_s:.0f} GFLOP/s = {conv_gflop * HORIZON / convs_s / matmul:.0%}, "
                   f"{convs_s / rollout_s:.0%} of the roll-out's time", flush=True)
             for name, entry in rounds[-1]["layers"].items():

@@ -106,7 +106,7 @@ def _plan_variants(out: dict, variants, tasks, timer, group) -> None:
     for name, recipe_path, overrides in variants:
         # as `vmpc bench` plans without media: the chosen plan's frames are not rendered
         entry = planning.bench_variant(name, recipe_path, overrides, tasks, flops_per_frame=0.0, plan_frames=False,
-                                       around=("rollout_ms", lambda: rollout_ms(timer, group)))
+                                       around={"rollout_ms": lambda: rollout_ms(timer, group)})
         entry["plan_over_rollouts"] = plan_over_rollouts(entry)
         out[name] = entry
         print(f"{name}: median plan {entry['median_plan_s']:.2f} s, {entry['mean_step_after_first_s']:.2f} s per "

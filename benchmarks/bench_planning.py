@@ -143,11 +143,11 @@ def matmul_fraction(gflop_per_plan, predictor_s_per_plan, matmul_per_plan) -> fl
 def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_frames: bool = True,
                   around=None) -> dict:
     """`plan_frames`: each chosen plan's frames are predicted too, as `vmpc run` does for its report (False: as
-    `vmpc bench` plans without media). `around`: (NAME, () -> float), the host's speed measured before the
-    first episode and after every one (this host's moves within minutes): the entry records the readings
-    (NAME_around_episodes) and, per plan, the mean of the two around its episode (NAME_per_plan). With
-    `flops_per_frame` > 0 (a model), `around` is a matmul's GFLOP/s (NAME: DTYPE_matmul_gflops, the precision
-    the model runs in), and the model's fraction of it is computed (fraction_of_DTYPE_matmul); with 0 (the
+    `vmpc bench` plans without media). `around`: {NAME: () -> float}, the host's speed measured before the
+    first episode and after every one (this host's moves within minutes): the entry records each NAME's
+    readings (NAME_around_episodes) and, per plan, the mean of the two around its episode (NAME_per_plan).
+    With `flops_per_frame` > 0 (a model), each is a GFLOP/s rate (NAME: X_gflops, such as the matmul in the
+    precision the model runs in), and the model's fraction of it is computed (fraction_of_X); with 0 (the
     oracle, which predicts with the simulator) there are no model figures."""
     from vmpc.evaluation.bench import MethodRunner
 
@@ -169,7 +169,9 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_fra
 
     optimizer.optimize, predictor.forward = counted_optimize, counted_forward
     plans, predictor_s, episodes = [], [], []
-    readings, per_plan = ([around[1]()] if around is not None else []), []
+    around = around or {}
+    readings = {key: [fn()] for key, fn in around.items()}
+    per_plan = {key: [] for key in around}
     for spec in tasks:
         suite, index = spec.rsplit("/", 1)
         task = runner.tasks(suite)[int(index)]
@@ -178,9 +180,9 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_fra
         seconds = plan_seconds(episode)
         plans.append(seconds)
         predictor_s += plan_seconds(episode, ("predictor_s",))
-        if around is not None:
-            readings.append(around[1]())
-            per_plan += [(readings[-2] + readings[-1]) / 2] * len(seconds)
+        for key, fn in around.items():
+            readings[key].append(fn())
+            per_plan[key] += [(readings[key][-2] + readings[key][-1]) / 2] * len(seconds)
         m = episode.metrics
         episodes.append({"task": spec, "plan_s": seconds, "final_distance_px": m["final_distance_px"],
                          "initial_distance_px": m["initial_distance_px"], "success": m.get("success")})
@@ -198,8 +200,8 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_fra
     model = {}
     if flops_per_frame > 0:
         model["model_gflops"] = model_rate(gflop, predictor_s)
-        if around is not None:
-            model[f"fraction_of_{around[0].removesuffix('_gflops')}"] = matmul_fraction(gflop, predictor_s, per_plan)
+        for key, rates in per_plan.items():
+            model[f"fraction_of_{key.removesuffix('_gflops')}"] = matmul_fraction(gflop, predictor_s, rates)
     config = getattr(predictor, "config", None)
     return {"recipe": recipe_path, "overrides": overrides, "plan_frames": plan_frames,
             "predictor_config": config.model_dump(mode="json") if config is not None else None,
@@ -216,8 +218,8 @@ def bench_variant(name, recipe_path, overrides, tasks, flops_per_frame, plan_fra
             "first_over_median": statistics.median(firsts) / statistics.median(every),
             "run_first_plan_s": every[0],  # the variant's very first plan: warm-up, and compiling where it compiles
             **model, "episodes": episodes,
-            **({f"{around[0]}_around_episodes": readings, f"{around[0]}_per_plan": per_plan}
-               if around is not None else {}),
+            **{f"{key}_around_episodes": values for key, values in readings.items()},
+            **{f"{key}_per_plan": values for key, values in per_plan.items()},
             "mean_final_distance_px": statistics.mean(e["final_distance_px"] for e in episodes),
             "successes": sum(bool(e["success"]) for e in episodes)}
 
@@ -247,26 +249,33 @@ def main(argv=None) -> int:
     load_before = os.getloadavg()
     # emulated bf16 (no AVX-512 BF16 or AMX) runs a 2048² product in about a minute: time a 512² one there
     bf16_size = 2048 if predictor_bench.compiled_module.fast_bf16("cpu") else 512
+    sizes = {torch.float32: 2048, torch.bfloat16: bf16_size}
     matmul = {"float32": predictor_bench.matmul_gflops(torch.float32),
               "bfloat16": predictor_bench.matmul_gflops(torch.bfloat16, n=bf16_size, repeats=2)}
+    onednn = {"float32": predictor_bench.onednn_gemm_gflops(torch.float32),
+              "bfloat16": predictor_bench.onednn_gemm_gflops(torch.bfloat16, n=bf16_size, repeats=2)}
     print(f"matmul on {args.threads} threads: float32 (2048²) {matmul['float32']:.0f}, bfloat16 ({bf16_size}²) "
-          f"{matmul['bfloat16']:.1f} GFLOP/s; flags {' '.join(cpu_flags())}; load {load_before[0]:.2f}", flush=True)
+          f"{matmul['bfloat16']:.1f} GFLOP/s; as oneDNN's 1x1 convolution {onednn['float32']:.0f} and "
+          f"{onednn['bfloat16']:.1f}; flags {' '.join(cpu_flags())}; load {load_before[0]:.2f}", flush=True)
     from vmpc.recipe import load_recipe
 
     model = load_recipe(ROOT / variants[0][1], variants[0][2]).build("predictor").eval()
     flops = predictor_bench.flops_per_frame(model, 15)
     results = {"date": time.strftime("%Y-%m-%d %H:%M"), "cpu": _benchmark("bench_cem").cpu_name(),
                "cpu_flags": cpu_flags(), "machine": platform.machine(), "threads": args.threads,
-               "matmul_gflops": matmul, "bf16_matmul_size": bf16_size, "load_average_before": load_before,
+               "matmul_gflops": matmul, "onednn_gemm_gflops": onednn, "bf16_matmul_size": bf16_size,
+               "load_average_before": load_before,
                "tasks": tasks, "gflop_per_predicted_frame": flops / 1e9, "variants": {}}
     for name, recipe_path, overrides, plan_frames in variants:
         # this host's speed drifts within minutes: the model's rate is read against the matmul's around each
         # episode, in the precision the model runs in (bf16 autocast where it is native, `predictor.autocast`)
         dtype = variant_dtype(recipe_path, overrides)
         key = f"{str(dtype).removeprefix('torch.')}_matmul"
-        entry = bench_variant(name, recipe_path, overrides, tasks, flops, plan_frames=plan_frames,
-                              around=(f"{key}_gflops", lambda dtype=dtype: predictor_bench.matmul_gflops(
-                                  dtype, n=2048 if dtype == torch.float32 else bf16_size)))
+        size = sizes[dtype]
+        around = {f"{key}_gflops": lambda dtype=dtype, size=size: predictor_bench.matmul_gflops(dtype, n=size),
+                  f"{key}_onednn_gflops":
+                      lambda dtype=dtype, size=size: predictor_bench.onednn_gemm_gflops(dtype, n=size)}
+        entry = bench_variant(name, recipe_path, overrides, tasks, flops, plan_frames=plan_frames, around=around)
         after = entry[f"{key}_gflops_around_episodes"][-1]
         results["variants"][name] = entry
         print(f"{name}: median plan {entry['median_plan_s']:.2f} s (first of each episode "
@@ -274,7 +283,8 @@ def main(argv=None) -> int:
               f"{entry['predictions_per_plan']:.0f} predictions per plan, model {entry['model_gflops']:.0f} GFLOP/s "
               f"= {entry[f'fraction_of_{key}']:.0%} of the {key.replace('_', ' ')} (measured "
               + "/".join(f"{m:.0f}" for m in entry[f"{key}_gflops_around_episodes"])
-              + f" around its episodes, {after:.0f} last); final "
+              + f" around its episodes, {after:.0f} last), {entry[f'fraction_of_{key}_onednn']:.0%} of it as "
+              f"oneDNN's 1x1 convolution; final "
               f"{entry['mean_final_distance_px']:.2f} px, {entry['successes']}/{len(tasks)} successes", flush=True)
     results["load_average_after"] = os.getloadavg()
     base = next(iter(results["variants"].values()))["median_plan_s"]

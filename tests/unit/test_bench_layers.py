@@ -20,6 +20,7 @@ def test_every_convolution_is_timed_beside_the_rollout(tmp_path, load_benchmark)
     step_gflop = result["model_gflop_per_rollout"] / result["horizon"]
     assert sum(entry["gflop"] for entry in layers.values()) == pytest.approx(step_gflop, rel=0.01)
     assert 0 < round_["convolutions_share_of_rollout"] and 0 < round_["model_fraction_of_matmul"]
+    assert 0 < round_["model_fraction_of_onednn_gemm"] and all(r > 0 for r in round_["float32_onednn_gemm_gflops"])
 
 
 def test_a_missing_checkpoint_is_a_usage_error(tmp_path, load_benchmark, capsys):
