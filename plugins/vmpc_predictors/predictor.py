@@ -341,8 +341,8 @@ class AdvectionPredictor(VideoPredictor):
         return run_guarded(self._compiled, self._planning_step, *args)
 
     def runs_bf16(self, device) -> bool:
-        """Whether the trunk and heads run under bf16 autocast on `device` (`autocast`: `bf16`, or `auto` where
-        bf16 is native)."""
+        """Whether the predictor autocasts to bf16 on `device` (`autocast`: `bf16`, or `auto` where bf16 is
+        native); the kernels, compositing and pixel maps stay float32 either way."""
         return self.config.autocast == "bf16" or (self.config.autocast == "auto" and fast_bf16(device))
 
     def _autocast(self, device):

@@ -526,3 +526,14 @@ def test_sna_without_its_skip_is_a_softmax_without_the_skip_logit_in_training_an
             assert torch.allclose(a, b, atol=1e-5)
             assert (a - c).abs().max() > 1e-3  # the skip did weigh something
     assert "skip" in type(model.config).runtime_fields  # a recipe may set it for a trained checkpoint
+
+
+def test_a_predictor_says_whether_it_autocasts_to_bf16(monkeypatch):
+    def runs(autocast):
+        return registry.create("predictor", "sna", {**SMALL, "autocast": autocast}).runs_bf16("cpu")
+
+    assert not runs("none") and runs("bf16")
+    monkeypatch.setattr(compiled_module, "CPU_NATIVE_BF16", True)
+    assert runs("auto")
+    monkeypatch.setattr(compiled_module, "CPU_NATIVE_BF16", False)
+    assert not runs("auto")
