@@ -57,7 +57,7 @@ def matmul_gflops(dtype, n=2048, repeats=5) -> float:
 
 def onednn_gemm_gflops(dtype, n=2048, repeats=5) -> float:
     """The same n x n product as a 1x1 convolution, which torch hands to oneDNN, the library of the model's
-    convolutions. On some CPUs it is much the faster GEMM (MKL's takes a generic path on AMD's)."""
+    convolutions. On some CPUs it is much the faster GEMM (on a 2-core AVX-512 EPYC about twice MKL's)."""
     x, w = torch.randn(1, n, 1, n, dtype=dtype), torch.randn(n, n, 1, 1, dtype=dtype)
     return 2 * n ** 3 / best_of(lambda: torch.nn.functional.conv2d(x, w), repeats) / 1e9
 
