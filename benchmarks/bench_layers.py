@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import statistics
 import sys
 import time
@@ -27,9 +26,9 @@ from torch.utils.flop_counter import FlopCounterMode
 
 from vmpc import checkpoint
 from vmpc.errors import CheckpointError
-from vmpc.files import write_json_atomic
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # this folder's scripts: their timing helpers
+import bench_cem  # noqa: E402
 import bench_planning  # noqa: E402
 import bench_predictor  # noqa: E402
 
@@ -124,15 +123,12 @@ def main(argv=None) -> int:
             for name, entry in rounds[-1]["layers"].items():
                 print(f"  {name:22s} {str(tuple(entry['input'])):20s} {entry['gflop']:.3f} GFLOP "
                       f"{entry['ms']:6.2f} ms {entry['gflops']:5.0f} GFLOP/s = {entry['fraction_of_matmul']:.0%}")
-    result = {"date": time.strftime("%Y-%m-%d %H:%M"), "cpu": platform.processor() or platform.machine(),
+    result = {"date": time.strftime("%Y-%m-%d %H:%M"), "cpu": bench_cem.cpu_name(),
               "cpu_flags": bench_planning.cpu_flags(),
               "torch": torch.__version__, "threads": args.threads, "checkpoint": args.checkpoint,
               "batch": args.batch, "horizon": HORIZON, "model_gflop_per_rollout": model_gflop,
               "load_average_before": load_before, "rounds": rounds, "load_average_after": os.getloadavg()}
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    write_json_atomic(out, result, indent=2)
-    print(f"wrote {out}")
+    bench_planning.write_results(args.out, result)
     return 0
 
 
