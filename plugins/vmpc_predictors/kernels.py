@@ -13,6 +13,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
+from vmpc_predictors import native
 from vmpc_predictors.config import Config
 
 CACHE_LINE = 64  # bytes
@@ -246,8 +247,14 @@ class PhaseFrames(FullFrames):
         blocks = image.reshape(batch, 3, s, s, self.h // m, m, self.w // m, m)  # [c, oy, ox, Y, a, X, b]
         return blocks.permute(0, 1, 5, 2, 7, 3, 4, 6).reshape(batch, 3 * size * size, self.h // m, self.w // m)
 
-    def pixel_kernels(self, frame: Tensor, kernels: Tensor) -> Tensor:
-        """frame padded (Bx, C, s*s, ...), kernels (B, k*k, h, w) -> (B, C, s*s, h, w) (unpadded)."""
+    def pixel_kernels(self, frame: Tensor, kernels: Tensor) -> Tensor | native.Taps:
+        """frame padded (Bx, C, s*s, ...), kernels (B, k*k, h, w) -> (B, C, s*s, h, w) (unpadded); or, where
+        the compiled compositing applies, the two as `native.Taps`, which `composite` computes as it sums."""
+        if native.applies(frame, kernels):
+            return native.Taps(frame, kernels)
+        return self._pixel_kernels(frame, kernels)
+
+    def _pixel_kernels(self, frame: Tensor, kernels: Tensor) -> Tensor:
         out = None
         for tap in range(self.k * self.k):
             qy, qx = (self.shift * i for i in divmod(tap, self.k))
@@ -262,7 +269,12 @@ class PhaseFrames(FullFrames):
         out = apply_image_kernels(core.reshape(batch, channels * phases, self.h, self.w), kernels, self.shift)
         return [o.view(o.shape[0], channels, phases, self.h, self.w) for o in out]
 
-    def composite(self, candidates: list[Tensor], masks: Tensor) -> Tensor:
+    def composite(self, candidates: list[Tensor | native.Taps], masks: Tensor) -> Tensor:
+        padded = self.w + 2 * self.r
+        if masks.dtype == torch.float32 and all(
+                isinstance(c, native.Taps) or (c.shape[-1] == padded and native.applies(c)) for c in candidates):
+            return native.composite(candidates, masks, self.shift, self.k)  # one pass, the same numbers
+        candidates = [self._pixel_kernels(*c) if isinstance(c, native.Taps) else c for c in candidates]
         batch = max(masks.shape[0], *(c.shape[0] for c in candidates))
         channels, phases = candidates[0].shape[1:3]
         cores = [self.core(c) for c in candidates]

@@ -46,8 +46,9 @@ class ConvLSTMCell(nn.Module):
 
 class PointwiseConv(nn.Conv2d):
     """A 1x1 convolution computed as one batched matmul: on CPU 4-5x faster than oneDNN's 1x1 conv at
-    float32 for the (200, 16, 32, 32) planning batch (baddbmm: 2-4x faster than bmm + bias). Same parameters
-    (and state-dict keys) as nn.Conv2d."""
+    float32 for the (200, 16, 32, 32) planning batch. Eager, the bias is added in place after the matmul: the
+    same numbers as baddbmm, which with a channels-last input (the trunk's features) spends longer copying
+    than multiplying. Same parameters (and state-dict keys) as nn.Conv2d."""
 
     def __init__(self, in_channels: int, out_channels: int):
         super().__init__(in_channels, out_channels, 1)
@@ -59,8 +60,7 @@ class PointwiseConv(nn.Conv2d):
         x = x.reshape(batch, channels, height * width)
         if torch.compiler.is_compiling():  # the compiler adds the bias in the consumer's pass (the softmax)
             return (torch.bmm(weight, x) + bias).view(batch, -1, height, width)
-        out = torch.baddbmm(bias, weight, x)  # eager: the bias added inside the matmul (one pass fewer)
-        return out.view(batch, -1, height, width)
+        return torch.bmm(weight, x).add_(bias).view(batch, -1, height, width)
 
 
 def full_batch(t: Tensor, batch: int) -> Tensor:
@@ -138,5 +138,9 @@ class Trunk(nn.Module):
                 x = self.down[i](x)  # halve the resolution
             elif i == self.levels:
                 bottleneck = x
+        if len(self.up) and not torch.compiler.is_compiling():
+            # oneDNN's transposed convolution takes a channels-last input without reordering it, for the same
+            # numbers in two-thirds of the time on CPU; the 1x1 head reads its channels-last output as it is
+            x = x.contiguous(memory_format=torch.channels_last)
         features = self.up(x)  # (B, w_last, H/head_stride, W/head_stride)
         return TrunkOutput(features, bottleneck), new_memory

@@ -1,0 +1,131 @@
+/* The planning step's compositing in one pass (vmpc_predictors/native.py builds and calls it).
+ *
+ * out = sum_i M_i * candidate_i over phase frames (B, planes, padded_h, padded_w) whose interior (h x w, a
+ * border of r = shift * (k/2) all round) holds the pixels. A candidate is a phase frame as it is, or a phase
+ * frame through per-pixel kernels: sum_t frame[y + dy_t, x + dx_t] * kernel_t[y, x] over the k*k taps.
+ * The order of operations and their rounding are those of the torch code it replaces (kernels.py:
+ * `PhaseFrames.pixel_kernels` and `composite`, as torch runs them on a CPU with AVX2 and FMA): the first
+ * tap and the first candidate a product, every later one a fused multiply-add. So the result is the same to
+ * the bit; what it saves is the passes over memory, one per tap and candidate there.
+ */
+#include <immintrin.h>
+#include <omp.h>
+#include <stdint.h>
+#include <string.h>
+
+#define PLANES 4 /* planes computed together, so that a kernel or mask row loaded once serves four */
+
+typedef struct {
+    int64_t count;               /* candidates */
+    const float *const *frames;  /* per candidate: its phase frame (planes, padded_h, padded_w) at batch 0 */
+    const int64_t *frame_stride; /* per candidate: floats from one sample's frame to the next (0: shared) */
+    const float *const *kernels; /* per candidate: its kernels (k*k, h, w) at batch 0, or NULL: as it is */
+    const int64_t *kernel_stride;
+    const float *masks;          /* (M >= count, h, w) at batch 0 */
+    int64_t mask_stride, mask_plane;
+    float *out;                  /* (planes, padded_h, padded_w) at batch 0; its border is written with zeros */
+    int64_t out_stride, planes, padded_h, padded_w, h, w, k, shift;
+} Composite;
+
+/* np planes from p0 and nx groups of 8 pixels from x of row y, sample b; kbuf and mbuf hold the row's
+ * kernels and masks. Called with constant np and nx, which the compiler unrolls into registers. */
+static inline __attribute__((always_inline)) void rows(const Composite *c, const int64_t np, const int64_t nx,
+                                                       int64_t b, int64_t y, int64_t p0, int64_t x,
+                                                       const float *kbuf, const float *mbuf,
+                                                       const int64_t *offsets)
+{
+    const int64_t src_plane = c->padded_h * c->padded_w, taps = c->k * c->k, w = c->w;
+    const int64_t r = c->shift * (c->k / 2);
+    __m256 v[PLANES][2], cand[PLANES][2];
+    for (int64_t i = 0, j = 0; i < c->count; i++) {
+        const float *f = c->frames[i] + b * c->frame_stride[i] + p0 * src_plane + y * c->padded_w + x;
+        if (c->kernels[i]) {
+            const float *kt = kbuf + j * taps * w + x;
+            for (int64_t e = 0; e < nx; e++) {
+                __m256 k0 = _mm256_loadu_ps(kt + 8 * e);
+                for (int64_t q = 0; q < np; q++)
+                    cand[q][e] = _mm256_mul_ps(_mm256_loadu_ps(f + q * src_plane + 8 * e), k0);
+            }
+            for (int64_t t = 1; t < taps; t++) {
+                const float *ft = f + offsets[t];
+                for (int64_t e = 0; e < nx; e++) {
+                    __m256 kv = _mm256_loadu_ps(kt + t * w + 8 * e);
+                    for (int64_t q = 0; q < np; q++)
+                        cand[q][e] = _mm256_fmadd_ps(_mm256_loadu_ps(ft + q * src_plane + 8 * e), kv, cand[q][e]);
+                }
+            }
+            j++;
+        } else {
+            for (int64_t q = 0; q < np; q++)
+                for (int64_t e = 0; e < nx; e++)
+                    cand[q][e] = _mm256_loadu_ps(f + r * c->padded_w + r + q * src_plane + 8 * e);
+        }
+        for (int64_t e = 0; e < nx; e++) {
+            __m256 m = _mm256_loadu_ps(mbuf + i * w + x + 8 * e);
+            for (int64_t q = 0; q < np; q++)
+                v[q][e] = i == 0 ? _mm256_mul_ps(cand[q][e], m) : _mm256_fmadd_ps(cand[q][e], m, v[q][e]);
+        }
+    }
+    float *o = c->out + b * c->out_stride + p0 * src_plane + (y + r) * c->padded_w + r + x;
+    for (int64_t q = 0; q < np; q++)
+        for (int64_t e = 0; e < nx; e++) _mm256_storeu_ps(o + q * src_plane + 8 * e, v[q][e]);
+}
+
+/* The border of sample b's output frame: zeros, as the kernels' zero padding reads it. */
+static void zero_border(const Composite *c, int64_t b)
+{
+    const int64_t r = c->shift * (c->k / 2), pw = c->padded_w, src_plane = c->padded_h * pw;
+    for (int64_t p = 0; p < c->planes; p++) {
+        float *f = c->out + b * c->out_stride + p * src_plane;
+        memset(f, 0, r * pw * sizeof(float));
+        memset(f + (r + c->h) * pw, 0, (c->padded_h - r - c->h) * pw * sizeof(float));
+        for (int64_t y = r; y < r + c->h; y++) {
+            memset(f + y * pw, 0, r * sizeof(float));
+            memset(f + y * pw + r + c->w, 0, (pw - r - c->w) * sizeof(float));
+        }
+    }
+}
+
+/* Samples b0 .. b1-1. Requires w % 8 == 0. */
+static void samples(const Composite *c, int64_t b0, int64_t b1)
+{
+    const int64_t taps = c->k * c->k, w = c->w, plane = c->h * w;
+    int64_t transformed = 0;
+    for (int64_t i = 0; i < c->count; i++) transformed += c->kernels[i] != NULL;
+    float kbuf[(transformed ? transformed : 1) * taps * w], mbuf[c->count * w];
+    int64_t offsets[taps];
+    for (int64_t t = 0; t < taps; t++) offsets[t] = c->shift * ((t / c->k) * c->padded_w + t % c->k);
+    for (int64_t b = b0; b < b1; b++) {
+        for (int64_t y = 0; y < c->h; y++) {
+            /* this row's kernels and masks, copied together: each kernel tap is a plane of its own */
+            for (int64_t i = 0, j = 0; i < c->count; i++) {
+                memcpy(mbuf + i * w, c->masks + b * c->mask_stride + i * c->mask_plane + y * w, w * sizeof(float));
+                if (c->kernels[i]) {
+                    for (int64_t t = 0; t < taps; t++)
+                        memcpy(kbuf + (j * taps + t) * w, c->kernels[i] + b * c->kernel_stride[i] + t * plane + y * w,
+                               w * sizeof(float));
+                    j++;
+                }
+            }
+            int64_t p = 0;
+            for (; p + PLANES <= c->planes; p += PLANES) {
+                int64_t x = 0;
+                for (; x + 16 <= w; x += 16) rows(c, PLANES, 2, b, y, p, x, kbuf, mbuf, offsets);
+                for (; x < w; x += 8) rows(c, PLANES, 1, b, y, p, x, kbuf, mbuf, offsets);
+            }
+            for (; p < c->planes; p++)
+                for (int64_t x = 0; x < w; x += 8) rows(c, 1, 1, b, y, p, x, kbuf, mbuf, offsets);
+        }
+        zero_border(c, b);
+    }
+}
+
+/* The whole batch, split between `threads` threads of the OpenMP runtime torch itself runs on. */
+void composite(const Composite *c, int64_t batch, int threads)
+{
+#pragma omp parallel num_threads(threads)
+    {
+        const int64_t n = omp_get_num_threads(), i = omp_get_thread_num();
+        samples(c, batch * i / n, batch * (i + 1) / n);
+    }
+}

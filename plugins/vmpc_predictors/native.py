@@ -1,0 +1,137 @@
+"""The eager planning step's compositing as one compiled C function (composite.c), where it gives torch's
+numbers to the bit: on x86-64 CPUs where torch runs its AVX2 or AVX-512 kernels (which round a multiply-add
+once, as the C code does).
+
+Eager, torch makes a pass over the (B, 3+P, s*s, h, w) frame for every kernel tap and every candidate of
+the mask-weighted sum: for the shipped SNA, 25 + 3 passes over 5 MB per predicted step, at memory speed.
+The C function reads each input once and writes the next frame, border included, once. It is built with
+the system's C compiler on first use (a fraction of a second) into the user's cache folder
+($XDG_CACHE_HOME/vmpc, else ~/.cache/vmpc), once per version of the source; without a compiler, planning
+stays on the torch code (one warning). VMPC_NATIVE=0 turns it off.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import platform
+import shutil
+import subprocess
+import tempfile
+import warnings
+from functools import cache
+from pathlib import Path
+from typing import NamedTuple
+
+import torch
+from torch import Tensor
+
+SOURCE = Path(__file__).with_name("composite.c")
+FLAGS = ("-O3", "-mavx2", "-mfma", "-ffp-contract=off", "-fopenmp", "-shared", "-fPIC")
+ENV_VAR = "VMPC_NATIVE"
+
+_I64 = ctypes.c_int64
+
+
+class _Composite(ctypes.Structure):  # composite.c's `Composite`, field for field
+    _fields_ = [("count", _I64), ("frames", ctypes.POINTER(ctypes.c_void_p)),
+                ("frame_stride", ctypes.POINTER(_I64)), ("kernels", ctypes.POINTER(ctypes.c_void_p)),
+                ("kernel_stride", ctypes.POINTER(_I64)), ("masks", ctypes.c_void_p), ("mask_stride", _I64),
+                ("mask_plane", _I64), ("out", ctypes.c_void_p), ("out_stride", _I64), ("planes", _I64),
+                ("padded_h", _I64), ("padded_w", _I64), ("h", _I64), ("w", _I64), ("k", _I64), ("shift", _I64)]
+
+
+class Taps(NamedTuple):
+    """A phase frame through per-pixel kernels, not yet computed: `composite` computes it as it sums."""
+
+    frame: Tensor  # (B|1, C, s*s, h+2r, w+2r), zero-bordered
+    kernels: Tensor  # (B, k*k, h, w)
+
+
+def cache_folder() -> Path:
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "vmpc"
+
+
+def source_key() -> str:
+    """What names a build: the source and the flags (a changed source builds anew)."""
+    return hashlib.sha256(SOURCE.read_bytes() + " ".join(FLAGS).encode()).hexdigest()[:16]
+
+
+def _cpu_runs_fma_kernels() -> bool:
+    """Whether torch's CPU kernels here are its AVX2 or AVX-512 ones, whose multiply-adds are fused (what the
+    C code does): an x86-64 CPU, and no ATEN_CPU_CAPABILITY asking torch for less."""
+    if platform.machine().lower() not in ("x86_64", "amd64"):
+        return False
+    get = getattr(torch.backends.cpu, "get_cpu_capability", None)
+    return get is not None and get() in ("AVX2", "AVX512")
+
+
+def _build(compiler: str, library: Path) -> None:
+    library.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=library.parent) as scratch:  # then renamed: no half-written library
+        built = Path(scratch) / library.name
+        subprocess.run([compiler, *FLAGS, str(SOURCE), "-o", str(built)], check=True, capture_output=True,
+                       text=True)
+        os.replace(built, library)
+
+
+@cache
+def library() -> ctypes.CDLL | None:
+    """The compiled composite.c, built on first use; None where it does not apply or cannot be built."""
+    if os.environ.get(ENV_VAR) == "0" or not _cpu_runs_fma_kernels():
+        return None
+    compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    path = cache_folder() / f"composite-{source_key()}.so"
+    try:
+        if not path.exists():
+            if compiler is None:
+                raise OSError("no C compiler (cc) found")
+            _build(compiler, path)
+        lib = ctypes.CDLL(str(path))
+    except (OSError, subprocess.CalledProcessError) as error:
+        detail = getattr(error, "stderr", None) or str(error)
+        warnings.warn(f"the compiled compositing ({SOURCE.name}) is not available ({detail.strip()[:200]}); "
+                      "eager planning composites with torch", stacklevel=2)
+        return None
+    lib.composite.argtypes = [ctypes.POINTER(_Composite), _I64, ctypes.c_int]
+    lib.composite.restype = None
+    return lib
+
+
+def applies(frame: Tensor, kernels: Tensor | None = None) -> bool:
+    """Whether `composite` takes this frame (and these kernels): eager, float32 on the CPU, laid out as the
+    planning roll-out makes them, rows a multiple of 8 floats, and the library built."""
+    if torch.compiler.is_compiling() or frame.device.type != "cpu" or frame.dtype != torch.float32:
+        return False
+    if not frame.is_contiguous() or frame.dim() != 5:
+        return False
+    if kernels is not None:
+        _, _, h, w = kernels.shape
+        if kernels.dtype != torch.float32 or kernels.stride()[1:] != (h * w, w, 1) or w % 8:
+            return False
+    return library() is not None
+
+
+def composite(candidates: list[Tensor | Taps], masks: Tensor, shift: int, k: int) -> Tensor:
+    """sum_i masks[:, i] * candidate_i as a zero-bordered phase frame (B, C, s*s, h+2r, w+2r): candidates
+    zero-bordered phase frames or `Taps` of one (k x k kernels, tap spacing `shift` blocks); masks (B, M, h, w)
+    with M >= len(candidates). The caller checked `applies` for every frame and kernel."""
+    frames = [c.frame if isinstance(c, Taps) else c for c in candidates]
+    kernels = [c.kernels if isinstance(c, Taps) else None for c in candidates]
+    batch = max(masks.shape[0], *(f.shape[0] for f in frames))
+    _, channels, phases, padded_h, padded_w = frames[0].shape
+    h, w = masks.shape[-2:]
+    if masks.stride()[2:] != (w, 1):
+        masks = masks.contiguous()
+    out = frames[0].new_empty(batch, channels, phases, padded_h, padded_w)
+    count = len(candidates)
+    args = _Composite(
+        count, (ctypes.c_void_p * count)(*(f.data_ptr() for f in frames)),
+        (_I64 * count)(*(f.stride(0) if f.shape[0] > 1 else 0 for f in frames)),
+        (ctypes.c_void_p * count)(*(None if kk is None else kk.data_ptr() for kk in kernels)),
+        (_I64 * count)(*(0 if kk is None else kk.stride(0) for kk in kernels)),
+        masks.data_ptr(), masks.stride(0), masks.stride(1), out.data_ptr(), out.stride(0), channels * phases,
+        padded_h, padded_w, h, w, k, shift)
+    library().composite(ctypes.byref(args), batch, max(1, min(torch.get_num_threads(), batch)))
+    return out

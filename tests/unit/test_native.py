@@ -1,0 +1,134 @@
+"""The compiled compositing of eager planning steps (vmpc_predictors/native.py, composite.c): torch's numbers
+to the bit, built once into the cache folder, and planning on the torch code where it cannot be built."""
+
+import os
+
+import pytest
+import torch
+import vmpc_predictors.native as native
+from test_predictors import C0, NAMES, SMALL, inputs, randomise
+from vmpc_predictors.kernels import PhaseFrames
+
+from vmpc import registry
+
+AVAILABLE = native._cpu_runs_fma_kernels()  # x86-64 with torch's AVX2 or AVX-512 kernels: CI's hosts
+
+
+@pytest.fixture
+def fresh_library(tmp_path, monkeypatch):
+    """A library built anew into an empty cache folder (and the one built before restored afterwards)."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    monkeypatch.delenv(native.ENV_VAR, raising=False)
+    native.library.cache_clear()
+    yield tmp_path / "cache" / "vmpc"
+    native.library.cache_clear()
+
+
+def planned(model, images, states, actions, maps, use_native: bool, monkeypatch):
+    """The planning roll-out with or without the compiled compositing, and how many steps used it."""
+    calls = []
+    original = native.composite
+
+    def counted(*args, **kwargs):
+        calls.append(1)
+        return original(*args, **kwargs)
+
+    with monkeypatch.context() as patch:
+        patch.setattr(native, "composite", counted)
+        if not use_native:
+            patch.setenv(native.ENV_VAR, "0")
+        native.library.cache_clear()
+        with torch.inference_mode():
+            result = model.forward_with_states(images, states, actions, maps)
+    native.library.cache_clear()
+    return result, len(calls)
+
+
+def test_the_library_builds_where_torch_runs_fma_kernels(fresh_library):
+    if not AVAILABLE:
+        assert native.library() is None  # (not x86-64, or torch asked for its scalar kernels)
+        return
+    assert native.library() is not None
+    assert [p.name for p in fresh_library.iterdir()] == [f"composite-{native.source_key()}.so"]
+
+
+@pytest.mark.skipif(not AVAILABLE, reason="the compiled compositing is only used on x86-64 with AVX2 and FMA")
+@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("params", [
+    {**SMALL, "head_stride": 2, "dna_dilation": 2},  # four phases; taps one block apart
+    {**SMALL, "dna_dilation": 3},  # one phase: 5 planes, not a multiple of the 4 computed together
+    {**SMALL, "lstm_stride": 4, "head_stride": 4, "dna_dilation": 4, "image_size": 32},  # rows of 8
+    {**SMALL, "head_stride": 2, "dna_dilation": 2, "image_size": 64, "lstm_stride": 4, "autocast": "bf16"},
+], ids=["s2-d2", "s1-d3", "s4-d4", "s2-bf16"])
+def test_planning_with_it_gives_the_torch_numbers_to_the_bit(name, params, monkeypatch):
+    model = randomise(registry.create("predictor", name, {**params, "inference_chunk": 0}), scale=0.25)
+    size = model.config.image_size
+    images, states, actions, maps = inputs(batch=5, frames=4, size=size, points=2)
+    images, states, maps = images[:1], states[:1], maps[:1]  # the planner's batch-1 context
+    actions[:, :C0 - 1] = actions[:1, :C0 - 1]
+    torch.set_num_threads(2)  # the batch split between threads
+    reference, none = planned(model, images, states, actions, maps, False, monkeypatch)
+    result, calls = planned(model, images, states, actions, maps, True, monkeypatch)
+    assert none == 0
+    # cdna's candidates are whole-image transforms, which the C code does not take: it stays on torch
+    assert calls == (0 if name == "cdna" else actions.shape[1])
+    for field in reference._fields:
+        assert torch.equal(getattr(result, field), getattr(reference, field)), field
+
+
+@pytest.mark.skipif(not AVAILABLE, reason="the compiled compositing is only used on x86-64 with AVX2 and FMA")
+def test_the_border_it_writes_is_zero_and_the_interior_the_sum():
+    config = registry.create("predictor", "sna", {**SMALL, "head_stride": 2, "dna_dilation": 2}).config
+    frames = PhaseFrames(config, 16, 16)
+    g = torch.Generator().manual_seed(0)
+    current = frames.frame(torch.rand(3, 5, 16, 16, generator=g))
+    anchor = frames.frame(torch.rand(1, 5, 16, 16, generator=g))
+    kernels = torch.rand(3, 9, 8, 8, generator=g).softmax(1)
+    masks = torch.rand(3, 3, 8, 8, generator=g).softmax(1)
+    out = native.composite([current, native.Taps(current, kernels), anchor], masks, frames.shift, frames.k)
+    expected = torch.zeros_like(out)
+    taps = frames._pixel_kernels(current, kernels)
+    core = frames.core(expected)
+    core.copy_(frames.core(current) * masks[:, None, None, 0] + taps * masks[:, None, None, 1]
+               + frames.core(anchor) * masks[:, None, None, 2])
+    torch.testing.assert_close(out, expected, atol=1e-6, rtol=1e-6)
+    interior = torch.zeros_like(out, dtype=torch.bool)
+    frames.core(interior).fill_(True)
+    assert (out[~interior] == 0).all()
+
+
+def test_without_a_compiler_planning_composites_with_torch(fresh_library, monkeypatch):
+    if not AVAILABLE:
+        pytest.skip("the compiled compositing is only used on x86-64 with AVX2 and FMA")
+    monkeypatch.setenv("CC", os.fspath(fresh_library / "no-such-compiler"))
+    with pytest.warns(UserWarning, match="compiled compositing .* not available.*eager planning composites "
+                                         "with torch"):
+        assert native.library() is None
+    assert native.library() is None  # asked once per process: one warning
+    model = registry.create("predictor", "sna", {**SMALL, "inference_chunk": 0})
+    images, states, actions, maps = inputs(batch=2, frames=3)
+    frames = PhaseFrames(model.config, 16, 16)
+    frame = frames.frame(torch.rand(2, 5, 16, 16))
+    assert not native.applies(frame)
+    with torch.inference_mode():
+        assert model(images, states, actions, maps).pixel_dists.shape == (2, 3, 2, 16, 16)
+    assert not fresh_library.exists() or not any(fresh_library.glob("*.so"))
+
+
+def test_it_is_off_where_the_frames_are_not_float32_rows_of_8_or_eager(fresh_library):
+    if not AVAILABLE:
+        pytest.skip("the compiled compositing is only used on x86-64 with AVX2 and FMA")
+    frame = torch.zeros(2, 5, 4, 12, 12)
+    kernels = torch.zeros(2, 25, 8, 8)
+    assert native.applies(frame, kernels)
+    assert not native.applies(frame.double(), kernels)
+    assert not native.applies(frame, kernels.double())
+    assert not native.applies(frame, torch.zeros(2, 25, 6, 6))  # rows of 6 floats
+    assert not native.applies(frame, torch.zeros(2, 8, 8, 25).permute(0, 3, 1, 2))  # taps not planes
+    assert not native.applies(frame.transpose(3, 4))
+    os.environ[native.ENV_VAR] = "0"
+    try:
+        native.library.cache_clear()
+        assert not native.applies(frame, kernels)
+    finally:
+        del os.environ[native.ENV_VAR]
