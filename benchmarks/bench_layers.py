@@ -9,7 +9,8 @@ The matmul is measured before and after every repeat, and each rate is read agai
 around it (this host's speed drifts within minutes); so is the same product as oneDNN's 1x1 convolution,
 the library of the model's convolutions, which on some CPUs is much the faster GEMM. A layer timed alone
 finds its input and weights in cache: inside a roll-out it may take longer, so what the convolutions leave
-is an upper bound on the pointwise work.
+is an upper bound on the pointwise work. The roll-out is also timed compositing with torch instead of the
+one-pass C code (vmpc_predictors/native.py), in turns with the shipped one, and the ratio of the two kept.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from pathlib import Path
 
 import torch
 from torch.utils.flop_counter import FlopCounterMode
+from vmpc_predictors import native
 
 from vmpc import checkpoint
 from vmpc.errors import CheckpointError
@@ -43,6 +45,25 @@ def median_s(fn, repeats: int) -> float:
         fn()
         times.append(time.perf_counter() - start)
     return statistics.median(times)
+
+
+def alternated(shipped, other, repeats: int) -> tuple[float, float, float]:
+    """Both timed in turns (this host's speed drifts within minutes): (median seconds of each, median of
+    the per-turn ratios shipped / other)."""
+    shipped(), other()  # warm-up
+    times = ([], [])
+    for _ in range(repeats):
+        for fn, kept in zip((shipped, other), times, strict=True):
+            start = time.perf_counter()
+            fn()
+            kept.append(time.perf_counter() - start)
+    ratios = [a / b for a, b in zip(*times, strict=True)]
+    return statistics.median(times[0]), statistics.median(times[1]), statistics.median(ratios)
+
+
+def rollout_without_native(model, inputs):
+    with native.turned_off():
+        return model(*inputs, with_images=False)
 
 
 def layer_inputs(model, inputs, batch: int) -> dict:
@@ -97,7 +118,10 @@ def main(argv=None) -> int:
             before = bench_predictor.matmul_gflops(torch.float32)
             onednn_before = bench_predictor.onednn_gemm_gflops(torch.float32)
             layer_s = {name: median_s(lambda m=m, x=x: m(x), args.timings) for name, (m, x) in layers.items()}
-            rollout_s = median_s(lambda: model(*inputs, with_images=False), max(3, args.timings // 3))
+            # the roll-out as it ships, alternated with the same roll-out compositing with torch
+            rollout_s, torch_compositing_s, ratio = alternated(
+                lambda: model(*inputs, with_images=False), lambda: rollout_without_native(model, inputs),
+                max(3, args.timings // 3))
             after = bench_predictor.matmul_gflops(torch.float32)
             onednn_after = bench_predictor.onednn_gemm_gflops(torch.float32)
             matmul, onednn = (before + after) / 2, (onednn_before + onednn_after) / 2
@@ -108,6 +132,8 @@ def main(argv=None) -> int:
                            "model_fraction_of_matmul": model_gflop / rollout_s / matmul,
                            "model_fraction_of_onednn_gemm": model_gflop / rollout_s / onednn,
                            "convolutions_s_alone": convs_s, "convolutions_share_of_rollout": convs_s / rollout_s,
+                           "rollout_s_compositing_with_torch": torch_compositing_s,
+                           "one_pass_compositing_time_ratio": ratio,
                            "layers": {name: {"input": list(layers[name][1].shape), "gflop": flops[name],
                                              "ms": 1e3 * s, "gflops": flops[name] / s,
                                              "fraction_of_matmul": flops[name] / s / matmul}
@@ -119,7 +145,8 @@ def main(argv=None) -> int:
                   f"{model_gflop / rollout_s / matmul:.0%} of the matmul ({model_gflop / rollout_s / onednn:.0%} of "
                   f"oneDNN's); its convolutions alone "
                   f"{conv_gflop * HORIZON / convs_s:.0f} GFLOP/s = {conv_gflop * HORIZON / convs_s / matmul:.0%}, "
-                  f"{convs_s / rollout_s:.0%} of the roll-out's time", flush=True)
+                  f"{convs_s / rollout_s:.0%} of the roll-out's time; compositing with torch instead "
+                  f"{torch_compositing_s:.3f} s (the one-pass compositing {ratio:.3f} x its time)", flush=True)
             for name, entry in rounds[-1]["layers"].items():
                 print(f"  {name:22s} {str(tuple(entry['input'])):20s} {entry['gflop']:.3f} GFLOP "
                       f"{entry['ms']:6.2f} ms {entry['gflops']:5.0f} GFLOP/s = {entry['fraction_of_matmul']:.0%}")

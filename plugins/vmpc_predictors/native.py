@@ -12,6 +12,7 @@ stays on the torch code (one warning). VMPC_NATIVE=0 turns it off.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import hashlib
 import os
@@ -97,6 +98,22 @@ def library() -> ctypes.CDLL | None:
     lib.composite.argtypes = [ctypes.POINTER(_Composite), _I64, ctypes.c_int]
     lib.composite.restype = None
     return lib
+
+
+@contextlib.contextmanager
+def turned_off():
+    """Within: eager planning composites with torch, as with VMPC_NATIVE=0 (for comparisons)."""
+    before = os.environ.get(ENV_VAR)
+    os.environ[ENV_VAR] = "0"
+    library.cache_clear()
+    try:
+        yield
+    finally:
+        if before is None:
+            del os.environ[ENV_VAR]
+        else:
+            os.environ[ENV_VAR] = before
+        library.cache_clear()
 
 
 def applies(frame: Tensor, kernels: Tensor | None = None) -> bool:

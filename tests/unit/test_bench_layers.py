@@ -21,6 +21,7 @@ def test_every_convolution_is_timed_beside_the_rollout(tmp_path, load_benchmark)
     assert sum(entry["gflop"] for entry in layers.values()) == pytest.approx(step_gflop, rel=0.01)
     assert 0 < round_["convolutions_share_of_rollout"] and 0 < round_["model_fraction_of_matmul"]
     assert 0 < round_["model_fraction_of_onednn_gemm"] and all(r > 0 for r in round_["float32_onednn_gemm_gflops"])
+    assert round_["rollout_s_compositing_with_torch"] > 0 and round_["one_pass_compositing_time_ratio"] > 0
 
 
 def test_a_missing_checkpoint_is_a_usage_error(tmp_path, load_benchmark, capsys):

@@ -1,6 +1,7 @@
 """The compiled compositing of eager planning steps (vmpc_predictors/native.py, composite.c): torch's numbers
 to the bit, built once into the cache folder, and planning on the torch code where it cannot be built."""
 
+import contextlib
 import os
 
 import pytest
@@ -33,14 +34,10 @@ def planned(model, images, states, actions, maps, use_native: bool, monkeypatch)
         calls.append(1)
         return original(*args, **kwargs)
 
-    with monkeypatch.context() as patch:
+    with monkeypatch.context() as patch, contextlib.nullcontext() if use_native else native.turned_off():
         patch.setattr(native, "composite", counted)
-        if not use_native:
-            patch.setenv(native.ENV_VAR, "0")
-        native.library.cache_clear()
         with torch.inference_mode():
             result = model.forward_with_states(images, states, actions, maps)
-    native.library.cache_clear()
     return result, len(calls)
 
 
@@ -126,9 +123,6 @@ def test_it_is_off_where_the_frames_are_not_float32_rows_of_8_or_eager(fresh_lib
     assert not native.applies(frame, torch.zeros(2, 25, 6, 6))  # rows of 6 floats
     assert not native.applies(frame, torch.zeros(2, 8, 8, 25).permute(0, 3, 1, 2))  # taps not planes
     assert not native.applies(frame.transpose(3, 4))
-    os.environ[native.ENV_VAR] = "0"
-    try:
-        native.library.cache_clear()
+    with native.turned_off():
         assert not native.applies(frame, kernels)
-    finally:
-        del os.environ[native.ENV_VAR]
+    assert native.applies(frame, kernels)
