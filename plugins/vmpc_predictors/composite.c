@@ -11,6 +11,7 @@
 #include <immintrin.h>
 #include <omp.h>
 #include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
 
 #define PLANES 4 /* planes computed together, so that a kernel or mask row loaded once serves four */
@@ -21,6 +22,8 @@ typedef struct {
     const int64_t *frame_stride; /* per candidate: floats from one sample's frame to the next (0: shared) */
     const float *const *kernels; /* per candidate: its kernels (k*k, h, w) at batch 0, or NULL: as it is */
     const int64_t *kernel_stride;
+    const int64_t *logits;       /* per candidate: 1 where its kernels are logits, normalised here (softmax) */
+    void (*exp)(int, const float *, float *); /* torch's exp (MKL's vsExp), for the softmax */
     const float *masks;          /* (M >= count, h, w) at batch 0 */
     int64_t mask_stride, mask_plane;
     float *out;                  /* (planes, padded_h, padded_w) at batch 0; its border is written with zeros */
@@ -71,6 +74,63 @@ static inline __attribute__((always_inline)) void rows(const Composite *c, const
         for (int64_t e = 0; e < nx; e++) _mm256_storeu_ps(o + q * src_plane + 8 * e, v[q][e]);
 }
 
+#define CHUNK 256 /* pixels of a plane taken together by the softmax: its 25 taps' rows then fit in L1 */
+
+/* sum[x] = the sum over n rows (`stride` floats apart) of row[x], x < len, in torch's order for a sum over a
+ * dimension that is not the innermost (`multi_row_sum` in ATen's SumKernel.cpp): rows summed in runs of 2^p,
+ * p = max(4, ceil(log2 n) / 4), the runs cascaded through four levels of partial sums. */
+static void torch_sum(const float *rows, int64_t n, int64_t stride, int64_t len, float *sum)
+{
+    int64_t ceil_log2 = 1;
+    if (n > 2)
+        for (ceil_log2 = 0; (INT64_C(1) << ceil_log2) < n; ceil_log2++) {}
+    const int64_t levels = 4, power = ceil_log2 / levels > 4 ? ceil_log2 / levels : 4, step = INT64_C(1) << power;
+    float acc[4][CHUNK];
+    memset(acc, 0, sizeof(acc));
+    int64_t i = 0;
+    while (i + step <= n) {
+        for (int64_t j = 0; j < step; j++, i++)
+            for (int64_t x = 0; x < len; x++) acc[0][x] += rows[i * stride + x];
+        for (int64_t j = 1; j < levels; j++) {
+            for (int64_t x = 0; x < len; x++) {
+                acc[j][x] += acc[j - 1][x];
+                acc[j - 1][x] = 0.0f;
+            }
+            if ((i & ((step - 1) << (j * power))) != 0) break;
+        }
+    }
+    for (; i < n; i++)
+        for (int64_t x = 0; x < len; x++) acc[0][x] += rows[i * stride + x];
+    for (int64_t x = 0; x < len; x++) sum[x] = ((acc[0][x] + acc[1][x]) + acc[2][x]) + acc[3][x];
+}
+
+/* One sample's logits (k*k planes of h x w, `stride` floats apart) as torch's written-out softmax over the
+ * taps (kernels.py, `tap_softmax`): shifted by their maximum, exponentiated, divided by their sum; into out
+ * (k*k, h, w). One call of the exponential for the whole sample: its cost is much per call. */
+static void softmax_sample(const Composite *c, const float *logits, int64_t stride, float *out)
+{
+    const int64_t taps = c->k * c->k, plane = c->h * c->w;
+    float top[CHUNK];
+    for (int64_t x0 = 0; x0 < plane; x0 += CHUNK) {
+        const int64_t len = plane - x0 < CHUNK ? plane - x0 : CHUNK;
+        memcpy(top, logits + x0, len * sizeof(float));
+        for (int64_t t = 1; t < taps; t++)
+            for (int64_t x = 0; x < len; x++) {
+                const float v = logits[t * stride + x0 + x];
+                top[x] = v > top[x] ? v : top[x];
+            }
+        for (int64_t t = 0; t < taps; t++)
+            for (int64_t x = 0; x < len; x++) out[t * plane + x0 + x] = logits[t * stride + x0 + x] - top[x];
+    }
+    c->exp((int)(taps * plane), out, out);
+    for (int64_t x0 = 0; x0 < plane; x0 += CHUNK) {
+        const int64_t len = plane - x0 < CHUNK ? plane - x0 : CHUNK;
+        torch_sum(out + x0, taps, plane, len, top);
+        for (int64_t t = 0; t < taps; t++)
+            for (int64_t x = 0; x < len; x++) out[t * plane + x0 + x] /= top[x];
+    }
+}
+
 /* The border of sample b's output frame: zeros, as the kernels' zero padding reads it. */
 static void zero_border(const Composite *c, int64_t b)
 {
@@ -95,15 +155,23 @@ static void samples(const Composite *c, int64_t b0, int64_t b1)
     float kbuf[(transformed ? transformed : 1) * taps * w], mbuf[c->count * w];
     int64_t offsets[taps];
     for (int64_t t = 0; t < taps; t++) offsets[t] = c->shift * ((t / c->k) * c->padded_w + t % c->k);
+    int64_t normalised_count = 0; /* candidates whose kernels are logits: this sample's kernels, normalised */
+    for (int64_t i = 0; i < c->count; i++) normalised_count += c->kernels[i] && c->logits[i];
+    float *normalised = normalised_count ? malloc(normalised_count * taps * plane * sizeof(float)) : NULL;
+    if (normalised_count && !normalised) return; /* out of memory: the caller sees the flag it set */
     for (int64_t b = b0; b < b1; b++) {
+        for (int64_t i = 0, l = 0; i < c->count; i++)
+            if (c->kernels[i] && c->logits[i])
+                softmax_sample(c, c->kernels[i] + b * c->kernel_stride[i], plane, normalised + (l++) * taps * plane);
         for (int64_t y = 0; y < c->h; y++) {
             /* this row's kernels and masks, copied together: each kernel tap is a plane of its own */
-            for (int64_t i = 0, j = 0; i < c->count; i++) {
+            for (int64_t i = 0, j = 0, l = 0; i < c->count; i++) {
                 memcpy(mbuf + i * w, c->masks + b * c->mask_stride + i * c->mask_plane + y * w, w * sizeof(float));
                 if (c->kernels[i]) {
+                    const float *row = c->logits[i] ? normalised + (l++) * taps * plane + y * w
+                                                    : c->kernels[i] + b * c->kernel_stride[i] + y * w;
                     for (int64_t t = 0; t < taps; t++)
-                        memcpy(kbuf + (j * taps + t) * w, c->kernels[i] + b * c->kernel_stride[i] + t * plane + y * w,
-                               w * sizeof(float));
+                        memcpy(kbuf + (j * taps + t) * w, row + t * plane, w * sizeof(float));
                     j++;
                 }
             }
@@ -118,6 +186,7 @@ static void samples(const Composite *c, int64_t b0, int64_t b1)
         }
         zero_border(c, b);
     }
+    free(normalised);
 }
 
 /* The whole batch, split between `threads` threads of the OpenMP runtime torch itself runs on. */

@@ -24,7 +24,7 @@ class DNA(AdvectionPredictor):
         return config.num_masks, config.num_masks - 1
 
     def composite(self, out, current, anchor, history, frames):
-        masks, kernels = self.heads(out)
+        masks, kernels = self.heads(out, frames)
         return frames.composite(transformed(current, kernels, frames), masks)
 
 
@@ -57,7 +57,7 @@ class CDNA(AdvectionPredictor):
         with torch.autocast(out.bottleneck.device.type, enabled=False):
             logits = self.image_kernel_head(out.bottleneck.float().flatten(1)).view(-1, n, k * k)
         kernels = torch.softmax(logits, -1, dtype=torch.float32).view(-1, n, k, k)  # each sums to 1
-        return frames.composite(frames.image_kernels(current, kernels), self.heads(out).masks)
+        return frames.composite(frames.image_kernels(current, kernels), self.heads(out, frames).masks)
 
 
 class SNAConfig(Config):
@@ -80,7 +80,7 @@ class SNA(AdvectionPredictor):
         return config.num_masks + 1, config.num_masks - 1
 
     def composite(self, out, current, anchor, history, frames):
-        masks, kernels = self.heads(out)
+        masks, kernels = self.heads(out, frames)
         candidates = transformed(current, kernels, frames)
         if self.config.skip == "dropped":
             kept = masks[:, :-1]
@@ -97,7 +97,7 @@ class SNATransformed(AdvectionPredictor):
         return config.num_masks + 1, config.num_masks  # the last kernel moves I_0
 
     def composite(self, out, current, anchor, history, frames):
-        masks, kernels = self.heads(out)
+        masks, kernels = self.heads(out, frames)
         skip = frames.pixel_kernels(anchor, kernels[-1])
         return frames.composite(transformed(current, kernels[:-1], frames) + [skip], masks)
 
@@ -121,7 +121,7 @@ class SNAGeneral(AdvectionPredictor):
         return config.num_masks * config.window, (config.num_masks - 1) * config.window
 
     def composite(self, out, current, anchor, history, frames):
-        masks, kernels = self.heads(out)
+        masks, kernels = self.heads(out, frames)
         per_frame = len(kernels) // len(history)
         candidates = []
         for j, frame in enumerate(history):  # oldest first

@@ -123,6 +123,15 @@ def spaced_planes(x: Tensor) -> Tensor:
     return flat[..., :height * width].view(*lead, height, width)
 
 
+def tap_softmax(logits: Tensor) -> Tensor:
+    """(B, K, k*k, h, w) logits -> kernels: the softmax over the taps (transition probabilities), written
+    out: torch.softmax over a middle dimension of the head's strided output copies it first and runs its
+    slow non-innermost path (on CPU 1.8x the time). Shifting by the (constant) maximum changes nothing but
+    the range."""
+    kernels = (logits - logits.amax(2, keepdim=True).detach()).exp()
+    return kernels / kernels.sum(2, keepdim=True)
+
+
 def apply_image_kernels(x: Tensor, kernels: Tensor, dilation: int = 1) -> list[Tensor]:
     """CDNA: N normalised k x k kernels per sample, each applied to the whole image.
 
@@ -164,6 +173,14 @@ class FullFrames:
 
     def frame(self, full: Tensor) -> Tensor:
         return full
+
+    @staticmethod
+    def kernels(logits: Tensor) -> list[Tensor]:
+        """(B, K, k*k, h, w) head logits -> K per-pixel kernels (B, k*k, h, w), each a softmax over its taps."""
+        kernels = tap_softmax(logits)
+        if torch.compiler.is_compiling():  # the taps' loop reads every kernel plane at once (`spaced_planes`)
+            kernels = spaced_planes(kernels)
+        return list(kernels.unbind(1))
 
     def image(self, frame: Tensor, out: Tensor | None = None) -> Tensor:  # -> (B, 3, H, W)
         return frame[:, :3] if out is None else out.copy_(frame[:, :3])
@@ -247,14 +264,23 @@ class PhaseFrames(FullFrames):
         blocks = image.reshape(batch, 3, s, s, self.h // m, m, self.w // m, m)  # [c, oy, ox, Y, a, X, b]
         return blocks.permute(0, 1, 5, 2, 7, 3, 4, 6).reshape(batch, 3 * size * size, self.h // m, self.w // m)
 
-    def pixel_kernels(self, frame: Tensor, kernels: Tensor) -> Tensor | native.Taps:
+    def kernels(self, logits: Tensor) -> list[Tensor | native.TapLogits]:
+        """As `FullFrames.kernels`; where the one-pass compositing applies, the logits as they are
+        (`native.TapLogits`), which it normalises as it reads them."""
+        if native.applies_to_logits(logits):
+            return [native.TapLogits(part) for part in logits.unbind(1)]
+        return super().kernels(logits)
+
+    def pixel_kernels(self, frame: Tensor, kernels: Tensor | native.TapLogits) -> Tensor | native.Taps:
         """frame padded (Bx, C, s*s, ...), kernels (B, k*k, h, w) -> (B, C, s*s, h, w) (unpadded); or, where
         the compiled compositing applies, the two as `native.Taps`, which `composite` computes as it sums."""
         if native.applies(frame, kernels):
             return native.Taps(frame, kernels)
         return self._pixel_kernels(frame, kernels)
 
-    def _pixel_kernels(self, frame: Tensor, kernels: Tensor) -> Tensor:
+    def _pixel_kernels(self, frame: Tensor, kernels: Tensor | native.TapLogits) -> Tensor:
+        if isinstance(kernels, native.TapLogits):
+            kernels = tap_softmax(kernels.logits[:, None])[:, 0]
         out = None
         for tap in range(self.k * self.k):
             qy, qx = (self.shift * i for i in divmod(tap, self.k))

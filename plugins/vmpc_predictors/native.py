@@ -38,16 +38,23 @@ _I64 = ctypes.c_int64
 class _Composite(ctypes.Structure):  # composite.c's `Composite`, field for field
     _fields_ = [("count", _I64), ("frames", ctypes.POINTER(ctypes.c_void_p)),
                 ("frame_stride", ctypes.POINTER(_I64)), ("kernels", ctypes.POINTER(ctypes.c_void_p)),
-                ("kernel_stride", ctypes.POINTER(_I64)), ("masks", ctypes.c_void_p), ("mask_stride", _I64),
+                ("kernel_stride", ctypes.POINTER(_I64)), ("logits", ctypes.POINTER(_I64)),
+                ("exp", ctypes.c_void_p), ("masks", ctypes.c_void_p), ("mask_stride", _I64),
                 ("mask_plane", _I64), ("out", ctypes.c_void_p), ("out_stride", _I64), ("planes", _I64),
                 ("padded_h", _I64), ("padded_w", _I64), ("h", _I64), ("w", _I64), ("k", _I64), ("shift", _I64)]
+
+
+class TapLogits(NamedTuple):
+    """Per-pixel kernels not yet normalised: `composite` takes the softmax over their taps as it reads them."""
+
+    logits: Tensor  # (B, k*k, h, w)
 
 
 class Taps(NamedTuple):
     """A phase frame through per-pixel kernels, not yet computed: `composite` computes it as it sums."""
 
     frame: Tensor  # (B|1, C, s*s, h+2r, w+2r), zero-bordered
-    kernels: Tensor  # (B, k*k, h, w)
+    kernels: Tensor | TapLogits  # (B, k*k, h, w)
 
 
 def cache_folder() -> Path:
@@ -100,6 +107,23 @@ def library() -> ctypes.CDLL | None:
     return lib
 
 
+@cache
+def torch_exp() -> int | None:
+    """The address of what torch's exp of a float32 tensor runs on this CPU: MKL's vsExp, which torch
+    carries (checked on a sample); None where it is something else, and the kernels' softmax stays on
+    torch."""
+    try:
+        mkl = ctypes.CDLL(str(Path(torch.__file__).parent / "lib" / "libtorch_cpu.so"))
+        vs_exp = mkl.vsExp
+    except (OSError, AttributeError):
+        return None
+    vs_exp.argtypes, vs_exp.restype = [ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p], None
+    sample = torch.linspace(-80.0, 0.0, 4099)  # a tap's logit less the maximum: at most 0
+    mine = torch.empty_like(sample)
+    vs_exp(sample.numel(), sample.data_ptr(), mine.data_ptr())
+    return ctypes.cast(vs_exp, ctypes.c_void_p).value if torch.equal(mine, torch.exp(sample)) else None
+
+
 @contextlib.contextmanager
 def turned_off():
     """Within: eager planning composites with torch, as with VMPC_NATIVE=0 (for comparisons)."""
@@ -123,11 +147,21 @@ def applies(frame: Tensor, kernels: Tensor | None = None) -> bool:
         return False
     if not frame.is_contiguous() or frame.dim() != 5:
         return False
+    if isinstance(kernels, TapLogits):
+        kernels = kernels.logits
     if kernels is not None:
         _, _, h, w = kernels.shape
         if kernels.dtype != torch.float32 or kernels.stride()[1:] != (h * w, w, 1) or w % 8:
             return False
     return library() is not None
+
+
+def applies_to_logits(logits: Tensor) -> bool:
+    """Whether `composite` can take the softmax of these (B, K, k*k, h, w) head logits itself."""
+    if torch.compiler.is_compiling() or logits.device.type != "cpu" or logits.dtype != torch.float32:
+        return False
+    _, _, _, h, w = logits.shape
+    return logits.stride()[2:] == (h * w, w, 1) and not w % 8 and library() is not None and torch_exp() is not None
 
 
 def composite(candidates: list[Tensor | Taps], masks: Tensor, shift: int, k: int) -> Tensor:
@@ -136,6 +170,8 @@ def composite(candidates: list[Tensor | Taps], masks: Tensor, shift: int, k: int
     with M >= len(candidates). The caller checked `applies` for every frame and kernel."""
     frames = [c.frame if isinstance(c, Taps) else c for c in candidates]
     kernels = [c.kernels if isinstance(c, Taps) else None for c in candidates]
+    logits = [isinstance(kk, TapLogits) for kk in kernels]
+    kernels = [kk.logits if isinstance(kk, TapLogits) else kk for kk in kernels]
     batch = max(masks.shape[0], *(f.shape[0] for f in frames))
     _, channels, phases, padded_h, padded_w = frames[0].shape
     h, w = masks.shape[-2:]
@@ -147,7 +183,8 @@ def composite(candidates: list[Tensor | Taps], masks: Tensor, shift: int, k: int
         count, (ctypes.c_void_p * count)(*(f.data_ptr() for f in frames)),
         (_I64 * count)(*(f.stride(0) if f.shape[0] > 1 else 0 for f in frames)),
         (ctypes.c_void_p * count)(*(None if kk is None else kk.data_ptr() for kk in kernels)),
-        (_I64 * count)(*(0 if kk is None else kk.stride(0) for kk in kernels)),
+        (_I64 * count)(*(0 if kk is None else kk.stride(0) for kk in kernels)), (_I64 * count)(*logits),
+        torch_exp() if any(logits) else None,
         masks.data_ptr(), masks.stride(0), masks.stride(1), out.data_ptr(), out.stride(0), channels * phases,
         padded_h, padded_w, h, w, k, shift)
     library().composite(ctypes.byref(args), batch, max(1, min(torch.get_num_threads(), batch)))

@@ -20,7 +20,7 @@ from vmpc.runtime.compiling import compiles
 from vmpc.runtime.malloc import keep_freed_memory
 from vmpc_predictors.compiled import COMPILE_MIN_BATCH, compile_failed, compile_step, fast_bf16, run_guarded
 from vmpc_predictors.config import Config
-from vmpc_predictors.kernels import FullFrames, PhaseFrames, spaced_planes
+from vmpc_predictors.kernels import FullFrames, PhaseFrames
 from vmpc_predictors.trunk import PointwiseConv, Trunk, TrunkOutput, broadcast_batch, full_batch
 
 
@@ -40,7 +40,7 @@ class StepOutputs(NamedTuple):
 
 class Heads(NamedTuple):
     masks: Tensor  # (B, M, H/s, W/s), softmax over M
-    kernels: list  # per-pixel kernels, each (B, k*k, H/s, W/s), softmax over k*k
+    kernels: list  # per-pixel kernels, each (B, k*k, H/s, W/s), softmax over k*k (or `native.TapLogits`)
 
 
 @dataclass
@@ -109,21 +109,16 @@ class AdvectionPredictor(VideoPredictor):
         raise NotImplementedError
 
     # --- the per-pixel heads --------------------------------------------------------------------------------
-    def heads(self, out: TrunkOutput) -> Heads:
+    def heads(self, out: TrunkOutput, frames: FullFrames | None = None) -> Heads:
+        """Masks and per-pixel kernels from the trunk's features; `frames`: the layout the kernels are for
+        (the planning layout may hand them on as logits, which its compositing normalises)."""
         with torch.autocast(out.features.device.type, enabled=False):  # bf16 logits: visibly worse kernels
             logits = self.head(out.features.float())  # (B, M + K*k*k, H/s, W/s)
         batch, _, height, width = logits.shape
         masks = torch.softmax(logits[:, :self.num_masks], dim=1, dtype=torch.float32)  # one per s x s block
         taps = self.config.dna_kernel ** 2
         kernels = logits[:, self.num_masks:].reshape(batch, self.num_kernels, taps, height, width)
-        # The softmax over the taps (transition probabilities), written out: torch.softmax over a middle
-        # dimension of this strided view copies it first and runs its slow non-innermost path (on CPU 1.8x
-        # the time). Shifting by the (constant) maximum changes nothing but the range.
-        kernels = (kernels - kernels.amax(2, keepdim=True).detach()).exp()
-        kernels = kernels / kernels.sum(2, keepdim=True)
-        if torch.compiler.is_compiling():  # the taps' loop reads every kernel plane at once (`spaced_planes`)
-            kernels = spaced_planes(kernels)
-        return Heads(masks, list(kernels.unbind(1)))
+        return Heads(masks, (frames or FullFrames).kernels(kernels))
 
     # --- the roll-out ---------------------------------------------------------------------------------------
     def forward(self, images, states, actions, pixel_dists=None, *, ground_truth=None,

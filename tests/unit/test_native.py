@@ -25,20 +25,24 @@ def fresh_library(tmp_path, monkeypatch):
     native.library.cache_clear()
 
 
-def planned(model, images, states, actions, maps, use_native: bool, monkeypatch):
-    """The planning roll-out with or without the compiled compositing, and how many steps used it."""
-    calls = []
+def planned(model, images, states, actions, maps, use_native: bool, monkeypatch, softmax_in_c=True):
+    """The planning roll-out with or without the compiled compositing; how many steps used it, and how
+    many of their candidates' kernels it normalised itself."""
+    calls, logits = [], []
     original = native.composite
 
-    def counted(*args, **kwargs):
+    def counted(candidates, *args, **kwargs):
         calls.append(1)
-        return original(*args, **kwargs)
+        logits.extend(1 for c in candidates if isinstance(c, native.Taps) and isinstance(c.kernels, native.TapLogits))
+        return original(candidates, *args, **kwargs)
 
     with monkeypatch.context() as patch, contextlib.nullcontext() if use_native else native.turned_off():
         patch.setattr(native, "composite", counted)
+        if not softmax_in_c:
+            patch.setattr(native, "torch_exp", lambda: None)
         with torch.inference_mode():
             result = model.forward_with_states(images, states, actions, maps)
-    return result, len(calls)
+    return result, len(calls), len(logits)
 
 
 def test_the_library_builds_where_torch_runs_fma_kernels(fresh_library):
@@ -56,21 +60,33 @@ def test_the_library_builds_where_torch_runs_fma_kernels(fresh_library):
     {**SMALL, "dna_dilation": 3},  # one phase: 5 planes, not a multiple of the 4 computed together
     {**SMALL, "lstm_stride": 4, "head_stride": 4, "dna_dilation": 4, "image_size": 32},  # rows of 8
     {**SMALL, "head_stride": 2, "dna_dilation": 2, "image_size": 64, "lstm_stride": 4, "autocast": "bf16"},
-], ids=["s2-d2", "s1-d3", "s4-d4", "s2-bf16"])
-def test_planning_with_it_gives_the_torch_numbers_to_the_bit(name, params, monkeypatch):
+    # 25 and 49 taps: torch sums 16 or more in cascaded runs of 16, which the C code's softmax reproduces
+    {**SMALL, "head_stride": 2, "dna_dilation": 2, "dna_kernel": 5, "image_size": 32},
+    {**SMALL, "head_stride": 2, "dna_dilation": 2, "dna_kernel": 7, "image_size": 32},
+], ids=["s2-d2", "s1-d3", "s4-d4", "s2-bf16", "k5", "k7"])
+@pytest.mark.parametrize("softmax_in_c", [True, False], ids=["softmax-in-c", "softmax-in-torch"])
+def test_planning_with_it_gives_the_torch_numbers_to_the_bit(name, params, softmax_in_c, monkeypatch):
     model = randomise(registry.create("predictor", name, {**params, "inference_chunk": 0}), scale=0.25)
     size = model.config.image_size
     images, states, actions, maps = inputs(batch=5, frames=4, size=size, points=2)
     images, states, maps = images[:1], states[:1], maps[:1]  # the planner's batch-1 context
     actions[:, :C0 - 1] = actions[:1, :C0 - 1]
     torch.set_num_threads(2)  # the batch split between threads
-    reference, none = planned(model, images, states, actions, maps, False, monkeypatch)
-    result, calls = planned(model, images, states, actions, maps, True, monkeypatch)
+    reference, none, _ = planned(model, images, states, actions, maps, False, monkeypatch)
+    result, calls, normalised = planned(model, images, states, actions, maps, True, monkeypatch, softmax_in_c)
     assert none == 0
     # cdna's candidates are whole-image transforms, which the C code does not take: it stays on torch
     assert calls == (0 if name == "cdna" else actions.shape[1])
+    assert (normalised > 0) == (softmax_in_c and name != "cdna")
     for field in reference._fields:
         assert torch.equal(getattr(result, field), getattr(reference, field)), field
+
+
+def test_torch_exp_is_found_where_the_compositing_is_built():
+    """The softmax in C calls the function torch's exp runs (MKL's vsExp in the x86-64 wheels)."""
+    if not AVAILABLE:
+        pytest.skip("the compiled compositing is only used on x86-64 with AVX2 and FMA")
+    assert native.torch_exp() is not None
 
 
 @pytest.mark.skipif(not AVAILABLE, reason="the compiled compositing is only used on x86-64 with AVX2 and FMA")
