@@ -1,6 +1,6 @@
 """The eager planning step's compositing as one compiled C function (composite.c), where it gives torch's
-numbers to the bit: on x86-64 CPUs where torch runs its AVX2 or AVX-512 kernels (which round a multiply-add
-once, as the C code does).
+numbers to the bit: on Linux on x86-64 CPUs where torch runs its AVX2 or AVX-512 kernels (which round a
+multiply-add once, as the C code does).
 
 Eager, torch makes a pass over the (B, 3+P, s*s, h, w) frame for every kernel tap and every candidate of
 the mask-weighted sum: for the shipped SNA, 25 + 3 passes over 5 MB per predicted step, at memory speed.
@@ -68,8 +68,9 @@ def source_key() -> str:
 
 def _cpu_runs_fma_kernels() -> bool:
     """Whether torch's CPU kernels here are its AVX2 or AVX-512 ones, whose multiply-adds are fused (what the
-    C code does): an x86-64 CPU, and no ATEN_CPU_CAPABILITY asking torch for less."""
-    if platform.machine().lower() not in ("x86_64", "amd64"):
+    C code does): Linux on an x86-64 CPU (where the C code is built with gcc's flags and OpenMP), and no
+    ATEN_CPU_CAPABILITY asking torch for less."""
+    if platform.system() != "Linux" or platform.machine().lower() not in ("x86_64", "amd64"):
         return False
     get = getattr(torch.backends.cpu, "get_cpu_capability", None)
     return get is not None and get() in ("AVX2", "AVX512")

@@ -12,7 +12,17 @@ from vmpc_predictors.kernels import PhaseFrames
 
 from vmpc import registry
 
-AVAILABLE = native._cpu_runs_fma_kernels()  # x86-64 with torch's AVX2 or AVX-512 kernels: CI's hosts
+AVAILABLE = native._cpu_runs_fma_kernels()  # Linux, x86-64, torch's AVX2 or AVX-512 kernels: CI's hosts
+ONLY_THERE = "the compiled compositing is only used on Linux x86-64 with AVX2 and FMA"
+
+
+@pytest.fixture(autouse=True)
+def two_threads():
+    """The batch split between two threads, as the planner runs on 2 cores (restored afterwards)."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)
+    yield
+    torch.set_num_threads(before)
 
 
 @pytest.fixture
@@ -53,7 +63,7 @@ def test_the_library_builds_where_torch_runs_fma_kernels(fresh_library):
     assert [p.name for p in fresh_library.iterdir()] == [f"composite-{native.source_key()}.so"]
 
 
-@pytest.mark.skipif(not AVAILABLE, reason="the compiled compositing is only used on x86-64 with AVX2 and FMA")
+@pytest.mark.skipif(not AVAILABLE, reason=ONLY_THERE)
 @pytest.mark.parametrize("name", NAMES)
 @pytest.mark.parametrize("params", [
     {**SMALL, "head_stride": 2, "dna_dilation": 2},  # four phases; taps one block apart
@@ -71,7 +81,6 @@ def test_planning_with_it_gives_the_torch_numbers_to_the_bit(name, params, softm
     images, states, actions, maps = inputs(batch=5, frames=4, size=size, points=2)
     images, states, maps = images[:1], states[:1], maps[:1]  # the planner's batch-1 context
     actions[:, :C0 - 1] = actions[:1, :C0 - 1]
-    torch.set_num_threads(2)  # the batch split between threads
     reference, none, _ = planned(model, images, states, actions, maps, False, monkeypatch)
     result, calls, normalised = planned(model, images, states, actions, maps, True, monkeypatch, softmax_in_c)
     assert none == 0
@@ -85,11 +94,11 @@ def test_planning_with_it_gives_the_torch_numbers_to_the_bit(name, params, softm
 def test_torch_exp_is_found_where_the_compositing_is_built():
     """The softmax in C calls the function torch's exp runs (MKL's vsExp in the x86-64 wheels)."""
     if not AVAILABLE:
-        pytest.skip("the compiled compositing is only used on x86-64 with AVX2 and FMA")
+        pytest.skip(ONLY_THERE)
     assert native.torch_exp() is not None
 
 
-@pytest.mark.skipif(not AVAILABLE, reason="the compiled compositing is only used on x86-64 with AVX2 and FMA")
+@pytest.mark.skipif(not AVAILABLE, reason=ONLY_THERE)
 def test_the_border_it_writes_is_zero_and_the_interior_the_sum():
     config = registry.create("predictor", "sna", {**SMALL, "head_stride": 2, "dna_dilation": 2}).config
     frames = PhaseFrames(config, 16, 16)
@@ -112,7 +121,7 @@ def test_the_border_it_writes_is_zero_and_the_interior_the_sum():
 
 def test_without_a_compiler_planning_composites_with_torch(fresh_library, monkeypatch):
     if not AVAILABLE:
-        pytest.skip("the compiled compositing is only used on x86-64 with AVX2 and FMA")
+        pytest.skip(ONLY_THERE)
     monkeypatch.setenv("CC", os.fspath(fresh_library / "no-such-compiler"))
     with pytest.warns(UserWarning, match="compiled compositing .* not available.*eager planning composites "
                                          "with torch"):
@@ -130,7 +139,7 @@ def test_without_a_compiler_planning_composites_with_torch(fresh_library, monkey
 
 def test_it_is_off_where_the_frames_are_not_float32_rows_of_8_or_eager(fresh_library):
     if not AVAILABLE:
-        pytest.skip("the compiled compositing is only used on x86-64 with AVX2 and FMA")
+        pytest.skip(ONLY_THERE)
     frame = torch.zeros(2, 5, 4, 12, 12)
     kernels = torch.zeros(2, 25, 8, 8)
     assert native.applies(frame, kernels)
