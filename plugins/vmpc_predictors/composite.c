@@ -39,7 +39,7 @@ static inline __attribute__((always_inline)) void rows(const Composite *c, const
 {
     const int64_t src_plane = c->padded_h * c->padded_w, taps = c->k * c->k, w = c->w;
     const int64_t r = c->shift * (c->k / 2);
-    __m256 v[PLANES][2], cand[PLANES][2];
+    __m256 v[PLANES][2] = {{_mm256_setzero_ps()}}, cand[PLANES][2];  /* (count >= 1: all written) */
     for (int64_t i = 0, j = 0; i < c->count; i++) {
         const float *f = c->frames[i] + b * c->frame_stride[i] + p0 * src_plane + y * c->padded_w + x;
         if (c->kernels[i]) {
@@ -146,8 +146,8 @@ static void zero_border(const Composite *c, int64_t b)
     }
 }
 
-/* Samples b0 .. b1-1. Requires w % 8 == 0. */
-static void samples(const Composite *c, int64_t b0, int64_t b1)
+/* Samples b0 .. b1-1 (0, or 1: out of memory). Requires w % 8 == 0. */
+static int samples(const Composite *c, int64_t b0, int64_t b1)
 {
     const int64_t taps = c->k * c->k, w = c->w, plane = c->h * w;
     int64_t transformed = 0;
@@ -158,7 +158,7 @@ static void samples(const Composite *c, int64_t b0, int64_t b1)
     int64_t normalised_count = 0; /* candidates whose kernels are logits: this sample's kernels, normalised */
     for (int64_t i = 0; i < c->count; i++) normalised_count += c->kernels[i] && c->logits[i];
     float *normalised = normalised_count ? malloc(normalised_count * taps * plane * sizeof(float)) : NULL;
-    if (normalised_count && !normalised) return; /* out of memory: the caller sees the flag it set */
+    if (normalised_count && !normalised) return 1; /* out of memory */
     for (int64_t b = b0; b < b1; b++) {
         for (int64_t i = 0, l = 0; i < c->count; i++)
             if (c->kernels[i] && c->logits[i])
@@ -187,14 +187,21 @@ static void samples(const Composite *c, int64_t b0, int64_t b1)
         zero_border(c, b);
     }
     free(normalised);
+    return 0;
 }
 
-/* The whole batch, split between `threads` threads of the OpenMP runtime torch itself runs on. */
-void composite(const Composite *c, int64_t batch, int threads)
+/* The whole batch, split between `threads` threads of the OpenMP runtime torch itself runs on.
+ * Returns 0, or 1 where a thread could not allocate its buffer (the output is then incomplete). One thread
+ * runs outside a parallel region: inside a team of one, which OpenMP counts as not parallel, MKL's
+ * exponential starts threads of its own at every call (measured: a batch-1 roll-out 2.5 x slower). */
+int composite(const Composite *c, int64_t batch, int threads)
 {
-#pragma omp parallel num_threads(threads)
+    if (threads <= 1) return samples(c, 0, batch);
+    int failed = 0;
+#pragma omp parallel num_threads(threads) reduction(| : failed)
     {
         const int64_t n = omp_get_num_threads(), i = omp_get_thread_num();
-        samples(c, batch * i / n, batch * (i + 1) / n);
+        failed |= samples(c, batch * i / n, batch * (i + 1) / n);
     }
+    return failed;
 }

@@ -3,8 +3,9 @@ numbers to the bit: on Linux on x86-64 CPUs where torch runs its AVX2 or AVX-512
 multiply-add once, as the C code does).
 
 Eager, torch makes a pass over the (B, 3+P, s*s, h, w) frame for every kernel tap and every candidate of
-the mask-weighted sum: for the shipped SNA, 25 + 3 passes over 5 MB per predicted step, at memory speed.
-The C function reads each input once and writes the next frame, border included, once. It is built with
+the mask-weighted sum, after five over the kernels for their softmax: for the shipped SNA, 25 + 3 passes
+over 5 MB per predicted step, at memory speed. The C function takes the softmax from the head's logits,
+reads each input once and writes the next frame, border included, once. It is built with
 the system's C compiler on first use (a fraction of a second) into the user's cache folder
 ($XDG_CACHE_HOME/vmpc, else ~/.cache/vmpc), once per version of the source; without a compiler, planning
 stays on the torch code (one warning). VMPC_NATIVE=0 turns it off.
@@ -104,7 +105,7 @@ def library() -> ctypes.CDLL | None:
                       "eager planning composites with torch", stacklevel=2)
         return None
     lib.composite.argtypes = [ctypes.POINTER(_Composite), _I64, ctypes.c_int]
-    lib.composite.restype = None
+    lib.composite.restype = ctypes.c_int
     return lib
 
 
@@ -188,5 +189,6 @@ def composite(candidates: list[Tensor | Taps], masks: Tensor, shift: int, k: int
         torch_exp() if any(logits) else None,
         masks.data_ptr(), masks.stride(0), masks.stride(1), out.data_ptr(), out.stride(0), channels * phases,
         padded_h, padded_w, h, w, k, shift)
-    library().composite(ctypes.byref(args), batch, max(1, min(torch.get_num_threads(), batch)))
+    if library().composite(ctypes.byref(args), batch, max(1, min(torch.get_num_threads(), batch))):
+        raise MemoryError(f"the compiled compositing could not allocate the kernels of {batch} samples")
     return out
