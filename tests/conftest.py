@@ -39,3 +39,13 @@ def _load_benchmark(name: str):
 @pytest.fixture
 def load_benchmark():
     return _load_benchmark
+
+
+@pytest.fixture
+def torch_threads():
+    """torch.set_num_threads for this test; the count before it is restored afterwards."""
+    import torch
+
+    before = torch.get_num_threads()
+    yield torch.set_num_threads
+    torch.set_num_threads(before)

@@ -17,12 +17,9 @@ ONLY_THERE = "the compiled compositing is only used on Linux x86-64 with AVX2 an
 
 
 @pytest.fixture(autouse=True)
-def two_threads():
-    """The batch split between two threads, as the planner runs on 2 cores (restored afterwards)."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(2)
-    yield
-    torch.set_num_threads(before)
+def two_threads(torch_threads):
+    """The batch split between two threads, as the planner runs on 2 cores."""
+    torch_threads(2)
 
 
 @pytest.fixture

@@ -22,12 +22,9 @@ C0 = 2
 
 
 @pytest.fixture(autouse=True)
-def one_thread():
+def one_thread(torch_threads):
     """These models are tiny: one thread is faster than two fighting the other test processes."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+    torch_threads(1)
 
 
 def inputs(batch=2, frames=3, size=16, points=2, seed=0):
