@@ -6,7 +6,8 @@ VENV=${VENV:-.venv}
 PYTHON=${PYTHON:-python3}
 
 # Offscreen rendering (MUJOCO_GL=egl) needs Mesa's EGL and GL drivers; torch.compile's CPU backend (the
-# compiled planning steps) needs a C++ compiler and the Python headers.
+# compiled planning steps) needs a C++ compiler and the Python headers, the eager planner's one-pass
+# compositing (vmpc_predictors/native.py) the C compiler that comes with it.
 missing=()
 for pkg in libegl1 libegl-mesa0 libgl1-mesa-dri libgles2 g++; do
     dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
