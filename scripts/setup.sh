@@ -38,4 +38,6 @@ if ! "$VENV/bin/python" -c "import torch" 2>/dev/null; then
     fi
 fi
 $PIP install -q -e ".[dev]" -e plugins/vmpc-example
+# The eager planner's one-pass compositing, built now (about a second) rather than in the first plan
+"$VENV/bin/python" -c "from vmpc_predictors import native; native.library()"
 echo "vmpc installed in $VENV"

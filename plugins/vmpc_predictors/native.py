@@ -5,10 +5,10 @@ multiply-add once, as the C code does).
 Eager, torch makes a pass over the (B, 3+P, s*s, h, w) frame for every kernel tap and every candidate of
 the mask-weighted sum, after five over the kernels for their softmax: for the shipped SNA, 25 + 3 passes
 over 5 MB per predicted step, at memory speed. The C function takes the softmax from the head's logits,
-reads each input once and writes the next frame, border included, once. It is built with
-the system's C compiler on first use (a fraction of a second) into the user's cache folder
-($XDG_CACHE_HOME/vmpc, else ~/.cache/vmpc), once per version of the source; without a compiler, planning
-stays on the torch code (one warning). VMPC_NATIVE=0 turns it off.
+reads each input once and writes the next frame, border included, once. It is built with the system's C
+compiler (about a second) when `make` installs vmpc (scripts/setup.sh), else on first use, into the user's
+cache folder ($XDG_CACHE_HOME/vmpc, else ~/.cache/vmpc), once per version of the source; without a
+compiler, planning stays on the torch code (one warning). VMPC_NATIVE=0 turns it off.
 """
 
 from __future__ import annotations
