@@ -142,28 +142,32 @@ def turned_off():
         library.cache_clear()
 
 
-def applies(frame: Tensor, kernels: Tensor | None = None) -> bool:
+def _eager_cpu_float32(t: Tensor) -> bool:
+    return not torch.compiler.is_compiling() and t.device.type == "cpu" and t.dtype == torch.float32
+
+
+def _planes_of_rows_of_8(t: Tensor) -> bool:
+    """(..., k*k, h, w) laid out as k*k contiguous h x w planes, rows a multiple of 8 floats."""
+    h, w = t.shape[-2:]
+    return t.stride()[-3:] == (h * w, w, 1) and not w % 8
+
+
+def applies(frame: Tensor, kernels: Tensor | TapLogits | None = None) -> bool:
     """Whether `composite` takes this frame (and these kernels): eager, float32 on the CPU, laid out as the
     planning roll-out makes them, rows a multiple of 8 floats, and the library built."""
-    if torch.compiler.is_compiling() or frame.device.type != "cpu" or frame.dtype != torch.float32:
-        return False
-    if not frame.is_contiguous() or frame.dim() != 5:
+    if not _eager_cpu_float32(frame) or not frame.is_contiguous() or frame.dim() != 5:
         return False
     if isinstance(kernels, TapLogits):
         kernels = kernels.logits
-    if kernels is not None:
-        _, _, h, w = kernels.shape
-        if kernels.dtype != torch.float32 or kernels.stride()[1:] != (h * w, w, 1) or w % 8:
-            return False
+    if kernels is not None and not (_eager_cpu_float32(kernels) and _planes_of_rows_of_8(kernels)):
+        return False
     return library() is not None
 
 
 def applies_to_logits(logits: Tensor) -> bool:
     """Whether `composite` can take the softmax of these (B, K, k*k, h, w) head logits itself."""
-    if torch.compiler.is_compiling() or logits.device.type != "cpu" or logits.dtype != torch.float32:
-        return False
-    _, _, _, h, w = logits.shape
-    return logits.stride()[2:] == (h * w, w, 1) and not w % 8 and library() is not None and torch_exp() is not None
+    return (_eager_cpu_float32(logits) and _planes_of_rows_of_8(logits) and library() is not None
+            and torch_exp() is not None)
 
 
 def composite(candidates: list[Tensor | Taps], masks: Tensor, shift: int, k: int) -> Tensor:
