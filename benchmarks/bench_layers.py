@@ -76,7 +76,8 @@ def layer_inputs(model, inputs, batch: int) -> dict:
                     seen[name] = (mod, args[0].clone())
             hooks.append(module.register_forward_pre_hook(keep))
     try:
-        model(*inputs, with_images=False)
+        with native.turned_off():  # torch's code: the one-pass compositing computes the 1x1 head in C
+            model(*inputs, with_images=False)
     finally:
         for hook in hooks:
             hook.remove()

@@ -22,6 +22,7 @@ from pathlib import Path
 import torch
 from torch.utils.flop_counter import FlopCounterMode
 from vmpc_predictors import compiled as compiled_module
+from vmpc_predictors import native
 
 from vmpc import registry
 
@@ -77,8 +78,10 @@ def planning_inputs(samples, horizon, seed=0, pixels=2):
 
 
 def flops_per_frame(model, horizon) -> float:
+    """The model's matmul and convolution FLOPs per predicted frame, counted on torch's code (the one-pass
+    compositing computes the head's matmul in C, where the counter does not see it)."""
     images, states, actions, maps = planning_inputs(1, horizon)
-    with torch.inference_mode(), FlopCounterMode(display=False) as counter:
+    with torch.inference_mode(), native.turned_off(), FlopCounterMode(display=False) as counter:
         model(images, states, actions, maps)
     return counter.get_total_flops() / actions.shape[1]
 

@@ -7,6 +7,10 @@
  * `PhaseFrames.pixel_kernels` and `composite`, as torch runs them on a CPU with AVX2 and FMA): the first
  * tap and the first candidate a product, every later one a fused multiply-add. So the result is the same to
  * the bit; what it saves is the passes over memory, one per tap and candidate there.
+ *
+ * A candidate's kernels may also come as the 1x1 head's features and weight rows: their logits are then
+ * computed here, as torch's batched matmul computes them, and never stored (`head_rows`, also called alone
+ * for the masks' logits).
  */
 #include <immintrin.h>
 #include <omp.h>
@@ -22,13 +26,110 @@ typedef struct {
     const int64_t *frame_stride; /* per candidate: floats from one sample's frame to the next (0: shared) */
     const float *const *kernels; /* per candidate: its kernels (k*k, h, w) at batch 0, or NULL: as it is */
     const int64_t *kernel_stride;
-    const int64_t *logits;       /* per candidate: 1 where its kernels are logits, normalised here (softmax) */
+    const int64_t *logits;       /* per candidate: 1 where its kernels are logits, normalised here (softmax);
+                                  * 2 where the logits are computed here too: `kernels` is then its k*k rows of
+                                  * the head's weight (k*k, features) and `bias` its k*k biases */
     void (*exp)(int, const float *, float *); /* torch's exp (MKL's vsExp), for the softmax */
     const float *masks;          /* (M >= count, h, w) at batch 0 */
     int64_t mask_stride, mask_plane;
     float *out;                  /* (planes, padded_h, padded_w) at batch 0; its border is written with zeros */
     int64_t out_stride, planes, padded_h, padded_w, h, w, k, shift;
+    const float *const *bias;    /* per candidate whose logits are computed here: its biases */
+    const float *features;       /* the head's input (features, h, w) at batch 0, strided as below */
+    int64_t feature_count, feature_stride, channel_stride, row_stride, column_stride;
 } Composite;
+
+typedef struct {                 /* `head`: rows of the 1x1 head's output, as torch computes them */
+    const float *features;
+    int64_t feature_count, feature_stride, channel_stride, row_stride, column_stride, h, w;
+    const float *weight, *bias;  /* (rows, feature_count), (rows) */
+    int64_t rows;
+    float *out;                  /* (rows, h, w) at batch 0 */
+    int64_t out_stride;
+} Head;
+
+/* Sample b's logits of `rows` outputs of the 1x1 head, as the planes (rows, h, w) of out, `plane` floats
+ * apart: weight[r] . features[:, y, x] as one chain of fused multiply-adds over the features in order, then
+ * the bias added (rounded apart). That is what torch computes (`PointwiseConv`: a batched matmul, MKL's, then
+ * the bias in place); native.py compares the two on the first call of each shape and uses this only where
+ * they agree. Requires w % 8 == 0. */
+/* Rows x0 .. x0+8*nx of the logits of rows r0 .. r0+nr (nr * nx independent chains of multiply-adds: enough
+ * to hide their latency). Called with constant nr and nx, which the compiler unrolls into registers. */
+static inline __attribute__((always_inline)) void head_block(const int64_t nr, const int64_t nx, const float *row,
+                                                             int64_t nf, int64_t w, const float *weight,
+                                                             const float *bias, int64_t r0, int64_t x0,
+                                                             float *out, int64_t plane)
+{
+    __m256 acc[4][4];
+    for (int64_t r = 0; r < nr; r++) {
+        const __m256 w0 = _mm256_set1_ps(weight[(r0 + r) * nf]);
+        for (int64_t e = 0; e < nx; e++) acc[r][e] = _mm256_mul_ps(w0, _mm256_loadu_ps(row + x0 + 8 * e));
+    }
+    for (int64_t f = 1; f < nf; f++)
+        for (int64_t r = 0; r < nr; r++) {
+            const __m256 wf = _mm256_set1_ps(weight[(r0 + r) * nf + f]);
+            for (int64_t e = 0; e < nx; e++)
+                acc[r][e] = _mm256_fmadd_ps(wf, _mm256_loadu_ps(row + f * w + x0 + 8 * e), acc[r][e]);
+        }
+    for (int64_t r = 0; r < nr; r++) {
+        const __m256 b = _mm256_set1_ps(bias[r0 + r]);
+        for (int64_t e = 0; e < nx; e++)
+            _mm256_storeu_ps(out + (r0 + r) * plane + x0 + 8 * e, _mm256_add_ps(acc[r][e], b));
+    }
+}
+
+/* 8 pixels' 8 features (8 rows `stride` floats apart) into feature-major rows of `w` floats. */
+static inline void transpose8(const float *in, int64_t stride, float *out, int64_t w)
+{
+    __m256 r[8], t[8];
+    for (int i = 0; i < 8; i++) r[i] = _mm256_loadu_ps(in + i * stride);
+    for (int i = 0; i < 8; i += 2) {
+        t[i] = _mm256_unpacklo_ps(r[i], r[i + 1]);
+        t[i + 1] = _mm256_unpackhi_ps(r[i], r[i + 1]);
+    }
+    for (int i = 0; i < 8; i += 4) {
+        r[i] = _mm256_shuffle_ps(t[i], t[i + 2], 0x44);
+        r[i + 1] = _mm256_shuffle_ps(t[i], t[i + 2], 0xEE);
+        r[i + 2] = _mm256_shuffle_ps(t[i + 1], t[i + 3], 0x44);
+        r[i + 3] = _mm256_shuffle_ps(t[i + 1], t[i + 3], 0xEE);
+    }
+    for (int i = 0; i < 4; i++) {
+        _mm256_storeu_ps(out + i * w, _mm256_permute2f128_ps(r[i], r[i + 4], 0x20));
+        _mm256_storeu_ps(out + (i + 4) * w, _mm256_permute2f128_ps(r[i], r[i + 4], 0x31));
+    }
+}
+
+/* Sample b's logits of `rows` outputs of the 1x1 head, as the planes (rows, h, w) of out, `plane` floats
+ * apart: weight[r] . features[:, y, x] as one chain of fused multiply-adds over the features in order, then
+ * the bias added (rounded apart). That is what torch computes (`PointwiseConv`: a batched matmul, MKL's, then
+ * the bias in place); native.py compares the two on the first call of each shape and uses this only where
+ * they agree. Requires w % 8 == 0. */
+static void head_rows(const float *features, int64_t nf, int64_t cs, int64_t ys, int64_t xs, int64_t h,
+                      int64_t w, const float *weight, const float *bias, int64_t rows, float *out, int64_t plane)
+{
+    float row[nf * w]; /* one row of features, feature-major: 8 pixels of a feature in one load */
+    for (int64_t y = 0; y < h; y++) {
+        const float *in = features + y * ys;
+        if (cs == 1 && nf % 8 == 0) /* channels last: 8 x 8 blocks transposed in registers */
+            for (int64_t x = 0; x < w; x += 8)
+                for (int64_t f = 0; f < nf; f += 8) transpose8(in + x * xs + f, xs, row + f * w + x, w);
+        else
+            for (int64_t f = 0; f < nf; f++)
+                for (int64_t x = 0; x < w; x++) row[f * w + x] = in[x * xs + f * cs];
+        float *o = out + y * w;
+        int64_t r = 0;
+        for (; r + 2 <= rows; r += 2) {
+            int64_t x = 0;
+            for (; x + 32 <= w; x += 32) head_block(2, 4, row, nf, w, weight, bias, r, x, o, plane);
+            for (; x < w; x += 8) head_block(2, 1, row, nf, w, weight, bias, r, x, o, plane);
+        }
+        for (; r < rows; r++) {
+            int64_t x = 0;
+            for (; x + 32 <= w; x += 32) head_block(1, 4, row, nf, w, weight, bias, r, x, o, plane);
+            for (; x < w; x += 8) head_block(1, 1, row, nf, w, weight, bias, r, x, o, plane);
+        }
+    }
+}
 
 /* np planes from p0 and nx groups of 8 pixels from x of row y, sample b; kbuf and mbuf hold the row's
  * kernels and masks. Called with constant np and nx, which the compiler unrolls into registers. */
@@ -106,7 +207,8 @@ static void torch_sum(const float *rows, int64_t n, int64_t stride, int64_t len,
 
 /* One sample's logits (k*k planes of h x w, `stride` floats apart) as torch's written-out softmax over the
  * taps (kernels.py, `tap_softmax`): shifted by their maximum, exponentiated, divided by their sum; into out
- * (k*k, h, w). One call of the exponential for the whole sample: its cost is much per call. */
+ * (k*k, h, w), which may be the logits themselves. One call of the exponential for the whole sample: its cost
+ * is much per call. */
 static void softmax_sample(const Composite *c, const float *logits, int64_t stride, float *out)
 {
     const int64_t taps = c->k * c->k, plane = c->h * c->w;
@@ -160,9 +262,17 @@ static int samples(const Composite *c, int64_t b0, int64_t b1)
     float *normalised = normalised_count ? malloc(normalised_count * taps * plane * sizeof(float)) : NULL;
     if (normalised_count && !normalised) return 1; /* out of memory */
     for (int64_t b = b0; b < b1; b++) {
-        for (int64_t i = 0, l = 0; i < c->count; i++)
-            if (c->kernels[i] && c->logits[i])
-                softmax_sample(c, c->kernels[i] + b * c->kernel_stride[i], plane, normalised + (l++) * taps * plane);
+        for (int64_t i = 0, l = 0; i < c->count; i++) {
+            if (!c->kernels[i] || !c->logits[i]) continue;
+            float *kernels = normalised + (l++) * taps * plane;
+            if (c->logits[i] == 2) { /* the logits from the head's features, then normalised where they are */
+                head_rows(c->features + b * c->feature_stride, c->feature_count, c->channel_stride, c->row_stride,
+                          c->column_stride, c->h, w, c->kernels[i], c->bias[i], taps, kernels, plane);
+                softmax_sample(c, kernels, plane, kernels);
+            } else {
+                softmax_sample(c, c->kernels[i] + b * c->kernel_stride[i], plane, kernels);
+            }
+        }
         for (int64_t y = 0; y < c->h; y++) {
             /* this row's kernels and masks, copied together: each kernel tap is a plane of its own */
             for (int64_t i = 0, j = 0, l = 0; i < c->count; i++) {
@@ -204,4 +314,14 @@ int composite(const Composite *c, int64_t batch, int threads)
         failed |= samples(c, batch * i / n, batch * (i + 1) / n);
     }
     return failed;
+}
+
+/* Rows of the 1x1 head's output for the whole batch (see head_rows), split between `threads` threads. */
+void head(const Head *a, int64_t batch, int threads)
+{
+#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
+    for (int64_t b = 0; b < batch; b++)
+        head_rows(a->features + b * a->feature_stride, a->feature_count, a->channel_stride, a->row_stride,
+                  a->column_stride, a->h, a->w, a->weight, a->bias, a->rows, a->out + b * a->out_stride,
+                  a->h * a->w);
 }

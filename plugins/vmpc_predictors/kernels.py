@@ -175,6 +175,13 @@ class FullFrames:
         return full
 
     @staticmethod
+    def head_logits(head: torch.nn.Module, features: Tensor, masks: int) -> tuple[Tensor, Tensor]:
+        """The 1x1 head on the trunk's features (B, F, h, w) -> the masks' logits (B, masks, h, w) and the
+        kernels' (B, K*k*k, h, w)."""
+        logits = head(features)
+        return logits[:, :masks], logits[:, masks:]
+
+    @staticmethod
     def kernels(logits: Tensor) -> list[Tensor]:
         """(B, K, k*k, h, w) head logits -> K per-pixel kernels (B, k*k, h, w), each a softmax over its taps."""
         kernels = tap_softmax(logits)
@@ -264,9 +271,21 @@ class PhaseFrames(FullFrames):
         blocks = image.reshape(batch, 3, s, s, self.h // m, m, self.w // m, m)  # [c, oy, ox, Y, a, X, b]
         return blocks.permute(0, 1, 5, 2, 7, 3, 4, 6).reshape(batch, 3 * size * size, self.h // m, self.w // m)
 
-    def kernels(self, logits: Tensor) -> list[Tensor | native.TapLogits]:
+    def head_logits(self, head: torch.nn.Module, features: Tensor,
+                    masks: int) -> tuple[Tensor, Tensor | native.HeadRows]:
+        """As `FullFrames.head_logits`; where the one-pass compositing computes the head (`native.computes_head`),
+        the kernels' logits are left to it (`native.HeadRows`), and only the masks' are computed here."""
+        if native.computes_head(head, features):
+            rows = native.HeadRows(features, head.weight[:, :, 0, 0], head.bias)
+            return native.head(rows.rows(0, masks)), rows.rows(masks, rows.weight.shape[0])
+        return super().head_logits(head, features, masks)
+
+    def kernels(self, logits: Tensor | native.HeadRows) -> list[Tensor | native.TapLogits]:
         """As `FullFrames.kernels`; where the one-pass compositing applies, the logits as they are
-        (`native.TapLogits`), which it normalises as it reads them."""
+        (`native.TapLogits`, of a tensor or of rows of the head), which it normalises as it reads them."""
+        if isinstance(logits, native.HeadRows):
+            taps = self.k * self.k
+            return [native.TapLogits(logits.rows(j, j + taps)) for j in range(0, logits.weight.shape[0], taps)]
         if native.applies_to_logits(logits):
             return [native.TapLogits(part) for part in logits.unbind(1)]
         return super().kernels(logits)
@@ -280,7 +299,8 @@ class PhaseFrames(FullFrames):
 
     def _pixel_kernels(self, frame: Tensor, kernels: Tensor | native.TapLogits) -> Tensor:
         if isinstance(kernels, native.TapLogits):
-            kernels = tap_softmax(kernels.logits[:, None])[:, 0]
+            logits = native.head(kernels.logits) if isinstance(kernels.logits, native.HeadRows) else kernels.logits
+            kernels = tap_softmax(logits[:, None])[:, 0]
         out = None
         for tap in range(self.k * self.k):
             qy, qx = (self.shift * i for i in divmod(tap, self.k))

@@ -5,7 +5,9 @@ multiply-add once, as the C code does).
 Eager, torch makes a pass over the (B, 3+P, s*s, h, w) frame for every kernel tap and every candidate of
 the mask-weighted sum, after five over the kernels for their softmax: for the shipped SNA, 25 + 3 passes
 over 5 MB per predicted step, at memory speed. The C function takes the softmax from the head's logits,
-reads each input once and writes the next frame, border included, once. It is built with the system's C
+reads each input once and writes the next frame, border included, once. Where torch's matmul sums the 1x1
+head's products in the order the C code does (checked on the first features of each shape), it computes the
+kernels' logits from the trunk's features itself and never stores them (`HeadRows`). It is built with the system's C
 compiler (about a second) when `make` installs vmpc (scripts/setup.sh), else on first use, into the user's
 cache folder ($XDG_CACHE_HOME/vmpc, else ~/.cache/vmpc), once per version of the source; without a
 compiler, planning stays on the torch code (one warning). VMPC_NATIVE=0 turns it off.
@@ -34,6 +36,8 @@ FLAGS = ("-O3", "-mavx2", "-mfma", "-ffp-contract=off", "-fopenmp", "-shared", "
 ENV_VAR = "VMPC_NATIVE"
 
 _I64 = ctypes.c_int64
+_FEATURE_FIELDS = [(name, _I64) for name in ("feature_count", "feature_stride", "channel_stride", "row_stride",
+                                              "column_stride")]
 
 
 class _Composite(ctypes.Structure):  # composite.c's `Composite`, field for field
@@ -42,13 +46,33 @@ class _Composite(ctypes.Structure):  # composite.c's `Composite`, field for fiel
                 ("kernel_stride", ctypes.POINTER(_I64)), ("logits", ctypes.POINTER(_I64)),
                 ("exp", ctypes.c_void_p), ("masks", ctypes.c_void_p), ("mask_stride", _I64),
                 ("mask_plane", _I64), ("out", ctypes.c_void_p), ("out_stride", _I64), ("planes", _I64),
-                ("padded_h", _I64), ("padded_w", _I64), ("h", _I64), ("w", _I64), ("k", _I64), ("shift", _I64)]
+                ("padded_h", _I64), ("padded_w", _I64), ("h", _I64), ("w", _I64), ("k", _I64), ("shift", _I64),
+                ("bias", ctypes.POINTER(ctypes.c_void_p)), ("features", ctypes.c_void_p),
+                *_FEATURE_FIELDS]
+
+
+class _Head(ctypes.Structure):  # composite.c's `Head`
+    _fields_ = [("features", ctypes.c_void_p), *_FEATURE_FIELDS, ("h", _I64), ("w", _I64),
+                ("weight", ctypes.c_void_p), ("bias", ctypes.c_void_p), ("rows", _I64), ("out", ctypes.c_void_p),
+                ("out_stride", _I64)]
+
+
+class HeadRows(NamedTuple):
+    """Logits of the 1x1 head not yet computed: features (B, F, h, w) through weight rows (R, F) and bias
+    (R); `composite` computes them as it reads them, as torch's `PointwiseConv` would."""
+
+    features: Tensor
+    weight: Tensor
+    bias: Tensor
+
+    def rows(self, start: int, stop: int) -> HeadRows:
+        return HeadRows(self.features, self.weight[start:stop], self.bias[start:stop])
 
 
 class TapLogits(NamedTuple):
     """Per-pixel kernels not yet normalised: `composite` takes the softmax over their taps as it reads them."""
 
-    logits: Tensor  # (B, k*k, h, w)
+    logits: Tensor | HeadRows  # (B, k*k, h, w), or k*k rows of the head
 
 
 class Taps(NamedTuple):
@@ -106,6 +130,7 @@ def library() -> ctypes.CDLL | None:
         return None
     lib.composite.argtypes = [ctypes.POINTER(_Composite), _I64, ctypes.c_int]
     lib.composite.restype = ctypes.c_int
+    lib.head.argtypes, lib.head.restype = [ctypes.POINTER(_Head), _I64, ctypes.c_int], None
     return lib
 
 
@@ -159,6 +184,8 @@ def applies(frame: Tensor, kernels: Tensor | TapLogits | None = None) -> bool:
         return False
     if isinstance(kernels, TapLogits):
         kernels = kernels.logits
+    if isinstance(kernels, HeadRows):
+        kernels = None  # (`computes_head` checked its features)
     if kernels is not None and not (_eager_cpu_float32(kernels) and _planes_of_rows_of_8(kernels)):
         return False
     return library() is not None
@@ -170,14 +197,57 @@ def applies_to_logits(logits: Tensor) -> bool:
             and torch_exp() is not None)
 
 
+def _feature_fields(features: Tensor) -> tuple:
+    batch, count = features.shape[:2]
+    return (count, features.stride(0) if batch > 1 else 0, *features.stride()[1:])
+
+
+def head(rows: HeadRows) -> Tensor:
+    """The logits (B, R, h, w) of these rows of the head, as `composite` computes them."""
+    features = rows.features
+    batch, _, h, w = features.shape
+    out = features.new_empty(batch, rows.weight.shape[0], h, w)
+    weight, bias = rows.weight.contiguous(), rows.bias.contiguous()
+    args = _Head(features.data_ptr(), *_feature_fields(features), h, w, weight.data_ptr(), bias.data_ptr(),
+                 weight.shape[0], out.data_ptr(), out.stride(0))
+    library().head(ctypes.byref(args), batch, max(1, min(torch.get_num_threads(), batch)))
+    return out
+
+
+_head_agrees: dict[tuple, bool] = {}
+
+
+def computes_head(module: torch.nn.Conv2d, features: Tensor) -> bool:
+    """Whether the C code computes the 1x1 head's logits for these (B, F, h, w) features: eager float32 on
+    the CPU, rows a multiple of 8 floats, the softmax in C (`torch_exp`), and its numbers those of `module`
+    (a `PointwiseConv`, torch's batched matmul then the bias) to the bit, compared on the first features
+    of each shape and layout: MKL picks its matmul's kernel, so its order of sums, by shape and CPU."""
+    if not (_eager_cpu_float32(features) and not features.shape[-1] % 8 and library() is not None
+            and torch_exp() is not None):
+        return False
+    weight = module.weight[:, :, 0, 0]
+    key = (tuple(features.shape), features.stride(), tuple(weight.shape))
+    if key not in _head_agrees:
+        _head_agrees[key] = torch.equal(module(features), head(HeadRows(features, weight, module.bias)))
+    return _head_agrees[key]
+
+
 def composite(candidates: list[Tensor | Taps], masks: Tensor, shift: int, k: int) -> Tensor:
     """sum_i masks[:, i] * candidate_i as a zero-bordered phase frame (B, C, s*s, h+2r, w+2r): candidates
     zero-bordered phase frames or `Taps` of one (k x k kernels, tap spacing `shift` blocks); masks (B, M, h, w)
     with M >= len(candidates). The caller checked `applies` for every frame and kernel."""
     frames = [c.frame if isinstance(c, Taps) else c for c in candidates]
     kernels = [c.kernels if isinstance(c, Taps) else None for c in candidates]
-    logits = [isinstance(kk, TapLogits) for kk in kernels]
     kernels = [kk.logits if isinstance(kk, TapLogits) else kk for kk in kernels]
+    rows = [kk for kk in kernels if isinstance(kk, HeadRows)]
+    # per candidate: 0 normalised kernels (or none), 1 logits, 2 rows of the head (computed in C)
+    logits = [2 if isinstance(kk, HeadRows) else int(isinstance(c, Taps) and isinstance(c.kernels, TapLogits))
+              for kk, c in zip(kernels, candidates, strict=True)]
+    biases = [kk.bias.contiguous() if isinstance(kk, HeadRows) else None for kk in kernels]
+    kernels = [kk.weight.contiguous() if isinstance(kk, HeadRows) else kk for kk in kernels]
+    features = rows[0].features if rows else None
+    if any(r.features is not features for r in rows):
+        raise ValueError("the candidates' head rows read different features")
     batch = max(masks.shape[0], *(f.shape[0] for f in frames))
     _, channels, phases, padded_h, padded_w = frames[0].shape
     h, w = masks.shape[-2:]
@@ -189,10 +259,14 @@ def composite(candidates: list[Tensor | Taps], masks: Tensor, shift: int, k: int
         count, (ctypes.c_void_p * count)(*(f.data_ptr() for f in frames)),
         (_I64 * count)(*(f.stride(0) if f.shape[0] > 1 else 0 for f in frames)),
         (ctypes.c_void_p * count)(*(None if kk is None else kk.data_ptr() for kk in kernels)),
-        (_I64 * count)(*(0 if kk is None else kk.stride(0) for kk in kernels)), (_I64 * count)(*logits),
-        torch_exp() if any(logits) else None,
+        (_I64 * count)(*(0 if kk is None or mode == 2 else kk.stride(0)
+                         for kk, mode in zip(kernels, logits, strict=True))),
+        (_I64 * count)(*logits), torch_exp() if any(logits) else None,
         masks.data_ptr(), masks.stride(0), masks.stride(1), out.data_ptr(), out.stride(0), channels * phases,
-        padded_h, padded_w, h, w, k, shift)
+        padded_h, padded_w, h, w, k, shift,
+        (ctypes.c_void_p * count)(*(None if b is None else b.data_ptr() for b in biases)),
+        None if features is None else features.data_ptr(),
+        *(_feature_fields(features) if features is not None else (0,) * len(_FEATURE_FIELDS)))
     if library().composite(ctypes.byref(args), batch, max(1, min(torch.get_num_threads(), batch))):
         raise MemoryError(f"the compiled compositing could not allocate the kernels of {batch} samples")
     return out

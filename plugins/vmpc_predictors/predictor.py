@@ -112,13 +112,14 @@ class AdvectionPredictor(VideoPredictor):
     def heads(self, out: TrunkOutput, frames: FullFrames | None = None) -> Heads:
         """Masks and per-pixel kernels from the trunk's features; `frames`: the layout the kernels are for
         (the planning layout may hand them on as logits, which its compositing normalises)."""
+        frames = frames or FullFrames
         with torch.autocast(out.features.device.type, enabled=False):  # bf16 logits: visibly worse kernels
-            logits = self.head(out.features.float())  # (B, M + K*k*k, H/s, W/s)
-        batch, _, height, width = logits.shape
-        masks = torch.softmax(logits[:, :self.num_masks], dim=1, dtype=torch.float32)  # one per s x s block
-        taps = self.config.dna_kernel ** 2
-        kernels = logits[:, self.num_masks:].reshape(batch, self.num_kernels, taps, height, width)
-        return Heads(masks, (frames or FullFrames).kernels(kernels))
+            mask_logits, kernels = frames.head_logits(self.head, out.features.float(), self.num_masks)
+        masks = torch.softmax(mask_logits, dim=1, dtype=torch.float32)  # one per s x s block, (B, M, H/s, W/s)
+        if isinstance(kernels, Tensor):  # (B, K*k*k, H/s, W/s); else the head's rows, computed where read
+            batch, _, height, width = kernels.shape
+            kernels = kernels.reshape(batch, self.num_kernels, self.config.dna_kernel ** 2, height, width)
+        return Heads(masks, frames.kernels(kernels))
 
     # --- the roll-out ---------------------------------------------------------------------------------------
     def forward(self, images, states, actions, pixel_dists=None, *, ground_truth=None,

@@ -32,15 +32,25 @@ def fresh_library(tmp_path, monkeypatch):
     native.library.cache_clear()
 
 
+@pytest.fixture(autouse=True)
+def head_verdicts():
+    """Each test compares torch's head with the C code's anew (the verdicts are kept per process)."""
+    native._head_agrees.clear()
+    yield
+    native._head_agrees.clear()
+
+
 def planned(model, images, states, actions, maps, use_native: bool, monkeypatch, softmax_in_c=True):
-    """The planning roll-out with or without the compiled compositing; how many steps used it, and how
-    many of their candidates' kernels it normalised itself."""
-    calls, logits = [], []
+    """The planning roll-out with or without the compiled compositing; how many steps used it, how many of
+    their candidates' kernels it normalised itself, and of those how many it computed from the head's rows."""
+    calls, logits, rows = [], [], []
     original = native.composite
 
     def counted(candidates, *args, **kwargs):
         calls.append(1)
-        logits.extend(1 for c in candidates if isinstance(c, native.Taps) and isinstance(c.kernels, native.TapLogits))
+        taps = [c.kernels for c in candidates if isinstance(c, native.Taps)]
+        logits.extend(1 for kernels in taps if isinstance(kernels, native.TapLogits))
+        rows.extend(1 for kernels in taps if isinstance(getattr(kernels, "logits", None), native.HeadRows))
         return original(candidates, *args, **kwargs)
 
     with monkeypatch.context() as patch, contextlib.nullcontext() if use_native else native.turned_off():
@@ -49,7 +59,7 @@ def planned(model, images, states, actions, maps, use_native: bool, monkeypatch,
             patch.setattr(native, "torch_exp", lambda: None)
         with torch.inference_mode():
             result = model.forward_with_states(images, states, actions, maps)
-    return result, len(calls), len(logits)
+    return result, len(calls), len(logits), len(rows)
 
 
 def test_the_library_builds_where_torch_runs_fma_kernels(fresh_library):
@@ -78,12 +88,18 @@ def test_planning_with_it_gives_the_torch_numbers_to_the_bit(name, params, softm
     images, states, actions, maps = inputs(batch=5, frames=4, size=size, points=2)
     images, states, maps = images[:1], states[:1], maps[:1]  # the planner's batch-1 context
     actions[:, :C0 - 1] = actions[:1, :C0 - 1]
-    reference, none, _ = planned(model, images, states, actions, maps, False, monkeypatch)
-    result, calls, normalised = planned(model, images, states, actions, maps, True, monkeypatch, softmax_in_c)
+    reference, none, *_ = planned(model, images, states, actions, maps, False, monkeypatch)
+    result, calls, normalised, from_rows = planned(model, images, states, actions, maps, True, monkeypatch,
+                                                   softmax_in_c)
     assert none == 0
     # cdna's candidates are whole-image transforms, which the C code does not take: it stays on torch
     assert calls == (0 if name == "cdna" else actions.shape[1])
     assert (normalised > 0) == (softmax_in_c and name != "cdna")
+    # the head's logits are computed in C where torch's matmul sums in the C code's order (MKL, by shape)
+    if softmax_in_c and name != "cdna":
+        assert (from_rows > 0) == any(native._head_agrees.values())
+        for (shape, stride, _), agrees in native._head_agrees.items():
+            assert agrees == matmul_sums_in_order(model.head, shape, stride), shape
     for field in reference._fields:
         assert torch.equal(getattr(result, field), getattr(reference, field)), field
 
@@ -148,3 +164,65 @@ def test_it_is_off_where_the_frames_are_not_float32_rows_of_8_or_eager(fresh_lib
     with native.turned_off():
         assert not native.applies(frame, kernels)
     assert native.applies(frame, kernels)
+
+
+def fma_chain(rows: native.HeadRows) -> torch.Tensor:
+    """The logits as the C code computes them, in torch: per output, one chain of fused multiply-adds over
+    the features in order (torch's addcmul is one on these CPUs), then the bias."""
+    features, weight = rows.features, rows.weight
+    out = features[:, None, 0] * weight[None, :, 0, None, None]
+    for f in range(1, features.shape[1]):
+        out = torch.addcmul(out, features[:, None, f], weight[None, :, f, None, None])
+    return out + rows.bias[None, :, None, None]
+
+
+def matmul_sums_in_order(head, shape, stride) -> bool:
+    """Whether torch computes this head in the chain's order, on random features of this shape and layout
+    (MKL picks its matmul's kernel by shape: where it sums otherwise, the C code must not be used)."""
+    features = torch.empty_strided(shape, stride).normal_(generator=torch.Generator().manual_seed(1))
+    with torch.inference_mode():
+        return torch.equal(head(features), fma_chain(native.HeadRows(features, head.weight[:, :, 0, 0], head.bias)))
+
+
+@pytest.mark.skipif(not AVAILABLE, reason=ONLY_THERE)
+@pytest.mark.parametrize("count, rows, width, layout", [
+    (16, 28, 32, torch.channels_last), (16, 28, 32, torch.contiguous_format), (12, 5, 40, torch.channels_last),
+    (8, 3, 8, torch.contiguous_format), (24, 53, 16, torch.channels_last)], ids=str)
+def test_the_head_logits_are_one_chain_of_multiply_adds_per_output(count, rows, width, layout):
+    g = torch.Generator().manual_seed(0)
+    features = torch.randn(3, count, 6, width, generator=g)
+    features = features.contiguous(memory_format=layout)
+    head = native.HeadRows(features, torch.randn(rows, count, generator=g), torch.randn(rows, generator=g))
+    assert torch.equal(native.head(head), fma_chain(head))
+    assert torch.equal(native.head(native.HeadRows(features[:1], head.weight, head.bias)), fma_chain(head)[:1])
+    assert torch.equal(native.head(head.rows(2, 3)), fma_chain(head)[:, 2:3])
+
+
+@pytest.mark.skipif(not AVAILABLE, reason=ONLY_THERE)
+def test_the_head_stays_on_torch_where_its_numbers_differ(monkeypatch):
+    model = randomise(registry.create("predictor", "sna", {**SMALL, "inference_chunk": 0}), scale=0.25)
+    images, states, actions, maps = inputs(batch=3, frames=4, points=2)
+    images, states, maps = images[:1], states[:1], maps[:1]
+    actions[:, :C0 - 1] = actions[:1, :C0 - 1]
+    reference, *_ = planned(model, images, states, actions, maps, False, monkeypatch)
+    chain = native.head
+    monkeypatch.setattr(native, "head", lambda rows: chain(rows).nextafter(torch.tensor(1e9)))  # one ulp up
+    result, calls, _, from_rows = planned(model, images, states, actions, maps, True, monkeypatch)
+    assert calls > 0 and from_rows == 0 and not any(native._head_agrees.values())
+    for field in reference._fields:
+        assert torch.equal(getattr(result, field), getattr(reference, field)), field
+
+
+@pytest.mark.skipif(not AVAILABLE, reason=ONLY_THERE)
+def test_kernels_from_head_rows_on_the_torch_path_are_the_same():
+    config = registry.create("predictor", "sna", {**SMALL, "head_stride": 2, "dna_dilation": 2}).config
+    frames = PhaseFrames(config, 16, 16)
+    g = torch.Generator().manual_seed(0)
+    frame = frames.frame(torch.rand(2, 5, 16, 16, generator=g))
+    rows = native.HeadRows(torch.randn(2, 8, 8, 8, generator=g), torch.randn(9, 8, generator=g),
+                           torch.randn(9, generator=g))
+    from_rows = frames._pixel_kernels(frame, native.TapLogits(rows))
+    assert torch.equal(from_rows, frames._pixel_kernels(frame, native.TapLogits(native.head(rows))))
+    out = native.composite([native.Taps(frame, native.TapLogits(rows))], torch.ones(2, 1, 8, 8), frames.shift,
+                           frames.k)
+    assert torch.equal(frames.core(out), from_rows)
