@@ -31,7 +31,7 @@ from typing import NamedTuple
 import torch
 from torch import Tensor
 
-SOURCE = Path(__file__).with_name("composite.c")
+SOURCES = tuple(Path(__file__).with_name(name) for name in ("composite.c", "phases.c"))  # one library
 FLAGS = ("-O3", "-mavx2", "-mfma", "-ffp-contract=off", "-fopenmp", "-shared", "-fPIC")
 ENV_VAR = "VMPC_NATIVE"
 
@@ -55,6 +55,13 @@ class _Head(ctypes.Structure):  # composite.c's `Head`
     _fields_ = [("features", ctypes.c_void_p), *_FEATURE_FIELDS, ("h", _I64), ("w", _I64),
                 ("weight", ctypes.c_void_p), ("bias", ctypes.c_void_p), ("rows", _I64), ("out", ctypes.c_void_p),
                 ("out_stride", _I64)]
+
+
+class _Phases(ctypes.Structure):  # phases.c's `Phases`
+    _fields_ = [("input", ctypes.c_void_p), *((name, _I64) for name in ("in_sample", "in_channel", "in_phase",
+                                                                      "in_row")),
+                ("out", ctypes.c_void_p), *((name, _I64) for name in ("out_sample", "out_channel", "out_row",
+                                                                    "channels", "s", "h", "w", "m"))]
 
 
 class HeadRows(NamedTuple):
@@ -88,7 +95,7 @@ def cache_folder() -> Path:
 
 def source_key() -> str:
     """What names a build: the source and the flags (a changed source builds anew)."""
-    return hashlib.sha256(SOURCE.read_bytes() + " ".join(FLAGS).encode()).hexdigest()[:16]
+    return hashlib.sha256(b"".join(s.read_bytes() for s in SOURCES) + " ".join(FLAGS).encode()).hexdigest()[:16]
 
 
 def _cpu_runs_fma_kernels() -> bool:
@@ -105,14 +112,15 @@ def _build(compiler: str, library: Path) -> None:
     library.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=library.parent) as scratch:  # then renamed: no half-written library
         built = Path(scratch) / library.name
-        subprocess.run([compiler, *FLAGS, str(SOURCE), "-o", str(built)], check=True, capture_output=True,
+        subprocess.run([compiler, *FLAGS, *map(str, SOURCES), "-o", str(built)], check=True, capture_output=True,
                        text=True)
         os.replace(built, library)
 
 
 @cache
 def library() -> ctypes.CDLL | None:
-    """The compiled composite.c, built on first use; None where it does not apply or cannot be built."""
+    """The compiled composite.c and phases.c, built on first use; None where they do not apply or cannot be
+    built."""
     if os.environ.get(ENV_VAR) == "0" or not _cpu_runs_fma_kernels():
         return None
     compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
@@ -125,12 +133,14 @@ def library() -> ctypes.CDLL | None:
         lib = ctypes.CDLL(str(path))
     except (OSError, subprocess.CalledProcessError) as error:
         detail = getattr(error, "stderr", None) or str(error)
-        warnings.warn(f"the compiled compositing ({SOURCE.name}) is not available ({detail.strip()[:200]}); "
+        names = ", ".join(s.name for s in SOURCES)
+        warnings.warn(f"the compiled compositing ({names}) is not available ({detail.strip()[:200]}); "
                       "eager planning composites with torch", stacklevel=2)
         return None
     lib.composite.argtypes = [ctypes.POINTER(_Composite), _I64, ctypes.c_int]
     lib.composite.restype = ctypes.c_int
     lib.head.argtypes, lib.head.restype = [ctypes.POINTER(_Head), _I64, ctypes.c_int], None
+    lib.phases.argtypes, lib.phases.restype = [ctypes.POINTER(_Phases), _I64, ctypes.c_int, ctypes.c_int], None
     return lib
 
 
@@ -230,6 +240,34 @@ def computes_head(module: torch.nn.Conv2d, features: Tensor) -> bool:
     if key not in _head_agrees:
         _head_agrees[key] = torch.equal(module(features), head(HeadRows(features, weight, module.bias)))
     return _head_agrees[key]
+
+
+def copies_phases(core: Tensor) -> bool:
+    """Whether `patches` and `full` take this phase frame's interior (B, C, s*s, h, w): eager float32 on the
+    CPU, rows of unit stride, and the library built."""
+    return _eager_cpu_float32(core) and core.stride(-1) == 1 and library() is not None
+
+
+def _phases(core: Tensor, out: Tensor, s: int, m: int, full: bool) -> Tensor:
+    batch, channels, _, h, w = core.shape
+    args = _Phases(core.data_ptr(), core.stride(0) if batch > 1 else 0, *core.stride()[1:4],
+                   out.data_ptr(), out.stride(0), out.stride(1), out.stride(2), channels, s, h, w, m)
+    library().phases(ctypes.byref(args), batch, int(full), max(1, min(torch.get_num_threads(), batch)))
+    return out
+
+
+def patches(core: Tensor, s: int, m: int) -> Tensor:
+    """The image's space-to-depth patches (B, C*(m*s)^2, h/m, w/m), patches of m x m blocks of s x s phases,
+    from a phase frame's interior (B, C, s*s, h, w): `PhaseFrames.patches`'s permutation, copied in C."""
+    batch, channels, _, h, w = core.shape
+    out = core.new_empty(batch, channels * (m * s) ** 2, h // m, w // m)
+    return _phases(core, out, s, m, False)
+
+
+def full(core: Tensor, s: int, out: Tensor) -> Tensor:
+    """A phase frame's interior (B, C, s*s, h, w) as full frames into `out` (B, C, h*s, w*s; rows of unit
+    stride): `PhaseFrames._full`'s permutation, copied in C."""
+    return _phases(core, out, s, 1, True)
 
 
 def composite(candidates: list[Tensor | Taps], masks: Tensor, shift: int, k: int) -> Tensor:

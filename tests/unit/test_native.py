@@ -226,3 +226,23 @@ def test_kernels_from_head_rows_on_the_torch_path_are_the_same():
     out = native.composite([native.Taps(frame, native.TapLogits(rows))], torch.ones(2, 1, 8, 8), frames.shift,
                            frames.k)
     assert torch.equal(frames.core(out), from_rows)
+
+
+@pytest.mark.skipif(not AVAILABLE, reason=ONLY_THERE)
+@pytest.mark.parametrize("s, m, size", [(2, 2, 64), (2, 2, 40), (1, 4, 32), (4, 1, 32), (2, 4, 48), (1, 1, 12)])
+def test_patches_and_full_frames_are_torch_s_permutations_copied(s, m, size):
+    """The C copies between phases and pixels (phases.c) give what `PhaseFrames` gives with torch: rows of
+    any width (the vector loops' tails included), a batch-1 frame, and a strided output."""
+    params = {**SMALL, "image_size": size, "head_stride": s, "dna_dilation": s, "lstm_stride": s * m}
+    frames = PhaseFrames(registry.create("predictor", "sna", params).config, size, size)
+    g = torch.Generator().manual_seed(0)
+    for batch in (3, 1):
+        frame = frames.frame(torch.rand(batch, 5, size, size, generator=g))
+        assert native.copies_phases(frames.core(frame))
+        out = torch.zeros(batch, 4, 2, size, size)
+        with_c = frames.patches(frame, s * m), frames.maps(frame, out=out[:, 1]).clone(), frames.image(frame)
+        with native.turned_off():
+            with_torch = frames.patches(frame, s * m), frames.maps(frame, out=out[:, 2]).clone(), frames.image(frame)
+        for a, b in zip(with_c, with_torch, strict=True):
+            assert torch.equal(a, b)
+        assert torch.equal(out[:, 0], torch.zeros_like(out[:, 0])) and torch.equal(out[:, 1], out[:, 2])
