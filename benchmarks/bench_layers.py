@@ -152,7 +152,7 @@ def main(argv=None) -> int:
                 print(f"  {name:22s} {str(tuple(entry['input'])):20s} {entry['gflop']:.3f} GFLOP "
                       f"{entry['ms']:6.2f} ms {entry['gflops']:5.0f} GFLOP/s = {entry['fraction_of_matmul']:.0%}")
     result = {"date": time.strftime("%Y-%m-%d %H:%M"), "cpu": bench_cem.cpu_name(),
-              "cpu_flags": bench_planning.cpu_flags(),
+              "cpu_flags": bench_planning.cpu_flags(), "instruction_sets": bench_planning.instruction_sets(),
               "torch": torch.__version__, "threads": args.threads, "checkpoint": args.checkpoint,
               "batch": args.batch, "horizon": HORIZON, "model_gflop_per_rollout": model_gflop,
               "load_average_before": load_before, "rounds": rounds, "load_average_after": os.getloadavg()}

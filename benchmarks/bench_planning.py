@@ -51,6 +51,16 @@ def _benchmark(name: str):  # a sibling script as a module (the folder holds scr
     return module
 
 
+ISA_LIMITS = ("ATEN_CPU_CAPABILITY", "ONEDNN_MAX_CPU_ISA", "MKL_ENABLE_INSTRUCTIONS")
+
+
+def instruction_sets() -> dict:
+    """The kernels torch runs here and any environment variable holding torch, oneDNN or MKL to fewer
+    instructions than the CPU has (as when an AVX2-only host is emulated): what a run's figures are for."""
+    get = getattr(torch.backends.cpu, "get_cpu_capability", lambda: None)
+    return {"torch_cpu_capability": get(), "limits": {k: os.environ[k] for k in ISA_LIMITS if k in os.environ}}
+
+
 def cpu_flags() -> list[str]:
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -256,13 +266,15 @@ def main(argv=None) -> int:
               "bfloat16": predictor_bench.onednn_gemm_gflops(torch.bfloat16, n=bf16_size, repeats=2)}
     print(f"matmul on {args.threads} threads: float32 (2048²) {matmul['float32']:.0f}, bfloat16 ({bf16_size}²) "
           f"{matmul['bfloat16']:.1f} GFLOP/s; as oneDNN's 1x1 convolution {onednn['float32']:.0f} and "
-          f"{onednn['bfloat16']:.1f}; flags {' '.join(cpu_flags())}; load {load_before[0]:.2f}", flush=True)
+          f"{onednn['bfloat16']:.1f}; flags {' '.join(cpu_flags())}; {instruction_sets()}; "
+          f"load {load_before[0]:.2f}", flush=True)
     from vmpc.recipe import load_recipe
 
     model = load_recipe(ROOT / variants[0][1], variants[0][2]).build("predictor").eval()
     flops = predictor_bench.flops_per_frame(model, 15)
     results = {"date": time.strftime("%Y-%m-%d %H:%M"), "cpu": _benchmark("bench_cem").cpu_name(),
-               "cpu_flags": cpu_flags(), "machine": platform.machine(), "threads": args.threads,
+               "cpu_flags": cpu_flags(), "instruction_sets": instruction_sets(), "machine": platform.machine(),
+               "threads": args.threads,
                "matmul_gflops": matmul, "onednn_gemm_gflops": onednn, "bf16_matmul_size": bf16_size,
                "load_average_before": load_before,
                "tasks": tasks, "gflop_per_predicted_frame": flops / 1e9, "variants": {}}

@@ -3,6 +3,7 @@ whether bf16 is native on a device (the `autocast: auto` choice)."""
 
 from __future__ import annotations
 
+import os
 import warnings
 
 import torch
@@ -61,7 +62,13 @@ def run_guarded(compiled, eager, *args):
         return result
 
 
+# oneDNN instruction sets (its ONEDNN_MAX_CPU_ISA) without bf16 arithmetic: held to one, bf16 is emulated
+_ONEDNN_ISAS_WITHOUT_BF16 = {"SSE41", "AVX", "AVX2", "AVX2_VNNI", "AVX2_VNNI_2", "AVX512_CORE", "AVX512_CORE_VNNI"}
+
+
 def _cpu_has_native_bf16() -> bool:
+    if os.environ.get("ONEDNN_MAX_CPU_ISA", "").upper() in _ONEDNN_ISAS_WITHOUT_BF16:
+        return False
     try:
         with open("/proc/cpuinfo") as f:
             flags = f.read()

@@ -1,6 +1,7 @@
 """The five built-in predictors: shapes, normalised pixel maps, identity and skip behaviour, learning."""
 
 import warnings
+from pathlib import Path
 
 import pytest
 import torch
@@ -534,3 +535,13 @@ def test_a_predictor_says_whether_it_autocasts_to_bf16(monkeypatch):
     assert runs("auto")
     monkeypatch.setattr(compiled_module, "CPU_NATIVE_BF16", False)
     assert not runs("auto")
+
+
+def test_bf16_is_not_native_where_onednn_is_held_to_an_isa_without_it(monkeypatch):
+    monkeypatch.setenv("ONEDNN_MAX_CPU_ISA", "avx2")
+    assert not compiled_module._cpu_has_native_bf16()
+    monkeypatch.setenv("ONEDNN_MAX_CPU_ISA", "AVX512_CORE")
+    assert not compiled_module._cpu_has_native_bf16()
+    monkeypatch.delenv("ONEDNN_MAX_CPU_ISA")
+    flags = Path("/proc/cpuinfo").read_text()
+    assert compiled_module._cpu_has_native_bf16() == ("amx_bf16" in flags or "avx512_bf16" in flags)
