@@ -734,3 +734,26 @@ def test_env_rollouts_default_is_rollout_per_sequence_from_the_same_state():
             np.testing.assert_array_equal(positions[b], env.rollout(plan)[name])
     assert not np.array_equal(batch["cube"][0, -1], batch["cube"][1, -1])  # the sequences differ in effect
     np.testing.assert_array_equal(env.save_state()["ee"], before["ee"])  # the env is left as it was
+
+
+class CandidatesNaNPredictor(AnalyticPredictor):
+    """Predicts every batch of candidates as NaN, the chosen plan alone (one sequence) as the physics."""
+
+    def forward(self, images, states, actions, pixel_dists=None, **kwargs):
+        prediction = super().forward(images, states, actions, pixel_dists, **kwargs)
+        if actions.shape[0] > 1:
+            prediction = prediction._replace(pixel_dists=torch.full_like(prediction.pixel_dists, float("nan")))
+        return prediction
+
+
+def test_a_plan_none_of_whose_candidates_got_a_finite_cost_is_warned_of():
+    env = FakeEnv()
+    parts = {**components(samples=12), "predictor": CandidatesNaNPredictor()}
+    with pytest.warns(UserWarning, match=r"^predictor 'analytic': no candidate of the plan of step \d+ got a finite "
+                                         r"cost .* the plan executed is arbitrary$"):
+        episode = run_episode(env, env.tasks("push-seen")[1], MpcConfig(horizon=3, steps=2), seed=0,
+                              progress=False, **parts)
+    assert [plan.scored for plan in episode.plans] == [False, False]
+    episode = run_episode(env, env.tasks("push-seen")[1], MpcConfig(horizon=3, steps=2), seed=0, progress=False,
+                          **components(samples=12))
+    assert [plan.scored for plan in episode.plans] == [True, True]

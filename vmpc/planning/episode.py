@@ -27,6 +27,7 @@ class PlanRecord:
     true_cost: float | None = None  # the cost on one-hot maps at true_pixels
     true_images: np.ndarray | None = None  # (T, H, W, 3) uint8 the simulator's frames for the same actions
     tracked: np.ndarray | None = None  # (P,) bool: the next P_0 came from the camera's match (vmpc.planning.tracking)
+    scored: bool | None = None  # whether any candidate the optimizer saw got a finite cost (None: none seen)
 
 
 @dataclass

@@ -30,6 +30,7 @@ import logging
 import math
 import sys
 import time
+import warnings
 from functools import partial
 
 import numpy as np
@@ -130,11 +131,14 @@ def _plan(predictor, cost, optimizer, sampler, horizon, context, p0, goals, gene
         return plan_cost(cost, prediction.pixel_dists, goals, actions, state)
 
     lowest = {}  # the lowest-cost candidate scored so far: its actions, pixel maps and cost
+    scored = []  # per objective call: whether any of its costs is finite
 
     def objective(actions):  # (n, T, A) -> (n,)
         actions = feasible(actions)
         prediction = clock.timed("predictor_s", predict, actions, False)
         costs = clock.timed("cost_s", score, prediction, actions).cpu()
+        if costs.numel():
+            scored.append(bool(torch.isfinite(costs).any()))
         if not frames and costs.numel():
             i = int(torch.argmin(torch.nan_to_num(costs, nan=float("inf"))))  # a NaN cost is never the lowest
             cost_i = float(costs[i])
@@ -155,7 +159,7 @@ def _plan(predictor, cost, optimizer, sampler, horizon, context, p0, goals, gene
             pixel_dists = chosen.pixel_dists[0].float().cpu()
     images = _to_uint8_frames(chosen.images[0]) if frames else None
     return PlanRecord(step=0, actions=best.numpy(), p0=p0.cpu().numpy(), images=images,
-                      pixel_dists=pixel_dists.numpy(), cost=chosen_cost)
+                      pixel_dists=pixel_dists.numpy(), cost=chosen_cost, scored=any(scored) if scored else None)
 
 
 def plan_horizon(mpc: MpcConfig, sampler, step: int) -> int:
@@ -275,6 +279,8 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
             episode = record_episode(track, task, mpc, first_step, plans, timing, setup_env_s, gap, tracker)
             episode.metrics["error"] = message
             raise PredictionError(message, episode)
+        if planning and plan.scored is False:  # the optimizer ranked nothing: its choice is arbitrary
+            warnings.warn(unscored_message(predictor, step), stacklevel=2)
 
         executed = min(mpc.execute_steps, mpc.steps - step, len(plan.actions))
         if gap is not None:  # from the state the plan starts in, before anything of it is executed
@@ -324,9 +330,18 @@ def record_episode(track: EpisodeTrack, task: Task, mpc: MpcConfig, first_step: 
     return episode
 
 
+def _predictor_source(predictor) -> str:
+    checkpoint = getattr(getattr(predictor, "config", None), "checkpoint", None)
+    return f"{checkpoint}: predictor.checkpoint" if checkpoint else f"predictor '{predictor.name}'"
+
+
 def not_finite_message(predictor, step: int) -> str:
     """The line for a chosen plan whose predicted pixel maps are NaN or inf, naming the weights' file."""
-    checkpoint = getattr(getattr(predictor, "config", None), "checkpoint", None)
-    source = f"{checkpoint}: predictor.checkpoint" if checkpoint else f"predictor '{predictor.name}'"
-    return (f"{source} predicts NaN or inf pixel maps (its weights are not finite?): the plan of step {step} "
-            f"has no usable prediction; stopped before executing it")
+    return (f"{_predictor_source(predictor)} predicts NaN or inf pixel maps (its weights are not finite?): the "
+            f"plan of step {step} has no usable prediction; stopped before executing it")
+
+
+def unscored_message(predictor, step: int) -> str:
+    """The line for a plan none of whose candidates got a finite cost (their predictions NaN or inf)."""
+    return (f"{_predictor_source(predictor)}: no candidate of the plan of step {step} got a finite cost (its "
+            f"predictions of them are NaN or inf), so the plan executed is arbitrary")
