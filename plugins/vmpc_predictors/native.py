@@ -7,10 +7,12 @@ the mask-weighted sum, after five over the kernels for their softmax: for the sh
 over 5 MB per predicted step, at memory speed. The C function takes the softmax from the head's logits,
 reads each input once and writes the next frame, border included, once. Where torch's matmul sums the 1x1
 head's products in the order the C code does (checked on the first features of each shape), it computes the
-kernels' logits from the trunk's features itself and never stores them (`HeadRows`). It is built with the system's C
-compiler (about a second) when `make` installs vmpc (scripts/setup.sh), else on first use, into the user's
-cache folder ($XDG_CACHE_HOME/vmpc, else ~/.cache/vmpc), once per version of the source; without a
-compiler, planning stays on the torch code (one warning). VMPC_NATIVE=0 turns it off.
+kernels' logits from the trunk's features itself and never stores them (`HeadRows`). phases.c, in the same
+library, copies between the planning layout's phases and pixels (the stem's patches, the result's frames).
+The library is built with the system's C compiler (about a second) when `make` installs vmpc
+(scripts/setup.sh), else on first use, into the user's cache folder ($XDG_CACHE_HOME/vmpc, else
+~/.cache/vmpc), once per version of the sources; without a compiler, planning stays on the torch code (one
+warning). VMPC_NATIVE=0 turns it off.
 """
 
 from __future__ import annotations
