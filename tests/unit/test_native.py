@@ -111,11 +111,15 @@ def test_torch_exp_is_found_where_the_compositing_is_built():
     assert native.torch_exp() is not None
 
 
+def four_phases() -> tuple[PhaseFrames, torch.Generator]:
+    """The planning layout of a small SNA with 2 x 2 phases (16 x 16 frames), and a seeded generator."""
+    config = registry.create("predictor", "sna", {**SMALL, "head_stride": 2, "dna_dilation": 2}).config
+    return PhaseFrames(config, 16, 16), torch.Generator().manual_seed(0)
+
+
 @pytest.mark.skipif(not AVAILABLE, reason=ONLY_THERE)
 def test_the_border_it_writes_is_zero_and_the_interior_the_sum():
-    config = registry.create("predictor", "sna", {**SMALL, "head_stride": 2, "dna_dilation": 2}).config
-    frames = PhaseFrames(config, 16, 16)
-    g = torch.Generator().manual_seed(0)
+    frames, g = four_phases()
     current = frames.frame(torch.rand(3, 5, 16, 16, generator=g))
     anchor = frames.frame(torch.rand(1, 5, 16, 16, generator=g))
     kernels = torch.rand(3, 9, 8, 8, generator=g).softmax(1)
@@ -215,9 +219,7 @@ def test_the_head_stays_on_torch_where_its_numbers_differ(monkeypatch):
 
 @pytest.mark.skipif(not AVAILABLE, reason=ONLY_THERE)
 def test_kernels_from_head_rows_on_the_torch_path_are_the_same():
-    config = registry.create("predictor", "sna", {**SMALL, "head_stride": 2, "dna_dilation": 2}).config
-    frames = PhaseFrames(config, 16, 16)
-    g = torch.Generator().manual_seed(0)
+    frames, g = four_phases()
     frame = frames.frame(torch.rand(2, 5, 16, 16, generator=g))
     rows = native.HeadRows(torch.randn(2, 8, 8, 8, generator=g), torch.randn(9, 8, generator=g),
                            torch.randn(9, generator=g))
