@@ -48,11 +48,6 @@ typedef struct {                 /* `head`: rows of the 1x1 head's output, as to
     int64_t out_stride;
 } Head;
 
-/* Sample b's logits of `rows` outputs of the 1x1 head, as the planes (rows, h, w) of out, `plane` floats
- * apart: weight[r] . features[:, y, x] as one chain of fused multiply-adds over the features in order, then
- * the bias added (rounded apart). That is what torch computes (`PointwiseConv`: a batched matmul, MKL's, then
- * the bias in place); native.py compares the two on the first call of each shape and uses this only where
- * they agree. Requires w % 8 == 0. */
 /* Rows x0 .. x0+8*nx of the logits of rows r0 .. r0+nr (nr * nx independent chains of multiply-adds: enough
  * to hide their latency). Called with constant nr and nx, which the compiler unrolls into registers. */
 static inline __attribute__((always_inline)) void head_block(const int64_t nr, const int64_t nx, const float *row,
@@ -102,7 +97,7 @@ static inline void transpose8(const float *in, int64_t stride, float *out, int64
 /* Sample b's logits of `rows` outputs of the 1x1 head, as the planes (rows, h, w) of out, `plane` floats
  * apart: weight[r] . features[:, y, x] as one chain of fused multiply-adds over the features in order, then
  * the bias added (rounded apart). That is what torch computes (`PointwiseConv`: a batched matmul, MKL's, then
- * the bias in place); native.py compares the two on the first call of each shape and uses this only where
+ * the bias in place); native.py compares the two on random features of each shape and uses this only where
  * they agree. Requires w % 8 == 0. */
 static void head_rows(const float *features, int64_t nf, int64_t cs, int64_t ys, int64_t xs, int64_t h,
                       int64_t w, const float *weight, const float *bias, int64_t rows, float *out, int64_t plane)

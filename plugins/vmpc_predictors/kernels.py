@@ -250,7 +250,8 @@ class PhaseFrames(FullFrames):
 
     def _full(self, phases: Tensor, out: Tensor | None) -> Tensor:  # (B, C, s*s, h, w) -> (B, C, H, W)
         batch, channels, s = phases.shape[0], phases.shape[1], self.stride
-        if out is not None and out.stride(-1) == 1 and native.copies_phases(phases):
+        if (out is not None and out.stride(-1) == 1 and out.shape == (batch, channels, self.h * s, self.w * s)
+                and native.copies_phases(phases)):
             return native.full(phases, s, out)
         pixels = phases.unflatten(2, (s, s)).permute(0, 1, 4, 2, 5, 3)  # (B, C, h, s, w, s)
         if out is None:
@@ -269,7 +270,7 @@ class PhaseFrames(FullFrames):
         (Y*size + a*s + oy, X*size + b*s + ox) is phase (oy, ox) at block (Y*size/s + a, X*size/s + b)."""
         s, m = self.stride, size // self.stride
         image = self.core(frame)[:, :3]
-        if native.copies_phases(image):
+        if native.copies_phases(image) and not (self.h % m or self.w % m):
             return native.patches(image, s, m)
         batch = image.shape[0]
         blocks = image.reshape(batch, 3, s, s, self.h // m, m, self.w // m, m)  # [c, oy, ox, Y, a, X, b]

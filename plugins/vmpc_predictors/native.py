@@ -215,9 +215,14 @@ def _feature_fields(features: Tensor) -> tuple:
 
 
 def head(rows: HeadRows) -> Tensor:
-    """The logits (B, R, h, w) of these rows of the head, as `composite` computes them."""
+    """The logits (B, R, h, w) of these rows of the head, as `composite` computes them: float32 features
+    (B, F, h, w) on the CPU with w a multiple of 8, weight (R, F) and bias (R,) float32."""
     features = rows.features
-    batch, _, h, w = features.shape
+    batch, count, h, w = features.shape
+    if w % 8 or not all(t.dtype == torch.float32 and t.device.type == "cpu" for t in rows) or (
+            rows.weight.shape[1:] != (count,) or rows.bias.shape != rows.weight.shape[:1]):
+        raise ValueError(f"the C head takes float32 CPU features with rows of 8k floats and matching weight rows; "
+                         f"got features {tuple(features.shape)}, weight {tuple(rows.weight.shape)}")
     out = features.new_empty(batch, rows.weight.shape[0], h, w)
     weight, bias = rows.weight.contiguous(), rows.bias.contiguous()
     args = _Head(features.data_ptr(), *_feature_fields(features), h, w, weight.data_ptr(), bias.data_ptr(),
@@ -231,16 +236,21 @@ _head_agrees: dict[tuple, bool] = {}
 
 def computes_head(module: torch.nn.Conv2d, features: Tensor) -> bool:
     """Whether the C code computes the 1x1 head's logits for these (B, F, h, w) features: eager float32 on
-    the CPU, rows a multiple of 8 floats, the softmax in C (`torch_exp`), and its numbers those of `module`
-    (a `PointwiseConv`, torch's batched matmul then the bias) to the bit, compared on the first features
-    of each shape and layout: MKL picks its matmul's kernel, so its order of sums, by shape and CPU."""
-    if not (_eager_cpu_float32(features) and not features.shape[-1] % 8 and library() is not None
+    the CPU, rows a multiple of 8 floats, a float32 1x1 convolution with a bias, the softmax in C
+    (`torch_exp`), and its numbers those of `module` (a `PointwiseConv`, torch's batched matmul then the
+    bias) to the bit, compared on random features of each shape, layout and thread count: MKL picks its
+    matmul's kernel, so its order of sums, by shape and CPU."""
+    if not (_eager_cpu_float32(features) and not features.shape[-1] % 8 and module.bias is not None
+            and module.weight.dtype == torch.float32 and module.kernel_size == (1, 1)
+            and module.weight.shape[1] == features.shape[1] and library() is not None
             and torch_exp() is not None):
         return False
     weight = module.weight[:, :, 0, 0]
-    key = (tuple(features.shape), features.stride(), tuple(weight.shape))
+    key = (tuple(features.shape), features.stride(), tuple(weight.shape), torch.get_num_threads())
     if key not in _head_agrees:
-        _head_agrees[key] = torch.equal(module(features), head(HeadRows(features, weight, module.bias)))
+        sample = torch.empty_strided(features.shape, features.stride()).normal_(
+            generator=torch.Generator().manual_seed(0))  # not the first features, which might be all zeros
+        _head_agrees[key] = torch.equal(module(sample), head(HeadRows(sample, weight, module.bias)))
     return _head_agrees[key]
 
 
@@ -286,8 +296,9 @@ def composite(candidates: list[Tensor | Taps], masks: Tensor, shift: int, k: int
     biases = [kk.bias.contiguous() if isinstance(kk, HeadRows) else None for kk in kernels]
     kernels = [kk.weight.contiguous() if isinstance(kk, HeadRows) else kk for kk in kernels]
     features = rows[0].features if rows else None
-    if any(r.features is not features for r in rows):
-        raise ValueError("the candidates' head rows read different features")
+    if any(r.features is not features or r.weight.shape[0] != k * k for r in rows) or (
+            rows and features.shape[-2:] != masks.shape[-2:]):
+        raise ValueError("the candidates' head rows must read the same features, at the masks' size, k*k rows each")
     batch = max(masks.shape[0], *(f.shape[0] for f in frames))
     _, channels, phases, padded_h, padded_w = frames[0].shape
     h, w = masks.shape[-2:]
@@ -299,10 +310,11 @@ def composite(candidates: list[Tensor | Taps], masks: Tensor, shift: int, k: int
         count, (ctypes.c_void_p * count)(*(f.data_ptr() for f in frames)),
         (_I64 * count)(*(f.stride(0) if f.shape[0] > 1 else 0 for f in frames)),
         (ctypes.c_void_p * count)(*(None if kk is None else kk.data_ptr() for kk in kernels)),
-        (_I64 * count)(*(0 if kk is None or mode == 2 else kk.stride(0)
+        (_I64 * count)(*(0 if kk is None or mode == 2 or kk.shape[0] == 1 else kk.stride(0)
                          for kk, mode in zip(kernels, logits, strict=True))),
         (_I64 * count)(*logits), torch_exp() if any(logits) else None,
-        masks.data_ptr(), masks.stride(0), masks.stride(1), out.data_ptr(), out.stride(0), channels * phases,
+        masks.data_ptr(), masks.stride(0) if masks.shape[0] > 1 else 0, masks.stride(1), out.data_ptr(),
+        out.stride(0), channels * phases,
         padded_h, padded_w, h, w, k, shift,
         (ctypes.c_void_p * count)(*(None if b is None else b.data_ptr() for b in biases)),
         None if features is None else features.data_ptr(),

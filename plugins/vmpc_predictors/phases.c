@@ -18,7 +18,7 @@ typedef struct {
     int64_t m;            /* patches: phases' blocks per patch side (lstm_stride / s) */
 } Phases;
 
-/* out[x * m + j] -> outs[j][x]: a row split into its m interleaved columns. */
+/* row[x * m + j] -> outs[j][x]: a row split into its m interleaved columns. */
 static void split(const float *row, int64_t m, int64_t n, float *const *outs)
 {
     int64_t x = 0;

@@ -98,7 +98,7 @@ def test_planning_with_it_gives_the_torch_numbers_to_the_bit(name, params, softm
     # the head's logits are computed in C where torch's matmul sums in the C code's order (MKL, by shape)
     if softmax_in_c and name != "cdna":
         assert (from_rows > 0) == any(native._head_agrees.values())
-        for (shape, stride, _), agrees in native._head_agrees.items():
+        for (shape, stride, *_), agrees in native._head_agrees.items():
             assert agrees == matmul_sums_in_order(model.head, shape, stride), shape
     for field in reference._fields:
         assert torch.equal(getattr(result, field), getattr(reference, field)), field
@@ -248,3 +248,22 @@ def test_patches_and_full_frames_are_torch_s_permutations_copied(s, m, size):
         for a, b in zip(with_c, with_torch, strict=True):
             assert torch.equal(a, b)
         assert torch.equal(out[:, 0], torch.zeros_like(out[:, 0])) and torch.equal(out[:, 1], out[:, 2])
+
+
+@pytest.mark.skipif(not AVAILABLE, reason=ONLY_THERE)
+def test_the_c_head_and_copies_refuse_what_they_cannot_take():
+    frames, g = four_phases()
+    features = torch.randn(2, 8, 8, 12, generator=g)  # rows of 12 floats
+    with pytest.raises(ValueError, match="rows of 8k floats"):
+        native.head(native.HeadRows(features, torch.randn(9, 8), torch.randn(9)))
+    with pytest.raises(ValueError, match="matching weight rows"):
+        native.head(native.HeadRows(features[..., :8], torch.randn(9, 4), torch.randn(9)))
+    head, features = torch.nn.Conv2d(8, 9, 1), torch.randn(2, 8, 8, 8)
+    assert native.computes_head(head, features) == matmul_sums_in_order(head, features.shape, features.stride())
+    assert not native.computes_head(head.to(torch.bfloat16), torch.randn(2, 8, 8, 8))
+    assert not native.computes_head(torch.nn.Conv2d(8, 9, 1, bias=False), torch.randn(2, 8, 8, 8))
+    # a batch-1 frame into a result of 2: torch's code broadcasts it, as before
+    frame = frames.frame(torch.rand(1, 5, 16, 16, generator=g))
+    out = torch.zeros(2, 2, 16, 16)
+    frames.maps(frame, out=out)
+    assert torch.equal(out[0], out[1]) and torch.equal(out[:1], frames.maps(frame))
