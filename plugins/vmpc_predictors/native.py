@@ -6,7 +6,7 @@ Eager, torch makes a pass over the (B, 3+P, s*s, h, w) frame for every kernel ta
 the mask-weighted sum, after five over the kernels for their softmax: for the shipped SNA, 25 + 3 passes
 over 5 MB per predicted step, at memory speed. The C function takes the softmax from the head's logits,
 reads each input once and writes the next frame, border included, once. Where torch's matmul sums the 1x1
-head's products in the order the C code does (checked on the first features of each shape), it computes the
+head's products in the order the C code does (checked on random features of each shape), it computes the
 kernels' logits from the trunk's features itself and never stores them (`HeadRows`). phases.c, in the same
 library, copies between the planning layout's phases and pixels (the stem's patches, the result's frames).
 The library is built with the system's C compiler (about a second) when `make` installs vmpc
