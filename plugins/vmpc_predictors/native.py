@@ -117,6 +117,9 @@ def _build(compiler: str, library: Path) -> None:
         subprocess.run([compiler, *FLAGS, *map(str, SOURCES), "-o", str(built)], check=True, capture_output=True,
                        text=True)
         os.replace(built, library)
+    for stale in library.parent.glob("composite-*.so"):  # earlier versions' builds (a process using one keeps
+        if stale != library:                              # its mapping; another version rebuilds in a second)
+            stale.unlink(missing_ok=True)
 
 
 @cache

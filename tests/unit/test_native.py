@@ -68,6 +68,12 @@ def test_the_library_builds_where_torch_runs_fma_kernels(fresh_library):
         return
     assert native.library() is not None
     assert [p.name for p in fresh_library.iterdir()] == [f"composite-{native.source_key()}.so"]
+    # a build of another version of the sources replaces the one before it (the cache does not grow)
+    (fresh_library / f"composite-{native.source_key()}.so").rename(fresh_library / "composite-0123456789abcdef.so")
+    (fresh_library / "notes.txt").write_text("not ours")
+    native.library.cache_clear()
+    assert native.library() is not None
+    assert sorted(p.name for p in fresh_library.iterdir()) == [f"composite-{native.source_key()}.so", "notes.txt"]
 
 
 @pytest.mark.skipif(not AVAILABLE, reason=ONLY_THERE)
