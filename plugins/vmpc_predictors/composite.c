@@ -46,6 +46,7 @@ typedef struct {                 /* `head`: rows of the 1x1 head's output, as to
     int64_t rows;
     float *out;                  /* (rows, h, w) at batch 0 */
     int64_t out_stride;
+    __m256 (*exp)(__m256);       /* or NULL; else the rows' softmax too, with this exponential (Sleef's) */
 } Head;
 
 /* Rows x0 .. x0+8*nx of the logits of rows r0 .. r0+nr (nr * nx independent chains of multiply-adds: enough
@@ -314,9 +315,23 @@ int composite(const Composite *c, int64_t batch, int threads)
 /* Rows of the 1x1 head's output for the whole batch (see head_rows), split between `threads` threads. */
 void head(const Head *a, int64_t batch, int threads)
 {
+    const int64_t plane = a->h * a->w;
 #pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
-    for (int64_t b = 0; b < batch; b++)
+    for (int64_t b = 0; b < batch; b++) {
+        float *out = a->out + b * a->out_stride;
         head_rows(a->features + b * a->feature_stride, a->feature_count, a->channel_stride, a->row_stride,
-                  a->column_stride, a->h, a->w, a->weight, a->bias, a->rows, a->out + b * a->out_stride,
-                  a->h * a->w);
+                  a->column_stride, a->h, a->w, a->weight, a->bias, a->rows, out, plane);
+        if (a->exp) /* torch.softmax over the rows, as its vectorised kernel for a dimension not the innermost */
+            for (int64_t j = 0; j < plane; j += 8) {
+                __m256 top = _mm256_loadu_ps(out + j), sum = _mm256_setzero_ps();
+                for (int64_t r = 1; r < a->rows; r++) top = _mm256_max_ps(top, _mm256_loadu_ps(out + r * plane + j));
+                for (int64_t r = 0; r < a->rows; r++) {
+                    const __m256 e = a->exp(_mm256_sub_ps(_mm256_loadu_ps(out + r * plane + j), top));
+                    _mm256_storeu_ps(out + r * plane + j, e);
+                    sum = _mm256_add_ps(sum, e);
+                }
+                for (int64_t r = 0; r < a->rows; r++)
+                    _mm256_storeu_ps(out + r * plane + j, _mm256_div_ps(_mm256_loadu_ps(out + r * plane + j), sum));
+            }
+    }
 }

@@ -175,11 +175,11 @@ class FullFrames:
         return full
 
     @staticmethod
-    def head_logits(head: torch.nn.Module, features: Tensor, masks: int) -> tuple[Tensor, Tensor]:
-        """The 1x1 head on the trunk's features (B, F, h, w) -> the masks' logits (B, masks, h, w) and the
-        kernels' (B, K*k*k, h, w)."""
+    def head_outputs(head: torch.nn.Module, features: Tensor, masks: int) -> tuple[Tensor, Tensor]:
+        """The 1x1 head on the trunk's features (B, F, h, w) -> the masks (B, masks, h, w), a softmax over
+        them, and the kernels' logits (B, K*k*k, h, w)."""
         logits = head(features)
-        return logits[:, :masks], logits[:, masks:]
+        return torch.softmax(logits[:, :masks], dim=1, dtype=torch.float32), logits[:, masks:]
 
     @staticmethod
     def kernels(logits: Tensor) -> list[Tensor]:
@@ -276,14 +276,14 @@ class PhaseFrames(FullFrames):
         blocks = image.reshape(batch, 3, s, s, self.h // m, m, self.w // m, m)  # [c, oy, ox, Y, a, X, b]
         return blocks.permute(0, 1, 5, 2, 7, 3, 4, 6).reshape(batch, 3 * size * size, self.h // m, self.w // m)
 
-    def head_logits(self, head: torch.nn.Module, features: Tensor,
-                    masks: int) -> tuple[Tensor, Tensor | native.HeadRows]:
-        """As `FullFrames.head_logits`; where the one-pass compositing computes the head (`native.computes_head`),
-        the kernels' logits are left to it (`native.HeadRows`), and only the masks' are computed here."""
-        if native.computes_head(head, features):
+    def head_outputs(self, head: torch.nn.Module, features: Tensor,
+                     masks: int) -> tuple[Tensor, Tensor | native.HeadRows]:
+        """As `FullFrames.head_outputs`; where the C code computes the head (`native.computes_head`), the masks
+        come from it and the kernels' logits are left to the one-pass compositing (`native.HeadRows`)."""
+        if native.computes_head(head, features, masks):
             rows = native.HeadRows(features, head.weight[:, :, 0, 0], head.bias)
-            return native.head(rows.rows(0, masks)), rows.rows(masks, rows.weight.shape[0])
-        return super().head_logits(head, features, masks)
+            return native.head(rows.rows(0, masks), softmax=True), rows.rows(masks, rows.weight.shape[0])
+        return super().head_outputs(head, features, masks)
 
     def kernels(self, logits: Tensor | native.HeadRows) -> list[Tensor | native.TapLogits]:
         """As `FullFrames.kernels`; where the one-pass compositing applies, the logits as they are

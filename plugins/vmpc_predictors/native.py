@@ -56,7 +56,7 @@ class _Composite(ctypes.Structure):  # composite.c's `Composite`, field for fiel
 class _Head(ctypes.Structure):  # composite.c's `Head`
     _fields_ = [("features", ctypes.c_void_p), *_FEATURE_FIELDS, ("h", _I64), ("w", _I64),
                 ("weight", ctypes.c_void_p), ("bias", ctypes.c_void_p), ("rows", _I64), ("out", ctypes.c_void_p),
-                ("out_stride", _I64)]
+                ("out_stride", _I64), ("exp", ctypes.c_void_p)]
 
 
 class _Phases(ctypes.Structure):  # phases.c's `Phases`
@@ -149,15 +149,21 @@ def library() -> ctypes.CDLL | None:
     return lib
 
 
+def _torch_cpu() -> ctypes.CDLL | None:
+    """torch's own CPU library, which carries the MKL and Sleef functions its kernels call."""
+    try:
+        return ctypes.CDLL(str(Path(torch.__file__).parent / "lib" / "libtorch_cpu.so"))
+    except OSError:
+        return None
+
+
 @cache
 def torch_exp() -> int | None:
     """The address of what torch's exp of a float32 tensor runs on this CPU: MKL's vsExp, which torch
     carries (checked on a sample); None where it is something else, and the kernels' softmax stays on
     torch."""
-    try:
-        mkl = ctypes.CDLL(str(Path(torch.__file__).parent / "lib" / "libtorch_cpu.so"))
-        vs_exp = mkl.vsExp
-    except (OSError, AttributeError):
+    vs_exp = getattr(_torch_cpu(), "vsExp", None)
+    if vs_exp is None:
         return None
     vs_exp.argtypes, vs_exp.restype = [ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p], None
     sample = torch.linspace(-80.0, 0.0, 4099)  # a tap's logit less the maximum: at most 0
@@ -217,9 +223,10 @@ def _feature_fields(features: Tensor) -> tuple:
     return (count, features.stride(0) if batch > 1 else 0, *features.stride()[1:])
 
 
-def head(rows: HeadRows) -> Tensor:
+def head(rows: HeadRows, softmax: bool = False) -> Tensor:
     """The logits (B, R, h, w) of these rows of the head, as `composite` computes them: float32 features
-    (B, F, h, w) on the CPU with w a multiple of 8, weight (R, F) and bias (R,) float32."""
+    (B, F, h, w) on the CPU with w a multiple of 8, weight (R, F) and bias (R,) float32. `softmax`: their
+    softmax over the R rows instead, as torch.softmax(logits, 1) computes it (needs `sleef_exp`)."""
     features = rows.features
     batch, count, h, w = features.shape
     if w % 8 or not all(t.dtype == torch.float32 and t.device.type == "cpu" for t in rows) or (
@@ -229,31 +236,52 @@ def head(rows: HeadRows) -> Tensor:
     out = features.new_empty(batch, rows.weight.shape[0], h, w)
     weight, bias = rows.weight.contiguous(), rows.bias.contiguous()
     args = _Head(features.data_ptr(), *_feature_fields(features), h, w, weight.data_ptr(), bias.data_ptr(),
-                 weight.shape[0], out.data_ptr(), out.stride(0))
+                 weight.shape[0], out.data_ptr(), out.stride(0), sleef_exp() if softmax else None)
     library().head(ctypes.byref(args), batch, max(1, min(torch.get_num_threads(), batch)))
     return out
+
+
+@cache
+def sleef_exp() -> int | None:
+    """The address of the vectorised exponential torch's softmax over a dimension that is not the innermost
+    runs here (Sleef's, 8 floats at a time, which libtorch_cpu carries), checked on a sample of mask logits;
+    None where the C code's softmax is not torch's, and the masks' softmax stays on torch."""
+    exp = getattr(_torch_cpu(), "Sleef_expf8_u10", None)
+    if exp is None or library() is None:
+        return None
+    address = ctypes.cast(exp, ctypes.c_void_p).value
+    sample = torch.randn(4, 8, 4, 16, generator=torch.Generator().manual_seed(0)) * 8
+    rows = HeadRows(sample, torch.eye(8)[:3], torch.zeros(3))  # logits: the first 3 features, + 0
+    out = torch.empty(4, 3, 4, 16)
+    args = _Head(sample.data_ptr(), *_feature_fields(sample), 4, 16, rows.weight.data_ptr(), rows.bias.data_ptr(),
+                 3, out.data_ptr(), out.stride(0), address)
+    library().head(ctypes.byref(args), 4, 1)
+    return address if torch.equal(out, torch.softmax(sample[:, :3] + 0, 1)) else None
 
 
 _head_agrees: dict[tuple, bool] = {}
 
 
-def computes_head(module: torch.nn.Conv2d, features: Tensor) -> bool:
-    """Whether the C code computes the 1x1 head's logits for these (B, F, h, w) features: eager float32 on
-    the CPU, rows a multiple of 8 floats, a float32 1x1 convolution with a bias, the softmax in C
-    (`torch_exp`), and its numbers those of `module` (a `PointwiseConv`, torch's batched matmul then the
-    bias) to the bit, compared on random features of each shape, layout and thread count: MKL picks its
-    matmul's kernel, so its order of sums, by shape and CPU."""
+def computes_head(module: torch.nn.Conv2d, features: Tensor, masks: int) -> bool:
+    """Whether the C code computes the 1x1 head for these (B, F, h, w) features, the softmax of its first
+    `masks` rows (the masks) included: eager float32 on the CPU, rows a multiple of 8 floats, a float32 1x1
+    convolution with a bias, both softmaxes in C (`torch_exp`, `sleef_exp`), and its numbers those of `module`
+    (a `PointwiseConv`, torch's batched matmul then the bias) and of torch.softmax to the bit, compared on
+    random features of each shape, layout and thread count: MKL picks its matmul's kernel, so its order of
+    sums, by shape and CPU."""
     if not (_eager_cpu_float32(features) and not features.shape[-1] % 8 and module.bias is not None
             and module.weight.dtype == torch.float32 and module.kernel_size == (1, 1)
             and module.weight.shape[1] == features.shape[1] and library() is not None
-            and torch_exp() is not None):
+            and torch_exp() is not None and sleef_exp() is not None):
         return False
     weight = module.weight[:, :, 0, 0]
-    key = (tuple(features.shape), features.stride(), tuple(weight.shape), torch.get_num_threads())
+    key = (tuple(features.shape), features.stride(), tuple(weight.shape), masks, torch.get_num_threads())
     if key not in _head_agrees:
         sample = torch.empty_strided(features.shape, features.stride()).normal_(
             generator=torch.Generator().manual_seed(0))  # not the first features, which might be all zeros
-        _head_agrees[key] = torch.equal(module(sample), head(HeadRows(sample, weight, module.bias)))
+        logits, rows = module(sample), HeadRows(sample, weight, module.bias)
+        _head_agrees[key] = (torch.equal(logits, head(rows))
+                             and torch.equal(torch.softmax(logits[:, :masks], 1), head(rows.rows(0, masks), True)))
     return _head_agrees[key]
 
 

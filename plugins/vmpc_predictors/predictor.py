@@ -114,8 +114,8 @@ class AdvectionPredictor(VideoPredictor):
         (the planning layout may hand them on as logits, which its compositing normalises)."""
         frames = frames or FullFrames
         with torch.autocast(out.features.device.type, enabled=False):  # bf16 logits: visibly worse kernels
-            mask_logits, kernels = frames.head_logits(self.head, out.features.float(), self.num_masks)
-        masks = torch.softmax(mask_logits, dim=1, dtype=torch.float32)  # one per s x s block, (B, M, H/s, W/s)
+            # masks: one per s x s block, (B, M, H/s, W/s), a softmax over M
+            masks, kernels = frames.head_outputs(self.head, out.features.float(), self.num_masks)
         if isinstance(kernels, Tensor):  # (B, K*k*k, H/s, W/s); else the head's rows, computed where read
             batch, _, height, width = kernels.shape
             kernels = kernels.reshape(batch, self.num_kernels, self.config.dna_kernel ** 2, height, width)

@@ -209,6 +209,18 @@ def test_the_head_logits_are_one_chain_of_multiply_adds_per_output(count, rows, 
 
 
 @pytest.mark.skipif(not AVAILABLE, reason=ONLY_THERE)
+@pytest.mark.parametrize("masks, width", [(3, 32), (2, 8), (6, 16), (1, 24)])
+def test_the_masks_are_torch_s_softmax_of_the_head_s_rows(masks, width):
+    """With `softmax`, the C head gives torch.softmax over its rows, to the bit (Sleef's exponential, as
+    torch's kernel for a dimension that is not the innermost)."""
+    assert native.sleef_exp() is not None
+    g = torch.Generator().manual_seed(masks)
+    features = torch.randn(5, 16, 4, width, generator=g).contiguous(memory_format=torch.channels_last)
+    rows = native.HeadRows(features, torch.randn(masks, 16, generator=g) * 2, torch.randn(masks, generator=g))
+    assert torch.equal(native.head(rows, softmax=True), torch.softmax(fma_chain(rows), 1))
+
+
+@pytest.mark.skipif(not AVAILABLE, reason=ONLY_THERE)
 def test_the_head_stays_on_torch_where_its_numbers_differ(monkeypatch):
     model = randomise(registry.create("predictor", "sna", {**SMALL, "inference_chunk": 0}), scale=0.25)
     images, states, actions, maps = inputs(batch=3, frames=4, points=2)
@@ -265,9 +277,9 @@ def test_the_c_head_and_copies_refuse_what_they_cannot_take():
     with pytest.raises(ValueError, match="matching weight rows"):
         native.head(native.HeadRows(features[..., :8], torch.randn(9, 4), torch.randn(9)))
     head, features = torch.nn.Conv2d(8, 9, 1), torch.randn(2, 8, 8, 8)
-    assert native.computes_head(head, features) == matmul_sums_in_order(head, features.shape, features.stride())
-    assert not native.computes_head(head.to(torch.bfloat16), torch.randn(2, 8, 8, 8))
-    assert not native.computes_head(torch.nn.Conv2d(8, 9, 1, bias=False), torch.randn(2, 8, 8, 8))
+    assert native.computes_head(head, features, 3) == matmul_sums_in_order(head, features.shape, features.stride())
+    assert not native.computes_head(head.to(torch.bfloat16), torch.randn(2, 8, 8, 8), 3)
+    assert not native.computes_head(torch.nn.Conv2d(8, 9, 1, bias=False), torch.randn(2, 8, 8, 8), 3)
     # a batch-1 frame into a result of 2: torch's code broadcasts it, as before
     frame = frames.frame(torch.rand(1, 5, 16, 16, generator=g))
     out = torch.zeros(2, 2, 16, 16)
