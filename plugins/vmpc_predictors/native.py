@@ -218,9 +218,17 @@ def applies_to_logits(logits: Tensor) -> bool:
             and torch_exp() is not None)
 
 
+def _sample_stride(t: Tensor) -> int:
+    """Floats from one sample of `t` to the next, 0 for a batch of one (shared by every sample)."""
+    return t.stride(0) if t.shape[0] > 1 else 0
+
+
+def _threads(batch: int) -> int:
+    return max(1, min(torch.get_num_threads(), batch))
+
+
 def _feature_fields(features: Tensor) -> tuple:
-    batch, count = features.shape[:2]
-    return (count, features.stride(0) if batch > 1 else 0, *features.stride()[1:])
+    return (features.shape[1], _sample_stride(features), *features.stride()[1:])
 
 
 def head(rows: HeadRows, softmax: bool = False) -> Tensor:
@@ -228,16 +236,22 @@ def head(rows: HeadRows, softmax: bool = False) -> Tensor:
     (B, F, h, w) on the CPU with w a multiple of 8, weight (R, F) and bias (R,) float32. `softmax`: their
     softmax over the R rows instead, as torch.softmax(logits, 1) computes it (needs `sleef_exp`)."""
     features = rows.features
-    batch, count, h, w = features.shape
+    batch, count, _, w = features.shape
     if w % 8 or not all(t.dtype == torch.float32 and t.device.type == "cpu" for t in rows) or (
             rows.weight.shape[1:] != (count,) or rows.bias.shape != rows.weight.shape[:1]):
         raise ValueError(f"the C head takes float32 CPU features with rows of 8k floats and matching weight rows; "
                          f"got features {tuple(features.shape)}, weight {tuple(rows.weight.shape)}")
+    return _head(rows, sleef_exp() if softmax else None, _threads(batch))
+
+
+def _head(rows: HeadRows, exp: int | None, threads: int) -> Tensor:
+    features = rows.features
+    batch, _, h, w = features.shape
     out = features.new_empty(batch, rows.weight.shape[0], h, w)
     weight, bias = rows.weight.contiguous(), rows.bias.contiguous()
     args = _Head(features.data_ptr(), *_feature_fields(features), h, w, weight.data_ptr(), bias.data_ptr(),
-                 weight.shape[0], out.data_ptr(), out.stride(0), sleef_exp() if softmax else None)
-    library().head(ctypes.byref(args), batch, max(1, min(torch.get_num_threads(), batch)))
+                 weight.shape[0], out.data_ptr(), out.stride(0), exp)
+    library().head(ctypes.byref(args), batch, threads)
     return out
 
 
@@ -252,11 +266,7 @@ def sleef_exp() -> int | None:
     address = ctypes.cast(exp, ctypes.c_void_p).value
     sample = torch.randn(4, 8, 4, 16, generator=torch.Generator().manual_seed(0)) * 8
     rows = HeadRows(sample, torch.eye(8)[:3], torch.zeros(3))  # logits: the first 3 features, + 0
-    out = torch.empty(4, 3, 4, 16)
-    args = _Head(sample.data_ptr(), *_feature_fields(sample), 4, 16, rows.weight.data_ptr(), rows.bias.data_ptr(),
-                 3, out.data_ptr(), out.stride(0), address)
-    library().head(ctypes.byref(args), 4, 1)
-    return address if torch.equal(out, torch.softmax(sample[:, :3] + 0, 1)) else None
+    return address if torch.equal(_head(rows, address, 1), torch.softmax(sample[:, :3] + 0, 1)) else None
 
 
 _head_agrees: dict[tuple, bool] = {}
@@ -293,9 +303,9 @@ def copies_phases(core: Tensor) -> bool:
 
 def _phases(core: Tensor, out: Tensor, s: int, m: int, full: bool) -> Tensor:
     batch, channels, _, h, w = core.shape
-    args = _Phases(core.data_ptr(), core.stride(0) if batch > 1 else 0, *core.stride()[1:4],
+    args = _Phases(core.data_ptr(), _sample_stride(core), *core.stride()[1:4],
                    out.data_ptr(), out.stride(0), out.stride(1), out.stride(2), channels, s, h, w, m)
-    library().phases(ctypes.byref(args), batch, int(full), max(1, min(torch.get_num_threads(), batch)))
+    library().phases(ctypes.byref(args), batch, int(full), _threads(batch))
     return out
 
 
@@ -339,17 +349,17 @@ def composite(candidates: list[Tensor | Taps], masks: Tensor, shift: int, k: int
     count = len(candidates)
     args = _Composite(
         count, (ctypes.c_void_p * count)(*(f.data_ptr() for f in frames)),
-        (_I64 * count)(*(f.stride(0) if f.shape[0] > 1 else 0 for f in frames)),
+        (_I64 * count)(*(_sample_stride(f) for f in frames)),
         (ctypes.c_void_p * count)(*(None if kk is None else kk.data_ptr() for kk in kernels)),
-        (_I64 * count)(*(0 if kk is None or mode == 2 or kk.shape[0] == 1 else kk.stride(0)
+        (_I64 * count)(*(0 if kk is None or mode == 2 else _sample_stride(kk)
                          for kk, mode in zip(kernels, logits, strict=True))),
         (_I64 * count)(*logits), torch_exp() if any(logits) else None,
-        masks.data_ptr(), masks.stride(0) if masks.shape[0] > 1 else 0, masks.stride(1), out.data_ptr(),
+        masks.data_ptr(), _sample_stride(masks), masks.stride(1), out.data_ptr(),
         out.stride(0), channels * phases,
         padded_h, padded_w, h, w, k, shift,
         (ctypes.c_void_p * count)(*(None if b is None else b.data_ptr() for b in biases)),
         None if features is None else features.data_ptr(),
         *(_feature_fields(features) if features is not None else (0,) * len(_FEATURE_FIELDS)))
-    if library().composite(ctypes.byref(args), batch, max(1, min(torch.get_num_threads(), batch))):
+    if library().composite(ctypes.byref(args), batch, _threads(batch)):
         raise MemoryError(f"the compiled compositing could not allocate the kernels of {batch} samples")
     return out
