@@ -1,8 +1,11 @@
-"""Seconds per plan while another process keeps one core busy: torch's count of all cores against the count
-`vmpc run` now takes by default (vmpc.runtime.threads.free_cores: the cores less the load average).
+"""Seconds per plan while another process keeps one core busy, and just after it stops: torch's count of all
+cores against the count `vmpc run` takes by default (vmpc.runtime.threads.free_cores: the cores other
+processes leave free, measured as it starts).
 
-One episode of the shipped planner (eager, as `vmpc run` plans) on a task, three times in this process: on the
-idle machine with all cores, then beside a busy-looping process with the free-core count and with all cores.
+One episode of the shipped planner (eager, as `vmpc run` plans) on a task, five times in this process: on the
+idle machine with all cores; beside a busy-looping process with the free-core count and with all cores; and
+a second after that process ended, when the 1-minute load average still counts it, with the free-core count
+and then with the count the load average gives (each entry records that count, `load_average_threads`).
 Prints and writes the median plan of each with the same run's float32 matmul rate and the load averages.
 
     .venv/bin/python benchmarks/bench_load.py [--task push-seen/12] [--out benchmarks/results/load.json]
@@ -20,11 +23,13 @@ from pathlib import Path
 
 import torch
 
+from vmpc.runtime.threads import free_cores, usable_cores
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).parent))
 from bench_planning import _benchmark, cpu_flags, plan_seconds, write_results  # noqa: E402  (a sibling script)
 
-SETTLE_S = 75  # the 1-minute load average reaches about 70 % of a new steady load in this time
+SETTLE_S = 1.0  # for the busy-looping process to start, or to be gone
 
 
 def episode_plans(runner, task, seed: int, threads: int) -> dict:
@@ -33,14 +38,15 @@ def episode_plans(runner, task, seed: int, threads: int) -> dict:
     start = time.perf_counter()
     episode = runner.planner.episode(runner.env, task, seed, progress=False)
     plans = plan_seconds(episode)
-    return {"threads": threads, "load_average_before": load, "plans_s": plans,
+    cores = usable_cores()
+    return {"threads": threads, "load_average_before": load,
+            "load_average_threads": max(1, min(cores, round(cores - load))), "plans_s": plans,
             "median_plan_s": statistics.median(plans), "episode_s": time.perf_counter() - start,
             "final_distance_px": episode.metrics["final_distance_px"]}
 
 
 def main(argv=None) -> int:
     from vmpc.evaluation.bench import MethodRunner
-    from vmpc.runtime.threads import free_cores, usable_cores
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--task", default="push-seen/12")
@@ -65,10 +71,18 @@ def main(argv=None) -> int:
         results["busy_all_cores"] = episode_plans(runner, task, seed, cores)
     finally:
         hog.kill()
+        hog.wait()
+    time.sleep(SETTLE_S)
+    results["after_busy_free_cores"] = episode_plans(runner, task, seed, free_cores())
+    # the count the load average gives now, while it still counts the process that has ended
+    results["after_busy_load_average_threads"] = episode_plans(
+        runner, task, seed, results["after_busy_free_cores"]["load_average_threads"])
     idle = results["idle_all_cores"]["median_plan_s"]
-    for name in ("idle_all_cores", "busy_free_cores", "busy_all_cores"):
+    for name in ("idle_all_cores", "busy_free_cores", "busy_all_cores", "after_busy_free_cores",
+                 "after_busy_load_average_threads"):
         entry = results[name]
-        print(f"{name}: {entry['threads']} threads, load {entry['load_average_before']:.2f}, median plan "
+        print(f"{name}: {entry['threads']} threads (the load average's rule: {entry['load_average_threads']}), "
+              f"load {entry['load_average_before']:.2f}, median plan "
               f"{entry['median_plan_s']:.2f} s = {entry['median_plan_s'] / idle:.2f} x idle (plans "
               + " ".join(f"{s:.2f}" for s in entry["plans_s"]) + ")", flush=True)
     write_results(args.out, results)

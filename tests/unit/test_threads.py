@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
+import threading
+import time
 
 import pytest
 import torch
@@ -13,17 +17,25 @@ from vmpc.runtime import threads
 
 @pytest.fixture
 def machine(monkeypatch):
-    def set_machine(cores: int, load: float):
+    def set_machine(cores: int, busy: float | None, load: float = 0.0):
         monkeypatch.setattr(os, "sched_getaffinity", lambda pid: set(range(cores)))
+        monkeypatch.setattr(threads, "busy_cores", lambda: busy)
         monkeypatch.setattr(os, "getloadavg", lambda: (load, load, load))
     return set_machine
 
 
-@pytest.mark.parametrize(("cores", "load", "free"), [(2, 0.1, 2), (2, 0.9, 1), (2, 1.6, 1), (2, 5.0, 1),
+@pytest.mark.parametrize(("cores", "busy", "free"), [(2, 0.1, 2), (2, 0.9, 1), (2, 1.6, 1), (2, 5.0, 1),
                                                      (16, 3.4, 13), (16, 0.0, 16)])
-def test_free_cores_are_the_cores_less_the_load(machine, cores, load, free):
-    machine(cores, load)
+def test_free_cores_are_the_cores_less_the_busy_ones(machine, cores, busy, free):
+    machine(cores, busy, load=0.0)
     assert threads.free_cores() == free
+
+
+def test_without_proc_stat_the_load_average_counts(machine):
+    machine(2, None, load=1.2)
+    assert threads.free_cores() == 1
+    machine(2, 0.0, load=1.2)  # measured: the load average's lag is not what counts
+    assert threads.free_cores() == 2
 
 
 def test_workers_share_the_free_cores(machine):
@@ -41,4 +53,45 @@ def test_set_threads_defaults_to_the_free_cores_and_takes_an_explicit_count(mach
         with pytest.raises(ConfigError, match="--threads"):
             threads.set_threads(0)
     finally:
+        torch.set_num_threads(before)
+
+
+def test_cpu_jiffies_sum_the_usable_cpus_lines(tmp_path):
+    stat = tmp_path / "stat"
+    stat.write_text("cpu  30 0 10 100 5 0 0 0 0 0\n"
+                    "cpu0 10 0 5 50 2 0 0 1 0 0\n"
+                    "cpu1 20 0 5 50 3 0 0 0 0 0\n"
+                    "intr 12345\nctxt 99\n")
+    assert threads.cpu_jiffies({0}, str(stat)) == (16, 68)  # busy: all but idle and iowait; steal counts
+    assert threads.cpu_jiffies({0, 1}, str(stat)) == (16 + 25, 68 + 78)
+    assert threads.cpu_jiffies({5}, str(stat)) is None
+    assert threads.cpu_jiffies({0}, str(tmp_path / "missing")) is None
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/stat"), reason="measured from Linux's /proc/stat")
+def test_a_busy_process_counts_at_once_and_this_ones_own_work_does_not():
+    hog = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        time.sleep(0.3)  # started, not yet in any load average
+        assert threads.busy_cores() >= 0.7
+    finally:
+        hog.kill()
+        hog.wait()
+    stop = threading.Event()
+
+    def own_work():  # a thread of this process keeping a core busy (the matmul releases the GIL)
+        a = torch.ones(256, 256)
+        while not stop.is_set():
+            a @ a
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    worker = threading.Thread(target=own_work)
+    worker.start()
+    try:
+        time.sleep(0.1)
+        assert threads.busy_cores() < 0.5
+    finally:
+        stop.set()
+        worker.join()
         torch.set_num_threads(before)

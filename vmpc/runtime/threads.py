@@ -2,32 +2,81 @@
 
 Two torch threads on two cores that another process also keeps busy wait on each other at every parallel
 region, so a plan can take several times as long as with one thread; a command therefore starts with as many
-threads as the machine's cores minus its recent load (the 1-minute load average, which lags: `--threads`
-overrides it). Worker pools split those cores between their workers."""
+threads as the cores other processes leave free. On Linux that is measured as the command starts: what the
+usable CPUs spent busy over a quarter of a second (`/proc/stat`), less this process's own CPU time. Elsewhere it
+is the 1-minute load average, which lags by about a minute either way: it still counts a job that has just
+ended and not yet one that has just begun. `--threads` overrides it. Worker pools split those cores between
+their workers."""
 
 from __future__ import annotations
 
 import os
+import time
 
 from vmpc.errors import ConfigError
+
+SAMPLE_S = 0.25  # how long `busy_cores` watches the CPUs
 
 
 def usable_cores() -> int:
     """The CPUs this process may run on."""
+    return len(_usable_cpus())
+
+
+def _usable_cpus() -> set[int]:
     try:
-        return len(os.sched_getaffinity(0))
+        return os.sched_getaffinity(0)
     except AttributeError:  # not on Linux
-        return os.cpu_count() or 1
+        return set(range(os.cpu_count() or 1))
+
+
+def cpu_jiffies(cpus: set[int], path: str = "/proc/stat") -> tuple[int, int] | None:
+    """(busy, total) clock ticks the CPUs `cpus` have spent since boot, from the per-CPU lines of Linux's
+    /proc/stat (busy: all but idle and iowait; steal counts as busy, the hypervisor ran something else); None
+    where it cannot be read or names none of them."""
+    try:
+        with open(path) as f:
+            lines = f.readlines()
+    except OSError:
+        return None
+    busy = total = seen = 0
+    for line in lines:
+        name, *fields = line.split()
+        if not (name.startswith("cpu") and name[3:].isdigit() and int(name[3:]) in cpus):
+            continue
+        ticks = [int(v) for v in fields[:8]]  # user nice system idle iowait irq softirq steal
+        total += sum(ticks)
+        busy += sum(ticks) - sum(ticks[3:5])
+        seen += 1
+    return (busy, total) if seen else None
+
+
+def busy_cores(window_s: float = SAMPLE_S) -> float | None:
+    """How many of the usable cores other processes keep busy: the CPUs' busy share over the next `window_s`
+    seconds times their count, less the cores this process used meanwhile; None without /proc/stat."""
+    cpus = _usable_cpus()
+    before, own, start = cpu_jiffies(cpus), time.process_time(), time.monotonic()
+    if before is None:
+        return None
+    time.sleep(window_s)
+    after, own, elapsed = cpu_jiffies(cpus), time.process_time() - own, time.monotonic() - start
+    if after is None or after[1] <= before[1]:
+        return None
+    busy = (after[0] - before[0]) / (after[1] - before[1]) * len(cpus)
+    return max(0.0, busy - own / elapsed)
 
 
 def free_cores() -> int:
-    """The usable cores less the 1-minute load average (rounded), at least 1."""
+    """The usable cores less those other processes keep busy (`busy_cores`; without it the 1-minute load
+    average), rounded, at least 1."""
     cores = usable_cores()
-    try:
-        load = os.getloadavg()[0]
-    except OSError:  # no load average on this platform
-        load = 0.0
-    return max(1, min(cores, round(cores - load)))
+    busy = busy_cores()
+    if busy is None:
+        try:
+            busy = os.getloadavg()[0]
+        except OSError:  # no load average on this platform
+            busy = 0.0
+    return max(1, min(cores, round(cores - busy)))
 
 
 def cores_per_worker(workers: int) -> int:
