@@ -117,7 +117,7 @@ class MethodRunner:
         return {"task": task.name, "index": index, "scene_seed": int(task.seed),
                 "planner_seed": planner_seed, "policy": self.planner.mpc.policy,
                 "metrics": episode.metrics, "timing": timing_summary(episode.timing)["total"],
-                "steps": len(episode.timing),
+                "steps": len(episode.timing), "threads": episode.threads,
                 "replay": replay_command(self.recipe_path, self.overrides, suite, index, planner_seed)}
 
 

@@ -44,6 +44,7 @@ class Episode:
     metrics: dict = field(default_factory=dict)
     policy: str = "plan"
     observed: list = field(default_factory=list)  # per real frame: what run_episode's `observe` returned
+    threads: int | None = None  # torch's CPU threads while it ran (timings compare only at the same count)
 
 
 SUCCESS_PX_AT_64 = 4.0  # default success threshold: 4 px of a 64 x 64 image, about 3 cm on the table
@@ -97,9 +98,9 @@ def episode_metrics(designated, goals, final_pixels, success_px: float | None = 
     return metrics
 
 
-def timing_summary(timing: list) -> dict:
+def timing_summary(timing: list, threads: int | None = None) -> dict:
     totals = {k: float(sum(t[k] for t in timing)) for k in TIMING_KEYS}
-    return {"steps": timing, "total": totals,
+    return {"steps": timing, "total": totals, **({"threads": threads} if threads is not None else {}),
             "mean_per_step": {k: v / max(1, len(timing)) for k, v in totals.items()},
             # the first step also pays for set-up (env reset, a compiled predictor's compiling)
             "median_per_step": {k: float(np.median([t[k] for t in timing])) if timing else 0.0
@@ -124,7 +125,7 @@ def save_episode(episode: Episode, run_dir) -> None:
     metrics = dict(episode.metrics, task=task.name, scene_seed=int(task.seed), policy=episode.policy,
                    steps=len(episode.actions) - episode.first_step)
     write_json_atomic(run_dir / "metrics.json", metrics, indent=2)
-    write_json_atomic(run_dir / "timing.json", timing_summary(episode.timing), indent=2)
+    write_json_atomic(run_dir / "timing.json", timing_summary(episode.timing, episode.threads), indent=2)
     arrays = {"frames": episode.frames, "states": episode.states, "actions": episode.actions,
               "true_pixels": episode.true_pixels, "first_step": np.int64(episode.first_step),
               "designated": np.asarray(task.designated, np.float64), "goals": np.asarray(task.goals, np.float64),

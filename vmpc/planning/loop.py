@@ -312,6 +312,7 @@ def record_episode(track: EpisodeTrack, task: Task, mpc: MpcConfig, first_step: 
                    setup_env_s: float, gap, tracker) -> Episode:
     """The Episode of what ran: every real frame of `track` (the context's at least), the plans, their
     metrics (the exploitation gap and the tracking where they were measured)."""
+    import torch
     if timing:
         timing[0]["env_s"] += setup_env_s  # reset and context steps are charged to the first step
     true_pixels = np.stack(track.true_pixels)  # (N, P, 2)
@@ -319,7 +320,8 @@ def record_episode(track: EpisodeTrack, task: Task, mpc: MpcConfig, first_step: 
     episode = Episode(task=task, frames=np.stack(track.frames), states=np.stack(track.states),
                       actions=actions, first_step=first_step,
                       objects={k: np.stack(v) for k, v in track.objects.items()}, true_pixels=true_pixels,
-                      plans=plans, timing=timing, policy=mpc.policy, observed=track.observed)
+                      plans=plans, timing=timing, policy=mpc.policy, observed=track.observed,
+                      threads=torch.get_num_threads())
     episode.metrics = episode_metrics(task.designated, task.goals, true_pixels[-1],
                                       success_threshold(task, episode.frames.shape[1:3]))
     if gap is not None and gap.per_plan:

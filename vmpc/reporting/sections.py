@@ -169,8 +169,10 @@ def timing_section(timing: dict) -> str:
             ["mean s / step", *(timing["mean_per_step"][k] for k in keys), total / max(1, steps)]]
     if "median_per_step" in timing:
         rows.append(["median s / step", *(timing["median_per_step"][k] for k in keys), ""])
-    return (f"<h2>Timing</h2><p>Total wall time of the {steps} executed steps: <b>{total:.1f} s</b> (building "
-            f"the recipe's components and drawing this report not included).</p>"
+    n = timing.get("threads")
+    threads = f", on {n} torch CPU thread{'s' if n != 1 else ''}" if n else ""
+    return (f"<h2>Timing</h2><p>Total wall time of the {steps} executed steps: <b>{total:.1f} s</b>{threads} "
+            f"(building the recipe's components and drawing this report not included).</p>"
             + table(["", *keys, "all"], rows))
 
 
