@@ -95,6 +95,24 @@ def test_episodes_limit_and_its_bounds(tmp_path, fake_episodes):
         main_bench(bench_recipe(tmp_path), SimpleNamespace(out=None, episodes=4, workers=1))
 
 
+def test_one_worker_runs_on_the_free_cores_and_leaves_the_count_as_it_was(tmp_path, fake_episodes, monkeypatch):
+    import torch
+
+    seen = []
+    monkeypatch.setattr(FakeRunner, "run", lambda self, suite, index, media_dir=None: seen.append(
+        torch.get_num_threads()) or {"task": f"{suite}/{index:02d}", "index": index, "steps": 2,
+                                     "metrics": episode_metrics([[0, 0]], [[0, 10]], [[0, 5]]),
+                                     "timing": dict.fromkeys(TIMING_KEYS, 0.25)})
+    monkeypatch.setattr(bench, "cores_per_worker", lambda workers: 1)  # one core left free
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        main_bench(bench_recipe(tmp_path), SimpleNamespace(out=None, episodes=2, workers=1))
+        assert seen == [1, 1, 1, 1] and torch.get_num_threads() == 2
+    finally:
+        torch.set_num_threads(before)
+
+
 def test_resuming_with_another_setup_is_refused(tmp_path, fake_episodes):
     main_bench(bench_recipe(tmp_path), SimpleNamespace(out=None, episodes=1, workers=1))
     with pytest.raises(VmpcError, match=r"random/000\.json: was run with another 'random' recipe"):

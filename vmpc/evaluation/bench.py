@@ -208,16 +208,23 @@ def run_ray_jobs(jobs: list[dict], workers: int):
 
 
 def run_jobs(jobs: list[dict], workers: int, executor: str = "multiprocessing"):
-    """Yield finished records in completion order: in this process for one worker, else a spawned pool
-    (spawn, not fork: the parent has built a simulator to count the tasks, and CUDA does not survive fork),
-    or Ray tasks."""
+    """Yield finished records in completion order: in this process for one worker (on the cores other
+    processes leave free), else a spawned pool (spawn, not fork: the parent has built a simulator to count
+    the tasks, and CUDA does not survive fork) whose workers split those cores, or Ray tasks."""
     if not jobs:
         return
     if executor == "ray":
         yield from run_ray_jobs(jobs, workers)
         return
     if workers == 1:
-        yield from (run_job(job) for job in jobs)
+        import torch
+
+        before = torch.get_num_threads()
+        torch.set_num_threads(cores_per_worker(1))
+        try:
+            yield from (run_job(job) for job in jobs)
+        finally:
+            torch.set_num_threads(before)
         return
     import multiprocessing
 
