@@ -1,12 +1,14 @@
-"""Seconds per plan while another process keeps one core busy, and just after it stops: torch's count of all
-cores against the count `vmpc run` takes by default (vmpc.runtime.threads.free_cores: the cores other
-processes leave free, measured as it starts).
+"""Seconds per plan while another process keeps one core busy, just after it stops, and when it starts
+mid-episode: torch's count of all cores against what `vmpc run` does by default (vmpc.runtime.threads: the
+cores other processes leave free as it starts, followed between plans).
 
-One episode of the shipped planner (eager, as `vmpc run` plans) on a task, five times in this process: on the
-idle machine with all cores; beside a busy-looping process with the free-core count and with all cores; and
-a second after that process ended, when the 1-minute load average still counts it, with the free-core count
-and then with the count the load average gives (each entry records that count, `load_average_threads`).
-Prints and writes the median plan of each with the same run's float32 matmul rate and the load averages.
+One episode of the shipped planner (eager, as `vmpc run` plans) on a task, seven times in this process: on the
+idle machine with all cores; beside a busy-looping process with the free-core count and with all cores; a
+second after that process ended, when the 1-minute load average still counts it, with the free-core count
+and with the count the load average gives (each entry records it, `load_average_threads`); and with such a
+process started before the second plan, following the free cores between plans (`FreeCores`) and staying on
+the count it started with. Prints and writes the median plan of each (per-plan threads beside it) with the
+same run's float32 matmul rate and the load averages.
 
     .venv/bin/python benchmarks/bench_load.py [--task push-seen/12] [--out benchmarks/results/load.json]
 """
@@ -23,7 +25,7 @@ from pathlib import Path
 
 import torch
 
-from vmpc.runtime.threads import free_cores, usable_cores
+from vmpc.runtime.threads import FreeCores, free_cores, usable_cores
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).parent))
@@ -32,17 +34,35 @@ from bench_planning import _benchmark, cpu_flags, plan_seconds, write_results  #
 SETTLE_S = 1.0  # for the busy-looping process to start, or to be gone
 
 
-def episode_plans(runner, task, seed: int, threads: int) -> dict:
+def episode_plans(runner, task, seed: int, threads: int, between_plans=None) -> dict:
     torch.set_num_threads(threads)
     load = os.getloadavg()[0]
     start = time.perf_counter()
-    episode = runner.planner.episode(runner.env, task, seed, progress=False)
+    episode = runner.planner.episode(runner.env, task, seed, progress=False, between_plans=between_plans)
     plans = plan_seconds(episode)
     cores = usable_cores()
-    return {"threads": threads, "load_average_before": load,
+    return {"threads": threads, "plan_threads": episode.threads, "load_average_before": load,
             "load_average_threads": max(1, min(cores, round(cores - load))), "plans_s": plans,
             "median_plan_s": statistics.median(plans), "episode_s": time.perf_counter() - start,
             "final_distance_px": episode.metrics["final_distance_px"]}
+
+
+def busy_from_the_second_plan(follow: bool):
+    """A `between_plans` that starts a busy-looping process before the second plan (and, with `follow`, then
+    keeps the thread count on the free cores as `vmpc run` does); and a function that stops that process."""
+    hog, follower = [], FreeCores() if follow else None
+
+    def between_plans():
+        if not hog:
+            hog.append(subprocess.Popen([sys.executable, "-c", "while True: pass"]))
+        if follower is not None:
+            follower.update()
+
+    def stop():
+        for process in hog:
+            process.kill()
+            process.wait()
+    return between_plans, stop
 
 
 def main(argv=None) -> int:
@@ -77,11 +97,21 @@ def main(argv=None) -> int:
     # the count the load average gives now, while it still counts the process that has ended
     results["after_busy_load_average_threads"] = episode_plans(
         runner, task, seed, results["after_busy_free_cores"]["load_average_threads"])
+    for follow in (True, False):  # a process that starts while an episode runs, after its first plan
+        between_plans, stop = busy_from_the_second_plan(follow)
+        try:
+            name = "busy_from_the_second_plan_" + ("followed" if follow else "all_cores")
+            results[name] = episode_plans(runner, task, seed, free_cores(), between_plans)
+        finally:
+            stop()
+        time.sleep(SETTLE_S)
     idle = results["idle_all_cores"]["median_plan_s"]
     for name in ("idle_all_cores", "busy_free_cores", "busy_all_cores", "after_busy_free_cores",
-                 "after_busy_load_average_threads"):
+                 "after_busy_load_average_threads", "busy_from_the_second_plan_followed",
+                 "busy_from_the_second_plan_all_cores"):
         entry = results[name]
-        print(f"{name}: {entry['threads']} threads (the load average's rule: {entry['load_average_threads']}), "
+        print(f"{name}: {entry['threads']} threads (per plan {entry['plan_threads']}; the load average's rule: "
+              f"{entry['load_average_threads']}), "
               f"load {entry['load_average_before']:.2f}, median plan "
               f"{entry['median_plan_s']:.2f} s = {entry['median_plan_s'] / idle:.2f} x idle (plans "
               + " ".join(f"{s:.2f}" for s in entry["plans_s"]) + ")", flush=True)

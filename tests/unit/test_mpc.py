@@ -281,7 +281,7 @@ def test_main_run_threads_option(tmp_path):
         assert env.resets == 0 and torch.get_num_threads() == before
         assert main_run(recipe, SimpleNamespace(out="out", threads=1)) == 0
         assert torch.get_num_threads() == 1
-        assert json.loads((tmp_path / "out" / "timing.json").read_text())["threads"] == 1  # what the times ran on
+        assert json.loads((tmp_path / "out" / "timing.json").read_text())["threads"] == [1]  # per plan
         assert "on 1 torch CPU thread (" in (tmp_path / "out" / "index.html").read_text()
     finally:
         torch.set_num_threads(before)
@@ -358,7 +358,18 @@ def test_timing_summary_has_the_median_step_beside_the_mean():
     assert summary["mean_per_step"]["predictor_s"] == pytest.approx(11.0)
     assert summary["median_per_step"]["predictor_s"] == pytest.approx(1.0)
     assert summary["total"]["predictor_s"] == pytest.approx(33.0)
-    assert "threads" not in summary and timing_summary(steps, threads=2)["threads"] == 2
+    assert "threads" not in summary and timing_summary(steps, threads=[2, 1])["threads"] == [2, 1]
+
+
+def test_between_plans_runs_before_every_plan_but_the_first_and_each_plan_records_its_threads():
+    import torch
+
+    env, parts, calls = FakeEnv(), components(), []
+    task = env.tasks("push-seen")[1]
+    episode = run_episode(env, task, MpcConfig(horizon=3, steps=4, execute_steps=1), seed=0, progress=False,
+                          between_plans=lambda: calls.append(len(calls)), **parts)
+    assert len(episode.plans) == 4 and calls == [0, 1, 2]
+    assert episode.threads == [torch.get_num_threads()] * 4
 
 
 def test_candidates_are_predicted_without_images_and_the_chosen_plan_with_them():

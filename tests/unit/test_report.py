@@ -10,7 +10,7 @@ from PIL import Image
 from vmpc.cli.report import main_report
 from vmpc.errors import VmpcError
 from vmpc.interfaces import Task
-from vmpc.planning.episode import TIMING_KEYS, Episode, PlanRecord, episode_metrics, save_episode
+from vmpc.planning.episode import TIMING_KEYS, Episode, PlanRecord, episode_metrics, save_episode, timing_summary
 from vmpc.planning.pixel_maps import expected_positions
 from vmpc.reporting import drawing, report, sections
 
@@ -146,3 +146,9 @@ def test_markers_sit_on_the_block_centre():
     np.testing.assert_array_equal(image[2 * 4 + 2, 9 * 4 + 2], drawing.COLORS[0])  # cross centre
     np.testing.assert_array_equal(image[12 * 4 + 2, 3 * 4 + 2], drawing.COLORS[0])  # dot
     assert image[8 * 4, 8 * 4].sum() == 0  # nothing drawn elsewhere
+
+
+@pytest.mark.parametrize(("threads", "said"), [([2, 2], "on 2 torch CPU threads"), ([1], "on 1 torch CPU thread "),
+                                               ([2, 1, 2], "on 1-2 torch CPU threads"), (None, "s</b> (building")])
+def test_timing_section_says_the_threads_the_plans_ran_on(threads, said):
+    assert said in sections.timing_section(timing_summary([dict.fromkeys(TIMING_KEYS, 0.5)] * 3, threads))

@@ -9,12 +9,14 @@ from vmpc.planning.task import TaskConfig, resolve_task
 from vmpc.planning.validation import check_devices, check_scene, prefixed
 from vmpc.reporting import report
 from vmpc.runtime.log import show_progress
-from vmpc.runtime.threads import set_threads
+from vmpc.runtime.threads import FreeCores, set_threads
 
 
 def main_run(recipe, args) -> int:
     task_config: TaskConfig = recipe.config("task")
-    set_threads(getattr(args, "threads", None))
+    threads = getattr(args, "threads", None)
+    set_threads(threads)
+    follow = FreeCores().update if threads is None else None  # between plans, the cores left free then
     try:
         check_devices(recipe)
     except ConfigError as exc:
@@ -36,7 +38,7 @@ def main_run(recipe, args) -> int:
         failed = None
         try:
             episode = planner.episode(env, task, recipe.seed, validated=True, simulator_frames=True,
-                                      progress=show_progress())
+                                      progress=show_progress(), between_plans=follow)
         except PredictionError as exc:  # the run folder still shows what ran, the unusable plan included
             failed, episode = exc, exc.episode
     finally:

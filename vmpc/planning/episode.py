@@ -28,6 +28,7 @@ class PlanRecord:
     true_images: np.ndarray | None = None  # (T, H, W, 3) uint8 the simulator's frames for the same actions
     tracked: np.ndarray | None = None  # (P,) bool: the next P_0 came from the camera's match (vmpc.planning.tracking)
     scored: bool | None = None  # whether any candidate the optimizer saw got a finite cost (None: none seen)
+    threads: int | None = None  # torch's CPU threads while it was planned (timings compare only at one count)
 
 
 @dataclass
@@ -44,7 +45,11 @@ class Episode:
     metrics: dict = field(default_factory=dict)
     policy: str = "plan"
     observed: list = field(default_factory=list)  # per real frame: what run_episode's `observe` returned
-    threads: int | None = None  # torch's CPU threads while it ran (timings compare only at the same count)
+
+    @property
+    def threads(self) -> list:
+        """torch's CPU threads of each plan."""
+        return [plan.threads for plan in self.plans]
 
 
 SUCCESS_PX_AT_64 = 4.0  # default success threshold: 4 px of a 64 x 64 image, about 3 cm on the table
@@ -98,7 +103,8 @@ def episode_metrics(designated, goals, final_pixels, success_px: float | None = 
     return metrics
 
 
-def timing_summary(timing: list, threads: int | None = None) -> dict:
+def timing_summary(timing: list, threads: list | None = None) -> dict:
+    """Per step, total, mean and median seconds of each part; `threads`: torch's threads of each plan."""
     totals = {k: float(sum(t[k] for t in timing)) for k in TIMING_KEYS}
     return {"steps": timing, "total": totals, **({"threads": threads} if threads is not None else {}),
             "mean_per_step": {k: v / max(1, len(timing)) for k, v in totals.items()},

@@ -195,7 +195,7 @@ def patch_pixels(designated, goals, patch, size_hw) -> tuple[np.ndarray, np.ndar
 
 def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cost=None, optimizer=None,
                 seed: int = 0, progress: bool = True, validated: bool = False, observe=None,
-                simulator_frames: bool = False, plan_frames: bool = True) -> Episode:
+                simulator_frames: bool = False, plan_frames: bool = True, between_plans=None) -> Episode:
     """Run one visual-MPC episode (see the module docstring) and return its record with metrics.
     `validated`: the caller has already run `validate` on these components and this task. `observe`:
     optional () -> anything, called at every real frame; its results are the episode's `observed`.
@@ -203,7 +203,9 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
     shows (`PlanRecord.true_images`, for a report; off by default, it costs a render per predicted step).
     `plan_frames`: each chosen plan's predicted frames are kept (`PlanRecord.images`, for a report); without,
     a chosen plan that was a scored candidate keeps the pixel maps and cost it was scored with, and any other
-    is predicted as the candidates were, pixel maps only (the sim-oracle then renders nothing)."""
+    is predicted as the candidates were, pixel maps only (the sim-oracle then renders nothing).
+    `between_plans`: optional () -> anything, called before every plan but the first (`vmpc run` follows the
+    free cores there: vmpc.runtime.threads.FreeCores)."""
     import torch
     from tqdm import tqdm
 
@@ -251,6 +253,8 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
                file=sys.stderr)
     step = 0
     while step < mpc.steps:
+        if plans and between_plans is not None:
+            between_plans()
         clock = _Clock(device)
         plan_start = time.perf_counter()
         horizon = plan_horizon(mpc, sampler, step)
@@ -270,7 +274,7 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
             plan = PlanRecord(step=0, actions=np.asarray(env.expert_action(task), dtype=np.float32)[None])
         else:
             plan = _random_plan(sampler, horizon, generator)
-        plan.step = step
+        plan.step, plan.threads = step, torch.get_num_threads()
         clock.seconds["optimizer_s"] = max(0.0, time.perf_counter() - plan_start - clock.seconds["predictor_s"]
                                            - clock.seconds["cost_s"])
         plans.append(plan)
@@ -312,7 +316,6 @@ def record_episode(track: EpisodeTrack, task: Task, mpc: MpcConfig, first_step: 
                    setup_env_s: float, gap, tracker) -> Episode:
     """The Episode of what ran: every real frame of `track` (the context's at least), the plans, their
     metrics (the exploitation gap and the tracking where they were measured)."""
-    import torch
     if timing:
         timing[0]["env_s"] += setup_env_s  # reset and context steps are charged to the first step
     true_pixels = np.stack(track.true_pixels)  # (N, P, 2)
@@ -320,8 +323,7 @@ def record_episode(track: EpisodeTrack, task: Task, mpc: MpcConfig, first_step: 
     episode = Episode(task=task, frames=np.stack(track.frames), states=np.stack(track.states),
                       actions=actions, first_step=first_step,
                       objects={k: np.stack(v) for k, v in track.objects.items()}, true_pixels=true_pixels,
-                      plans=plans, timing=timing, policy=mpc.policy, observed=track.observed,
-                      threads=torch.get_num_threads())
+                      plans=plans, timing=timing, policy=mpc.policy, observed=track.observed)
     episode.metrics = episode_metrics(task.designated, task.goals, true_pixels[-1],
                                       success_threshold(task, episode.frames.shape[1:3]))
     if gap is not None and gap.per_plan:

@@ -169,8 +169,11 @@ def timing_section(timing: dict) -> str:
             ["mean s / step", *(timing["mean_per_step"][k] for k in keys), total / max(1, steps)]]
     if "median_per_step" in timing:
         rows.append(["median s / step", *(timing["median_per_step"][k] for k in keys), ""])
-    n = timing.get("threads")
-    threads = f", on {n} torch CPU thread{'s' if n != 1 else ''}" if n else ""
+    counts = sorted({n for n in timing.get("threads") or [] if n})
+    threads = ""
+    if counts:  # one count, or those the plans took as other processes' load changed (vmpc.runtime.threads)
+        shown = str(counts[0]) if len(counts) == 1 else f"{counts[0]}-{counts[-1]}"
+        threads = f", on {shown} torch CPU thread{'s' if shown != '1' else ''}"
     return (f"<h2>Timing</h2><p>Total wall time of the {steps} executed steps: <b>{total:.1f} s</b>{threads} "
             f"(building the recipe's components and drawing this report not included).</p>"
             + table(["", *keys, "all"], rows))

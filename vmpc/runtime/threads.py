@@ -3,10 +3,10 @@
 Two torch threads on two cores that another process also keeps busy wait on each other at every parallel
 region, so a plan can take several times as long as with one thread; a command therefore starts with as many
 threads as the cores other processes leave free. On Linux that is measured as the command starts: what the
-usable CPUs spent busy over a quarter of a second (`/proc/stat`), less this process's own CPU time. Elsewhere it
-is the 1-minute load average, which lags by about a minute either way: it still counts a job that has just
-ended and not yet one that has just begun. `--threads` overrides it. Worker pools split those cores between
-their workers."""
+usable CPUs spent busy over a quarter of a second (`/proc/stat`), less this process's own CPU time; `vmpc run`
+then measures it again over every plan and follows it (`FreeCores`). Elsewhere it is the 1-minute load
+average, which lags by about a minute either way: it still counts a job that has just ended and not yet one
+that has just begun. `--threads` overrides it. Worker pools split those cores between their workers."""
 
 from __future__ import annotations
 
@@ -51,19 +51,30 @@ def cpu_jiffies(cpus: set[int], path: str = "/proc/stat") -> tuple[int, int] | N
     return (busy, total) if seen else None
 
 
+def _mark(cpus: set[int]) -> tuple:
+    """What `_others_busy` compares: the CPUs' ticks, this process's CPU seconds, the time."""
+    return cpu_jiffies(cpus), time.process_time(), time.monotonic()
+
+
+def _others_busy(before: tuple, after: tuple, cores: int) -> float | None:
+    """The cores other processes kept busy between two `_mark`s: the CPUs' busy share times their count, less
+    the cores this process used meanwhile (its threads' CPU time over the wall time); None without ticks."""
+    (ticks0, own0, t0), (ticks1, own1, t1) = before, after
+    if ticks0 is None or ticks1 is None or ticks1[1] <= ticks0[1] or t1 <= t0:
+        return None
+    busy = (ticks1[0] - ticks0[0]) / (ticks1[1] - ticks0[1]) * cores
+    return max(0.0, busy - (own1 - own0) / (t1 - t0))
+
+
 def busy_cores(window_s: float = SAMPLE_S) -> float | None:
-    """How many of the usable cores other processes keep busy: the CPUs' busy share over the next `window_s`
-    seconds times their count, less the cores this process used meanwhile; None without /proc/stat."""
+    """How many of the usable cores other processes keep busy over the next `window_s` seconds (None without
+    /proc/stat)."""
     cpus = _usable_cpus()
-    before, own, start = cpu_jiffies(cpus), time.process_time(), time.monotonic()
-    if before is None:
+    before = _mark(cpus)
+    if before[0] is None:
         return None
     time.sleep(window_s)
-    after, own, elapsed = cpu_jiffies(cpus), time.process_time() - own, time.monotonic() - start
-    if after is None or after[1] <= before[1]:
-        return None
-    busy = (after[0] - before[0]) / (after[1] - before[1]) * len(cpus)
-    return max(0.0, busy - own / elapsed)
+    return _others_busy(before, _mark(cpus), len(cpus))
 
 
 def free_cores() -> int:
@@ -77,6 +88,29 @@ def free_cores() -> int:
         except OSError:  # no load average on this platform
             busy = 0.0
     return max(1, min(cores, round(cores - busy)))
+
+
+class FreeCores:
+    """Keeps torch's thread count on the cores other processes leave free while a command runs: `update()`,
+    between two plans, measures what they kept busy since the last call (or since this was made) and sets the
+    count anew where the cores they left differ from it by more than half a core (a process that uses about
+    half of one does not flip it back and forth). What `vmpc run` does without `--threads`."""
+
+    def __init__(self):
+        self.cpus = _usable_cpus()
+        self.last = _mark(self.cpus)
+
+    def update(self) -> int:
+        """The thread count from now on."""
+        import torch
+
+        now = _mark(self.cpus)
+        busy, self.last = _others_busy(self.last, now, len(self.cpus)), now
+        threads = torch.get_num_threads()
+        if busy is not None and abs(len(self.cpus) - busy - threads) > 0.5:
+            threads = max(1, min(len(self.cpus), round(len(self.cpus) - busy)))
+            torch.set_num_threads(threads)
+        return threads
 
 
 def cores_per_worker(workers: int) -> int:
