@@ -116,3 +116,16 @@ def test_free_cores_leaves_the_count_without_ticks(monkeypatch):
     marks = iter([(None, 0.0, 0.0), (None, 0.5, 1.0)])
     monkeypatch.setattr(threads, "_mark", lambda cpus: next(marks))
     assert threads.FreeCores().update() == torch.get_num_threads()
+
+
+def test_on_many_cores_free_cores_changes_the_count_only_by_more_than_a_tenth_of_them(monkeypatch):
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: set(range(40)))
+    before = torch.get_num_threads()
+    try:
+        for busy, after in ((3.0, 40), (5.0, 35)):  # 37 free: within 4 of 40; 35 free: not
+            marks = iter([((0, 4000), 0.0, 0.0), ((int(100 * (busy + 0.5)), 8000), 0.5, 1.0)])
+            monkeypatch.setattr(threads, "_mark", lambda cpus, marks=marks: next(marks))
+            torch.set_num_threads(40)
+            assert threads.FreeCores().update() == after
+    finally:
+        torch.set_num_threads(before)

@@ -93,8 +93,9 @@ def free_cores() -> int:
 class FreeCores:
     """Keeps torch's thread count on the cores other processes leave free while a command runs: `update()`,
     between two plans, measures what they kept busy since the last call (or since this was made) and sets the
-    count anew where the cores they left differ from it by more than half a core (a process that uses about
-    half of one does not flip it back and forth). What `vmpc run` does without `--threads`."""
+    count anew where the cores they left differ from it by more than half a core, or a tenth of the cores where
+    that is more (so that a process using about half a core, or the ebb and flow of a large machine's load, does
+    not flip it back and forth). What `vmpc run` does without `--threads`."""
 
     def __init__(self):
         self.cpus = _usable_cpus()
@@ -107,7 +108,7 @@ class FreeCores:
         now = _mark(self.cpus)
         busy, self.last = _others_busy(self.last, now, len(self.cpus)), now
         threads = torch.get_num_threads()
-        if busy is not None and abs(len(self.cpus) - busy - threads) > 0.5:
+        if busy is not None and abs(len(self.cpus) - busy - threads) > max(0.5, len(self.cpus) / 10):
             threads = max(1, min(len(self.cpus), round(len(self.cpus) - busy)))
             torch.set_num_threads(threads)
         return threads
