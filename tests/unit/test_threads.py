@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import os
 import subprocess
 import sys
@@ -99,7 +100,8 @@ def test_a_busy_process_counts_at_once_and_this_ones_own_work_does_not():
 
 @pytest.mark.parametrize(("count", "busy", "after"), [(2, 0.67, 1), (2, 0.4, 2), (1, 1.0, 1), (1, 0.5, 1),
                                                       (1, 0.0, 2), (2, 1.4, 1)])
-def test_free_cores_follows_the_load_between_plans_by_more_than_half_a_core(monkeypatch, count, busy, after):
+def test_free_cores_follows_the_load_between_plans_by_more_than_half_a_core(monkeypatch, caplog, count, busy,
+                                                                            after):
     # two usable cores; over a window of 1 s this process used half a core and the others `busy`
     monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1})
     marks = iter([((0, 200), 0.0, 0.0), ((int(100 * (busy + 0.5)), 400), 0.5, 1.0)])
@@ -107,7 +109,10 @@ def test_free_cores_follows_the_load_between_plans_by_more_than_half_a_core(monk
     before = torch.get_num_threads()
     torch.set_num_threads(count)
     try:
-        assert threads.FreeCores().update() == after == torch.get_num_threads()
+        with caplog.at_level(logging.INFO, logger="vmpc.runtime.threads"):
+            assert threads.FreeCores().update() == after == torch.get_num_threads()
+        said = f"torch threads {count} -> {after}: other processes kept {busy:.1f} of the 2 cores busy"
+        assert (said in caplog.text) == (after != count)
     finally:
         torch.set_num_threads(before)
 

@@ -10,12 +10,15 @@ that has just begun. `--threads` overrides it. Worker pools split those cores be
 
 from __future__ import annotations
 
+import logging
 import os
 import time
 
 from vmpc.errors import ConfigError
 
 SAMPLE_S = 0.25  # how long `busy_cores` watches the CPUs
+
+log = logging.getLogger(__name__)
 
 
 def usable_cores() -> int:
@@ -109,8 +112,11 @@ class FreeCores:
         busy, self.last = _others_busy(self.last, now, len(self.cpus)), now
         threads = torch.get_num_threads()
         if busy is not None and abs(len(self.cpus) - busy - threads) > max(0.5, len(self.cpus) / 10):
-            threads = max(1, min(len(self.cpus), round(len(self.cpus) - busy)))
-            torch.set_num_threads(threads)
+            before, threads = threads, max(1, min(len(self.cpus), round(len(self.cpus) - busy)))
+            if threads != before:
+                log.info("torch threads %d -> %d: other processes kept %.1f of the %d cores busy", before,
+                         threads, busy, len(self.cpus))
+                torch.set_num_threads(threads)
         return threads
 
 
