@@ -87,11 +87,12 @@ def test_a_busy_process_counts_at_once_and_this_ones_own_work_does_not():
 
     before = torch.get_num_threads()
     torch.set_num_threads(1)
+    others = threads.busy_cores()  # whatever else this machine runs meanwhile
     worker = threading.Thread(target=own_work)
     worker.start()
     try:
         time.sleep(0.1)
-        assert threads.busy_cores() < 0.5
+        assert threads.busy_cores() < others + 0.5
     finally:
         stop.set()
         worker.join()
