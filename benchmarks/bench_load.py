@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import statistics
 import subprocess
 import sys
@@ -34,11 +35,11 @@ from bench_planning import _benchmark, cpu_flags, plan_seconds, write_results  #
 SETTLE_S = 1.0  # for the busy-looping process to start, or to be gone
 
 
-def episode_plans(runner, task, seed: int, threads: int, between_plans=None) -> dict:
+def episode_plans(runner, task, seed: int, threads: int, before_plan=None) -> dict:
     torch.set_num_threads(threads)
     load = os.getloadavg()[0]
     start = time.perf_counter()
-    episode = runner.planner.episode(runner.env, task, seed, progress=False, between_plans=between_plans)
+    episode = runner.planner.episode(runner.env, task, seed, progress=False, before_plan=before_plan)
     plans = plan_seconds(episode)
     cores = usable_cores()
     return {"threads": threads, "plan_threads": episode.threads, "load_average_before": load,
@@ -47,22 +48,30 @@ def episode_plans(runner, task, seed: int, threads: int, between_plans=None) -> 
             "final_distance_px": episode.metrics["final_distance_px"]}
 
 
-def busy_from_the_second_plan(follow: bool):
-    """A `between_plans` that starts a busy-looping process before the second plan (and, with `follow`, then
-    keeps the thread count on the free cores as `vmpc run` does); and a function that stops that process."""
-    hog, follower = [], FreeCores() if follow else None
+def busy_loop() -> int:
+    """The pid of a busy-looping process that is not this one's descendant (its parent has exited): the free-core
+    count leaves this process's own children out of what other processes keep busy."""
+    start = ("import subprocess, sys; print(subprocess.Popen([sys.executable, '-c', 'while True: pass'], "
+             "stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL).pid)")
+    return int(subprocess.run([sys.executable, "-c", start], capture_output=True, text=True, check=True).stdout)
 
-    def between_plans():
-        if not hog:
-            hog.append(subprocess.Popen([sys.executable, "-c", "while True: pass"]))
+
+def busy_from_the_second_plan(follow: bool):
+    """A `before_plan` that starts a busy-looping process before the second plan (and, with `follow`, keeps the
+    thread count on the free cores as `vmpc run` does); and a function that stops that process."""
+    hog, calls, follower = [], [], FreeCores() if follow else None
+
+    def before_plan():
+        calls.append(None)
+        if len(calls) == 2:
+            hog.append(busy_loop())
         if follower is not None:
             follower.update()
 
     def stop():
-        for process in hog:
-            process.kill()
-            process.wait()
-    return between_plans, stop
+        for pid in hog:
+            os.kill(pid, signal.SIGKILL)
+    return before_plan, stop
 
 
 def main(argv=None) -> int:
@@ -84,24 +93,23 @@ def main(argv=None) -> int:
     results = {"date": time.strftime("%Y-%m-%d %H:%M"), "cpu": _benchmark("bench_cem").cpu_name(),
                "cpu_flags": cpu_flags(), "cores": cores, "matmul_gflops_float32": matmul, "task": args.task}
     results["idle_all_cores"] = episode_plans(runner, task, seed, cores)
-    hog = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    hog = busy_loop()
     try:
         time.sleep(SETTLE_S)
         results["busy_free_cores"] = episode_plans(runner, task, seed, free_cores())
         results["busy_all_cores"] = episode_plans(runner, task, seed, cores)
     finally:
-        hog.kill()
-        hog.wait()
+        os.kill(hog, signal.SIGKILL)
     time.sleep(SETTLE_S)
     results["after_busy_free_cores"] = episode_plans(runner, task, seed, free_cores())
     # the count the load average gives now, while it still counts the process that has ended
     results["after_busy_load_average_threads"] = episode_plans(
         runner, task, seed, results["after_busy_free_cores"]["load_average_threads"])
     for follow in (True, False):  # a process that starts while an episode runs, after its first plan
-        between_plans, stop = busy_from_the_second_plan(follow)
+        before_plan, stop = busy_from_the_second_plan(follow)
         try:
             name = "busy_from_the_second_plan_" + ("followed" if follow else "all_cores")
-            results[name] = episode_plans(runner, task, seed, free_cores(), between_plans)
+            results[name] = episode_plans(runner, task, seed, free_cores(), before_plan)
         finally:
             stop()
         time.sleep(SETTLE_S)

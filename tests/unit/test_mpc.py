@@ -361,14 +361,14 @@ def test_timing_summary_has_the_median_step_beside_the_mean():
     assert "threads" not in summary and timing_summary(steps, threads=[2, 1])["threads"] == [2, 1]
 
 
-def test_between_plans_runs_before_every_plan_but_the_first_and_each_plan_records_its_threads():
+def test_before_plan_runs_before_every_plan_and_each_plan_records_its_threads():
     import torch
 
     env, parts, calls = FakeEnv(), components(), []
     task = env.tasks("push-seen")[1]
     episode = run_episode(env, task, MpcConfig(horizon=3, steps=4, execute_steps=1), seed=0, progress=False,
-                          between_plans=lambda: calls.append(len(calls)), **parts)
-    assert len(episode.plans) == 4 and calls == [0, 1, 2]
+                          before_plan=lambda: calls.append(len(calls)), **parts)
+    assert len(episode.plans) == 4 and calls == [0, 1, 2, 3]
     assert episode.threads == [torch.get_num_threads()] * 4
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import os
+import signal
 import subprocess
 import sys
 import threading
@@ -70,14 +71,29 @@ def test_cpu_jiffies_sum_the_usable_cpus_lines(tmp_path):
 
 
 @pytest.mark.skipif(not os.path.exists("/proc/stat"), reason="measured from Linux's /proc/stat")
+def detached_busy_loop() -> int:
+    """The pid of a busy-looping process that is not this one's descendant (its parent has exited)."""
+    start = ("import subprocess, sys; print(subprocess.Popen([sys.executable, '-c', 'while True: pass'], "
+             "stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL).pid)")
+    return int(subprocess.run([sys.executable, "-c", start], capture_output=True, text=True, check=True).stdout)
+
+
 def test_a_busy_process_counts_at_once_and_this_ones_own_work_does_not():
-    hog = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    pid = detached_busy_loop()
     try:
         time.sleep(0.3)  # started, not yet in any load average
         assert threads.busy_cores() >= 0.7
     finally:
-        hog.kill()
-        hog.wait()
+        os.kill(pid, signal.SIGKILL)
+    others = threads.busy_cores()  # whatever else this machine runs meanwhile
+    child = subprocess.Popen([sys.executable, "-c", "while True: pass"])  # this process's own work, in a child
+    try:
+        time.sleep(0.5)
+        assert threads._descendants_cpu_s() >= 0.2
+        assert threads.busy_cores() < others + 0.5
+    finally:
+        child.kill()
+        child.wait()
     stop = threading.Event()
 
     def own_work():  # a thread of this process keeping a core busy (the matmul releases the GIL)
@@ -110,8 +126,10 @@ def test_free_cores_follows_the_load_between_plans_by_more_than_half_a_core(monk
     before = torch.get_num_threads()
     torch.set_num_threads(count)
     try:
+        follower = threads.FreeCores()
+        assert follower.update() == count  # the first call starts the window
         with caplog.at_level(logging.INFO, logger="vmpc.runtime.threads"):
-            assert threads.FreeCores().update() == after == torch.get_num_threads()
+            assert follower.update() == after == torch.get_num_threads()
         said = f"torch threads {count} -> {after}: other processes kept {busy:.1f} of the 2 cores busy"
         assert (said in caplog.text) == (after != count)
     finally:
@@ -121,7 +139,23 @@ def test_free_cores_follows_the_load_between_plans_by_more_than_half_a_core(monk
 def test_free_cores_leaves_the_count_without_ticks(monkeypatch):
     marks = iter([(None, 0.0, 0.0), (None, 0.5, 1.0)])
     monkeypatch.setattr(threads, "_mark", lambda cpus: next(marks))
-    assert threads.FreeCores().update() == torch.get_num_threads()
+    follower = threads.FreeCores()
+    assert follower.update() == follower.update() == torch.get_num_threads()
+
+
+def test_free_cores_lets_a_window_too_short_to_measure_grow_into_the_next(monkeypatch):
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1})
+    # 20 ticks of 2 CPUs, all busy: too few to measure; then 200 more, 130 of the 220 busy, over 1 s
+    marks = iter([((0, 0), 0.0, 0.0), ((20, 20), 0.1, 0.1), ((130, 220), 0.5, 1.0)])
+    monkeypatch.setattr(threads, "_mark", lambda cpus: next(marks))
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        follower = threads.FreeCores()
+        assert follower.update() == 2 and follower.update() == 2  # started; too short, not measured
+        assert follower.update() == 1  # the whole window: 1.18 cores busy, 0.5 of them this process's
+    finally:
+        torch.set_num_threads(before)
 
 
 def test_on_many_cores_free_cores_changes_the_count_only_by_more_than_a_tenth_of_them(monkeypatch):
@@ -132,6 +166,8 @@ def test_on_many_cores_free_cores_changes_the_count_only_by_more_than_a_tenth_of
             marks = iter([((0, 4000), 0.0, 0.0), ((int(100 * (busy + 0.5)), 8000), 0.5, 1.0)])
             monkeypatch.setattr(threads, "_mark", lambda cpus, marks=marks: next(marks))
             torch.set_num_threads(40)
-            assert threads.FreeCores().update() == after
+            follower = threads.FreeCores()
+            follower.update()
+            assert follower.update() == after
     finally:
         torch.set_num_threads(before)

@@ -158,7 +158,8 @@ def build_parser() -> argparse.ArgumentParser:
                  "vmpc run recipes/sna_expdist.yaml --set task.index=3 --out runs/push-seen-03")
     _recipe_args(p, "recipes/sna_expdist.yaml", out="run folder (default runs/<name>-<time>/)")
     p.add_argument("--threads", type=int, default=None,
-                   help="torch CPU threads (default: the cores other processes leave free as it starts, at least 1)")
+                   help="torch CPU threads (default: the cores other processes leave free, measured as it starts and "
+                        "before every plan; at least 1)")
     p.set_defaults(func="vmpc.cli.run:main_run", needs_recipe=True)
 
     p = _command(sub, "bench", "run a benchmark suite for several methods (resumable)",

@@ -16,7 +16,7 @@ def main_run(recipe, args) -> int:
     task_config: TaskConfig = recipe.config("task")
     threads = getattr(args, "threads", None)
     set_threads(threads)
-    follow = FreeCores().update if threads is None else None  # between plans, the cores left free then
+    follow = FreeCores().update if threads is None else None  # before each plan, the cores the last one left
     try:
         check_devices(recipe)
     except ConfigError as exc:
@@ -38,7 +38,7 @@ def main_run(recipe, args) -> int:
         failed = None
         try:
             episode = planner.episode(env, task, recipe.seed, validated=True, simulator_frames=True,
-                                      progress=show_progress(), between_plans=follow)
+                                      progress=show_progress(), before_plan=follow)
         except PredictionError as exc:  # the run folder still shows what ran, the unusable plan included
             failed, episode = exc, exc.episode
     finally:

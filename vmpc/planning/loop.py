@@ -195,7 +195,7 @@ def patch_pixels(designated, goals, patch, size_hw) -> tuple[np.ndarray, np.ndar
 
 def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cost=None, optimizer=None,
                 seed: int = 0, progress: bool = True, validated: bool = False, observe=None,
-                simulator_frames: bool = False, plan_frames: bool = True, between_plans=None) -> Episode:
+                simulator_frames: bool = False, plan_frames: bool = True, before_plan=None) -> Episode:
     """Run one visual-MPC episode (see the module docstring) and return its record with metrics.
     `validated`: the caller has already run `validate` on these components and this task. `observe`:
     optional () -> anything, called at every real frame; its results are the episode's `observed`.
@@ -204,8 +204,8 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
     `plan_frames`: each chosen plan's predicted frames are kept (`PlanRecord.images`, for a report); without,
     a chosen plan that was a scored candidate keeps the pixel maps and cost it was scored with, and any other
     is predicted as the candidates were, pixel maps only (the sim-oracle then renders nothing).
-    `between_plans`: optional () -> anything, called before every plan but the first (`vmpc run` follows the
-    free cores there: vmpc.runtime.threads.FreeCores)."""
+    `before_plan`: optional () -> anything, called before every plan (`vmpc run` follows the free cores there:
+    vmpc.runtime.threads.FreeCores)."""
     import torch
     from tqdm import tqdm
 
@@ -253,8 +253,8 @@ def run_episode(env, task: Task, mpc: MpcConfig, *, sampler, predictor=None, cos
                file=sys.stderr)
     step = 0
     while step < mpc.steps:
-        if plans and between_plans is not None:
-            between_plans()
+        if before_plan is not None:
+            before_plan()
         clock = _Clock(device)
         plan_start = time.perf_counter()
         horizon = plan_horizon(mpc, sampler, step)

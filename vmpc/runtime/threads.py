@@ -54,16 +54,51 @@ def cpu_jiffies(cpus: set[int], path: str = "/proc/stat") -> tuple[int, int] | N
     return (busy, total) if seen else None
 
 
+def _descendants_cpu_s(pid: int = 0, proc: str = "/proc") -> float:
+    """CPU seconds of the live processes this one started, and theirs (a simulator's roll-out workers, the
+    compiler's): /proc/PID/stat's utime and stime, found through /proc/PID/task/*/children; 0 where Linux does
+    not list them."""
+    total, pids = 0.0, [str(pid or os.getpid())]
+    tick = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
+    seen = set()
+    while pids:
+        parent = pids.pop()
+        try:
+            tasks = os.listdir(f"{proc}/{parent}/task")
+        except OSError:
+            continue
+        for task in tasks:
+            try:
+                with open(f"{proc}/{parent}/task/{task}/children") as f:
+                    children = f.read().split()
+            except OSError:
+                continue
+            for child in children:
+                if child in seen:
+                    continue
+                seen.add(child)
+                try:
+                    with open(f"{proc}/{child}/stat") as f:
+                        fields = f.read().rsplit(")", 1)[1].split()  # after the command name, which may hold spaces
+                    total += (int(fields[11]) + int(fields[12])) / tick  # utime, stime
+                except (OSError, IndexError, ValueError):
+                    continue
+                pids.append(child)
+    return total
+
+
 def _mark(cpus: set[int]) -> tuple:
-    """What `_others_busy` compares: the CPUs' ticks, this process's CPU seconds, the time."""
-    return cpu_jiffies(cpus), time.process_time(), time.monotonic()
+    """What `_others_busy` compares: the CPUs' ticks, the CPU seconds of this process and the ones it started,
+    the time."""
+    return cpu_jiffies(cpus), time.process_time() + _descendants_cpu_s(), time.monotonic()
 
 
 def _others_busy(before: tuple, after: tuple, cores: int) -> float | None:
     """The cores other processes kept busy between two `_mark`s: the CPUs' busy share times their count, less
-    the cores this process used meanwhile (its threads' CPU time over the wall time); None without ticks."""
+    the cores this process and the ones it started used meanwhile (their CPU time over the wall time); None
+    without ticks, or over fewer than 20 ticks a CPU (the ticks are 10 ms: a shorter window is noise)."""
     (ticks0, own0, t0), (ticks1, own1, t1) = before, after
-    if ticks0 is None or ticks1 is None or ticks1[1] <= ticks0[1] or t1 <= t0:
+    if ticks0 is None or ticks1 is None or ticks1[1] - ticks0[1] < 20 * cores or t1 <= t0:
         return None
     busy = (ticks1[0] - ticks0[0]) / (ticks1[1] - ticks0[1]) * cores
     return max(0.0, busy - (own1 - own0) / (t1 - t0))
@@ -95,23 +130,29 @@ def free_cores() -> int:
 
 class FreeCores:
     """Keeps torch's thread count on the cores other processes leave free while a command runs: `update()`,
-    between two plans, measures what they kept busy since the last call (or since this was made) and sets the
-    count anew where the cores they left differ from it by more than half a core, or a tenth of the cores where
-    that is more (so that a process using about half a core, or the ebb and flow of a large machine's load, does
-    not flip it back and forth). What `vmpc run` does without `--threads`."""
+    called before every plan, measures what they kept busy since the last call (the plan before, from the
+    second call on) and sets the count anew where the cores they left differ from it by more than half a core,
+    or a tenth of the cores where that is more (so that a process using about half a core, or the ebb and flow
+    of a large machine's load, does not flip it back and forth). A window too short to measure (fewer than 20
+    ticks a CPU) is left to grow into the next. What `vmpc run` does without `--threads`."""
 
     def __init__(self):
         self.cpus = _usable_cpus()
-        self.last = _mark(self.cpus)
+        self.last = None
 
     def update(self) -> int:
         """The thread count from now on."""
         import torch
 
-        now = _mark(self.cpus)
-        busy, self.last = _others_busy(self.last, now, len(self.cpus)), now
-        threads = torch.get_num_threads()
-        if busy is not None and abs(len(self.cpus) - busy - threads) > max(0.5, len(self.cpus) / 10):
+        now, threads = _mark(self.cpus), torch.get_num_threads()
+        if self.last is None:
+            self.last = now
+            return threads
+        busy = _others_busy(self.last, now, len(self.cpus))
+        if busy is None:  # too short a window, or no ticks: measured with the next one
+            return threads
+        self.last = now
+        if abs(len(self.cpus) - busy - threads) > max(0.5, len(self.cpus) / 10):
             before, threads = threads, max(1, min(len(self.cpus), round(len(self.cpus) - busy)))
             if threads != before:
                 log.info("torch threads %d -> %d: other processes kept %.1f of the %d cores busy", before,
