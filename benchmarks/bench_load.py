@@ -26,7 +26,7 @@ from pathlib import Path
 
 import torch
 
-from vmpc.runtime.threads import FreeCores, free_cores, usable_cores
+from vmpc.runtime.threads import FreeCores, cores_left, free_cores, usable_cores
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).parent))
@@ -41,9 +41,8 @@ def episode_plans(runner, task, seed: int, threads: int, before_plan=None) -> di
     start = time.perf_counter()
     episode = runner.planner.episode(runner.env, task, seed, progress=False, before_plan=before_plan)
     plans = plan_seconds(episode)
-    cores = usable_cores()
     return {"threads": threads, "plan_threads": episode.threads, "load_average_before": load,
-            "load_average_threads": max(1, min(cores, round(cores - load))), "plans_s": plans,
+            "load_average_threads": cores_left(usable_cores(), load), "plans_s": plans,
             "median_plan_s": statistics.median(plans), "episode_s": time.perf_counter() - start,
             "final_distance_px": episode.metrics["final_distance_px"]}
 

@@ -71,15 +71,8 @@ def test_cpu_jiffies_sum_the_usable_cpus_lines(tmp_path):
 
 
 @pytest.mark.skipif(not os.path.exists("/proc/stat"), reason="measured from Linux's /proc/stat")
-def detached_busy_loop() -> int:
-    """The pid of a busy-looping process that is not this one's descendant (its parent has exited)."""
-    start = ("import subprocess, sys; print(subprocess.Popen([sys.executable, '-c', 'while True: pass'], "
-             "stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL).pid)")
-    return int(subprocess.run([sys.executable, "-c", start], capture_output=True, text=True, check=True).stdout)
-
-
-def test_a_busy_process_counts_at_once_and_this_ones_own_work_does_not():
-    pid = detached_busy_loop()
+def test_a_busy_process_counts_at_once_and_this_ones_own_work_does_not(load_benchmark):
+    pid = load_benchmark("bench_load").busy_loop()  # not this process's descendant
     try:
         time.sleep(0.3)  # started, not yet in any load average
         assert threads.busy_cores() >= 0.7

@@ -54,22 +54,22 @@ def cpu_jiffies(cpus: set[int], path: str = "/proc/stat") -> tuple[int, int] | N
     return (busy, total) if seen else None
 
 
-def _descendants_cpu_s(pid: int = 0, proc: str = "/proc") -> float:
+def _descendants_cpu_s() -> float:
     """CPU seconds of the live processes this one started, and theirs (a simulator's roll-out workers, the
     compiler's): /proc/PID/stat's utime and stime, found through /proc/PID/task/*/children; 0 where Linux does
     not list them."""
-    total, pids = 0.0, [str(pid or os.getpid())]
+    total, pids = 0.0, [str(os.getpid())]
     tick = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
     seen = set()
     while pids:
         parent = pids.pop()
         try:
-            tasks = os.listdir(f"{proc}/{parent}/task")
+            tasks = os.listdir(f"/proc/{parent}/task")
         except OSError:
             continue
         for task in tasks:
             try:
-                with open(f"{proc}/{parent}/task/{task}/children") as f:
+                with open(f"/proc/{parent}/task/{task}/children") as f:
                     children = f.read().split()
             except OSError:
                 continue
@@ -78,7 +78,7 @@ def _descendants_cpu_s(pid: int = 0, proc: str = "/proc") -> float:
                     continue
                 seen.add(child)
                 try:
-                    with open(f"{proc}/{child}/stat") as f:
+                    with open(f"/proc/{child}/stat") as f:
                         fields = f.read().rsplit(")", 1)[1].split()  # after the command name, which may hold spaces
                     total += (int(fields[11]) + int(fields[12])) / tick  # utime, stime
                 except (OSError, IndexError, ValueError):
@@ -115,6 +115,11 @@ def busy_cores(window_s: float = SAMPLE_S) -> float | None:
     return _others_busy(before, _mark(cpus), len(cpus))
 
 
+def cores_left(cores: int, busy: float) -> int:
+    """The thread count for `cores` usable cores of which `busy` are taken: the rest, rounded, 1 to `cores`."""
+    return max(1, min(cores, round(cores - busy)))
+
+
 def free_cores() -> int:
     """The usable cores less those other processes keep busy (`busy_cores`; without it the 1-minute load
     average), rounded, at least 1."""
@@ -125,7 +130,7 @@ def free_cores() -> int:
             busy = os.getloadavg()[0]
         except OSError:  # no load average on this platform
             busy = 0.0
-    return max(1, min(cores, round(cores - busy)))
+    return cores_left(cores, busy)
 
 
 class FreeCores:
@@ -153,7 +158,7 @@ class FreeCores:
             return threads
         self.last = now
         if abs(len(self.cpus) - busy - threads) > max(0.5, len(self.cpus) / 10):
-            before, threads = threads, max(1, min(len(self.cpus), round(len(self.cpus) - busy)))
+            before, threads = threads, cores_left(len(self.cpus), busy)
             if threads != before:
                 log.info("torch threads %d -> %d: other processes kept %.1f of the %d cores busy", before,
                          threads, busy, len(self.cpus))
