@@ -294,8 +294,12 @@ class Env:  # kind "env"; wraps robosuite
         raise NotImplementedError
 
     # Optional capability: `vmpc collect` with `collect.planner` plans towards these goals to record data.
-    def practice_task(self, seed: int) -> Task:
-        """A task drawn deterministically from `seed`, apart from the benchmark suites' (it may reset the env)."""
+    # `practice_kinds` names the kinds of task it draws (the first is the default); `collect.practice` picks one.
+    practice_kinds: ClassVar[tuple[str, ...]] = ()
+
+    def practice_task(self, seed: int, kind: str | None = None) -> Task:
+        """A task of `kind` (one of `practice_kinds`; None: the first) drawn deterministically from `seed`, apart
+        from the benchmark suites' (it may reset the env)."""
         raise NotImplementedError
 
     # Optional capability: the whole simulator state can be saved and restored. Privileged predictors

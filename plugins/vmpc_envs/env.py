@@ -245,12 +245,14 @@ class SawyerPushEnv(Env):
             self._suites[suite] = build_suite(self, suite)
         return list(self._suites[suite])
 
-    def practice_task(self, seed: int) -> Task:
-        """A push task drawn from `seed`, apart from the suites' (vmpc_envs.tasks.practice_task): what a planner
-        collects its own training data on (`vmpc collect` with `collect.planner`). Resets the env."""
+    practice_kinds = ("push", "push-far")  # the push-* and the push-*-far suites' arrangements
+
+    def practice_task(self, seed: int, kind: str | None = None) -> Task:
+        """A push task of `kind` drawn from `seed`, apart from the suites' (vmpc_envs.tasks.practice_task): what a
+        planner collects its own training data on (`vmpc collect` with `collect.planner`). Resets the env."""
         from vmpc_envs.tasks import practice_task
 
-        return practice_task(self, seed)
+        return practice_task(self, seed, kind or self.practice_kinds[0])
 
     def suites(self) -> dict:  # suite -> number of tasks, without building them
         from vmpc_envs.tasks import SUITES

@@ -18,9 +18,10 @@ render), goals are projections of reachable table points. No hand labelling.
 - lift-over: 8, objects A and B side by side form a wall between the end-effector and A's far side; A must
   come towards the end-effector, so the arm goes over (or around) the wall, and B must stay put.
 
-`practice_task(env, seed)` draws one more push of the push-* kind from any seed, on the env's own object set,
-for a planner to collect training data on (`vmpc collect` with `collect.planner`); its layouts come from seeds
-far from every suite's and from the random data's.
+`practice_task(env, seed, kind)` draws one more push from any seed, on the env's own object set, for a planner
+to collect training data on (`vmpc collect` with `collect.planner`): of the push-* kind (`push`, the default)
+or the push-*-far kind (`push-far`); its layouts come from seeds far from every suite's and from the random
+data's.
 """
 
 from __future__ import annotations
@@ -57,10 +58,7 @@ def build_suite(env, suite: str) -> list[Task]:
         raise VmpcError(f"unknown task suite '{suite}'; valid suites: {', '.join(SUITES)}")
     first_seed, object_set, count, kind = SUITES[suite]
     pool = [spec.name for spec in OBJECT_SETS[object_set]]
-    # -> (generator, objects per task, allowed designated-to-goal px at 64x64)
-    generator, per_task, goal_px = {"push": (_push, 1, GOAL_PX), "push_near": (_push_near, 1, GOAL_PX),
-                                    "push_far": (_push_far, 1, FAR_GOAL_PX), "stationary": (_stationary, 2, GOAL_PX),
-                                    "lift_over": (_lift_over, 2, GOAL_PX)}[kind]
+    generator, per_task, goal_px = GENERATORS[kind]
     tasks = []
     for index in range(count):
         names = [pool[(index + k) % len(pool)] for k in range(per_task)]
@@ -82,6 +80,8 @@ def _first_realised(env, name, seeds, objects, generator, goal_px=GOAL_PX) -> Ta
 
 
 PRACTICE_STREAM = 0x9AC7  # the practice tasks' layout-seed stream
+# practice kind -> (the arrangement of GENERATORS it draws, its own layout-seed stream)
+PRACTICE_KINDS = {"push": ("push_near", PRACTICE_STREAM), "push-far": ("push_far", PRACTICE_STREAM + 1)}
 PRACTICE_SEEDS = (2_000_000_000, 2**32 - 1)  # layout seeds of practice tasks: clear of suites and random data
 
 # Where each use of sawyer-push's scene seeds lives, [first, last): the one table the other docstrings point
@@ -96,16 +96,22 @@ SEED_RANGES = {
 }
 
 
-def practice_task(env, seed: int) -> Task:
-    """A push-near task (one object of the env's object set, the arm behind it, a goal 10-25 px away) drawn
-    deterministically from `seed`: the object cycles through the set, the layout seeds are the seed's own."""
+def practice_task(env, seed: int, kind: str = "push") -> Task:
+    """A task drawn deterministically from `seed`, one object of the env's object set: `push`, the arm behind
+    it and a goal 10-25 px away (the push-* suites' arrangement); `push-far`, the arm anywhere and a goal 20-35
+    px away (the push-*-far suites'). The object cycles through the set; the layout seeds are the seed's own."""
+    if kind not in PRACTICE_KINDS:
+        raise VmpcError(f"unknown practice kind '{kind}'; valid kinds: {', '.join(PRACTICE_KINDS)}")
+    arrangement, stream_id = PRACTICE_KINDS[kind]
+    generator, _, goal_px = GENERATORS[arrangement]
     pool = [spec.name for spec in OBJECT_SETS[env.config.object_set]]
     names = [pool[int(seed) % len(pool)]]
-    candidates = np.random.default_rng([PRACTICE_STREAM, int(seed)]).integers(*PRACTICE_SEEDS, SEEDS_PER_TASK)
-    task = _first_realised(env, f"practice/{seed}", candidates, names, _push_near)
+    candidates = np.random.default_rng([stream_id, int(seed)]).integers(*PRACTICE_SEEDS, SEEDS_PER_TASK)
+    name = "practice" if kind == "push" else f"practice-{kind}"
+    task = _first_realised(env, f"{name}/{seed}", candidates, names, generator, goal_px)
     if task is not None:
         return task
-    raise RuntimeError(f"practice task {seed}: no layout found for {names[0]} in {SEEDS_PER_TASK} seeds")
+    raise RuntimeError(f"practice task {seed} ({kind}): no layout found for {names[0]} in {SEEDS_PER_TASK} seeds")
 
 
 def _realise(env, name, seed, objects, generator, goal_px_range=GOAL_PX) -> Task | None:
@@ -192,6 +198,12 @@ def _lift_over(env, layout, objects, rng):
     if _reachable(env, mover, layout.xy[mover], goal) and _px_distance_ok(env, layout, mover, goal):
         return {mover: goal, wall: None}
     return None
+
+
+# arrangement -> (generator, objects per task, allowed designated-to-goal px at 64x64)
+GENERATORS = {"push": (_push, 1, GOAL_PX), "push_near": (_push_near, 1, GOAL_PX),
+              "push_far": (_push_far, 1, FAR_GOAL_PX), "stationary": (_stationary, 2, GOAL_PX),
+              "lift_over": (_lift_over, 2, GOAL_PX)}
 
 
 def _radius(name) -> float:

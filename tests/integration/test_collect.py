@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from conftest import ROOT, run_vmpc
 
+from vmpc import registry
 from vmpc.data import check as data_check
 from vmpc.data import shards as data
 from vmpc.data.collect import CollectConfig, EpisodeRunner, env_identity
@@ -177,6 +178,30 @@ def test_a_planner_collects_its_own_pushes_on_practice_tasks_and_resumes(tmp_pat
     assert again.returncode == 0 and "0 collected" in again.stdout and "2 already done" in again.stdout
     other = run_vmpc("collect", recipe, "--set", "collect.planner_overrides=[optimizer.samples=9, optimizer.elites=2]")
     assert other.returncode == 2 and "collect.planner" in other.stderr, other.stderr
+    assert "practice" not in ds.manifest["collect"]  # the env's default kind: the identity folders had before
+    far = run_vmpc("collect", recipe, "--set", "collect.practice=push-far")  # another kind: another folder
+    assert far.returncode == 2 and "collect.practice" in far.stderr, far.stderr
+
+
+def test_a_planner_collects_far_practice_pushes_where_told(tmp_path):
+    from vmpc_envs.tasks import FAR_GOAL_PX
+
+    recipe = practice_recipe(tmp_path)
+    done = run_vmpc("collect", recipe, "--set", "collect.practice=push-far", "--set", "collect.episodes=1",
+                    "--set", "collect.steps=3")
+    assert done.returncode == 0, done.stderr[-2000:]
+    ds = data.open_dataset(tmp_path / "practice")
+    assert ds.manifest["collect"]["practice"] == "push-far"
+    env = registry.create("env", "sawyer-push", {"object_set": "seen"})
+    try:
+        task = env.practice_task(3_000_000, "push-far")
+    finally:
+        env.close()
+    ep = ds.read_episode(0)
+    (name,) = ep["objects"]
+    assert [name] == task.objects
+    np.testing.assert_allclose(ep["pixels"][name][0, :2], task.designated[0], atol=1.0)  # its layout
+    assert FAR_GOAL_PX[0] <= np.linalg.norm(task.goals[0] - task.designated[0]) <= FAR_GOAL_PX[1]
 
 
 def test_a_planner_that_does_not_plan_or_has_no_step_to_plan_is_refused_before_anything_runs(tmp_path):
@@ -188,4 +213,9 @@ def test_a_planner_that_does_not_plan_or_has_no_step_to_plan_is_refused_before_a
     too_short = run_vmpc("collect", practice_recipe(tmp_path), "--set", "collect.steps=2")
     assert too_short.returncode == 2 and len(too_short.stderr.strip().splitlines()) == 1
     assert "practice.yaml: collect.steps: 2 frames leave no planned step" in too_short.stderr, too_short.stderr
+    assert not (tmp_path / "practice").exists()
+    unknown = run_vmpc("collect", practice_recipe(tmp_path), "--set", "collect.practice=push-sideways")
+    assert unknown.returncode == 2 and len(unknown.stderr.strip().splitlines()) == 1
+    assert ("practice.yaml: collect.practice: env 'sawyer-push' draws no 'push-sideways' practice tasks; its "
+            "kinds: push, push-far") in unknown.stderr, unknown.stderr
     assert not (tmp_path / "practice").exists()

@@ -203,6 +203,23 @@ def test_practice_tasks_are_deterministic_pushes_of_the_object_set_on_seeds_of_t
         assert np.linalg.norm(obj - arm) <= 0.15 + 0.005  # the arm starts near it, as in push-seen
 
 
+def test_far_practice_tasks_are_long_pushes_of_their_own_and_an_unknown_kind_is_refused(env):
+    suite_seeds = {t.seed for suite in env.suites() for t in env.tasks(suite)}
+    for seed in range(3_100_000, 3_100_003):
+        task = env.practice_task(seed, "push-far")
+        assert task.name == f"practice-push-far/{seed}"
+        assert task.objects == [["cube", "block", "cylinder", "small-cube"][seed % 4]]  # the seen set, cycled
+        assert task.seed >= 2_000_000_000 and task.seed not in suite_seeds
+        assert task.seed != env.practice_task(seed).seed  # its own layouts, not the push kind's
+        distance = np.linalg.norm(task.goals - task.designated, axis=1)
+        assert task.designated.shape == (1, 2) and np.all((20 <= distance) & (distance <= 35))
+        again = env.practice_task(seed, "push-far")
+        assert again.seed == task.seed and np.array_equal(again.goals, task.goals)
+    assert env.practice_kinds == ("push", "push-far")
+    with pytest.raises(VmpcError, match="unknown practice kind 'push-sideways'; valid kinds: push, push-far"):
+        env.practice_task(3_100_000, "push-sideways")
+
+
 def test_far_suites_pose_long_pushes_with_the_arm_anywhere(env):
     seen_objects = {spec.name for spec in OBJECT_SETS["seen"]}
     for suite in ("push-seen-far", "push-unseen-far"):

@@ -11,14 +11,11 @@ A rerun skips every seed that is in a verified shard or was dropped as unstable.
 
 from __future__ import annotations
 
-from vmpc.recipe import load_recipe
-
 import contextlib
 import json
 import logging
 import multiprocessing
 import os
-import signal
 import time
 from pathlib import Path
 from typing import Literal
@@ -26,14 +23,14 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from vmpc.data import shards as data
 from vmpc import registry
 from vmpc.config import Seed, validate_config
+from vmpc.data import shards as data
 from vmpc.data.folder import DatasetFolder
 from vmpc.errors import ConfigError, RecipeError, WorkerLost, shown
 from vmpc.interfaces import ComponentConfig, capability, offers, path_field
 from vmpc.planning.planner import Planner, build_predictor
-from vmpc.outputs import claim
+from vmpc.recipe import load_recipe
 from vmpc.runtime.threads import cores_per_worker
 from vmpc.runtime.workers import close_pool, completed, process_pool, start_worker
 
@@ -60,6 +57,8 @@ class CollectConfig(ComponentConfig):
         "(its env and task sections are not used: this recipe's env runs); null: the random policy")
     planner_overrides: list[str] = Field(default_factory=list, description="`--set` style overrides of the "
                                          "planner recipe, e.g. [optimizer.samples=100]")
+    practice: str | None = Field(None, description="with a planner: the kind of practice task it pushes on, one "
+                                 "of the env's practice_kinds (sawyer-push: push, push-far); null: the env's first")
 
 
 # ----------------------------------------------------------------------------------------------- workers
@@ -144,13 +143,15 @@ class PlannedEpisodes:
         torch.set_num_threads(cores_per_worker(config.workers))  # workers share the cores
         self.planner = Planner(load_recipe(config.planner, config.planner_overrides))
         self.context = int(self.planner.predictor.context_frames)  # check_planner: < steps
+        self.practice = config.practice  # check_planner: one of the env's kinds
 
     def episode(self, env, seed: int, steps: int) -> dict:
         """An episode dict of `steps` frames: the context frames, then the planner's executed actions."""
         mpc = self.planner.mpc.model_copy(update={"steps": steps - self.context, "exploitation_gap": False})
         labels = env.object_pixels if offers(env, "object_pixels") else dict
         unstable = env.unstable
-        episode = self.planner.episode(env, env.practice_task(seed), seed, mpc, progress=False,
+        task = env.practice_task(seed, self.practice) if self.practice else env.practice_task(seed)
+        episode = self.planner.episode(env, task, seed, mpc, progress=False,
                                        observe=lambda: (labels(), unstable()))
         reasons = [reason for _, reason in episode.observed[1:] if reason]
         if reasons:
@@ -266,6 +267,8 @@ def collect(env_section: dict, config: CollectConfig, *, progress: bool = True, 
                            "policy": policy.model_dump(mode="json")}
     if config.planner:
         identity["collect"]["planner"] = planner_identity(config)
+        if config.practice:  # (absent for the env's default kind, as before kinds existed)
+            identity["collect"]["practice"] = config.practice
     folder = DatasetFolder(Path(config.out).resolve(), identity)
     try:
         repaired = folder.open()
@@ -372,6 +375,10 @@ def check_planner(recipe, config: CollectConfig) -> None:
     if not offers(registry.get_class("env", env_type), "practice_task"):
         raise RecipeError(f"{recipe.path}: collect.planner: env '{env_type}' draws no practice tasks "
                           f"(it declares no practice_task)")
+    kinds = tuple(registry.get_class("env", env_type).practice_kinds)
+    if config.practice is not None and config.practice not in kinds:
+        raise RecipeError(f"{recipe.path}: collect.practice: env '{env_type}' draws no '{config.practice}' practice "
+                          f"tasks; its kinds: {', '.join(kinds) or 'none named'}")
     if "predictor" not in planner.data:
         raise RecipeError(f"{recipe.path}: collect.planner: {config.planner} has no predictor section")
     context = int(build_predictor(planner).context_frames)
