@@ -214,6 +214,10 @@ def test_a_planner_that_does_not_plan_or_has_no_step_to_plan_is_refused_before_a
     assert too_short.returncode == 2 and len(too_short.stderr.strip().splitlines()) == 1
     assert "practice.yaml: collect.steps: 2 frames leave no planned step" in too_short.stderr, too_short.stderr
     assert not (tmp_path / "practice").exists()
+    unplanned = run_vmpc("collect", practice_recipe(tmp_path), "--set", "collect.planner=null", "--set",
+                         "collect.practice=push-far")
+    assert unplanned.returncode == 2 and len(unplanned.stderr.strip().splitlines()) == 1
+    assert "practice.yaml: collect.practice: only with collect.planner" in unplanned.stderr, unplanned.stderr
     unknown = run_vmpc("collect", practice_recipe(tmp_path), "--set", "collect.practice=push-sideways")
     assert unknown.returncode == 2 and len(unknown.stderr.strip().splitlines()) == 1
     assert ("practice.yaml: collect.practice: env 'sawyer-push' draws no 'push-sideways' practice tasks; its "

@@ -362,6 +362,9 @@ def check_collect_recipe(recipe) -> tuple[CollectConfig, ComponentConfig]:
         raise RecipeError(f"{recipe.path}: {exc.key}: {exc.message}") from None
     if config.planner:
         check_planner(recipe, config)
+    elif config.practice is not None:
+        raise RecipeError(f"{recipe.path}: collect.practice: only with collect.planner (the random policy pushes "
+                          f"on no task)")
     return config, policy
 
 
