@@ -375,10 +375,11 @@ def check_planner(recipe, config: CollectConfig) -> None:
         raise RecipeError(f"{recipe.path}: collect.planner: {config.planner} does not plan "
                           f"(mpc.policy {shown(planner.config('mpc').policy)}); collect random data without planner")
     env_type = recipe.data["env"]["type"]
-    if not offers(registry.get_class("env", env_type), "practice_task"):
+    env_cls = registry.get_class("env", env_type)
+    if not offers(env_cls, "practice_task"):
         raise RecipeError(f"{recipe.path}: collect.planner: env '{env_type}' draws no practice tasks "
                           f"(it declares no practice_task)")
-    kinds = tuple(registry.get_class("env", env_type).practice_kinds)
+    kinds = tuple(env_cls.practice_kinds)
     if config.practice is not None and config.practice not in kinds:
         raise RecipeError(f"{recipe.path}: collect.practice: env '{env_type}' draws no '{config.practice}' practice "
                           f"tasks; its kinds: {', '.join(kinds) or 'none named'}")
